@@ -1,0 +1,29 @@
+"""tyre-modal solver: FE models of tyres, their modes about loaded states, and rotating models.
+
+The physics only: numpy, scipy and scikit-fem. Data flows one way (DESIGN.md):
+preset -> :func:`build_model` -> :func:`solve_inflation` (static state) -> :func:`compute_modes`
+(:class:`ModalBasis`) -> rotating model and responses.
+"""
+
+from .equilibrium import ConvergenceError, Equilibrium, solve_inflation
+from .model import FEModel, build_model
+from .modes import ModalBasis, compute_modes, mac
+from .presets import PresetError, RingPreset, TorusPreset, list_presets, load_preset
+
+__all__ = [
+    "ConvergenceError",
+    "Equilibrium",
+    "FEModel",
+    "ModalBasis",
+    "PresetError",
+    "RingPreset",
+    "TorusPreset",
+    "build_model",
+    "compute_modes",
+    "list_presets",
+    "load_preset",
+    "mac",
+    "solve_inflation",
+]
+
+__version__ = "0.1.0"

@@ -1,0 +1,139 @@
+"""Solid elasticity: St Venant–Kirchhoff in total Lagrangian form, plane stress (2D) or 3D.
+
+Green–Lagrange strain ``E = (FᵀF − I)/2`` with ``F = I + ∇₀u``, second Piola–Kirchhoff stress
+``S = λ tr(E) I + 2 μ E`` (plane stress: λ* = 2λμ/(λ + 2μ)), internal force and consistent tangent
+
+    f_int = ∫ Bᵀ S dV₀,      K_T = ∫ Bᵀ D B dV₀ + ∫ ∇₀Nᵀ S ∇₀N dV₀ ⊗ I,
+
+with ``B`` the variation of E (Voigt, engineering shear) at the current F. Adequate for the large
+rotations and small strains of a loaded tyre. With u = 0 the tangent is the linear stiffness.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .assembly import Quadrature
+
+__all__ = ["Material", "internal_force_and_tangent", "lame_matrix", "mass_matrices"]
+
+# Voigt pairs: 3D [11, 22, 33, 23, 13, 12]; 2D [11, 22, 12]
+_VOIGT = {3: [(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)], 2: [(0, 0), (1, 1), (0, 1)]}
+
+
+@dataclass(frozen=True)
+class Material:
+    """Isotropic linear material (Pa, -, kg/m³); ``thickness`` (m) is the out-of-plane size in 2D."""
+
+    youngs_modulus: float
+    poisson_ratio: float
+    density: float
+    thickness: float = 1.0
+
+
+def lame_matrix(mat: Material, dim: int) -> np.ndarray:
+    """The Voigt elasticity matrix D (3D, or plane stress in 2D), engineering shear strains."""
+    e, nu = mat.youngs_modulus, mat.poisson_ratio
+    mu = e / (2 * (1 + nu))
+    if dim == 3:
+        lam = e * nu / ((1 + nu) * (1 - 2 * nu))
+        d = np.zeros((6, 6))
+        d[:3, :3] = lam
+        d[np.arange(3), np.arange(3)] += 2 * mu
+        d[np.arange(3, 6), np.arange(3, 6)] = mu
+        return d
+    lam = e * nu / (1 - nu**2)  # plane stress λ*
+    return np.array([[lam + 2 * mu, lam, 0.0], [lam, lam + 2 * mu, 0.0], [0.0, 0.0, mu]])
+
+
+def _strain_operator(F: np.ndarray, dN: np.ndarray) -> np.ndarray:
+    """B[e, q, v, a*dim+i]: δE_v per δu_{a i} (Voigt, engineering shear)."""
+    dim = dN.shape[-1]
+    nel, nqp, nen, _ = dN.shape
+    pairs = _VOIGT[dim]
+    B = np.empty((nel, nqp, len(pairs), nen, dim))
+    for v, (p, q) in enumerate(pairs):
+        # δE_pq = ½(F_ip N_a,q + F_iq N_a,p) δu_ai; engineering: factor 2 for p ≠ q
+        if p == q:
+            B[:, :, v] = dN[:, :, :, None, p] * F[:, :, None, :, p]
+        else:
+            B[:, :, v] = dN[:, :, :, None, q] * F[:, :, None, :, p] + dN[:, :, :, None, p] * F[
+                :, :, None, :, q
+            ]
+    return B.reshape(nel, nqp, len(pairs), nen * dim)
+
+
+def internal_force_and_tangent(
+    quad: Quadrature, mat: Material, u_nodes: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Element internal forces and tangents of the SVK solid.
+
+    Parameters
+    ----------
+    quad : Quadrature
+        Reference quadrature data.
+    mat : Material
+        Material; in 2D ``mat.thickness`` scales the integrals (plane stress).
+    u_nodes : ndarray, shape (nnodes, dim), or None
+        Nodal displacements (m); None means the reference state (linear stiffness).
+
+    Returns
+    -------
+    fe : ndarray, shape (nel, nen*dim)
+        Element internal forces (N).
+    ke : ndarray, shape (nel, nen*dim, nen*dim)
+        Element tangent stiffness, material + geometric (N/m).
+    stress : ndarray, shape (nel, nqp, nvoigt)
+        Second Piola–Kirchhoff stress at the quadrature points (Pa).
+    strain : ndarray, shape (nel, nqp, nvoigt)
+        Green–Lagrange strain (Voigt, engineering shear).
+    """
+    dim = quad.dim
+    nel, nqp, nen, _ = quad.dN.shape
+    w = quad.weight * (mat.thickness if dim == 2 else 1.0)
+    D = lame_matrix(mat, dim)
+    eye = np.eye(dim)
+    if u_nodes is None:
+        H = np.zeros((nel, nqp, dim, dim))
+    else:
+        ue = u_nodes[quad.nodes]  # (nel, nen, dim)
+        H = np.einsum("eqaj,eai->eqij", quad.dN, ue)
+    F = H + eye
+    Egl = 0.5 * (np.einsum("eqki,eqkj->eqij", F, F) - eye)
+    pairs = _VOIGT[dim]
+    strain = np.stack(
+        [Egl[:, :, p, q] * (1.0 if p == q else 2.0) for (p, q) in pairs], axis=-1
+    )
+    stress = strain @ D  # D symmetric
+    B = _strain_operator(F, quad.dN)  # (nel, nqp, nv, nloc)
+    fe = np.einsum("eq,eqvl,eqv->el", w, B, stress)
+    # material part: Σ_q w Bᵀ D B as one batched product per element
+    sqrtw = np.sqrt(w)[:, :, None, None]
+    L = np.linalg.cholesky(D)  # D = L Lᵀ
+    BL = np.einsum("vk,eqvl->eqkl", L, B) * sqrtw  # (nel, nqp, nv, nloc)
+    BL = BL.reshape(nel, nqp * len(pairs), nen * dim)
+    ke = np.matmul(BL.transpose(0, 2, 1), BL)
+    # geometric part: ∫ N_a,j S_jl N_b,l δ_ik
+    S = np.zeros((nel, nqp, dim, dim))
+    for v, (p, q) in enumerate(pairs):
+        S[:, :, p, q] = stress[:, :, v]
+        S[:, :, q, p] = stress[:, :, v]
+    if u_nodes is not None and np.any(stress):
+        SdN = np.einsum("eqjl,eqbl->eqbj", S, quad.dN)
+        kg = np.einsum("eq,eqaj,eqbj->eab", w, quad.dN, SdN)
+        ke = ke.reshape(nel, nen, dim, nen, dim)
+        ke += kg[:, :, None, :, None] * eye[None, None, :, None, :]
+        ke = ke.reshape(nel, nen * dim, nen * dim)
+    return fe, ke, stress, strain
+
+
+def mass_matrices(quad: Quadrature, mat: Material) -> np.ndarray:
+    """Consistent element mass matrices ρ ∫ NᵀN dV ⊗ I, shape (nel, nen*dim, nen*dim) (kg)."""
+    dim = quad.dim
+    w = quad.weight * (mat.thickness if dim == 2 else 1.0) * mat.density
+    me = np.einsum("eq,eqa,eqb->eab", w, quad.N, quad.N)
+    nel, nen, _ = me.shape
+    out = me[:, :, None, :, None] * np.eye(dim)[None, None, :, None, :]
+    return out.reshape(nel, nen * dim, nen * dim)

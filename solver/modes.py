@@ -1,0 +1,333 @@
+"""Natural modes about a static state: shift-invert Lanczos, labels, MAC.
+
+Solves ``K_T φ = ω² M φ`` on the free DOFs, where K_T is the tangent stiffness of the state
+(material + stress + pressure-load stiffness, plus foundation) and M the reference mass, for the
+``n_modes`` lowest modes, mass-normalised (ΦᵀMΦ = I).
+
+The default solver is ARPACK's shift-invert Lanczos (``scipy.sparse.linalg.eigsh``) with the
+operator (K - σM)⁻¹ factorised once by SuperLU with the ``MMD_AT_PLUS_A`` ordering in symmetric
+mode. scipy's own ``eigsh(sigma=...)`` factorises with SuperLU's default COLAMD column ordering,
+which fills in badly on these meshes (see ``benchmarks/modes.py`` for the measured ratio).
+
+Each mode is labelled by its circumferential wave number n (largest Fourier coefficient of the
+displacement along the tread-centre line), its dominant direction in cylindrical components about
+the axle (radial / tangential / axial, mass-weighted over all nodes), and a rigid-body flag.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .equilibrium import Equilibrium, solve_inflation
+from .model import FEModel
+
+__all__ = ["ModalBasis", "compute_modes", "label_modes", "mac"]
+
+log = logging.getLogger(__name__)
+
+RIGID_BODY_HZ = 1e-2
+"""Modes below this frequency (Hz) are flagged as rigid-body modes."""
+
+DIRECTIONS = ("radial", "tangential", "axial")
+
+
+@dataclass(frozen=True, eq=False)
+class ModalBasis:
+    """Modes of a tyre model about a static state.
+
+    Attributes
+    ----------
+    model : str
+        Preset name.
+    omega : ndarray, shape (nmodes,)
+        Natural angular frequencies ω (rad/s), ascending; rigid-body modes ~0.
+    shapes : ndarray, shape (ndof, nmodes)
+        Mass-normalised mode shapes on all DOFs (zeros at clamped DOFs), ``shapes[dof, mode]``.
+    coords : ndarray, shape (nnodes, dim)
+        Reference node coordinates (m); DOF ``dim*node + c`` is component c of that node.
+    free_dofs : ndarray of int
+        Unconstrained DOFs.
+    n : ndarray of int, shape (nmodes,)
+        Circumferential wave number of each mode.
+    direction : tuple of str
+        Dominant direction of each mode: "radial", "tangential" or "axial".
+    rigid : ndarray of bool, shape (nmodes,)
+        Rigid-body flag (f < 0.01 Hz).
+    tread_nodes : ndarray of int
+        The tread-centre line, by angle (``tread_beta``, rad).
+    pressure : float
+        Inflation pressure of the state (Pa).
+    info : dict
+        Provenance: DOF count, timings, solver, state summary.
+    """
+
+    model: str
+    omega: np.ndarray
+    shapes: np.ndarray
+    coords: np.ndarray
+    free_dofs: np.ndarray
+    n: np.ndarray
+    direction: tuple
+    rigid: np.ndarray
+    tread_nodes: np.ndarray
+    tread_beta: np.ndarray
+    pressure: float = 0.0
+    info: dict = field(default_factory=dict)
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        """Natural frequencies f = ω / 2π (Hz)."""
+        return self.omega / (2 * np.pi)
+
+    @property
+    def dim(self) -> int:
+        return self.coords.shape[1]
+
+    @property
+    def ndof(self) -> int:
+        return self.shapes.shape[0]
+
+    @property
+    def nmodes(self) -> int:
+        return self.omega.size
+
+    @property
+    def rigid_body_modes(self) -> int:
+        return int(self.rigid.sum())
+
+    def select(self, index) -> ModalBasis:
+        """A basis with a subset of the modes (index array or boolean mask)."""
+        idx = np.arange(self.nmodes)[index]
+        return ModalBasis(
+            model=self.model,
+            omega=self.omega[idx],
+            shapes=self.shapes[:, idx],
+            coords=self.coords,
+            free_dofs=self.free_dofs,
+            n=self.n[idx],
+            direction=tuple(self.direction[i] for i in idx),
+            rigid=self.rigid[idx],
+            tread_nodes=self.tread_nodes,
+            tread_beta=self.tread_beta,
+            pressure=self.pressure,
+            info=dict(self.info),
+        )
+
+    def elastic(self) -> ModalBasis:
+        """The basis without its rigid-body modes (the default for rotating models)."""
+        return self.select(~self.rigid)
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary of the elastic modes (the CLI's ``--json`` object)."""
+        el = ~self.rigid
+        return {
+            "model": self.model,
+            "dof": int(self.free_dofs.size),
+            "rigid_body_modes": self.rigid_body_modes,
+            "frequencies_hz": [float(f) for f in self.frequencies_hz[el]],
+            "n": [int(k) for k in self.n[el]],
+            "direction": [d for d, e in zip(self.direction, el, strict=True) if e],
+        }
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The arrays to store (``.npz``), with the scalars and labels."""
+        return {
+            "model": np.array(self.model),
+            "omega": self.omega,
+            "shapes": self.shapes,
+            "coords": self.coords,
+            "free_dofs": self.free_dofs,
+            "n": self.n,
+            "direction": np.array(self.direction),
+            "rigid": self.rigid,
+            "tread_nodes": self.tread_nodes,
+            "tread_beta": self.tread_beta,
+            "pressure": np.array(self.pressure),
+        }
+
+    @classmethod
+    def from_arrays(cls, a, info: dict | None = None) -> ModalBasis:
+        return cls(
+            model=str(a["model"]),
+            omega=np.asarray(a["omega"]),
+            shapes=np.asarray(a["shapes"]),
+            coords=np.asarray(a["coords"]),
+            free_dofs=np.asarray(a["free_dofs"]),
+            n=np.asarray(a["n"]),
+            direction=tuple(str(d) for d in a["direction"]),
+            rigid=np.asarray(a["rigid"], dtype=bool),
+            tread_nodes=np.asarray(a["tread_nodes"]),
+            tread_beta=np.asarray(a["tread_beta"]),
+            pressure=float(a["pressure"]),
+            info=info or {},
+        )
+
+
+def mac(a: np.ndarray, b: np.ndarray, m: sp.spmatrix | np.ndarray | None = None) -> np.ndarray:
+    """Modal assurance criterion between two sets of (possibly complex) shapes.
+
+    ``MAC[i, j] = |a_iᴴ M b_j|² / ((a_iᴴ M a_i)(b_jᴴ M b_j))`` with M = I when not given.
+
+    Parameters
+    ----------
+    a, b : ndarray, shape (ndof, na) and (ndof, nb)
+    m : matrix, optional
+        Weighting (mass) matrix.
+    """
+    a = np.asarray(a)
+    b = np.asarray(b)
+    mb = b if m is None else m @ b
+    ma = a if m is None else m @ a
+    cross = a.conj().T @ mb
+    na = np.real(np.einsum("ij,ij->j", a.conj(), ma))
+    nb = np.real(np.einsum("ij,ij->j", b.conj(), mb))
+    return np.abs(cross) ** 2 / np.outer(na, nb)
+
+
+def _cylindrical(coords: np.ndarray, shapes: np.ndarray) -> np.ndarray:
+    """Cylindrical components (r, θ, z) of nodal vectors, shape (3, nnodes, nmodes)."""
+    dim = coords.shape[1]
+    u = shapes.reshape(coords.shape[0], dim, -1)
+    r = np.hypot(coords[:, 0], coords[:, 1])
+    c, s = coords[:, 0] / r, coords[:, 1] / r
+    ur = c[:, None] * u[:, 0] + s[:, None] * u[:, 1]
+    ut = -s[:, None] * u[:, 0] + c[:, None] * u[:, 1]
+    uz = u[:, 2] if dim == 3 else np.zeros_like(ur)
+    return np.stack([ur, ut, uz])
+
+
+def _angle_weights(beta: np.ndarray) -> np.ndarray:
+    """Trapezoidal weights of sorted periodic angles."""
+    nxt = np.roll(beta, -1)
+    nxt[-1] += 2 * np.pi
+    prv = np.roll(beta, 1)
+    prv[0] -= 2 * np.pi
+    return 0.5 * (nxt - prv)
+
+
+def label_modes(
+    coords: np.ndarray,
+    shapes: np.ndarray,
+    tread_nodes: np.ndarray,
+    tread_beta: np.ndarray,
+    node_mass: np.ndarray,
+) -> tuple[np.ndarray, tuple]:
+    """Wave number n and dominant direction of each mode (see module docstring).
+
+    Returns
+    -------
+    n : ndarray of int, shape (nmodes,)
+    direction : tuple of str
+    """
+    cyl = _cylindrical(coords, shapes)
+    energy = np.einsum("n,cnm->cm", node_mass, np.abs(cyl) ** 2)
+    direction = tuple(DIRECTIONS[i] for i in np.argmax(energy, axis=0))
+    tread = cyl[:, tread_nodes]  # (3, nbeta, nmodes)
+    w = _angle_weights(tread_beta)
+    nmax = tread_beta.size // 2
+    k = np.arange(nmax + 1)
+    basis = np.exp(-1j * np.outer(k, tread_beta)) * w  # (nk, nbeta)
+    coef = np.einsum("kb,cbm->ckm", basis, tread)
+    spectrum = (np.abs(coef) ** 2).sum(axis=0)  # (nk, nmodes)
+    return np.argmax(spectrum, axis=0), direction
+
+
+def _shift_invert_operator(A: sp.csc_matrix, method: str):
+    if method == "splu":
+        lu = spla.splu(
+            A, permc_spec="MMD_AT_PLUS_A", options=dict(SymmetricMode=True), diag_pivot_thresh=0.0
+        )
+        return spla.LinearOperator(A.shape, matvec=lu.solve, dtype=float), lu
+    raise ValueError(f"unknown eigen method {method!r}: use 'splu' or 'scipy-default'")
+
+
+def compute_modes(
+    model: FEModel,
+    state: Equilibrium | None = None,
+    *,
+    n_modes: int = 40,
+    method: str = "splu",
+    sigma: float | None = None,
+    tol: float = 0.0,
+) -> ModalBasis:
+    """Lowest modes of a model about a static state.
+
+    Parameters
+    ----------
+    model : FEModel
+        The FE model.
+    state : Equilibrium, optional
+        The static state (its tangent stiffness is used). Default: the preset's inflated state
+        (the reference state when the preset has no pressure).
+    n_modes : int
+        Number of modes, rigid-body modes included.
+    method : {"splu", "scipy-default"}
+        Shift-invert factorisation: SuperLU with MMD ordering in symmetric mode (default), or
+        scipy's default ``eigsh(sigma=...)`` path (baseline for benchmarks).
+    sigma : float, optional
+        Shift (rad²/s²); default slightly below zero so that K - σM is positive definite even with
+        rigid-body modes.
+    tol : float
+        ARPACK tolerance (0: machine precision).
+    """
+    if n_modes < 1:
+        raise ValueError(f"n_modes = {n_modes} must be >= 1")
+    nfree = model.free_dofs.size
+    if n_modes >= nfree - 1:
+        raise ValueError(f"n_modes = {n_modes} must be smaller than the {nfree - 1} free DOFs")
+    t0 = time.perf_counter()
+    if state is None:
+        state = solve_inflation(model)
+    t_state = time.perf_counter() - t0
+    K = model.restrict(state.tangent).tocsc()
+    M = model.restrict(model.mass).tocsc()
+    if sigma is None:
+        # a shift well below the lowest elastic eigenvalue keeps K - σM positive definite
+        diag_ratio = np.median(K.diagonal() / M.diagonal())
+        sigma = -1e-6 * diag_ratio
+    t1 = time.perf_counter()
+    if method == "scipy-default":
+        vals, vecs = spla.eigsh(K, k=n_modes, M=M, sigma=sigma, which="LM", tol=tol)
+    else:
+        op, _lu = _shift_invert_operator((K - sigma * M).tocsc(), method)
+        vals, vecs = spla.eigsh(K, k=n_modes, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol)
+    t_eig = time.perf_counter() - t1
+    order = np.argsort(vals)
+    vals, vecs = vals[order], vecs[:, order]
+    # mass-normalise exactly (ARPACK's M-orthonormality is to its tolerance)
+    vecs = vecs / np.sqrt(np.einsum("ij,ij->j", vecs, M @ vecs))
+    omega = np.sqrt(np.clip(vals, 0.0, None))
+    rigid = omega / (2 * np.pi) < RIGID_BODY_HZ
+    shapes = model.expand(vecs)
+    node_mass = np.asarray(model.mass.sum(axis=1)).ravel().reshape(-1, model.dim)[:, 0]
+    n, direction = label_modes(
+        model.coords, shapes, model.tread_nodes, model.tread_beta, node_mass
+    )
+    log.info("modes of %s: %d DOF, eigen %.2f s", model.name, nfree, t_eig)
+    return ModalBasis(
+        model=model.name,
+        omega=omega,
+        shapes=shapes,
+        coords=model.coords,
+        free_dofs=model.free_dofs,
+        n=n,
+        direction=direction,
+        rigid=rigid,
+        tread_nodes=model.tread_nodes,
+        tread_beta=model.tread_beta,
+        pressure=state.pressure,
+        info={
+            "dof": int(nfree),
+            "method": method,
+            "sigma": float(sigma),
+            "state_seconds": t_state,
+            "eigen_seconds": t_eig,
+            "min_eigenvalue": float(vals[0]),
+        },
+    )
