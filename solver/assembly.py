@@ -82,7 +82,7 @@ class SparsePattern:
     """
 
     def __init__(self, edofs: np.ndarray, ndof: int):
-        nel, nloc = edofs.shape
+        nloc = edofs.shape[1]
         rows = np.repeat(edofs, nloc, axis=1).ravel()
         cols = np.tile(edofs, (1, nloc)).ravel()
         key = rows.astype(np.int64) * ndof + cols

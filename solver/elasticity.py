@@ -25,7 +25,7 @@ _VOIGT = {3: [(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)], 2: [(0, 0), (1, 1
 
 @dataclass(frozen=True)
 class Material:
-    """Isotropic linear material (Pa, -, kg/m³); ``thickness`` (m) is the out-of-plane size in 2D."""
+    """Isotropic linear material (Pa, -, kg/m³); ``thickness`` (m): out-of-plane size in 2D."""
 
     youngs_modulus: float
     poisson_ratio: float
@@ -59,9 +59,10 @@ def _strain_operator(F: np.ndarray, dN: np.ndarray) -> np.ndarray:
         if p == q:
             B[:, :, v] = dN[:, :, :, None, p] * F[:, :, None, :, p]
         else:
-            B[:, :, v] = dN[:, :, :, None, q] * F[:, :, None, :, p] + dN[:, :, :, None, p] * F[
-                :, :, None, :, q
-            ]
+            B[:, :, v] = (
+                dN[:, :, :, None, q] * F[:, :, None, :, p]
+                + dN[:, :, :, None, p] * F[:, :, None, :, q]
+            )
     return B.reshape(nel, nqp, len(pairs), nen * dim)
 
 
@@ -103,9 +104,7 @@ def internal_force_and_tangent(
     F = H + eye
     Egl = 0.5 * (np.einsum("eqki,eqkj->eqij", F, F) - eye)
     pairs = _VOIGT[dim]
-    strain = np.stack(
-        [Egl[:, :, p, q] * (1.0 if p == q else 2.0) for (p, q) in pairs], axis=-1
-    )
+    strain = np.stack([Egl[:, :, p, q] * (1.0 if p == q else 2.0) for (p, q) in pairs], axis=-1)
     stress = strain @ D  # D symmetric
     B = _strain_operator(F, quad.dN)  # (nel, nqp, nv, nloc)
     fe = np.einsum("eq,eqvl,eqv->el", w, B, stress)

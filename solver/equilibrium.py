@@ -5,7 +5,8 @@ loads are follower terms (inflation pressure now; road contact builds on the sam
 load stiffness in the tangent ``K_T = K_mat + K_geo + K_load + K_f``. The tangent at the converged
 state is what the modes about the loaded state use.
 
-An unclamped ring (its foundation carries no inflation load) is kept from drifting by three linear constraints
+An unclamped ring (its foundation carries no inflation load) is kept from drifting by three
+linear constraints
 ``Rᵀu = 0`` on its rigid-body fields R, imposed with Lagrange multipliers; a self-equilibrated load
 (uniform pressure) gives zero multipliers, so the constraints do not change the solution.
 """

@@ -130,9 +130,7 @@ def ring_mesh(preset: RingPreset) -> StructuredMesh:
     k = np.arange(n_r)[None, :]
     jp = (j + 1) % n_c
     # counter-clockwise in (x, y): r first, then β (det > 0)
-    t = np.stack(
-        [vid[j, k], vid[j, k + 1], vid[jp, k + 1], vid[jp, k]], axis=0
-    ).reshape(4, -1)
+    t = np.stack([vid[j, k], vid[j, k + 1], vid[jp, k + 1], vid[jp, k]], axis=0).reshape(4, -1)
     mesh2, coords, grid = _build(MeshQuad, MeshQuad2, vert_lattice, t, (nJ, nK), to_xyz)
     return StructuredMesh(skfem_mesh=mesh2, coords=coords, grid=grid, beta=s_beta)
 
@@ -179,9 +177,14 @@ def torus_mesh(preset: TorusPreset) -> StructuredMesh:
     # scikit-fem's reference hexahedron: vertices (x,y,z) = 000, 001, 010, 100, 011, 101, 110, 111.
     # Map reference x -> wall (K), y -> arc (I), z -> around (J); this orientation has det J > 0.
     corner = {
-        (0, 0, 0): vid[j, i, k], (0, 0, 1): vid[jp, i, k], (0, 1, 0): vid[j, i + 1, k],
-        (1, 0, 0): vid[j, i, k + 1], (0, 1, 1): vid[jp, i + 1, k], (1, 0, 1): vid[jp, i, k + 1],
-        (1, 1, 0): vid[j, i + 1, k + 1], (1, 1, 1): vid[jp, i + 1, k + 1],
+        (0, 0, 0): vid[j, i, k],
+        (0, 0, 1): vid[jp, i, k],
+        (0, 1, 0): vid[j, i + 1, k],
+        (1, 0, 0): vid[j, i, k + 1],
+        (0, 1, 1): vid[jp, i + 1, k],
+        (1, 0, 1): vid[jp, i, k + 1],
+        (1, 1, 0): vid[j, i + 1, k + 1],
+        (1, 1, 1): vid[jp, i + 1, k + 1],
     }
     order = [(0, 0, 0), (0, 0, 1), (0, 1, 0), (1, 0, 0), (0, 1, 1), (1, 0, 1), (1, 1, 0), (1, 1, 1)]
     t = np.stack([np.broadcast_to(corner[c], (n_c, n_s, n_w)) for c in order]).reshape(8, -1)

@@ -98,7 +98,7 @@ class FEModel:
         return out
 
     def rigid_body_vectors(self) -> np.ndarray:
-        """Rigid-body displacement fields of the reference mesh, shape (ndof, 3) in 2D, (ndof, 6)."""
+        """Rigid-body fields of the reference mesh, shape (ndof, 3) in 2D, (ndof, 6) in 3D."""
         x = self.coords
         d = self.dim
         cols = []
@@ -179,7 +179,8 @@ def _torus(preset: TorusPreset) -> FEModel:
     clamped = np.unique(np.concatenate([mesh.grid[:, 0, :].ravel(), mesh.grid[:, -1, :].ravel()]))
     fixed = (3 * clamped[:, None] + np.arange(3)).ravel()
     free = np.setdiff1d(np.arange(mesh.ndof), fixed)
-    # inner wall surface (K = 0) as 3x3 patches: first parameter along the arc (I), second around (J)
+    # inner wall surface (K = 0) as 3x3 patches: first parameter along the arc (I),
+    # second around (J)
     j = np.arange(0, nJ, 2)
     i = np.arange(0, nI - 1, 2)
     jj = np.stack([j, (j + 1) % nJ, (j + 2) % nJ], axis=1)  # (nj, 3)
@@ -194,8 +195,11 @@ def _torus(preset: TorusPreset) -> FEModel:
     centre = x[:, 4]
     r = np.hypot(centre[:, 0], centre[:, 1])
     tube_c = np.column_stack(
-        [centre[:, 0] / r * preset.tube_centre_radius, centre[:, 1] / r * preset.tube_centre_radius,
-         np.zeros(len(r))]
+        [
+            centre[:, 0] / r * preset.tube_centre_radius,
+            centre[:, 1] / r * preset.tube_centre_radius,
+            np.zeros(len(r)),
+        ]
     )
     sign = np.sign(np.einsum("ei,ei->e", np.cross(xs, ys), centre - tube_c))
     surf = PressureSurface(nodes=nodes, sign=sign)

@@ -306,9 +306,7 @@ def compute_modes(
     rigid = omega / (2 * np.pi) < RIGID_BODY_HZ
     shapes = model.expand(vecs)
     node_mass = np.asarray(model.mass.sum(axis=1)).ravel().reshape(-1, model.dim)[:, 0]
-    n, direction = label_modes(
-        model.coords, shapes, model.tread_nodes, model.tread_beta, node_mass
-    )
+    n, direction = label_modes(model.coords, shapes, model.tread_nodes, model.tread_beta, node_mass)
     log.info("modes of %s: %d DOF, eigen %.2f s", model.name, nfree, t_eig)
     return ModalBasis(
         model=model.name,

@@ -285,12 +285,15 @@ def _check_schema(data: dict, schema: dict, where: str) -> dict[str, Any]:
             field = f"{section}.{key}"
             if key not in schema[section]:
                 allowed = ", ".join(sorted(schema[section]))
-                raise PresetError(f"{where}: unknown field {field} (allowed in [{section}]: {allowed})")
+                raise PresetError(
+                    f"{where}: unknown field {field} (allowed in [{section}]: {allowed})"
+                )
             typ, rng = schema[section][key]
             if isinstance(value, bool) or not isinstance(value, typ):
                 tname = "integer" if typ is int else "number" if typ == _Num else "string"
                 raise PresetError(
-                    f"{where}: field {field} must be a {tname}, got {type(value).__name__} {value!r}"
+                    f"{where}: field {field} must be a {tname}, "
+                    f"got {type(value).__name__} {value!r}"
                 )
             if rng is not None:
                 if not math.isfinite(value) or not _in_range(value, rng):
@@ -323,7 +326,9 @@ def _validate_ring(p: RingPreset, where: str) -> None:
     if not 0.0 <= p.contact_refinement < 0.9:
         raise PresetError(f"{where}: contact_refinement = {p.contact_refinement} not in [0, 0.9)")
     if p.circumferential_elements < 8 or p.radial_elements < 1:
-        raise PresetError(f"{where}: mesh needs circumferential_elements >= 8, radial_elements >= 1")
+        raise PresetError(
+            f"{where}: mesh needs circumferential_elements >= 8, radial_elements >= 1"
+        )
 
 
 def _validate_torus(p: TorusPreset, where: str) -> None:
@@ -369,9 +374,7 @@ def _ring_from_flat(flat: dict, where: str, source: str) -> RingPreset:
         rho = float(_require(flat, "material.density_kg_m3", where))
         area, inertia = math.pi * r**2, math.pi * r**4 / 4.0
         h = math.sqrt(12.0 * inertia / area)
-        p = RingPreset(
-            **common, thickness=h, width=area / h, youngs_modulus=e, density=rho
-        )
+        p = RingPreset(**common, thickness=h, width=area / h, youngs_modulus=e, density=rho)
     elif section == "resultants":
         ea = float(_require(flat, "section.axial_stiffness_n", where))
         ei = float(_require(flat, "section.bending_stiffness_n_m2", where))
@@ -380,15 +383,16 @@ def _ring_from_flat(flat: dict, where: str, source: str) -> RingPreset:
         for extra in ("material.youngs_modulus_pa", "material.density_kg_m3"):
             if extra in flat:
                 raise PresetError(
-                    f"{where}: field {extra} conflicts with section = \"resultants\" "
+                    f'{where}: field {extra} conflicts with section = "resultants" '
                     "(E and ρ follow from EA, EI, ρA and the width)"
                 )
         h = math.sqrt(12.0 * ei / ea)
-        p = RingPreset(**common, thickness=h, width=b, youngs_modulus=ea / (b * h),
-                       density=rho_a / (b * h))
+        p = RingPreset(
+            **common, thickness=h, width=b, youngs_modulus=ea / (b * h), density=rho_a / (b * h)
+        )
     else:
         raise PresetError(
-            f"{where}: field geometry.section = {section!r} must be \"circular\" or \"resultants\""
+            f'{where}: field geometry.section = {section!r} must be "circular" or "resultants"'
         )
     _validate_ring(p, where)
     return p
@@ -457,4 +461,4 @@ def load_preset(name_or_path: str | os.PathLike) -> Preset:
     if kind == "torus":
         flat = _check_schema(data, _TORUS_SCHEMA, where)
         return _torus_from_flat(flat, where, str(path))
-    raise PresetError(f"{where}: field model.kind = {kind!r} must be \"ring\" or \"torus\"")
+    raise PresetError(f'{where}: field model.kind = {kind!r} must be "ring" or "torus"')

@@ -49,7 +49,9 @@ def test_seed_ring_n2_is_thesis_value(seed_ring):
     p, _, b = seed_ring
     # analytic: inextensional free ring, EI n²(n²-1)²/(ρA a⁴(n²+1)) -> 37.74 rad/s, ω² = 1424 s⁻²
     # (the thesis's "V = 37.73" in §6.2.1 is this ω₂ in rad/s)
-    w2 = inextensional_free_ring(2, radius=p.radius, ei=p.bending_stiffness, rho_a=p.mass_per_length)
+    w2 = inextensional_free_ring(
+        2, radius=p.radius, ei=p.bending_stiffness, rho_a=p.mass_per_length
+    )
     assert_allclose(w2, 37.74, rtol=2e-4)
     assert_allclose(w2**2, 1424, rtol=5e-4)
     assert_allclose(_pair(b, 2), w2, rtol=1e-3)

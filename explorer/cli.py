@@ -1,0 +1,163 @@
+"""The ``tyremodal`` command line.
+
+Every subcommand prints a readable table by default and, with ``--json``, exactly one JSON object on
+stdout; progress and logs go to stderr. Bad input (an unknown model, a malformed preset, an
+out-of-range option) ends with a one-line message naming the field and exit status 2, never a
+traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import time
+from collections.abc import Sequence
+
+from solver.equilibrium import ConvergenceError
+from solver.presets import PresetError, list_presets, load_preset
+
+log = logging.getLogger("tyremodal")
+
+
+class UsageError(ValueError):
+    """A command-line value is out of range."""
+
+
+def _positive_int(name: str):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
+        if v < 1:
+            raise argparse.ArgumentTypeError(f"{name} must be >= 1, got {v}")
+        return v
+
+    return parse
+
+
+def _nonneg_float(name: str):
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not v >= 0:
+            raise argparse.ArgumentTypeError(f"{name} must be >= 0, got {text}")
+        return v
+
+    return parse
+
+
+def _load_model(args) -> object:
+    preset = load_preset(args.model)
+    changes = {}
+    if getattr(args, "pressure", None) is not None:
+        changes["pressure"] = args.pressure
+    if getattr(args, "circumferential_elements", None) is not None:
+        changes["circumferential_elements"] = args.circumferential_elements
+    return preset.with_options(**changes) if changes else preset
+
+
+def cmd_presets(args) -> int:
+    rows = []
+    for name in list_presets():
+        p = load_preset(name)
+        rows.append({"name": name, "kind": p.kind, "description": p.description})
+    if args.json:
+        print(json.dumps({"presets": rows}))
+    else:
+        for r in rows:
+            print(f"{r['name']:<14} {r['kind']:<6} {r['description']}")
+    return 0
+
+
+def cmd_modes(args) -> int:
+    from solver.pipeline import modal_basis
+
+    preset = _load_model(args)
+    t0 = time.perf_counter()
+    print(f"computing {args.modes} modes of {preset.name} ...", file=sys.stderr)
+    basis = modal_basis(preset, n_modes=args.modes, use_cache=not args.no_cache)
+    dt = time.perf_counter() - t0
+    src = "cache" if basis.info.get("cache_hit") else "computed"
+    print(f"done in {dt:.2f} s ({src})", file=sys.stderr)
+    out = basis.to_dict()
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(
+        f"model {out['model']}: {out['dof']} DOF, pressure {basis.pressure:g} Pa, "
+        f"{out['rigid_body_modes']} rigid-body modes (not listed)"
+    )
+    print(f"{'mode':>4} {'f (Hz)':>10} {'n':>3}  direction")
+    for i, (f, n, d) in enumerate(
+        zip(out["frequencies_hz"], out["n"], out["direction"], strict=True), start=1
+    ):
+        print(f"{i:4d} {f:10.3f} {n:3d}  {d}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="tyremodal",
+        description="The open tyre-vibration explorer: modes of loaded, rolling tyres.",
+    )
+    parser.add_argument("-v", "--verbose", action="store_true", help="log progress to stderr")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    p = sub.add_parser("presets", help="list the shipped model presets")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.set_defaults(func=cmd_presets)
+
+    p = sub.add_parser("modes", help="natural frequencies and labelled modes of a model")
+    p.add_argument("model", help="preset name (e.g. tyre-ring) or path to a .toml preset")
+    p.add_argument(
+        "--modes",
+        type=_positive_int("--modes"),
+        default=30,
+        help="number of modes to compute, rigid-body modes included (default 30)",
+    )
+    p.add_argument(
+        "--pressure",
+        type=_nonneg_float("--pressure"),
+        default=None,
+        help="inflation pressure in Pa (default: the preset's)",
+    )
+    p.add_argument(
+        "--circumferential-elements",
+        type=_positive_int("--circumferential-elements"),
+        default=None,
+        help="override the mesh density around the tyre",
+    )
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.add_argument("--no-cache", action="store_true", help="recompute, do not use the disk cache")
+    p.set_defaults(func=cmd_modes)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.WARNING,
+        stream=sys.stderr,
+        format="%(levelname)s %(name)s: %(message)s",
+    )
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 0
+    try:
+        return int(args.func(args) or 0)
+    except (PresetError, UsageError, ConvergenceError, ValueError) as exc:
+        print(f"tyremodal {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,78 @@
+"""From a preset to a modal basis in one call, cached on disk.
+
+``modal_basis(preset, n_modes=...)`` builds the FE model, solves the static state (inflation) and
+computes the modes about it; a repeated call with the same inputs (and the same solver code) loads
+the stored basis instead.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+
+from .cache import cache_key, cached_arrays
+from .equilibrium import solve_inflation
+from .model import build_model
+from .modes import ModalBasis, compute_modes
+from .presets import RingPreset, TorusPreset, load_preset
+
+__all__ = ["modal_basis", "preset_inputs"]
+
+log = logging.getLogger(__name__)
+
+
+def preset_inputs(preset: RingPreset | TorusPreset) -> dict:
+    """The physical and mesh inputs of a preset (its file path and description excluded)."""
+    d = dataclasses.asdict(preset)
+    d.pop("source", None)
+    d.pop("description", None)
+    d["kind"] = preset.kind
+    return d
+
+
+def modal_basis(
+    model: str | RingPreset | TorusPreset,
+    *,
+    n_modes: int = 40,
+    pressure: float | None = None,
+    method: str = "splu",
+    use_cache: bool = True,
+) -> ModalBasis:
+    """The modal basis of a preset about its inflated state.
+
+    Parameters
+    ----------
+    model : str or preset
+        Preset name, path, or a loaded preset.
+    n_modes : int
+        Number of modes (rigid-body modes included).
+    pressure : float, optional
+        Inflation pressure (Pa); default the preset's.
+    method : str
+        Eigen-solver (see :func:`solver.modes.compute_modes`).
+    use_cache : bool
+        Read and write the on-disk cache.
+    """
+    preset = load_preset(model) if isinstance(model, str) else model
+    if pressure is not None:
+        preset = preset.with_options(pressure=float(pressure))
+    key = cache_key(
+        what="modal_basis", preset=preset_inputs(preset), n_modes=n_modes, method=method
+    )
+    info: dict = {}
+
+    def compute() -> dict:
+        t0 = time.perf_counter()
+        fe = build_model(preset)
+        t1 = time.perf_counter()
+        state = solve_inflation(fe)
+        basis = compute_modes(fe, state, n_modes=n_modes, method=method)
+        info.update(basis.info, assembly_seconds=t1 - t0)
+        return basis.arrays()
+
+    arrays, hit = cached_arrays(key, compute, use_cache=use_cache)
+    info["cache_hit"] = hit
+    info.setdefault("dof", int(arrays["free_dofs"].size))
+    log.info("modal basis of %s: %s", preset.name, "from cache" if hit else "computed")
+    return ModalBasis.from_arrays(arrays, info=info)
