@@ -24,6 +24,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .convection import convective_matrices, spin_operator
 from .equilibrium import Equilibrium, solve_inflation
 from .model import FEModel
 
@@ -63,6 +64,14 @@ class ModalBasis:
         The tread-centre line, by angle (``tread_beta``, rad).
     pressure : float
         Inflation pressure of the state (Pa).
+    convective, convective2, spin : ndarray, shape (nmodes, nmodes)
+        Projected Eulerian operators ΦᵀBΦ (skew), ΦᵀW̃Φ and ΦᵀM(e_z×)Φ (see
+        :mod:`solver.convection`); the rotating model builds G = 2Ω ΦᵀBΦ, W = Ω² ΦᵀW̃Φ and the
+        rotating damping from them.
+    hub : ndarray, shape (4, dim, nmodes)
+        Force of the tyre on the hub per unit modal coordinate, split as the coefficients of
+        (u, ü, Ω u̇ ... ) terms: rows [K, M, B, W̃] so that
+        ``F_hub = hub[0] η + hub[1] η̈ + 2Ω hub[2] η̇ - Ω² hub[3] η`` (N).
     info : dict
         Provenance: DOF count, timings, solver, state summary.
     """
@@ -78,6 +87,10 @@ class ModalBasis:
     tread_nodes: np.ndarray
     tread_beta: np.ndarray
     pressure: float = 0.0
+    convective: np.ndarray | None = None
+    convective2: np.ndarray | None = None
+    spin: np.ndarray | None = None
+    hub: np.ndarray | None = None
     info: dict = field(default_factory=dict)
 
     @property
@@ -104,6 +117,10 @@ class ModalBasis:
     def select(self, index) -> ModalBasis:
         """A basis with a subset of the modes (index array or boolean mask)."""
         idx = np.arange(self.nmodes)[index]
+
+        def sub2(a):
+            return None if a is None else a[np.ix_(idx, idx)]
+
         return ModalBasis(
             model=self.model,
             omega=self.omega[idx],
@@ -116,6 +133,10 @@ class ModalBasis:
             tread_nodes=self.tread_nodes,
             tread_beta=self.tread_beta,
             pressure=self.pressure,
+            convective=sub2(self.convective),
+            convective2=sub2(self.convective2),
+            spin=sub2(self.spin),
+            hub=None if self.hub is None else self.hub[:, :, idx],
             info=dict(self.info),
         )
 
@@ -149,6 +170,11 @@ class ModalBasis:
             "tread_nodes": self.tread_nodes,
             "tread_beta": self.tread_beta,
             "pressure": np.array(self.pressure),
+            **{
+                k: getattr(self, k)
+                for k in ("convective", "convective2", "spin", "hub")
+                if getattr(self, k) is not None
+            },
         }
 
     @classmethod
@@ -165,6 +191,10 @@ class ModalBasis:
             tread_nodes=np.asarray(a["tread_nodes"]),
             tread_beta=np.asarray(a["tread_beta"]),
             pressure=float(a["pressure"]),
+            convective=np.asarray(a["convective"]) if "convective" in a else None,
+            convective2=np.asarray(a["convective2"]) if "convective2" in a else None,
+            spin=np.asarray(a["spin"]) if "spin" in a else None,
+            hub=np.asarray(a["hub"]) if "hub" in a else None,
             info=info or {},
         )
 
@@ -238,6 +268,36 @@ def label_modes(
     return np.argmax(spectrum, axis=0), direction
 
 
+def _component_sum(dim: int, ndof: int, rows: np.ndarray) -> sp.csr_matrix:
+    """(dim × ndof) matrix summing the given DOFs by Cartesian component."""
+    comp = rows % dim
+    return sp.csr_matrix((np.ones(rows.size), (comp, rows)), shape=(dim, ndof))
+
+
+def project_rotating_operators(model: FEModel, state: Equilibrium, shapes: np.ndarray) -> dict:
+    """Projected Eulerian operators and hub-force rows of a basis (see :class:`ModalBasis`)."""
+    B, Wt = convective_matrices(model)
+    E = spin_operator(model.ndof, model.dim)
+    M = model.mass
+    phi = shapes
+    out = {
+        "convective": phi.T @ (B @ phi),
+        "convective2": phi.T @ (Wt @ phi),
+        "spin": phi.T @ (M @ (E @ phi)),
+    }
+    out["convective"] = 0.5 * (out["convective"] - out["convective"].T)
+    out["convective2"] = 0.5 * (out["convective2"] + out["convective2"].T)
+    if model.fixed_dofs.size:  # clamped rim: minus the reactions at the clamped DOFs
+        S = _component_sum(model.dim, model.ndof, model.fixed_dofs)
+        rows = [-(S @ (A @ phi)) for A in (state.tangent, M, B, Wt)]
+    else:  # foundation springs pull the rim along the ring's displacement
+        S = _component_sum(model.dim, model.ndof, np.arange(model.ndof))
+        zero = np.zeros((model.dim, phi.shape[1]))
+        rows = [S @ (model.foundation @ phi), zero, zero, zero]
+    out["hub"] = np.stack(rows)
+    return out
+
+
 def _shift_invert_operator(A: sp.csc_matrix, method: str):
     if method == "splu":
         lu = spla.splu(
@@ -307,6 +367,7 @@ def compute_modes(
     shapes = model.expand(vecs)
     node_mass = np.asarray(model.mass.sum(axis=1)).ravel().reshape(-1, model.dim)[:, 0]
     n, direction = label_modes(model.coords, shapes, model.tread_nodes, model.tread_beta, node_mass)
+    ops = project_rotating_operators(model, state, shapes)
     log.info("modes of %s: %d DOF, eigen %.2f s", model.name, nfree, t_eig)
     return ModalBasis(
         model=model.name,
@@ -320,6 +381,7 @@ def compute_modes(
         tread_nodes=model.tread_nodes,
         tread_beta=model.tread_beta,
         pressure=state.pressure,
+        **ops,
         info={
             "dof": int(nfree),
             "method": method,

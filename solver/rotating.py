@@ -1,0 +1,234 @@
+"""The rolling tyre in the axle-fixed frame: the Eulerian reduced model and its complex modes.
+
+Projected on a mass-normalised basis Φ about the (loaded) state, with modal coordinates η,
+
+    η̈ + (D + 2Ω B_r) η̇ + (Λ − Ω² W̃_r + Ω D (B_r − E_r) + K_road) η = Φᵀ f
+
+where Λ = diag(ω²), B_r = ΦᵀBΦ (skew, G = 2ΩB_r), W̃_r = ΦᵀW̃Φ, E_r = ΦᵀM(e_z×)Φ and
+D = ΦᵀCΦ = diag(d) (:mod:`solver.damping`). Inertia uses the material derivative of the inertial
+Cartesian components; damping the co-rotational rate (DESIGN.md). There are no Ω̂
+component-rotation terms: the thesis's eqs. 5.44–5.51 had them, and they are wrong in inertial
+components.
+
+The first-order form x = [η, η̇], ẋ = A x + [0; Φᵀf] is diagonalised for complex modes (Campbell)
+and responses (FRF, transient).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+
+from .damping import Damping
+from .modes import ModalBasis, _angle_weights, _cylindrical
+
+__all__ = ["ComplexModes", "RotatingModel", "rotating_model", "tread_components"]
+
+FORWARD_FRACTION = 0.8
+"""A complex mode is 'forward' when this share of its n-wave power travels with the rotation."""
+
+
+def tread_components(basis: ModalBasis) -> np.ndarray:
+    """Cylindrical components (r, θ, z) of every mode along the tread line, (3, ntread, nmodes)."""
+    dim = basis.dim
+    dofs = (dim * basis.tread_nodes[:, None] + np.arange(dim)).ravel()
+    sub = basis.shapes[dofs]
+    return _cylindrical(basis.coords[basis.tread_nodes], sub)
+
+
+def travelling_wave_labels(
+    tread: np.ndarray, beta: np.ndarray, vectors: np.ndarray
+) -> tuple[np.ndarray, tuple, np.ndarray]:
+    """Wave number, travel direction and forward share of complex modal vectors.
+
+    Parameters
+    ----------
+    tread : ndarray, shape (3, nbeta, nmodes)
+        Tread-line cylindrical components of the basis.
+    beta : ndarray, shape (nbeta,)
+        Angles of the tread nodes (rad).
+    vectors : ndarray, shape (nmodes, k)
+        Complex modal coordinates of k modes (response ``Re(Φ z e^{iωt})``, ω > 0).
+
+    Returns
+    -------
+    n : ndarray of int, (k,)
+    direction : tuple of "forward" | "backward" | "standing"
+    forward_share : ndarray, (k,)
+        Share of the n-wave power in e^{i(ωt - nβ)} (travelling towards +β, with the rotation).
+    """
+    u = np.einsum("cbm,mk->cbk", tread, vectors)
+    w = _angle_weights(beta)
+    nmax = beta.size // 2
+    kk = np.arange(-nmax, nmax + 1)
+    basis = np.exp(1j * np.outer(kk, beta)) * w
+    coef = np.einsum("qb,cbk->cqk", basis, u)
+    power = (np.abs(coef) ** 2).sum(axis=0)  # (nk, k) ; positive k: forward
+    pos = power[nmax:]  # k = 0..nmax
+    neg = power[nmax::-1]  # k = 0..-nmax
+    total = pos + neg
+    total[0] *= 0.5
+    n = np.argmax(total, axis=0)
+    fwd = pos[n, np.arange(n.size)]
+    bwd = neg[n, np.arange(n.size)]
+    share = np.where(n > 0, fwd / np.maximum(fwd + bwd, 1e-300), 0.5)
+    direction = tuple(
+        "standing"
+        if k == 0 or (1 - FORWARD_FRACTION) < s < FORWARD_FRACTION
+        else ("forward" if s >= FORWARD_FRACTION else "backward")
+        for k, s in zip(n, share, strict=True)
+    )
+    return n, direction, share
+
+
+@dataclass(frozen=True, eq=False)
+class ComplexModes:
+    """Complex modes of the rotating model at one speed, one per conjugate pair.
+
+    Attributes
+    ----------
+    speed : float
+        Ω (rad/s).
+    eigenvalues : ndarray, complex, shape (k,)
+        λ = σ + iω with ω ≥ 0, ascending ω (rad/s).
+    vectors : ndarray, complex, shape (nmodes, k)
+        Displacement part of the right eigenvectors in modal coordinates (unit 2-norm).
+    n : ndarray of int
+        Circumferential wave number.
+    direction : tuple of str
+        "forward" (travels with the rotation), "backward" or "standing".
+    forward_share : ndarray
+        Share of the wave's power travelling forward.
+    """
+
+    speed: float
+    eigenvalues: np.ndarray
+    vectors: np.ndarray
+    n: np.ndarray
+    direction: tuple
+    forward_share: np.ndarray
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return self.eigenvalues.imag / (2 * np.pi)
+
+    @property
+    def damping_ratio(self) -> np.ndarray:
+        """ζ = -Re λ / |λ| (dimensionless)."""
+        return -self.eigenvalues.real / np.maximum(np.abs(self.eigenvalues), 1e-300)
+
+    @property
+    def stable(self) -> np.ndarray:
+        """False where a mode grows (Re λ > 1e-9 |λ|max)."""
+        tol = 1e-9 * max(np.abs(self.eigenvalues).max(), 1.0)
+        return self.eigenvalues.real <= tol
+
+    def physical(self, basis: ModalBasis) -> np.ndarray:
+        """Complex mode shapes on all DOFs, ``shapes[dof, mode]``."""
+        return basis.shapes @ self.vectors
+
+
+@dataclass(frozen=True, eq=False)
+class RotatingModel:
+    """The reduced Eulerian model of a basis at speed Ω.
+
+    Attributes
+    ----------
+    basis : ModalBasis
+    speed : float
+        Ω (rad/s), positive counter-clockwise about +z.
+    damping : Damping
+    stiffness, damping_matrix : ndarray, shape (m, m)
+        K̃ = Λ − Ω² W̃_r + Ω D (B_r − E_r) (+ road) and C̃ = D + 2Ω B_r.
+    """
+
+    basis: ModalBasis
+    speed: float
+    damping: Damping
+    stiffness: np.ndarray
+    damping_matrix: np.ndarray
+    extra_stiffness: np.ndarray | None = None
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def nmodes(self) -> int:
+        return self.stiffness.shape[0]
+
+    def state_matrix(self) -> np.ndarray:
+        """A = [[0, I], [−K̃, −C̃]], shape (2m, 2m)."""
+        m = self.nmodes
+        a = np.zeros((2 * m, 2 * m))
+        a[:m, m:] = np.eye(m)
+        a[m:, :m] = -self.stiffness
+        a[m:, m:] = -self.damping_matrix
+        return a
+
+    def diagonalise(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Eigenvalues λ (2m,), right vectors V and V⁻¹ of the state matrix (cached)."""
+        if "eig" not in self._cache:
+            lam, v = sla.eig(self.state_matrix(), check_finite=False)
+            vinv = np.linalg.inv(v)
+            self._cache["eig"] = (lam, v, vinv)
+        return self._cache["eig"]
+
+    def modes(self) -> ComplexModes:
+        """Complex modes, one per conjugate pair, labelled (n, forward/backward, ζ)."""
+        lam, v, _ = self.diagonalise()
+        return _select_modes(self.basis, self.speed, lam, v[: self.nmodes])
+
+
+def _select_modes(basis: ModalBasis, speed: float, lam: np.ndarray, vec: np.ndarray):
+    m = vec.shape[0]
+    order = np.lexsort((-lam.real, -lam.imag))[:m]  # Im ≥ 0 half; of a real pair keep Re > 0
+    order = order[np.argsort(lam[order].imag, kind="stable")]
+    lam, vec = lam[order], vec[:, order]
+    vec = vec / np.linalg.norm(vec, axis=0)
+    n, direction, share = travelling_wave_labels(tread_components(basis), basis.tread_beta, vec)
+    return ComplexModes(
+        speed=speed, eigenvalues=lam, vectors=vec, n=n, direction=direction, forward_share=share
+    )
+
+
+def rotating_model(
+    basis: ModalBasis,
+    speed: float,
+    *,
+    damping: Damping | None = None,
+    extra_stiffness: np.ndarray | None = None,
+) -> RotatingModel:
+    """Reduced Eulerian model of ``basis`` spinning at ``speed`` (rad/s).
+
+    Parameters
+    ----------
+    basis : ModalBasis
+        Mass-normalised basis with its projected convective operators (rigid-body modes are
+        usually removed first: ``basis.elastic()``).
+    speed : float
+        Ω in rad/s (any sign; negative spins clockwise).
+    damping : Damping, optional
+        Structural damping (default none).
+    extra_stiffness : ndarray, shape (m, m), optional
+        Added reduced stiffness, e.g. linearised road springs ΦᵀK_roadΦ.
+    """
+    if basis.convective is None:
+        raise ValueError("the basis has no convective operators (compute it with compute_modes)")
+    if not np.isfinite(speed):
+        raise ValueError(f"speed = {speed!r} rad/s must be finite")
+    damping = damping or Damping()
+    om = float(speed)
+    d = damping.modal_coefficients(basis.omega)
+    b = basis.convective
+    k = np.diag(basis.omega**2) - om**2 * basis.convective2 + om * d[:, None] * (b - basis.spin)
+    if extra_stiffness is not None:
+        k = k + extra_stiffness
+    c = np.diag(d) + 2.0 * om * b
+    return RotatingModel(
+        basis=basis,
+        speed=om,
+        damping=damping,
+        stiffness=k,
+        damping_matrix=c,
+        extra_stiffness=extra_stiffness,
+    )
