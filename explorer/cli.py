@@ -18,6 +18,8 @@ from collections.abc import Sequence
 from solver.equilibrium import ConvergenceError
 from solver.presets import PresetError, list_presets, load_preset
 
+from .cli_loaded import add_load_arguments, add_loaded_commands
+
 log = logging.getLogger("tyremodal")
 
 
@@ -80,7 +82,14 @@ def cmd_modes(args) -> int:
     preset = _load_model(args)
     t0 = time.perf_counter()
     print(f"computing {args.modes} modes of {preset.name} ...", file=sys.stderr)
-    basis = modal_basis(preset, n_modes=args.modes, use_cache=not args.no_cache)
+    basis = modal_basis(
+        preset,
+        n_modes=args.modes,
+        deflection=args.deflection,
+        load=args.load,
+        with_road=args.with_road,
+        use_cache=not args.no_cache,
+    )
     dt = time.perf_counter() - t0
     src = "cache" if basis.info.get("cache_hit") else "computed"
     print(f"done in {dt:.2f} s ({src})", file=sys.stderr)
@@ -88,6 +97,9 @@ def cmd_modes(args) -> int:
     if args.json:
         print(json.dumps(out))
         return 0
+    if basis.load:
+        road = ", road springs included" if basis.includes_road else ""
+        print(f"loaded state: {basis.load:.1f} N, deflection {basis.deflection * 1e3:.3f} mm{road}")
     print(
         f"model {out['model']}: {out['dof']} DOF, pressure {basis.pressure:g} Pa, "
         f"{out['rigid_body_modes']} rigid-body modes (not listed)"
@@ -134,7 +146,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--no-cache", action="store_true", help="recompute, do not use the disk cache")
+    add_load_arguments(p, required=False)
+    p.add_argument("--with-road", action="store_true",
+                   help="loaded state: include the road springs in the eigenproblem")
     p.set_defaults(func=cmd_modes)
+    add_loaded_commands(sub)
     return parser
 
 

@@ -21,11 +21,12 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .assembly import SparsePattern, element_dofs
+from .contact import ContactState, Road, patch_length, road_for
 from .elasticity import internal_force_and_tangent
 from .model import FEModel
 from .pressure import pressure_force_and_stiffness
 
-__all__ = ["ConvergenceError", "Equilibrium", "solve_inflation"]
+__all__ = ["ConvergenceError", "Equilibrium", "solve_inflation", "solve_loaded"]
 
 log = logging.getLogger(__name__)
 
@@ -60,6 +61,12 @@ class Equilibrium:
         Relative residual norm after each iteration.
     reaction : ndarray, shape (ndof,)
         ``f_int - f_ext`` at every DOF: the support reactions at the clamped DOFs (N).
+    contact : ContactState or None
+        The road contact of a loaded state.
+    hub_force : ndarray, shape (dim,)
+        Force of the tyre on the hub (rim clamp or foundation) (N).
+    speed : float
+        Spin Ω of the centrifugal prestress (rad/s), 0 without.
     """
 
     displacement: np.ndarray
@@ -71,6 +78,9 @@ class Equilibrium:
     iterations: int
     residual_history: tuple
     reaction: np.ndarray
+    contact: ContactState | None = None
+    hub_force: np.ndarray | None = None
+    speed: float = 0.0
 
     def max_displacement(self) -> float:
         """Largest nodal displacement magnitude (m)."""
@@ -201,4 +211,208 @@ def solve_inflation(
         iterations=iterations,
         residual_history=tuple(history),
         reaction=r,
+    )
+
+
+def _section_height(model: FEModel) -> float:
+    """Largest physical road rise: tread to rim (torus) or half the radius (ring) (m)."""
+    pr = model.preset
+    if model.dim == 3:
+        rim = pr.tube_centre_radius + pr.tube_radius * np.cos(np.pi - pr.rim_half_angle)
+        return pr.outer_radius - rim
+    return 0.5 * pr.radius
+
+
+def _hub_force(model: FEModel, u: np.ndarray, u_ref: np.ndarray, r: np.ndarray) -> np.ndarray:
+    dim = model.dim
+    if model.fixed_dofs.size:
+        # the rim holds the clamped nodes: force of the tyre on the rim = -reaction on the tyre
+        comp = model.fixed_dofs % dim
+        return -np.bincount(comp, weights=r[model.fixed_dofs], minlength=dim)
+    f = model.foundation @ (u - u_ref)
+    return np.array([f[c::dim].sum() for c in range(dim)])
+
+
+def solve_loaded(
+    model: FEModel,
+    *,
+    deflection: float | None = None,
+    load: float | None = None,
+    pressure: float | None = None,
+    speed: float = 0.0,
+    road: Road | None = None,
+    steps: int = 4,
+    tol: float = 1e-9,
+    max_iter: int = 40,
+    progress=None,
+) -> Equilibrium:
+    """Loaded equilibrium: inflation, then the road pressed against the tyre, with its tangent.
+
+    The road rises by δ above the first touch of the inflated tyre (deflection control), or δ is
+    found so that the total contact force equals ``load`` (load control; δ joins the Newton
+    unknowns through a bordered system solved by one factorisation per iteration). The active set
+    of contact nodes is updated every iteration (semi-smooth Newton). The tangent returned is
+    material + geometric + pressure-load stiffness + foundation, *without* the road springs.
+
+    Parameters
+    ----------
+    deflection : float, optional
+        Road rise δ (m), 0 ≤ δ < section height.
+    load : float, optional
+        Vertical hub load F (N) > 0 instead of δ.
+    pressure : float, optional
+        Inflation pressure (Pa); default the preset's.
+    speed : float
+        Ω (rad/s) of the optional centrifugal prestress ρΩ²r (dead load on the reference).
+    road : Road, optional
+        Candidate nodes and bed springs (default :func:`solver.contact.road_for`).
+    steps : int
+        Load steps.
+    progress : callable, optional
+        ``progress(step, steps, iteration, residual)``.
+
+    Raises
+    ------
+    ValueError
+        Unphysical requests: both or neither of deflection/load, δ out of range, F ≤ 0, an
+        unsupported free ring.
+    ConvergenceError
+        Newton did not converge (last residual and a hint in the message).
+    """
+    if (deflection is None) == (load is None):
+        raise ValueError("give exactly one of deflection (m) or load (N)")
+    height_max = _section_height(model)
+    if deflection is not None and not (0.0 <= deflection < height_max):
+        raise ValueError(
+            f"deflection = {deflection!r} m is out of range [0, {height_max:.4g}) "
+            "(the section height of this model)"
+        )
+    if load is not None and not (np.isfinite(load) and load > 0):
+        raise ValueError(f"load = {load!r} N must be > 0")
+    if not np.isfinite(speed):
+        raise ValueError(f"speed = {speed!r} rad/s must be finite")
+    if model.fixed_dofs.size == 0 and model.foundation.nnz == 0:
+        raise ValueError(
+            f"model {model.name!r} has neither a rim nor a foundation: a road load needs a hub "
+            "(use a preset with a foundation, e.g. tyre-ring)"
+        )
+    inflated = solve_inflation(model, pressure=pressure)
+    p = inflated.pressure
+    u_inf = inflated.displacement.ravel().copy()
+    road = road or road_for(model)
+    coords = model.coords
+    y_touch = float(np.min(coords[road.nodes, 1] + inflated.displacement[road.nodes, 1]))
+    free = model.free_dofs
+    ndof = model.ndof
+    f_cent = np.zeros(ndof)
+    if speed:
+        x_plane = coords.copy()
+        if model.dim == 3:
+            x_plane[:, 2] = 0.0
+        f_cent = speed**2 * (model.mass @ x_plane.ravel())
+    u = u_inf.copy()
+    delta = float(deflection) if deflection is not None else 0.0
+    history: list[float] = []
+    iterations = 0
+    plan = [("deflection", deflection * k / steps) for k in range(1, steps + 1)] if load is None \
+        else [("trial", 0.02 * height_max)] + [("load", load * k / steps) for k in range(1, steps + 1)]
+    done: list[tuple[float, float]] = [(0.0, 0.0)]  # converged (δ, F) pairs for the predictor
+    for step, (mode, target) in enumerate(plan, start=1):
+        d_target = target if mode in ("deflection", "trial") else None
+        f_target = target if mode == "load" else None
+        if d_target is not None:
+            delta = d_target
+        else:
+            # predictor: secant through the last two converged states, or a power law F ∝ δ^1.3
+            (d1, f1), (d2, f2) = done[-2], done[-1]
+            if len(done) > 2 and f2 > f1:
+                delta = d2 + (f_target - f2) * (d2 - d1) / (f2 - f1)
+            else:
+                delta = d2 * (f_target / f2) ** (1 / 1.3)
+        prev_active = None
+        for it in range(max_iter):
+            r_int, K_T, stress, f_p = _state(model, u, p)
+            g = road.penetration(coords, u, y_touch + delta)
+            f_c, K_c = road.assemble(g, ndof)
+            f_f = model.foundation @ (u - u_inf)
+            r = r_int - f_c + f_f - f_cent
+            active = g > 0
+            scale = max(
+                np.linalg.norm(f_p[free]), np.linalg.norm(f_c[free]), np.linalg.norm(f_f), 1e-300
+            )
+            res = np.linalg.norm(r[free]) / scale
+            r_d = 0.0 if f_target is None else float(road.force(g).sum() - f_target)
+            res_d = 0.0 if f_target is None else abs(r_d) / f_target
+            history.append(max(res, res_d))
+            if progress is not None:
+                progress(step, len(plan), it, history[-1])
+            same_set = prev_active is not None and np.array_equal(active, prev_active)
+            if res < tol and res_d < tol and (same_set or it > 0 or f_c.any()):
+                break
+            prev_active = active
+            iterations += 1
+            A = model.restrict(K_T + K_c + model.foundation)
+            A = sp.csc_matrix(0.5 * (A + A.T))
+            lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", options=dict(SymmetricMode=True),
+                           diag_pivot_thresh=0.0)
+            du0 = lu.solve(-r[free])
+            if f_target is not None:
+                c = np.zeros(ndof)
+                np.add.at(c, road.dofs()[active], road.stiffness[active])
+                c = c[free]
+                s = float(road.stiffness[active].sum())
+                if s == 0.0:  # not touching yet: move the road up to the lowest node
+                    d_delta = max(-float(g.max()), 0.0) + 1e-6 * float(np.ptp(coords[:, 1]))
+                    du = du0
+                else:
+                    ac = lu.solve(c)
+                    d_delta = (-r_d - c @ du0) / (s - c @ ac)
+                    # the active set may still change: limit the road's move per iteration
+                    limit = 0.25 * abs(delta) + 1e-6 * float(np.ptp(coords[:, 1]))
+                    d_delta = float(np.clip(d_delta, -limit, limit))
+                    du = du0 + ac * d_delta
+                delta += d_delta
+            else:
+                du = du0
+            u[free] += du
+        else:
+            raise ConvergenceError(
+                f"loaded equilibrium (step {step}/{len(plan)}, "
+                f"{'δ = %.4g m' % delta if load is None else 'F = %.4g N' % f_target}) did not "
+                f"converge in {max_iter} Newton iterations: last relative residual "
+                f"{history[-1]:.3e} (tolerance {tol:g}). Hint: use more load steps (steps=...) "
+                "or a smaller load; check the road stiffness."
+            )
+        done.append((delta, float(road.force(road.penetration(coords, u, y_touch + delta)).sum())))
+    g = road.penetration(coords, u, y_touch + delta)
+    fc = road.force(g)
+    x_cur = coords + u.reshape(-1, model.dim)
+    width = model.preset.width if model.dim == 2 else 1.0
+    pressures = fc / (road.area * width)
+    contact = ContactState(
+        deflection=delta,
+        road_height=y_touch + delta,
+        road=road,
+        penetration=g,
+        force=fc,
+        total_force=float(fc.sum()),
+        patch_length=patch_length(model, x_cur, y_touch + delta),
+        footprint_area=float((road.area * width)[g > 0].sum()),
+        max_pressure=float(pressures.max()) if pressures.size else 0.0,
+    )
+    A = model.restrict(K_T + model.foundation)
+    asym = abs(A - A.T).max() / max(abs(A).max(), 1e-300)
+    return Equilibrium(
+        displacement=u.reshape(-1, model.dim),
+        stress=stress,
+        tangent=sp.csr_matrix(0.5 * (K_T + K_T.T) + model.foundation),
+        tangent_asymmetry=float(asym),
+        pressure=p,
+        converged=True,
+        iterations=iterations,
+        residual_history=tuple(history),
+        reaction=r,
+        contact=contact,
+        hub_force=_hub_force(model, u, u_inf, r),
+        speed=float(speed),
     )

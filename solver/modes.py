@@ -72,6 +72,19 @@ class ModalBasis:
         Force of the tyre on the hub per unit modal coordinate, split as the coefficients of
         (u, ü, Ω u̇ ... ) terms: rows [K, M, B, W̃] so that
         ``F_hub = hub[0] η + hub[1] η̈ + 2Ω hub[2] η̇ - Ω² hub[3] η`` (N).
+    road_nodes : ndarray of int, optional
+        Candidate contact nodes of a loaded state (empty when unloaded).
+    road_springs : ndarray, optional
+        Linearised road spring k_j at each candidate node: the bed spring where the node is in
+        contact in the static state, 0 elsewhere (N/m).
+    road_penetration : ndarray, optional
+        Static penetration g_j of each candidate node (m), positive in contact.
+    road_bed : ndarray, optional
+        Bed spring of each candidate node whether in contact or not (N/m).
+    deflection, load : float
+        Road rise δ (m) and contact force F (N) of the state (0 when unloaded).
+    includes_road : bool
+        True when the road springs are inside the eigenproblem (the "tyre on the road" modes).
     info : dict
         Provenance: DOF count, timings, solver, state summary.
     """
@@ -91,7 +104,28 @@ class ModalBasis:
     convective2: np.ndarray | None = None
     spin: np.ndarray | None = None
     hub: np.ndarray | None = None
+    road_nodes: np.ndarray | None = None
+    road_springs: np.ndarray | None = None
+    road_penetration: np.ndarray | None = None
+    road_bed: np.ndarray | None = None
+    deflection: float = 0.0
+    load: float = 0.0
+    includes_road: bool = False
     info: dict = field(default_factory=dict)
+
+    _ROAD = ("road_nodes", "road_springs", "road_penetration", "road_bed")
+
+    def road_stiffness(self) -> np.ndarray:
+        """Reduced linearised road stiffness Φ_yᵀ diag(k_j) Φ_y at the active nodes (m×m).
+
+        Zero for an unloaded basis, and zero when the road is already inside the basis's own
+        eigenproblem (never count the road springs twice).
+        """
+        m = self.nmodes
+        if self.road_nodes is None or self.road_nodes.size == 0 or self.includes_road:
+            return np.zeros((m, m))
+        rows = self.shapes[self.dim * self.road_nodes + 1]
+        return rows.T @ (self.road_springs[:, None] * rows)
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -137,6 +171,13 @@ class ModalBasis:
             convective2=sub2(self.convective2),
             spin=sub2(self.spin),
             hub=None if self.hub is None else self.hub[:, :, idx],
+            road_nodes=self.road_nodes,
+            road_springs=self.road_springs,
+            road_penetration=self.road_penetration,
+            road_bed=self.road_bed,
+            deflection=self.deflection,
+            load=self.load,
+            includes_road=self.includes_road,
             info=dict(self.info),
         )
 
@@ -172,9 +213,12 @@ class ModalBasis:
             "pressure": np.array(self.pressure),
             **{
                 k: getattr(self, k)
-                for k in ("convective", "convective2", "spin", "hub")
+                for k in ("convective", "convective2", "spin", "hub", *self._ROAD)
                 if getattr(self, k) is not None
             },
+            "deflection": np.array(self.deflection),
+            "load": np.array(self.load),
+            "includes_road": np.array(self.includes_road),
         }
 
     @classmethod
@@ -195,6 +239,10 @@ class ModalBasis:
             convective2=np.asarray(a["convective2"]) if "convective2" in a else None,
             spin=np.asarray(a["spin"]) if "spin" in a else None,
             hub=np.asarray(a["hub"]) if "hub" in a else None,
+            **{k: (np.asarray(a[k]) if k in a else None) for k in cls._ROAD},
+            deflection=float(a["deflection"]) if "deflection" in a else 0.0,
+            load=float(a["load"]) if "load" in a else 0.0,
+            includes_road=bool(a["includes_road"]) if "includes_road" in a else False,
             info=info or {},
         )
 
@@ -298,13 +346,71 @@ def project_rotating_operators(model: FEModel, state: Equilibrium, shapes: np.nd
     return out
 
 
+def _road_fields(state: Equilibrium) -> dict:
+    c = state.contact
+    if c is None:
+        return {}
+    return {
+        "road_nodes": c.road.nodes,
+        "road_springs": np.where(c.active, c.road.stiffness, 0.0),
+        "road_penetration": c.penetration,
+        "road_bed": c.road.stiffness,
+        "deflection": c.deflection,
+        "load": c.total_force,
+    }
+
+
 def _shift_invert_operator(A: sp.csc_matrix, method: str):
+    """The operator x -> A⁻¹ x for shift-invert Lanczos, and the factor object it keeps alive.
+
+    ``"splu"``: SuperLU with the ``MMD_AT_PLUS_A`` ordering in symmetric mode (no pivoting, works
+    for indefinite A too). ``"cholespy"``: sparse Cholesky (CHOLMOD through ``cholespy``) of the
+    lower triangle; A must be symmetric positive definite (the default shift below zero makes it
+    so for a stable state); when it is not, or when the indices do not fit in int32, this falls
+    back to ``"splu"`` with a warning, so the method is safe to request for any state.
+    """
+    n = A.shape[0]
     if method == "splu":
         lu = spla.splu(
             A, permc_spec="MMD_AT_PLUS_A", options=dict(SymmetricMode=True), diag_pivot_thresh=0.0
         )
-        return spla.LinearOperator(A.shape, matvec=lu.solve, dtype=float), lu
-    raise ValueError(f"unknown eigen method {method!r}: use 'splu' or 'scipy-default'")
+        return spla.LinearOperator(A.shape, matvec=lu.solve, matmat=lu.solve, dtype=float), lu
+    if method == "cholespy":
+        try:
+            from cholespy import CholeskySolverD, MatrixType
+        except ImportError as exc:  # pragma: no cover - depends on the environment
+            raise ImportError(
+                "eigen method 'cholespy' needs the cholespy package (pip install cholespy); "
+                "method='splu' needs nothing extra"
+            ) from exc
+        low = sp.tril(A, format="csc")  # CHOLMOD reads the lower triangle of a CSC matrix
+        low.sort_indices()
+        if low.nnz >= 2**31 - 1:
+            log.warning("cholespy: %d non-zeros do not fit int32 indices; using splu", low.nnz)
+            return _shift_invert_operator(A, "splu")
+        try:
+            chol = CholeskySolverD(
+                n,
+                np.ascontiguousarray(low.indptr, dtype=np.int32),
+                np.ascontiguousarray(low.indices, dtype=np.int32),
+                np.ascontiguousarray(low.data, dtype=np.float64),
+                MatrixType.CSC,
+            )
+        except ValueError as exc:  # "Matrix is not positive definite!"
+            log.warning("cholespy: %s (K - σM is not positive definite); using splu", exc)
+            return _shift_invert_operator(A, "splu")
+
+        def solve(b: np.ndarray) -> np.ndarray:
+            b = np.asarray(b, dtype=np.float64)
+            rhs = np.ascontiguousarray(b.reshape(n, -1))  # cholespy wants (n, nrhs), C order
+            x = np.empty_like(rhs)
+            chol.solve(rhs, x)
+            return x.reshape(b.shape)
+
+        return spla.LinearOperator(A.shape, matvec=solve, matmat=solve, dtype=float), chol
+    raise ValueError(
+        f"unknown eigen method {method!r}: use 'splu', 'cholespy' or 'scipy-default'"
+    )
 
 
 def compute_modes(
@@ -315,6 +421,7 @@ def compute_modes(
     method: str = "splu",
     sigma: float | None = None,
     tol: float = 0.0,
+    with_road: bool = False,
 ) -> ModalBasis:
     """Lowest modes of a model about a static state.
 
@@ -327,14 +434,20 @@ def compute_modes(
         (the reference state when the preset has no pressure).
     n_modes : int
         Number of modes, rigid-body modes included.
-    method : {"splu", "scipy-default"}
-        Shift-invert factorisation: SuperLU with MMD ordering in symmetric mode (default), or
-        scipy's default ``eigsh(sigma=...)`` path (baseline for benchmarks).
+    method : {"splu", "cholespy", "scipy-default"}
+        Shift-invert factorisation: SuperLU with MMD ordering in symmetric mode (default);
+        sparse Cholesky by CHOLMOD through the optional ``cholespy`` package (falls back to
+        "splu" when K - σM is not positive definite); or scipy's default ``eigsh(sigma=...)``
+        path (baseline for benchmarks).
     sigma : float, optional
         Shift (rad²/s²); default slightly below zero so that K - σM is positive definite even with
         rigid-body modes.
     tol : float
         ARPACK tolerance (0: machine precision).
+    with_road : bool
+        Put the linearised road springs of a loaded state into the eigenproblem (the thesis's
+        chapter-4 "tyre on the road" modes). Off by default: the structural basis excludes them
+        and the frequency-domain and transient models add the road explicitly.
     """
     if n_modes < 1:
         raise ValueError(f"n_modes = {n_modes} must be >= 1")
@@ -345,7 +458,13 @@ def compute_modes(
     if state is None:
         state = solve_inflation(model)
     t_state = time.perf_counter() - t0
-    K = model.restrict(state.tangent).tocsc()
+    tangent = state.tangent
+    if with_road and state.contact is not None:
+        road = state.contact.road
+        springs = np.where(state.contact.active, road.stiffness, 0.0)
+        d = road.dofs()
+        tangent = tangent + sp.csr_matrix((springs, (d, d)), shape=tangent.shape)
+    K = model.restrict(tangent).tocsc()
     M = model.restrict(model.mass).tocsc()
     if sigma is None:
         # a shift well below the lowest elastic eigenvalue keeps K - σM positive definite
@@ -382,6 +501,8 @@ def compute_modes(
         tread_beta=model.tread_beta,
         pressure=state.pressure,
         **ops,
+        **_road_fields(state),
+        includes_road=bool(with_road and state.contact is not None),
         info={
             "dof": int(nfree),
             "method": method,

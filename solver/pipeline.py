@@ -12,7 +12,7 @@ import logging
 import time
 
 from .cache import cache_key, cached_arrays
-from .equilibrium import solve_inflation
+from .equilibrium import solve_inflation, solve_loaded
 from .model import build_model
 from .modes import ModalBasis, compute_modes
 from .presets import RingPreset, TorusPreset, load_preset
@@ -36,6 +36,10 @@ def modal_basis(
     *,
     n_modes: int = 40,
     pressure: float | None = None,
+    deflection: float | None = None,
+    load: float | None = None,
+    with_road: bool = False,
+    centrifugal_speed: float = 0.0,
     method: str = "splu",
     use_cache: bool = True,
 ) -> ModalBasis:
@@ -49,6 +53,13 @@ def modal_basis(
         Number of modes (rigid-body modes included).
     pressure : float, optional
         Inflation pressure (Pa); default the preset's.
+    deflection, load : float, optional
+        Loaded state: road rise δ (m) or hub load F (N) (:func:`solver.equilibrium.solve_loaded`);
+        neither gives the inflated, unloaded state.
+    with_road : bool
+        Include the linearised road springs in the eigenproblem (loaded states only).
+    centrifugal_speed : float
+        Ω (rad/s) of the optional centrifugal prestress of the static state.
     method : str
         Eigen-solver (see :func:`solver.modes.compute_modes`).
     use_cache : bool
@@ -58,7 +69,14 @@ def modal_basis(
     if pressure is not None:
         preset = preset.with_options(pressure=float(pressure))
     key = cache_key(
-        what="modal_basis", preset=preset_inputs(preset), n_modes=n_modes, method=method
+        what="modal_basis",
+        preset=preset_inputs(preset),
+        n_modes=n_modes,
+        method=method,
+        deflection=deflection,
+        load=load,
+        with_road=with_road,
+        centrifugal_speed=centrifugal_speed,
     )
     info: dict = {}
 
@@ -66,9 +84,21 @@ def modal_basis(
         t0 = time.perf_counter()
         fe = build_model(preset)
         t1 = time.perf_counter()
-        state = solve_inflation(fe)
-        basis = compute_modes(fe, state, n_modes=n_modes, method=method)
-        info.update(basis.info, assembly_seconds=t1 - t0)
+        if deflection is None and load is None and not centrifugal_speed:
+            state = solve_inflation(fe)
+        elif deflection is None and load is None:
+            state = solve_loaded(fe, deflection=0.0, speed=centrifugal_speed)
+        else:
+            state = solve_loaded(fe, deflection=deflection, load=load, speed=centrifugal_speed)
+        t2 = time.perf_counter()
+        basis = compute_modes(fe, state, n_modes=n_modes, method=method, with_road=with_road)
+        info.update(basis.info)
+        info.update(
+            assembly_seconds=t1 - t0,
+            equilibrium_seconds=t2 - t1,
+            newton_iterations=state.iterations,
+            modes_seconds=time.perf_counter() - t2,
+        )
         return basis.arrays()
 
     arrays, hit = cached_arrays(key, compute, use_cache=use_cache)
