@@ -27,7 +27,9 @@ def _loads(text: str) -> list[float]:
     try:
         vals = [float(t) for t in text.split(",") if t.strip()]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--loads must be a comma list of N, got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"--loads must be a comma list of N, got {text!r}"
+        ) from None
     if not vals or any(not np.isfinite(v) or v < 0 for v in vals):
         raise argparse.ArgumentTypeError("--loads must be non-negative numbers (N)")
     return vals
@@ -36,15 +38,27 @@ def _loads(text: str) -> list[float]:
 def add_load_arguments(p: argparse.ArgumentParser, *, required: bool) -> None:
     """--deflection / --load (mutually exclusive) and --pressure."""
     g = p.add_mutually_exclusive_group(required=required)
-    g.add_argument("--deflection", type=_float("--deflection"), default=None,
-                   help="road rise above first touch of the inflated tyre, in m")
-    g.add_argument("--load", type=_float("--load", positive=True), default=None,
-                   help="vertical hub load in N (the road rise is found)")
+    g.add_argument(
+        "--deflection",
+        type=_float("--deflection"),
+        default=None,
+        help="road rise above first touch of the inflated tyre, in m",
+    )
+    g.add_argument(
+        "--load",
+        type=_float("--load", positive=True),
+        default=None,
+        help="vertical hub load in N (the road rise is found)",
+    )
 
 
 def _progress(step, steps, it, res):
-    print(f"\r  step {step}/{steps}, iteration {it}: residual {res:.2e}   ", end="",
-          file=sys.stderr, flush=True)
+    print(
+        f"\r  step {step}/{steps}, iteration {it}: residual {res:.2e}   ",
+        end="",
+        file=sys.stderr,
+        flush=True,
+    )
 
 
 def cmd_static(args) -> int:
@@ -99,8 +113,13 @@ def cmd_load_sweep(args) -> int:
     ref = None
     for F in args.loads:
         print(f"load {F:g} N ...", file=sys.stderr)
-        b = modal_basis(preset, n_modes=args.modes, load=F if F > 0 else None,
-                        with_road=args.with_road, use_cache=not args.no_cache).elastic()
+        b = modal_basis(
+            preset,
+            n_modes=args.modes,
+            load=F if F > 0 else None,
+            with_road=args.with_road,
+            use_cache=not args.no_cache,
+        ).elastic()
         if ref is None:
             ref = b
         # match to the first load's modes by MAC on the tread line (pairs: summed over the pair)
@@ -114,23 +133,39 @@ def cmd_load_sweep(args) -> int:
             j = int(np.argmax(r["mac"][i]))
             fs.append(float(r["basis"].frequencies_hz[j]))
             macs.append(float(r["mac"][i, j]))
-        table.append({"mode": i + 1, "n": int(ref.n[i]), "direction": ref.direction[i],
-                      "frequencies_hz": fs, "mac": macs})
-    out = {"model": preset.name, "loads_n": args.loads,
-           "deflections_m": [r["deflection_m"] for r in rows], "modes": table,
-           "with_road": bool(args.with_road)}
+        table.append(
+            {
+                "mode": i + 1,
+                "n": int(ref.n[i]),
+                "direction": ref.direction[i],
+                "frequencies_hz": fs,
+                "mac": macs,
+            }
+        )
+    out = {
+        "model": preset.name,
+        "loads_n": args.loads,
+        "deflections_m": [r["deflection_m"] for r in rows],
+        "modes": table,
+        "with_road": bool(args.with_road),
+    }
     if args.json:
         print(json.dumps(out))
         return 0
     head = " ".join(f"{F:>9g}N" for F in args.loads)
-    print(f"model {preset.name}: frequencies (Hz) of the unloaded modes as the load rises"
-          f"{' (road springs included)' if args.with_road else ''}")
+    print(
+        f"model {preset.name}: frequencies (Hz) of the unloaded modes as the load rises"
+        f"{' (road springs included)' if args.with_road else ''}"
+    )
     print(f"{'mode':>4} {'n':>3} {'dir':>10} {head}   trend")
     for row in table:
         f = row["frequencies_hz"]
         trend = "rising" if f[-1] > f[0] * 1.001 else "falling" if f[-1] < f[0] * 0.999 else "flat"
-        print(f"{row['mode']:4d} {row['n']:3d} {row['direction']:>10} "
-              + " ".join(f"{x:10.2f}" for x in f) + f"   {trend}")
+        print(
+            f"{row['mode']:4d} {row['n']:3d} {row['direction']:>10} "
+            + " ".join(f"{x:10.2f}" for x in f)
+            + f"   {trend}"
+        )
     return 0
 
 
@@ -141,19 +176,30 @@ def add_loaded_commands(sub) -> None:
     p = sub.add_parser("static", help="loaded equilibrium: inflation and road contact")
     p.add_argument("model", help="preset name or path to a .toml preset")
     add_load_arguments(p, required=True)
-    p.add_argument("--pressure", type=_nonneg_float("--pressure"), default=None,
-                   help="inflation pressure in Pa (default: the preset's)")
+    p.add_argument(
+        "--pressure",
+        type=_nonneg_float("--pressure"),
+        default=None,
+        help="inflation pressure in Pa (default: the preset's)",
+    )
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.set_defaults(func=cmd_static)
 
     p = sub.add_parser("load-sweep", help="how each mode's frequency moves with the load")
     p.add_argument("model", help="preset name or path to a .toml preset")
-    p.add_argument("--loads", type=_loads, default=[0.0, 300.0, 2000.0, 3300.0, 4500.0],
-                   help="comma list of hub loads in N (default 0,300,2000,3300,4500)")
+    p.add_argument(
+        "--loads",
+        type=_loads,
+        default=[0.0, 300.0, 2000.0, 3300.0, 4500.0],
+        help="comma list of hub loads in N (default 0,300,2000,3300,4500)",
+    )
     p.add_argument("--modes", type=_positive_int("--modes"), default=20)
     p.add_argument("--pressure", type=_nonneg_float("--pressure"), default=None)
-    p.add_argument("--with-road", action="store_true",
-                   help="include the road springs in the eigenproblem (tyre-on-road modes)")
+    p.add_argument(
+        "--with-road",
+        action="store_true",
+        help="include the road springs in the eigenproblem (tyre-on-road modes)",
+    )
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--no-cache", action="store_true")
     p.set_defaults(func=cmd_load_sweep)

@@ -183,10 +183,14 @@ def patch_length(model: FEModel, coords_u: np.ndarray, height: float) -> float:
     rel, g = rel[order], g[order]
     act = np.flatnonzero(g > 0)
     lo, hi = act[0], act[-1]
-    left = rel[lo] if lo == 0 else rel[lo - 1] + (rel[lo] - rel[lo - 1]) * (-g[lo - 1]) / (
-        g[lo] - g[lo - 1]
+    left = (
+        rel[lo]
+        if lo == 0
+        else rel[lo - 1] + (rel[lo] - rel[lo - 1]) * (-g[lo - 1]) / (g[lo] - g[lo - 1])
     )
-    right = rel[hi] if hi == rel.size - 1 else rel[hi] + (rel[hi + 1] - rel[hi]) * g[hi] / (
-        g[hi] - g[hi + 1]
+    right = (
+        rel[hi]
+        if hi == rel.size - 1
+        else rel[hi] + (rel[hi + 1] - rel[hi]) * g[hi] / (g[hi] - g[hi + 1])
     )
     return float(radius * (right - left))

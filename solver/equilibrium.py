@@ -314,8 +314,12 @@ def solve_loaded(
     delta = float(deflection) if deflection is not None else 0.0
     history: list[float] = []
     iterations = 0
-    plan = [("deflection", deflection * k / steps) for k in range(1, steps + 1)] if load is None \
-        else [("trial", 0.02 * height_max)] + [("load", load * k / steps) for k in range(1, steps + 1)]
+    plan = (
+        [("deflection", deflection * k / steps) for k in range(1, steps + 1)]
+        if load is None
+        else [("trial", 0.02 * height_max)]
+        + [("load", load * k / steps) for k in range(1, steps + 1)]
+    )
     done: list[tuple[float, float]] = [(0.0, 0.0)]  # converged (δ, F) pairs for the predictor
     for step, (mode, target) in enumerate(plan, start=1):
         d_target = target if mode in ("deflection", "trial") else None
@@ -353,8 +357,12 @@ def solve_loaded(
             iterations += 1
             A = model.restrict(K_T + K_c + model.foundation)
             A = sp.csc_matrix(0.5 * (A + A.T))
-            lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", options=dict(SymmetricMode=True),
-                           diag_pivot_thresh=0.0)
+            lu = spla.splu(
+                A,
+                permc_spec="MMD_AT_PLUS_A",
+                options=dict(SymmetricMode=True),
+                diag_pivot_thresh=0.0,
+            )
             du0 = lu.solve(-r[free])
             if f_target is not None:
                 c = np.zeros(ndof)

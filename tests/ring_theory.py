@@ -59,3 +59,71 @@ def ring_frequencies(
 def inextensional_free_ring(n: int, *, radius: float, ei: float, rho_a: float) -> float:
     """ω_n² = EI n²(n²-1)² / (ρA a⁴ (n²+1)) (Love / Rayleigh), rad/s."""
     return float(np.sqrt(ei * n**2 * (n**2 - 1) ** 2 / (rho_a * radius**4 * (n**2 + 1))))
+
+
+def ring_vertical_compliance(
+    phi: np.ndarray,
+    *,
+    radius: float,
+    ea: float,
+    ei: float,
+    rho_a: float = 1.0,
+    k_r: float = 0.0,
+    k_t: float = 0.0,
+    tension: float = 0.0,
+    nmax: int = 400,
+) -> np.ndarray:
+    """Vertical compliance C[i, j] (m/N) between ring points at angles φ from the contact centre.
+
+    Fourier series of the ring on foundation with tension (``ring_frequencies``'s K(n)): a unit
+    radial line load δ(ψ)/a has coefficients Q₀ = 1/(2πa), Qₙ = 1/(πa) on w = W cos nψ,
+    v = V sin nψ; a unit tangential load, by the π/(2n) shift, acts on w = W sin nψ,
+    v = −V cos nψ with generalised load −Pₙ. A vertical (+y) unit force at φ_j has radial part
+    −cos φ_j and tangential part sin φ_j; the vertical displacement is u_y = −w cos φ + v sin φ.
+    """
+    del rho_a
+    a = radius
+    phi = np.asarray(phi, dtype=float)
+    psi = phi[:, None] - phi[None, :]
+    ww = np.zeros_like(psi)  # w at i from unit radial load at j
+    vw = np.zeros_like(psi)
+    wv = np.zeros_like(psi)  # w at i from unit tangential load at j
+    vv = np.zeros_like(psi)
+    for n in range(nmax + 1):
+        k = (
+            ea / a**2 * np.array([[1.0, n], [n, n**2]])
+            + ei * n**2 / a**4 * np.array([[n**2, n], [n, 1.0]])
+            + np.diag([k_r, k_t])
+            + tension / a**2 * np.array([[n**2, n], [n, n**2]])
+        )
+        q = 1.0 / (2 * np.pi * a) if n == 0 else 1.0 / (np.pi * a)
+        if n == 0:
+            ww += q / k[0, 0]
+            vv += q / k[1, 1]
+            continue
+        wr, vr = np.linalg.solve(k, [q, 0.0])
+        wt, vt = np.linalg.solve(k, [0.0, -q])
+        ww += wr * np.cos(n * psi)
+        vw += vr * np.sin(n * psi)
+        wv += wt * np.sin(n * psi)
+        vv += -vt * np.cos(n * psi)
+    fr = -np.cos(phi)[None, :]
+    ft = np.sin(phi)[None, :]
+    w = ww * fr + wv * ft
+    v = vw * fr + vv * ft
+    return -w * np.cos(phi)[:, None] + v * np.sin(phi)[:, None]
+
+
+def winkler_contact(compliance: np.ndarray, springs: np.ndarray, gap0: np.ndarray) -> np.ndarray:
+    """Forces f_j = k_j max(g_j, 0) with g = g₀ − C f, by active-set iteration."""
+    active = gap0 > 0
+    for _ in range(200):
+        a = np.flatnonzero(active)
+        f = np.zeros(gap0.size)
+        A = np.eye(a.size) + springs[a, None] * compliance[np.ix_(a, a)]
+        f[a] = np.linalg.solve(A, springs[a] * gap0[a])
+        new = (gap0 - compliance @ f) > 0
+        if np.array_equal(new, active):
+            return f
+        active = new
+    raise RuntimeError("active set did not settle")

@@ -1,0 +1,148 @@
+"""The thesis's modal contact scheme (§5.7): static and stationary-rolling contact in modal form.
+
+With a basis about the inflated, unloaded state, the static compliance at the candidate road DOFs
+is ``H(0) = Φ_c Λ⁻¹ Φ_cᵀ`` (thesis 5.54), optionally completed by the residual flexibility of the
+modes left out (static correction vectors): ``H = Φ_c Λ⁻¹ Φ_cᵀ + (K⁻¹ − ΦΛ⁻¹Φᵀ)_cc``, which makes
+H exact at the contact DOFs. For stationary rolling at Ω the compliance becomes
+``H_roll = Φ_c (Λ − Ω² W̃_r)⁻¹ Φ_cᵀ`` (the corrected form of thesis 5.55; the gyroscopic term
+drops out of a steady state).
+
+Contact: penetration ``g = g₀ − H f`` (f upward), ``f_j = k_j max(g_j, 0)``. The iterative
+active-set scheme of §5.7.1 solves ``(I + K_A H_AA) f_A = K_A g₀_A`` on the active set A and
+updates A until it no longer changes (with a convergence check on f).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+from .equilibrium import Equilibrium
+from .model import FEModel
+from .modes import ModalBasis
+
+__all__ = ["ModalContactResult", "modal_static_contact", "residual_flexibility"]
+
+
+@dataclass(frozen=True, eq=False)
+class ModalContactResult:
+    """Contact forces from the modal scheme.
+
+    Attributes
+    ----------
+    force : ndarray
+        Contact force per candidate node (N).
+    penetration : ndarray
+        Final penetration g (m).
+    total_force : float
+        Σ force (N).
+    iterations : int
+        Active-set iterations.
+    converged : bool
+    displacement_modal : ndarray
+        Modal coordinates of the static response η = Λ⁻¹ Φ_cᵀ f (plus correction part omitted).
+    """
+
+    force: np.ndarray
+    penetration: np.ndarray
+    total_force: float
+    iterations: int
+    converged: bool
+    displacement_modal: np.ndarray
+
+
+def residual_flexibility(
+    model: FEModel, state: Equilibrium, basis: ModalBasis, dofs: np.ndarray
+) -> np.ndarray:
+    """(K⁻¹ − Φ Λ⁻¹ Φᵀ) at the given DOFs: the static correction of a truncated basis (m/N)."""
+    free = model.free_dofs
+    pos = np.searchsorted(free, dofs)
+    if not np.array_equal(free[pos], dofs):
+        raise ValueError("correction DOFs must be free DOFs")
+    K = model.restrict(state.tangent).tocsc()
+    lu = spla.splu(
+        K, permc_spec="MMD_AT_PLUS_A", options=dict(SymmetricMode=True), diag_pivot_thresh=0.0
+    )
+    rhs = np.zeros((free.size, dofs.size))
+    rhs[pos, np.arange(dofs.size)] = 1.0
+    exact = lu.solve(rhs)[pos]
+    el = ~basis.rigid
+    phi = basis.shapes[dofs][:, el]
+    modal = phi @ (phi.T / basis.omega[el, None] ** 2)
+    r = exact - modal
+    return 0.5 * (r + r.T)
+
+
+def modal_static_contact(
+    basis: ModalBasis,
+    *,
+    nodes: np.ndarray,
+    springs: np.ndarray,
+    gap0: np.ndarray,
+    correction: np.ndarray | None = None,
+    speed: float = 0.0,
+    tol: float = 1e-10,
+    max_iter: int = 100,
+) -> ModalContactResult:
+    """Static (or stationary rolling) contact by the modal active-set scheme.
+
+    Parameters
+    ----------
+    basis : ModalBasis
+        Basis about the inflated, unloaded state (rigid-body modes are skipped).
+    nodes : ndarray of int
+        Candidate contact nodes.
+    springs : ndarray
+        Bed spring k_j per node (N/m).
+    gap0 : ndarray
+        Penetration of each node with zero contact force (m): road height minus the node's y.
+    correction : ndarray, optional
+        Residual flexibility at the nodes' y-DOFs (:func:`residual_flexibility`).
+    speed : float
+        Ω (rad/s) for stationary rolling (H_roll); 0 for static contact.
+    """
+    el = ~basis.rigid
+    dofs = basis.dim * np.asarray(nodes) + 1
+    phi = basis.shapes[dofs][:, el]
+    lam = basis.omega[el] ** 2
+    if speed:
+        if basis.convective2 is None:
+            raise ValueError("stationary rolling needs the basis's convective operators")
+        kr = np.diag(lam) - speed**2 * basis.convective2[np.ix_(el, el)]
+        H = phi @ np.linalg.solve(kr, phi.T)
+    else:
+        H = phi @ (phi.T / lam[:, None])
+    if correction is not None:
+        H = H + correction
+    k = np.asarray(springs, dtype=float)
+    active = gap0 > 0
+    f = np.zeros(k.size)
+    converged = False
+    it = 0
+    for it in range(1, max_iter + 1):
+        a = np.flatnonzero(active)
+        f_new = np.zeros(k.size)
+        if a.size:
+            A = np.eye(a.size) + k[a, None] * H[np.ix_(a, a)]
+            f_new[a] = np.linalg.solve(A, k[a] * gap0[a])
+        g = gap0 - H @ f_new
+        new_active = g > 0
+        change = np.linalg.norm(f_new - f) / max(np.linalg.norm(f_new), 1e-300)
+        f = f_new
+        if np.array_equal(new_active, active) and change < 1.0 or change < tol:
+            converged = np.array_equal(new_active, active)
+            if converged:
+                break
+        active = new_active
+    f = np.maximum(f, 0.0)
+    eta = (phi.T @ f) / lam
+    return ModalContactResult(
+        force=f,
+        penetration=gap0 - H @ f,
+        total_force=float(f.sum()),
+        iterations=it,
+        converged=converged,
+        displacement_modal=eta,
+    )
