@@ -386,7 +386,7 @@ def solve_loaded(
         else:
             raise ConvergenceError(
                 f"loaded equilibrium (step {step}/{len(plan)}, "
-                f"{'δ = %.4g m' % delta if load is None else 'F = %.4g N' % f_target}) did not "
+                f"{f'δ = {delta:.4g} m' if load is None else f'F = {f_target:.4g} N'}) did not "
                 f"converge in {max_iter} Newton iterations: last relative residual "
                 f"{history[-1]:.3e} (tolerance {tol:g}). Hint: use more load steps (steps=...) "
                 "or a smaller load; check the road stiffness."

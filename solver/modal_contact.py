@@ -83,7 +83,6 @@ def modal_static_contact(
     gap0: np.ndarray,
     correction: np.ndarray | None = None,
     speed: float = 0.0,
-    tol: float = 1e-10,
     max_iter: int = 100,
 ) -> ModalContactResult:
     """Static (or stationary rolling) contact by the modal active-set scheme.
@@ -120,21 +119,18 @@ def modal_static_contact(
     active = gap0 > 0
     f = np.zeros(k.size)
     converged = False
-    it = 0
-    for it in range(1, max_iter + 1):
+    iterations = 0
+    while iterations < max_iter:
+        iterations += 1
         a = np.flatnonzero(active)
-        f_new = np.zeros(k.size)
+        f = np.zeros(k.size)
         if a.size:
             A = np.eye(a.size) + k[a, None] * H[np.ix_(a, a)]
-            f_new[a] = np.linalg.solve(A, k[a] * gap0[a])
-        g = gap0 - H @ f_new
-        new_active = g > 0
-        change = np.linalg.norm(f_new - f) / max(np.linalg.norm(f_new), 1e-300)
-        f = f_new
-        if np.array_equal(new_active, active) and change < 1.0 or change < tol:
-            converged = np.array_equal(new_active, active)
-            if converged:
-                break
+            f[a] = np.linalg.solve(A, k[a] * gap0[a])
+        new_active = (gap0 - H @ f) > 0
+        if np.array_equal(new_active, active):  # the active set reproduces itself: converged
+            converged = True
+            break
         active = new_active
     f = np.maximum(f, 0.0)
     eta = (phi.T @ f) / lam
@@ -142,7 +138,7 @@ def modal_static_contact(
         force=f,
         penetration=gap0 - H @ f,
         total_force=float(f.sum()),
-        iterations=it,
+        iterations=iterations,
         converged=converged,
         displacement_modal=eta,
     )

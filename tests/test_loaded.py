@@ -3,6 +3,7 @@ contact scheme of thesis §5.7.1, and the ``static`` / ``load-sweep`` commands."
 
 from __future__ import annotations
 
+import itertools
 import json
 import subprocess
 import sys
@@ -73,7 +74,7 @@ def test_force_deflection_against_fourier_ring(ring):
 
 
 def test_small_deflection_tends_to_linear(ring):
-    p, m, st, road = ring
+    _, m, st, road = ring
     ratios = []
     basis = compute_modes(m, st, n_modes=6)
     corr = residual_flexibility(m, st, basis, 2 * road.nodes + 1)
@@ -178,7 +179,7 @@ def test_modal_contact_scheme_against_fe(ring):
     # truncation error of the plain scheme (against the exact compliance) falls with the modes
     trunc = [abs((1 + e) * fe / corr[-1] - 1) for e in plain_err]
     print("truncation error:", np.round(trunc, 5))
-    assert all(a > b for a, b in zip(trunc[:4], trunc[1:5], strict=True))
+    assert all(a > b for a, b in itertools.pairwise(trunc[:5]))
     assert trunc[4] < 1e-3
     # with correction vectors the compliance is exact: the same force at any number of modes
     assert_allclose(corr, corr[-1], rtol=1e-9)
@@ -190,7 +191,7 @@ def test_modal_contact_scheme_against_fe(ring):
 
 
 def test_unphysical_requests_are_refused(ring):
-    p, m, _, _ = ring
+    _, m, _, _ = ring
     with pytest.raises(ValueError, match="out of range"):
         solve_loaded(m, deflection=0.2)
     with pytest.raises(ValueError, match="exactly one"):
@@ -234,6 +235,6 @@ def test_load_sweep_cli_reports_trend():
     assert run.returncode == 0, run.stderr
     out = json.loads(run.stdout)
     assert out["loads_n"] == [0.0, 2000.0, 4500.0]
-    n3 = [row for row in out["modes"] if row["n"] == 3][0]
+    n3 = next(row for row in out["modes"] if row["n"] == 3)
     # what this model shows: the structural n = 3 frequency falls with load (thesis fig. 4.5 trend)
     assert n3["frequencies_hz"][2] < n3["frequencies_hz"][0]
