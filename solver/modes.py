@@ -24,6 +24,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .contact import road_for
 from .convection import convective_matrices, spin_operator
 from .equilibrium import Equilibrium, solve_inflation
 from .model import FEModel
@@ -81,6 +82,8 @@ class ModalBasis:
         Static penetration g_j of each candidate node (m), positive in contact.
     road_bed : ndarray, optional
         Bed spring of each candidate node whether in contact or not (N/m).
+    road_area : ndarray, optional
+        Tributary length (ring, m) or area (torus, m²) of each candidate node.
     deflection, load : float
         Road rise δ (m) and contact force F (N) of the state (0 when unloaded).
     includes_road : bool
@@ -108,12 +111,13 @@ class ModalBasis:
     road_springs: np.ndarray | None = None
     road_penetration: np.ndarray | None = None
     road_bed: np.ndarray | None = None
+    road_area: np.ndarray | None = None
     deflection: float = 0.0
     load: float = 0.0
     includes_road: bool = False
     info: dict = field(default_factory=dict)
 
-    _ROAD = ("road_nodes", "road_springs", "road_penetration", "road_bed")
+    _ROAD = ("road_nodes", "road_springs", "road_penetration", "road_bed", "road_area")
 
     def road_stiffness(self) -> np.ndarray:
         """Reduced linearised road stiffness Φ_yᵀ diag(k_j) Φ_y at the active nodes (m×m).
@@ -175,6 +179,7 @@ class ModalBasis:
             road_springs=self.road_springs,
             road_penetration=self.road_penetration,
             road_bed=self.road_bed,
+            road_area=self.road_area,
             deflection=self.deflection,
             load=self.load,
             includes_road=self.includes_road,
@@ -346,15 +351,28 @@ def project_rotating_operators(model: FEModel, state: Equilibrium, shapes: np.nd
     return out
 
 
-def _road_fields(state: Equilibrium) -> dict:
+def _road_fields(model: FEModel, state: Equilibrium) -> dict:
+    """Road candidates of the basis: the loaded state's contact, or for an unloaded state the
+    candidates with their gap to a road touching the lowest tread node (negative penetration)."""
     c = state.contact
     if c is None:
-        return {}
+        if model.dim == 2 and model.fixed_dofs.size == 0 and model.foundation.nnz == 0:
+            return {}  # a free ring has no hub to push against
+        road = road_for(model)
+        y = model.coords[road.nodes, 1] + state.displacement[road.nodes, 1]
+        return {
+            "road_nodes": road.nodes,
+            "road_springs": np.zeros(road.nodes.size),
+            "road_penetration": y.min() - y,
+            "road_bed": road.stiffness,
+            "road_area": road.area,
+        }
     return {
         "road_nodes": c.road.nodes,
         "road_springs": np.where(c.active, c.road.stiffness, 0.0),
         "road_penetration": c.penetration,
         "road_bed": c.road.stiffness,
+        "road_area": c.road.area,
         "deflection": c.deflection,
         "load": c.total_force,
     }
@@ -408,9 +426,7 @@ def _shift_invert_operator(A: sp.csc_matrix, method: str):
             return x.reshape(b.shape)
 
         return spla.LinearOperator(A.shape, matvec=solve, matmat=solve, dtype=float), chol
-    raise ValueError(
-        f"unknown eigen method {method!r}: use 'splu', 'cholespy' or 'scipy-default'"
-    )
+    raise ValueError(f"unknown eigen method {method!r}: use 'splu', 'cholespy' or 'scipy-default'")
 
 
 def compute_modes(
@@ -501,7 +517,7 @@ def compute_modes(
         tread_beta=model.tread_beta,
         pressure=state.pressure,
         **ops,
-        **_road_fields(state),
+        **_road_fields(model, state),
         includes_road=bool(with_road and state.contact is not None),
         info={
             "dof": int(nfree),

@@ -1,0 +1,448 @@
+"""Transient response of the rolling tyre on a road: exact discrete-time modal integration.
+
+The reduced rotating model (:mod:`solver.rotating`) in first-order form, ẋ = A x + [0; F(t)], is
+diagonalised once (A = V Λ V⁻¹) and stepped exactly in complex modal coordinates z = V⁻¹x with a
+first-order hold on the generalised force:
+
+    z_{k+1} = e^{λΔt} z_k + γ₀ q_k + γ₁ (q_{k+1} − q_k),   q = (V⁻¹)₂ F,
+    γ₀ = (e^{λΔt} − 1)/λ,   γ₁ = (e^{λΔt} − 1 − λΔt)/(λ²Δt).
+
+Road contact: Winkler springs k_j at candidate tread nodes near the patch (preselected by their
+static gap, thesis recommendation), compression only. The force F contains the *change* of the
+contact force from the static state the basis is about, ``Φ_cᵀ (f_c(t) − f_c0)``: the road springs
+are not in the basis, so they are counted once. Because z_{k+1} depends on f_{k+1} only through
+γ₁, the contact displacement is ``u_c = u_c* + D f`` with the small one-step compliance D, and
+each step solves its contact forces consistently with that step's response by an active-set
+iteration (thesis recommendation 4) instead of lagging them one step.
+
+Also here: the thesis's own approach as a baseline and cross-check, the same reduced equations
+integrated by ``scipy.integrate.solve_ivp`` (RK45 as Matlab's ode45) with the contact force
+evaluated explicitly inside the right-hand side, and ``atol`` scaled to the response size.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from .excitation import PointForce
+from .road import RoadProfile, flat
+from .rotating import RotatingModel
+
+__all__ = ["TransientResult", "rolling_radius", "simulate", "simulate_ivp", "spectrum"]
+
+
+class Cancelled(RuntimeError):
+    """The simulation was cancelled by its caller."""
+
+
+@dataclass(frozen=True, eq=False)
+class TransientResult:
+    """Time histories of a transient simulation (SI units).
+
+    Attributes
+    ----------
+    time : ndarray, (nt,)
+        s.
+    modal : ndarray, (nmodes, nt)
+        Modal coordinates η (√kg·m).
+    modal_velocity : ndarray, (nmodes, nt)
+        η̇.
+    displacement : ndarray, (nout, dim, nt)
+        Dynamic displacement of the requested nodes from the static state (m).
+    output_nodes : ndarray of int
+    contact_nodes : ndarray of int
+        Candidate contact nodes.
+    contact_force : ndarray, (ncand, nt)
+        Total (static + dynamic) contact force per candidate node (N).
+    total_contact_force : ndarray, (nt,)
+        N.
+    patch_length : ndarray, (nt,)
+        Contact length along the tread centre line (m).
+    hub_force : ndarray, (dim, nt)
+        Force of the tyre on the hub, static load included (N).
+    speed : float
+        Ω (rad/s).
+    belt_speed : float
+        v = Ω R (m/s), with R the rolling radius.
+    rolling_radius : float
+        R (m).
+    dt : float
+        Time step (s).
+    steps : int
+    wall_time : float
+        s.
+    road : str
+        Road description.
+    """
+
+    time: np.ndarray
+    modal: np.ndarray
+    modal_velocity: np.ndarray
+    displacement: np.ndarray
+    output_nodes: np.ndarray
+    contact_nodes: np.ndarray
+    contact_force: np.ndarray
+    total_contact_force: np.ndarray
+    patch_length: np.ndarray
+    hub_force: np.ndarray
+    speed: float
+    belt_speed: float
+    rolling_radius: float
+    dt: float
+    steps: int
+    wall_time: float
+    road: str
+    info: dict = field(default_factory=dict)
+
+    def summary(self) -> dict:
+        """The CLI's ``--json`` summary."""
+        hub = self.hub_force[1] - self.hub_force[1].mean()
+        return {
+            "duration_s": float(self.time[-1] - self.time[0]),
+            "steps": int(self.steps),
+            "modes": int(self.modal.shape[0]),
+            "max_contact_force_n": float(self.total_contact_force.max()),
+            "mean_contact_force_n": float(self.total_contact_force.mean()),
+            "rms_hub_force_n": float(np.sqrt(np.mean(hub**2))),
+            "wall_time_s": float(self.wall_time),
+        }
+
+
+def spectrum(signal: np.ndarray, dt: float, *, method: str = "welch", nperseg: int | None = None):
+    """One-sided spectrum of a sampled output: Welch PSD (units²/Hz) or FFT amplitude.
+
+    Returns (frequencies in Hz, values).
+    """
+    from scipy.signal import welch
+
+    x = np.asarray(signal, dtype=float)
+    if method == "welch":
+        return welch(x, fs=1.0 / dt, nperseg=nperseg or min(x.size, 4096))
+    if method == "fft":
+        amp = np.abs(np.fft.rfft(x)) * 2.0 / x.size
+        return np.fft.rfftfreq(x.size, dt), amp
+    raise ValueError(f"spectrum method {method!r} must be 'welch' or 'fft'")
+
+
+def rolling_radius(rot: RotatingModel) -> float:
+    """Effective rolling radius R_e = R − δ/3 (m): R the tread radius, δ the static deflection."""
+    b = rot.basis
+    r = float(np.mean(np.hypot(b.coords[b.tread_nodes, 0], b.coords[b.tread_nodes, 1])))
+    return r - b.deflection / 3.0
+
+
+def _foh(lam: np.ndarray, dt: float):
+    x = lam * dt
+    e = np.exp(x)
+    small = np.abs(x) < 1e-4
+    g0 = np.where(small, dt * (1 + x / 2 + x**2 / 6), (e - 1) / np.where(small, 1, lam))
+    g1 = np.where(
+        small, dt * (0.5 + x / 6 + x**2 / 24), (e - 1 - x) / np.where(small, 1, lam**2 * dt)
+    )
+    return e, g0, g1
+
+
+def _candidates(basis, margin: float, road: RoadProfile | None):
+    if basis.road_nodes is None or basis.road_nodes.size == 0 or road is None:
+        return np.zeros(0, dtype=int)
+    return np.flatnonzero(basis.road_penetration > -margin)
+
+
+def _solve_contact(k, gstar, D, active):
+    """f = k max(g* − D f, 0) by active-set iteration (small dense problem)."""
+    for _ in range(50):
+        a = np.flatnonzero(active)
+        f = np.zeros(k.size)
+        if a.size:
+            A = np.eye(a.size) + k[a, None] * D[np.ix_(a, a)]
+            f[a] = np.linalg.solve(A, k[a] * gstar[a])
+        new = (gstar - D @ f) > 0
+        if np.array_equal(new, active):
+            return f, active
+        active = new
+    return f, active
+
+
+def simulate(
+    rot: RotatingModel,
+    *,
+    duration: float,
+    dt: float | None = None,
+    road: RoadProfile | None = None,
+    forces: Sequence[PointForce] = (),
+    output_nodes: Sequence[int] = (),
+    contact: bool = True,
+    margin: float = 0.01,
+    save_every: int = 1,
+    initial_modal: np.ndarray | None = None,
+    initial_velocity: np.ndarray | None = None,
+    progress: Callable[[float], None] | None = None,
+    cancel: Callable[[], bool] | None = None,
+) -> TransientResult:
+    """Transient of the rotating reduced model with road contact and point forces.
+
+    Parameters
+    ----------
+    rot : RotatingModel
+        The reduced model at speed Ω (without road springs in its stiffness: the contact here is
+        the nonlinear road itself).
+    duration : float
+        Simulated time (s).
+    dt : float, optional
+        Time step (s); default min(1e-4, 1/(20 f_max)) with f_max the highest modal frequency.
+    road : RoadProfile, optional
+        Road under the tyre (default flat when the basis is loaded, none otherwise).
+    forces : sequence of PointForce
+        External point forces.
+    output_nodes : sequence of int
+        Nodes whose displacement is returned (the contact-patch centre is always added).
+    contact : bool
+        Include the road contact.
+    margin : float
+        Candidate contact nodes are those with static gap below ``margin`` (m).
+    save_every : int
+        Keep every n-th step.
+    initial_modal, initial_velocity : ndarray, optional
+        Initial η, η̇ (default rest at the static state).
+    progress : callable, optional
+        ``progress(fraction)`` about every 2 % of the run.
+    cancel : callable, optional
+        Returns True to stop; raises :class:`Cancelled`.
+    """
+    if rot.extra_stiffness is not None and np.any(rot.extra_stiffness):
+        raise ValueError(
+            "the rotating model already contains road springs (extra_stiffness): the transient "
+            "adds the nonlinear road itself, build the model without them"
+        )
+    b = rot.basis
+    if not (np.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration = {duration!r} s must be > 0")
+    fmax = float(b.frequencies_hz.max())
+    dt = float(dt) if dt is not None else min(1e-4, 1.0 / (20.0 * max(fmax, 1.0)))
+    if not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt = {dt!r} s must be > 0")
+    nsteps = int(np.ceil(duration / dt - 1e-9))
+    if nsteps > 20_000_000:
+        raise ValueError(f"{nsteps} steps is too many: raise dt or shorten the duration")
+    if road is None and b.load > 0:
+        road = flat()
+    if not contact:
+        road = None
+    t0 = time.perf_counter()
+    m = rot.nmodes
+    lam, V, Vinv = rot.diagonalise()
+    V1 = V[:m]
+    V2 = V[m:]
+    W2 = Vinv[:, m:]
+    E, g0, g1 = _foh(lam, dt)
+    phi = b.shapes
+    dim = b.dim
+    radius = rolling_radius(rot)
+    v_belt = rot.speed * radius
+
+    cand = _candidates(b, margin, road)
+    nodes_c = b.road_nodes[cand] if cand.size else np.zeros(0, dtype=int)
+    k_c = b.road_bed[cand] if cand.size else np.zeros(0)
+    gap0 = b.road_penetration[cand] if cand.size else np.zeros(0)
+    f_static = k_c * np.maximum(gap0, 0.0)
+    x_c = b.coords[nodes_c, 0] if cand.size else np.zeros(0)
+    phi_c = phi[dim * nodes_c + 1] if cand.size else np.zeros((0, m))
+    Pc = W2 @ phi_c.T  # (2m, nc)
+    Ac = phi_c @ V1  # (nc, 2m)
+    D = np.real(Ac @ (g1[:, None] * Pc)) if cand.size else np.zeros((0, 0))
+    q_static = -(Pc @ f_static) if cand.size else np.zeros(2 * m, dtype=complex)
+    on_line = np.isin(nodes_c, b.tread_nodes)
+    seg = b.road_area[cand] if cand.size and b.road_area is not None else np.zeros(cand.size)
+
+    centre = int(
+        b.tread_nodes[np.argmin(np.abs(np.angle(np.exp(1j * (b.tread_beta + np.pi / 2)))))]
+    )
+    outs = np.unique(np.concatenate([[centre], np.asarray(output_nodes, dtype=int)]))
+    out_dofs = (dim * outs[:, None] + np.arange(dim)).ravel()
+    phi_o = phi[out_dofs]
+
+    space = [f for f in forces if f.fixed_to == "space"]
+    moving = [f for f in forces if f.fixed_to == "material"]
+    p_space = [W2 @ (phi.T @ f.distribution(b, 0.0, rot.speed)) for f in space]
+
+    def q_ext(t):
+        q = q_static.copy()
+        for f, p in zip(space, p_space, strict=True):
+            q = q + p * f.signal(t)
+        for f in moving:
+            q = q + (W2 @ (phi.T @ f.distribution(b, t, rot.speed))) * f.signal(t)
+        return q
+
+    z = np.zeros(2 * m, dtype=complex)
+    if initial_modal is not None or initial_velocity is not None:
+        x0 = np.concatenate(
+            [
+                np.zeros(m) if initial_modal is None else np.asarray(initial_modal, float),
+                np.zeros(m) if initial_velocity is None else np.asarray(initial_velocity, float),
+            ]
+        )
+        z = Vinv @ x0
+    nsave = nsteps // save_every + 1
+    t_out = np.empty(nsave)
+    eta_out = np.empty((m, nsave))
+    etad_out = np.empty((m, nsave))
+    fc_out = np.empty((cand.size, nsave))
+    patch_out = np.empty(nsave)
+
+    def road_gap(t):
+        if road is None or not cand.size:
+            return gap0
+        return gap0 + road.height(x_c, t, v_belt)
+
+    f_c = f_static.copy()
+    active = f_c > 0
+    q = q_ext(0.0) + (Pc @ f_c if cand.size else 0.0)
+    if cand.size:  # consistent initial contact for a road that starts raised
+        gstar = road_gap(0.0) - np.real(Ac @ z)
+        f_c, active = _solve_contact(k_c, gstar, np.zeros_like(D), gstar > 0)
+        q = q_ext(0.0) + Pc @ f_c
+
+    def save(i, t):
+        t_out[i] = t
+        eta_out[:, i] = np.real(V1 @ z)
+        etad_out[:, i] = np.real(V2 @ z)
+        fc_out[:, i] = f_c
+        patch_out[i] = seg[active & on_line].sum() if cand.size else 0.0
+
+    save(0, 0.0)
+    a0 = E
+    b0 = g0 - g1
+    report = max(nsteps // 50, 1)
+    with threadpool_limits(1):  # small dense steps: BLAS threads only thrash
+        for k in range(1, nsteps + 1):
+            t = k * dt
+            qe = q_ext(t)
+            zs = a0 * z + b0 * q + g1 * qe
+            if cand.size:
+                gstar = road_gap(t) - np.real(Ac @ zs)
+                f_c, active = _solve_contact(k_c, gstar, D, active)
+                dq = Pc @ f_c
+                z = zs + g1 * dq
+                q = qe + dq
+            else:
+                z = zs
+                q = qe
+            if k % save_every == 0:
+                save(k // save_every, t)
+            if k % report == 0:
+                if progress is not None:
+                    progress(k / nsteps)
+                if cancel is not None and cancel():
+                    raise Cancelled(f"simulation cancelled at t = {t:.4g} s")
+    wall = time.perf_counter() - t0
+    disp = (phi_o @ eta_out).reshape(outs.size, dim, nsave)
+    hub = _hub_history(rot, eta_out, etad_out, t_out, fc_out, phi_c, f_static, q_static)
+    return TransientResult(
+        time=t_out,
+        modal=eta_out,
+        modal_velocity=etad_out,
+        displacement=disp,
+        output_nodes=outs,
+        contact_nodes=nodes_c,
+        contact_force=fc_out,
+        total_contact_force=fc_out.sum(axis=0),
+        patch_length=patch_out,
+        hub_force=hub,
+        speed=rot.speed,
+        belt_speed=v_belt,
+        rolling_radius=radius,
+        dt=dt,
+        steps=nsteps,
+        wall_time=wall,
+        road=road.name if road is not None else "none",
+        info={"candidates": int(cand.size), "centre_node": centre},
+    )
+
+
+def _hub_history(rot, eta, etad, t, fc, phi_c, f_static, q_static):
+    """Hub force: the basis's hub rows on η, η̇, η̈ plus the static load."""
+    b = rot.basis
+    dim = b.dim
+    static = np.zeros(dim)
+    static[1] = b.load
+    if b.hub is None:
+        return np.repeat(static[:, None], t.size, axis=1)
+    # η̈ = −K̃η − C̃η̇ + Φ_cᵀ(f_c − f_c0) (point forces are left out of the hub's inertia term)
+    forcing = phi_c.T @ (fc - f_static[:, None]) if fc.size else 0.0
+    etadd = -rot.stiffness @ eta - rot.damping_matrix @ etad + forcing
+    k_h, m_h, b_h, w_h = b.hub
+    om = rot.speed
+    dyn = (k_h - om**2 * w_h) @ eta + m_h @ etadd + 2 * om * (b_h @ etad)
+    return dyn + static[:, None]
+
+
+def simulate_ivp(
+    rot: RotatingModel,
+    *,
+    duration: float,
+    road: RoadProfile | None = None,
+    forces: Sequence[PointForce] = (),
+    contact: bool = True,
+    margin: float = 0.01,
+    t_eval: np.ndarray | None = None,
+    rtol: float = 1e-6,
+    atol: float | None = None,
+    response_scale: float | None = None,
+    method: str = "RK45",
+):
+    """The thesis's approach: the same reduced equations through ``solve_ivp`` (RK45 ≈ ode45).
+
+    The contact force is evaluated inside the right-hand side from the current state (explicit,
+    compression only), as in the thesis's ``con_force.m``. ``atol`` defaults to ``rtol`` times
+    ``response_scale`` (the expected modal amplitude; default from the static load): the
+    default absolute tolerance of 1e-6 is far too loose for modal coordinates of order 1e-4.
+
+    Returns the ``scipy.integrate`` solution object (``.t``, ``.y`` = [η; η̇]).
+    """
+    from scipy.integrate import solve_ivp
+
+    b = rot.basis
+    m = rot.nmodes
+    dim = b.dim
+    if road is None and b.load > 0:
+        road = flat()
+    if not contact:
+        road = None
+    v_belt = rot.speed * rolling_radius(rot)
+    cand = _candidates(b, margin, road)
+    nodes_c = b.road_nodes[cand] if cand.size else np.zeros(0, dtype=int)
+    k_c = b.road_bed[cand] if cand.size else np.zeros(0)
+    gap0 = b.road_penetration[cand] if cand.size else np.zeros(0)
+    f_static = k_c * np.maximum(gap0, 0.0)
+    x_c = b.coords[nodes_c, 0] if cand.size else np.zeros(0)
+    phi_c = b.shapes[dim * nodes_c + 1] if cand.size else np.zeros((0, m))
+    K, C = rot.stiffness, rot.damping_matrix
+    dist = [(f, b.shapes.T @ f.distribution(b, 0.0, rot.speed)) for f in forces]
+
+    def rhs(t, y):
+        eta, etad = y[:m], y[m:]
+        force = np.zeros(m)
+        if cand.size:
+            g = gap0 - phi_c @ eta
+            if road is not None:
+                g = g + road.height(x_c, t, v_belt)
+            force += phi_c.T @ (k_c * np.maximum(g, 0.0) - f_static)
+        for f, p in dist:
+            pp = p if f.fixed_to == "space" else b.shapes.T @ f.distribution(b, t, rot.speed)
+            force += pp * f.signal(t)
+        return np.concatenate([etad, force - K @ eta - C @ etad])
+
+    if atol is None:
+        scale = response_scale
+        if scale is None:
+            lam = np.diag(K).clip(min=1e-12)
+            scale = max(float(np.abs(phi_c.T @ f_static / lam).max()) if cand.size else 0.0, 1e-12)
+        atol = rtol * scale
+    return solve_ivp(
+        rhs, (0.0, duration), np.zeros(2 * m), method=method, rtol=rtol, atol=atol, t_eval=t_eval
+    )
