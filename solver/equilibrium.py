@@ -67,6 +67,9 @@ class Equilibrium:
         Force of the tyre on the hub (rim clamp or foundation) (N).
     speed : float
         Spin Ω of the centrifugal prestress (rad/s), 0 without.
+    reference_displacement : ndarray or None, shape (nnodes, dim)
+        For a loaded state, the inflated (axisymmetric) state it was loaded from: the road's
+        deformation is ``displacement - reference_displacement``.
     """
 
     displacement: np.ndarray
@@ -81,6 +84,7 @@ class Equilibrium:
     contact: ContactState | None = None
     hub_force: np.ndarray | None = None
     speed: float = 0.0
+    reference_displacement: np.ndarray | None = None
 
     def max_displacement(self) -> float:
         """Largest nodal displacement magnitude (m)."""
@@ -423,4 +427,5 @@ def solve_loaded(
         contact=contact,
         hub_force=_hub_force(model, u, u_inf, r),
         speed=float(speed),
+        reference_displacement=u_inf.reshape(-1, model.dim),
     )

@@ -113,10 +113,49 @@ class FRFResult:
         }
 
 
+MAX_CONDITION = 1e8
+"""Above this condition number of the eigenvector matrix the state matrix is treated as defective
+(e.g. a free ring's rigid-body modes at Ω = 0: double zero eigenvalues with one eigenvector) and
+responses are computed by direct solves instead of the modal expansion."""
+
+
 def _modal_terms(rot: RotatingModel):
     lam, v, vinv = rot.diagonalise()
     m = rot.nmodes
     return lam, v[:m], vinv[:, m:]
+
+
+def _defective(rot: RotatingModel) -> bool:
+    if "condition" not in rot._cache:
+        rot._cache["condition"] = float(np.linalg.cond(rot.diagonalise()[1]))
+    return rot._cache["condition"] > MAX_CONDITION
+
+
+def _direct_modal_response(rot: RotatingModel, omega: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """η(ω) = (K̃ − ω²I + iωC̃)⁻¹ rhs by direct solves, shape (m, nin, nf)."""
+    m = rot.nmodes
+    out = np.empty((m, rhs.shape[1], omega.size), dtype=complex)
+    eye = np.eye(m)
+    for i0 in range(0, omega.size, 64):
+        w = omega[i0 : i0 + 64]
+        a = (
+            rot.stiffness[None]
+            - (w**2)[:, None, None] * eye[None]
+            + 1j * w[:, None, None] * rot.damping_matrix[None]
+        )
+        out[:, :, i0 : i0 + 64] = np.moveaxis(
+            np.linalg.solve(a, np.broadcast_to(rhs, (w.size, *rhs.shape))), 0, -1
+        )
+    return out
+
+
+def _modal_response(rot: RotatingModel, omega: np.ndarray, forces: np.ndarray) -> np.ndarray:
+    """Modal displacement per unit input, shape (m, nin, nf); ``forces`` = Φᵀ S_inᵀ (m, nin)."""
+    if _defective(rot):
+        return _direct_modal_response(rot, omega, forces)
+    lam, v1, w2 = _modal_terms(rot)
+    resolvent = 1.0 / (1j * omega[None, :] - lam[:, None])
+    return np.einsum("mk,ki,kf->mif", v1, w2 @ forces, resolvent)
 
 
 def _kind_factor(kind: str, omega: np.ndarray) -> np.ndarray:
@@ -159,11 +198,15 @@ def frf(
     outputs = np.atleast_2d(outputs)
     inputs = np.atleast_2d(inputs)
     phi = rot.basis.shapes
-    lam, v1, w2 = _modal_terms(rot)
-    left = (outputs @ phi) @ v1  # (nout, 2m)
-    right = w2 @ (phi.T @ inputs.T)  # (2m, nin)
-    resolvent = 1.0 / (1j * omega[None, :] - lam[:, None])  # (2m, nf)
-    h = np.einsum("ok,ki,kf->oif", left, right, resolvent)
+    if _defective(rot):
+        eta = _direct_modal_response(rot, omega, phi.T @ inputs.T)
+        h = np.einsum("om,mif->oif", outputs @ phi, eta)
+    else:
+        lam, v1, w2 = _modal_terms(rot)
+        left = (outputs @ phi) @ v1  # (nout, 2m)
+        right = w2 @ (phi.T @ inputs.T)  # (2m, nin)
+        resolvent = 1.0 / (1j * omega[None, :] - lam[:, None])  # (2m, nf)
+        h = np.einsum("ok,ki,kf->oif", left, right, resolvent)
     h *= _kind_factor(kind, omega)[None, None, :]
     return FRFResult(omega=omega, frf=h, kind=kind, speed=rot.speed)
 
@@ -175,10 +218,7 @@ def hub_frf(rot: RotatingModel, omega, *, inputs: np.ndarray) -> FRFResult:
     b = rot.basis
     if b.hub is None:
         raise ValueError("the basis has no hub-force rows")
-    lam, v1, w2 = _modal_terms(rot)
-    right = w2 @ (b.shapes.T @ inputs.T)
-    resolvent = 1.0 / (1j * omega[None, :] - lam[:, None])
-    eta = np.einsum("mk,ki,kf->mif", v1, right, resolvent)  # modal response (m, nin, nf)
+    eta = _modal_response(rot, omega, b.shapes.T @ inputs.T)  # (m, nin, nf)
     om = rot.speed
     k_h, m_h, b_h, w_h = b.hub
     iw = 1j * omega

@@ -22,6 +22,7 @@ import scipy.sparse.linalg as spla
 from .equilibrium import Equilibrium
 from .model import FEModel
 from .modes import ModalBasis
+from .steady import steady_rolling_force
 
 __all__ = ["ModalContactResult", "modal_static_contact", "residual_flexibility"]
 
@@ -137,6 +138,53 @@ def modal_static_contact(
     return ModalContactResult(
         force=f,
         penetration=gap0 - H @ f,
+        total_force=float(f.sum()),
+        iterations=iterations,
+        converged=converged,
+        displacement_modal=eta,
+    )
+
+
+def stationary_rolling_contact(rot, *, max_iter: int = 100) -> ModalContactResult:
+    """Stationary rolling contact of a loaded basis at the rotating model's speed.
+
+    The steady state of the reduced rolling equations on a flat road solves
+    ``K̃ η = Φ_cᵀ (f_c − f_c0) + F_s`` (F_s: :func:`solver.steady.steady_rolling_force`) with f_c = k max(g₀ − Φ_c η, 0), K̃ the rotating model's
+    stiffness (Λ − Ω²W̃_r + rotating damping): the modal scheme with
+    ``H_roll = Φ_c K̃⁻¹ Φ_cᵀ`` (the corrected thesis eq. 5.55). The transient on a flat road settles
+    to this state.
+    """
+    b = rot.basis
+    if b.road_nodes is None or b.road_nodes.size == 0:
+        raise ValueError("the basis has no road (compute it about a loaded state)")
+    dofs = b.dim * b.road_nodes + 1
+    phi = b.shapes[dofs]
+    H = phi @ np.linalg.solve(rot.stiffness, phi.T)
+    k = b.road_bed
+    g0 = b.road_penetration
+    f0 = k * np.maximum(g0, 0.0)
+    fs = steady_rolling_force(rot)
+    u_fs = phi @ np.linalg.solve(rot.stiffness, fs)  # the rolling deformation's own share
+    gap_eff = g0 + H @ f0 - u_fs  # g = g₀ − H (f − f₀) − Φ_c K̃⁻¹ F_s
+    active = g0 > 0
+    converged = False
+    iterations = 0
+    f = f0.copy()
+    while iterations < max_iter:
+        iterations += 1
+        a = np.flatnonzero(active)
+        f = np.zeros(k.size)
+        A = np.eye(a.size) + k[a, None] * H[np.ix_(a, a)]
+        f[a] = np.linalg.solve(A, k[a] * gap_eff[a])
+        new = (gap_eff - H @ f) > 0
+        if np.array_equal(new, active):
+            converged = True
+            break
+        active = new
+    eta = np.linalg.solve(rot.stiffness, phi.T @ (f - f0) + fs)
+    return ModalContactResult(
+        force=f,
+        penetration=gap_eff - H @ f,
         total_force=float(f.sum()),
         iterations=iterations,
         converged=converged,

@@ -84,6 +84,10 @@ class ModalBasis:
         Bed spring of each candidate node whether in contact or not (N/m).
     road_area : ndarray, optional
         Tributary length (ring, m) or area (torus, m²) of each candidate node.
+    rolling_load : ndarray, shape (3, nmodes), optional
+        Projections [ΦᵀW̃u_d, ΦᵀBu_d, ΦᵀM(e_z×)u_d] of the road's static deformation u_d (loaded
+        minus inflated state): the steady convective load on a rolling loaded tyre (see
+        :func:`solver.steady.steady_rolling_force`).
     deflection, load : float
         Road rise δ (m) and contact force F (N) of the state (0 when unloaded).
     includes_road : bool
@@ -112,6 +116,7 @@ class ModalBasis:
     road_penetration: np.ndarray | None = None
     road_bed: np.ndarray | None = None
     road_area: np.ndarray | None = None
+    rolling_load: np.ndarray | None = None
     deflection: float = 0.0
     load: float = 0.0
     includes_road: bool = False
@@ -180,6 +185,7 @@ class ModalBasis:
             road_penetration=self.road_penetration,
             road_bed=self.road_bed,
             road_area=self.road_area,
+            rolling_load=None if self.rolling_load is None else self.rolling_load[:, idx],
             deflection=self.deflection,
             load=self.load,
             includes_road=self.includes_road,
@@ -218,7 +224,7 @@ class ModalBasis:
             "pressure": np.array(self.pressure),
             **{
                 k: getattr(self, k)
-                for k in ("convective", "convective2", "spin", "hub", *self._ROAD)
+                for k in ("convective", "convective2", "spin", "hub", "rolling_load", *self._ROAD)
                 if getattr(self, k) is not None
             },
             "deflection": np.array(self.deflection),
@@ -244,6 +250,7 @@ class ModalBasis:
             convective2=np.asarray(a["convective2"]) if "convective2" in a else None,
             spin=np.asarray(a["spin"]) if "spin" in a else None,
             hub=np.asarray(a["hub"]) if "hub" in a else None,
+            rolling_load=np.asarray(a["rolling_load"]) if "rolling_load" in a else None,
             **{k: (np.asarray(a[k]) if k in a else None) for k in cls._ROAD},
             deflection=float(a["deflection"]) if "deflection" in a else 0.0,
             load=float(a["load"]) if "load" in a else 0.0,
@@ -348,6 +355,11 @@ def project_rotating_operators(model: FEModel, state: Equilibrium, shapes: np.nd
         zero = np.zeros((model.dim, phi.shape[1]))
         rows = [S @ (model.foundation @ phi), zero, zero, zero]
     out["hub"] = np.stack(rows)
+    if state.reference_displacement is not None:
+        ud = (state.displacement - state.reference_displacement).ravel()
+        out["rolling_load"] = np.stack(
+            [phi.T @ (Wt @ ud), phi.T @ (B @ ud), phi.T @ (M @ (E @ ud))]
+        )
     return out
 
 

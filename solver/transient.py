@@ -32,6 +32,7 @@ from threadpoolctl import threadpool_limits
 from .excitation import PointForce
 from .road import RoadProfile, flat
 from .rotating import RotatingModel
+from .steady import steady_rolling_force
 
 __all__ = ["TransientResult", "rolling_radius", "simulate", "simulate_ivp", "spectrum"]
 
@@ -256,6 +257,7 @@ def simulate(
     Ac = phi_c @ V1  # (nc, 2m)
     D = np.real(Ac @ (g1[:, None] * Pc)) if cand.size else np.zeros((0, 0))
     q_static = -(Pc @ f_static) if cand.size else np.zeros(2 * m, dtype=complex)
+    q_static = q_static + W2 @ steady_rolling_force(rot)  # the rolling static deformation
     on_line = np.isin(nodes_c, b.tread_nodes)
     seg = b.road_area[cand] if cand.size and b.road_area is not None else np.zeros(cand.size)
 
@@ -423,10 +425,11 @@ def simulate_ivp(
     phi_c = b.shapes[dim * nodes_c + 1] if cand.size else np.zeros((0, m))
     K, C = rot.stiffness, rot.damping_matrix
     dist = [(f, b.shapes.T @ f.distribution(b, 0.0, rot.speed)) for f in forces]
+    f_steady = steady_rolling_force(rot)
 
     def rhs(t, y):
         eta, etad = y[:m], y[m:]
-        force = np.zeros(m)
+        force = f_steady.copy()
         if cand.size:
             g = gap0 - phi_c @ eta
             if road is not None:

@@ -415,16 +415,11 @@ def test_frf_at_rest_is_modal_sum(tyre_ring):
         assert_allclose(h, ref, rtol=1e-10)  # measured 2e-14
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="solver.frf diagonalises the state matrix; with rigid-body modes at Ω = 0 it is "
-    "defective (ü = f has Jordan blocks at λ = 0, cond V ~ 1e292) and V⁻¹ is garbage",
-)
 def test_frf_free_ring_with_rigid_modes_at_rest():
     """A free ring's point receptance needs its rigid-body modes (the mass line -1/(mω²)).
-    Reference: the resolvent Φ(-ω²I + iωC̃ + K̃)⁻¹Φᵀ solved directly (cross-method). Measured
-    error of solver.frf: 2.6 (260 %) at Ω = 0; 7e-8 at Ω = 10 rad/s, where the rotation
-    separates the zero eigenvalues; 1e-13 without the rigid modes."""
+    Reference: the resolvent Φ(-ω²I + iωC̃ + K̃)⁻¹Φᵀ solved directly (cross-method). At Ω = 0
+    the state matrix is defective (Jordan blocks at λ = 0, cond V ~ 1e292): the modal expansion
+    gave 260 % errors until solver.frf detected it and switched to direct solves."""
     m = build_model(load_preset("seed-ring").with_options(circumferential_elements=60))
     basis = compute_modes(m, n_modes=40)
     assert basis.rigid_body_modes == 3
