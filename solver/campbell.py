@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 from scipy.optimize import linear_sum_assignment
 
 from .damping import Damping
@@ -77,9 +78,25 @@ class CampbellResult:
         }
 
 
+def _mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """:func:`solver.modes.mac` (unweighted), with sparse products for block-structured vectors.
+
+    With an axisymmetric basis the complex modes have non-zeros only in their own block of
+    modal coordinates (:func:`solver.rotating.coupling_blocks`); the products are the same.
+    """
+    sparse = 0.25 * a.size
+    if a.size and np.count_nonzero(a) < sparse and np.count_nonzero(b) < sparse:
+        sa = sp.csr_matrix(a.conj().T)
+        cross = (sa @ sp.csc_matrix(b)).toarray()
+        na = np.real(np.einsum("ij,ij->j", a.conj(), a))
+        nb = np.real(np.einsum("ij,ij->j", b.conj(), b))
+        return np.abs(cross) ** 2 / np.outer(na, nb)
+    return mac(a, b)
+
+
 def _match(prev: ComplexModes, new: ComplexModes) -> np.ndarray:
     """Permutation p such that new[p[j]] continues prev branch j."""
-    m = mac(prev.vectors, new.vectors)
+    m = _mac(prev.vectors, new.vectors)
     scale = max(np.abs(prev.eigenvalues).max(), 1.0)
     dist = np.abs(prev.eigenvalues[:, None] - new.eigenvalues[None, :]) / scale
     _, col = linear_sum_assignment((1.0 - m) + 0.1 * dist)

@@ -149,10 +149,10 @@ def stationary_rolling_contact(rot, *, max_iter: int = 100) -> ModalContactResul
     """Stationary rolling contact of a loaded basis at the rotating model's speed.
 
     The steady state of the reduced rolling equations on a flat road solves
-    ``K̃ η = Φ_cᵀ (f_c − f_c0) + F_s`` (F_s: :func:`solver.steady.steady_rolling_force`) with f_c = k max(g₀ − Φ_c η, 0), K̃ the rotating model's
-    stiffness (Λ − Ω²W̃_r + rotating damping): the modal scheme with
-    ``H_roll = Φ_c K̃⁻¹ Φ_cᵀ`` (the corrected thesis eq. 5.55). The transient on a flat road settles
-    to this state.
+    ``K̃ η = Φ_cᵀ (f_c − f_c0) + F_s`` (F_s from :func:`solver.steady.steady_rolling_force`),
+    with f_c = k max(g₀ − Φ_c η, 0) and K̃ the rotating model's stiffness (Λ − Ω²W̃_r + rotating
+    damping): the modal scheme with ``H_roll = Φ_c K̃⁻¹ Φ_cᵀ`` (the corrected thesis eq. 5.55).
+    The transient on a flat road settles to this state.
     """
     b = rot.basis
     if b.road_nodes is None or b.road_nodes.size == 0:

@@ -16,18 +16,28 @@ and responses (FRF, transient).
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 
 from .damping import Damping
 from .modes import ModalBasis, _angle_weights, _cylindrical
 
-__all__ = ["ComplexModes", "RotatingModel", "rotating_model", "tread_components"]
+__all__ = ["ComplexModes", "RotatingModel", "coupling_blocks", "rotating_model", "tread_components"]
 
 FORWARD_FRACTION = 0.8
 """A complex mode is 'forward' when this share of its n-wave power travels with the rotation."""
+
+COUPLING_TOL = 1e-9
+"""Reduced-matrix entries below this scaled size count as no coupling (:func:`coupling_blocks`).
+
+On an axisymmetric mesh the projected operators couple modes of different n only through round-off
+(measured ≤ 1e-11 in the scaled measure on ``tyre-ring``, 200 modes, against ≥ 1e-4 for typical
+genuine same-n couplings), so the state matrix splits into small exact blocks."""
 
 
 def tread_components(basis: ModalBasis) -> np.ndarray:
@@ -59,13 +69,45 @@ def travelling_wave_labels(
     forward_share : ndarray, (k,)
         Share of the n-wave power in e^{i(ωt - nβ)} (travelling towards +β, with the rotation).
     """
-    u = np.einsum("cbm,mk->cbk", tread, vectors)
+    return _labels_from_coefficients(_wave_projector(tread, beta), vectors)
+
+
+def _wave_projector(tread: np.ndarray, beta: np.ndarray) -> np.ndarray:
+    """Fourier coefficients e^{ikβ} of the tread components of every basis mode, (nmodes, 3·nk).
+
+    Columns are ordered (component, k) with k = -nmax..nmax, nmax = nbeta // 2.
+    """
     w = _angle_weights(beta)
     nmax = beta.size // 2
     kk = np.arange(-nmax, nmax + 1)
-    basis = np.exp(1j * np.outer(kk, beta)) * w
-    coef = np.einsum("qb,cbk->cqk", basis, u)
-    power = (np.abs(coef) ** 2).sum(axis=0)  # (nk, k) ; positive k: forward
+    fourier = np.exp(1j * np.outer(kk, beta)) * w  # (nk, nbeta)
+    coef = np.matmul(fourier[None], tread)  # (3, nk, nmodes)
+    return np.ascontiguousarray(coef.reshape(-1, tread.shape[2]).T)
+
+
+_PROJECTORS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _basis_projector(basis: ModalBasis) -> np.ndarray:
+    """:func:`_wave_projector` of a basis, computed once per basis object."""
+    p = _PROJECTORS.get(basis)
+    if p is None:
+        p = _wave_projector(tread_components(basis), basis.tread_beta)
+        _PROJECTORS[basis] = p
+    return p
+
+
+def _labels_from_coefficients(projector: np.ndarray, vectors: np.ndarray):
+    """The body of :func:`travelling_wave_labels` from a :func:`_wave_projector`."""
+    nk = projector.shape[1] // 3
+    nmax = (nk - 1) // 2
+    if vectors.size and np.count_nonzero(vectors) < 0.25 * vectors.size:
+        # block-structured vectors (see coupling_blocks): the same products, skipping zeros
+        coef = np.asarray(sp.csr_matrix(vectors.T) @ projector)
+    else:
+        coef = vectors.T @ projector  # (k, 3·nk)
+    coef = coef.reshape(vectors.shape[1], 3, nk)
+    power = (np.abs(coef) ** 2).sum(axis=1).T  # (nk, k) ; positive k: forward
     pos = power[nmax:]  # k = 0..nmax
     neg = power[nmax::-1]  # k = 0..-nmax
     total = pos + neg
@@ -165,18 +207,115 @@ class RotatingModel:
         a[m:, m:] = -self.damping_matrix
         return a
 
+    def blocks(self) -> list[np.ndarray]:
+        """Groups of modal coordinates the reduced matrices couple (:func:`coupling_blocks`)."""
+        if "blocks" not in self._cache:
+            self._cache["blocks"] = coupling_blocks(
+                self.stiffness, self.damping_matrix, self.basis.omega
+            )
+        return self._cache["blocks"]
+
+    def _eig(self) -> tuple[np.ndarray, np.ndarray]:
+        """Eigenvalues λ (2m,) and right vectors V of the state matrix (cached).
+
+        When the reduced matrices split into several uncoupled blocks (an axisymmetric basis:
+        modes of different n do not couple), the state matrix is a permuted block-diagonal
+        matrix and each block is diagonalised on its own (batched by block size); V is then
+        block-structured. Otherwise, one dense eigen-decomposition of A.
+        """
+        if "eig" not in self._cache:
+            blocks = self.blocks()
+            if len(blocks) == 1:
+                lam, v = sla.eig(self.state_matrix(), overwrite_a=True, check_finite=False)
+                self._cache["eig"] = (lam, v)
+                self._cache["blocks_of_state"] = None
+            else:
+                self._cache["eig"], self._cache["blocks_of_state"] = _block_eig(
+                    self.stiffness, self.damping_matrix, blocks
+                )
+        return self._cache["eig"]
+
     def diagonalise(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Eigenvalues λ (2m,), right vectors V and V⁻¹ of the state matrix (cached)."""
-        if "eig" not in self._cache:
-            lam, v = sla.eig(self.state_matrix(), check_finite=False)
-            vinv = np.linalg.inv(v)
-            self._cache["eig"] = (lam, v, vinv)
-        return self._cache["eig"]
+        if "inv" not in self._cache:
+            lam, v = self._eig()
+            pieces = self._cache["blocks_of_state"]
+            if pieces is None:
+                vinv = np.linalg.inv(v)
+            else:  # block by block: V⁻¹ has the transposed block structure of V
+                vinv = np.zeros_like(v)
+                for rows, cols, vb in pieces:
+                    vinv[cols[:, :, None], rows[:, None, :]] = np.linalg.inv(vb)
+            self._cache["inv"] = vinv
+        lam, v = self._eig()
+        return lam, v, self._cache["inv"]
 
     def modes(self) -> ComplexModes:
         """Complex modes, one per conjugate pair, labelled (n, forward/backward, ζ)."""
-        lam, v, _ = self.diagonalise()
+        lam, v = self._eig()
         return _select_modes(self.basis, self.speed, lam, v[: self.nmodes])
+
+
+def coupling_blocks(
+    stiffness: np.ndarray,
+    damping_matrix: np.ndarray,
+    omega: np.ndarray | None = None,
+    *,
+    tol: float = COUPLING_TOL,
+) -> list[np.ndarray]:
+    """Connected groups of modal coordinates coupled by K̃ or C̃.
+
+    Entry (i, j) couples when ``|K̃ij| > tol·sᵢsⱼ`` or ``|C̃ij| > tol·√(sᵢsⱼ)``, with sᵢ = ωᵢ
+    (floored at 1e-6 max ω; default: √|K̃ii|): the size of the entry relative to the modes' own
+    frequencies, i.e. the relative change of an eigenvalue it can cause. Smaller entries are the
+    round-off of the projected operators. Returns the blocks (sorted index arrays) covering
+    0..m-1; a single block means everything couples.
+    """
+    k = np.asarray(stiffness)
+    c = np.asarray(damping_matrix)
+    m = k.shape[0]
+    s = np.sqrt(np.abs(np.diag(k))) if omega is None else np.asarray(omega, dtype=float)
+    s = np.maximum(s, 1e-6 * max(float(s.max(initial=0.0)), 1e-300))
+    ss = np.outer(s, s)
+    coupled = (np.abs(k) > tol * ss) | (np.abs(c) > tol * np.sqrt(ss))
+    np.fill_diagonal(coupled, True)
+    nblocks, label = connected_components(sp.csr_matrix(coupled), directed=False)
+    if nblocks == 1:
+        return [np.arange(m)]
+    order = np.argsort(label, kind="stable")
+    bounds = np.flatnonzero(np.diff(label[order])) + 1
+    return np.split(order, bounds)
+
+
+def _block_eig(stiffness: np.ndarray, damping_matrix: np.ndarray, blocks: list[np.ndarray]):
+    """Eigen-decomposition of the state matrix of block-uncoupled reduced matrices.
+
+    Blocks of equal size are diagonalised in one batched LAPACK ``geev`` call (unit-norm
+    vectors, as for the full matrix). Returns ((λ, V), pieces) with ``pieces`` a list of
+    (rows, cols, blocks of V), arrays of shape (nb, 2s), (nb, 2s), (nb, 2s, 2s), such that
+    ``V[rows[j][:, None], cols[j]] = blocks[j]`` and V is zero elsewhere.
+    """
+    m = stiffness.shape[0]
+    lam = np.empty(2 * m, dtype=complex)
+    v = np.zeros((2 * m, 2 * m), dtype=complex)
+    pieces = []
+    start = 0
+    sizes = np.array([b.size for b in blocks])
+    for size in np.unique(sizes):
+        idx = np.stack([blocks[i] for i in np.flatnonzero(sizes == size)])  # (nb, s)
+        nb = idx.shape[0]
+        a = np.zeros((nb, 2 * size, 2 * size))
+        a[:, :size, size:] = np.eye(size)
+        a[:, size:, :size] = -stiffness[idx[:, :, None], idx[:, None, :]]
+        a[:, size:, size:] = -damping_matrix[idx[:, :, None], idx[:, None, :]]
+        lam_b, v_b = np.linalg.eig(a)  # batched LAPACK geev, unit-norm vectors
+        rows = np.concatenate([idx, m + idx], axis=1)  # (nb, 2s)
+        cols = start + np.arange(nb * 2 * size).reshape(nb, 2 * size)
+        lam[cols] = lam_b
+        v[rows[:, :, None], cols[:, None, :]] = v_b
+        pieces.append((rows, cols, v_b.astype(complex)))
+        start += nb * 2 * size
+    return (lam, v), pieces
 
 
 def _select_modes(basis: ModalBasis, speed: float, lam: np.ndarray, vec: np.ndarray):
@@ -185,7 +324,7 @@ def _select_modes(basis: ModalBasis, speed: float, lam: np.ndarray, vec: np.ndar
     order = order[np.argsort(lam[order].imag, kind="stable")]
     lam, vec = lam[order], vec[:, order]
     vec = vec / np.linalg.norm(vec, axis=0)
-    n, direction, share = travelling_wave_labels(tread_components(basis), basis.tread_beta, vec)
+    n, direction, share = _labels_from_coefficients(_basis_projector(basis), vec)
     return ComplexModes(
         speed=speed, eigenvalues=lam, vectors=vec, n=n, direction=direction, forward_share=share
     )

@@ -27,7 +27,10 @@ __all__ = ["steady_rolling_force"]
 
 
 def steady_rolling_force(rot: RotatingModel) -> np.ndarray:
-    """F_s (m,) of the rotating model's basis at its speed (zero for an unloaded basis), in N·√kg⁻¹."""
+    """F_s (m,) of the rotating model's basis at its speed (zero for an unloaded basis).
+
+    Units of a modal force, N/√kg.
+    """
     b = rot.basis
     if b.rolling_load is None or rot.speed == 0.0:
         return np.zeros(rot.nmodes)
