@@ -2,8 +2,10 @@
 
 The same equations as the reduced model, without reduction, on the free DOFs:
 
-    M ü + (γ₁M + 2ΩB) u̇ + (K_T − Ω²W̃ + Ωγ₁(B − M e_z×)) u = Sᵀ(f_c − f_c0) + f_ext
+    M ü + (γ₁M + 2ΩB) u̇ + (K_T − Ω²W̃ + Ωγ₁(B − M e_z×)) u = Sᵀ(f_c − f_c0) + f_ext + F_s
 
+with F_s = (Ω²W̃ − Ωγ₁(B − M e_z×)) u_d the steady load of the road's static deformation u_d
+(:mod:`solver.steady`)
 (mass-proportional damping γ₁ acting on the co-rotational rate; stiffness-proportional damping
 would need M⁻¹ in full order and is left out here). Newmark's average-acceleration scheme with a
 constant, factorised effective stiffness; the contact forces at the candidate nodes are solved each
@@ -70,6 +72,12 @@ def fullorder_transient(
     g1 = float(mass_damping)
     C = g1 * M + 2 * om * B
     Ks = Kt - om**2 * Wt + om * g1 * (B - M @ E)
+    # the steady convective load of the road's static deformation (see solver.steady)
+    f_roll = np.zeros(model.ndof)
+    if state.reference_displacement is not None:
+        ud = (state.displacement - state.reference_displacement).ravel()
+        f_roll = om**2 * (Wt @ ud) - om * g1 * (B @ ud - M @ (E @ ud))
+    f_roll = f_roll[free]
     M, C, Ks = (model.restrict(a) for a in (M, C, Ks))
     beta, gamma = 0.25, 0.5
     a0, a1 = 1 / (beta * dt**2), gamma / (beta * dt)
@@ -115,6 +123,7 @@ def fullorder_transient(
     f_c = k_c * np.maximum(g_start, 0.0)
     force0 = np.zeros(free.size)
     force0[pos_c] = f_c - f_static
+    force0 += f_roll
     a = spla.spsolve(sp.csc_matrix(M), force0)
     fc_out[:, 0] = f_c
     active = f_c > 0
@@ -123,6 +132,7 @@ def fullorder_transient(
             t = k * dt
             rhs = M @ (a0 * u + a2 * v + a3 * a) + C @ (a1 * u + a4 * v + a5 * a)
             rhs[pos_c] -= f_static
+            rhs += f_roll
             ustar = lu.solve(rhs)
             gstar = gap0 + road.height(x_c, t, v_belt) - ustar[pos_c]
             f_c, active = _solve_contact(k_c, gstar, D, active)

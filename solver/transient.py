@@ -156,17 +156,41 @@ def _candidates(basis, margin: float, road: RoadProfile | None):
 
 def _solve_contact(k, gstar, D, active):
     """f = k max(g* − D f, 0) by active-set iteration (small dense problem)."""
-    for _ in range(50):
-        a = np.flatnonzero(active)
-        f = np.zeros(k.size)
-        if a.size:
-            A = np.eye(a.size) + k[a, None] * D[np.ix_(a, a)]
-            f[a] = np.linalg.solve(A, k[a] * gstar[a])
-        new = (gstar - D @ f) > 0
-        if np.array_equal(new, active):
-            return f, active
-        active = new
-    return f, active
+    return _ContactSolver(k, D).solve(gstar, active)
+
+
+class _ContactSolver:
+    """Per-step contact forces f = k max(g* − D f, 0) for a constant one-step compliance D.
+
+    The operator of each active set, (I + K_A D_AA)⁻¹ K_A, is computed once and cached: the
+    active set changes only when a node enters or leaves the patch.
+    """
+
+    def __init__(self, k: np.ndarray, D: np.ndarray, max_cache: int = 4096):
+        self.k, self.D, self.cache, self.max_cache = k, D, {}, max_cache
+
+    def _operator(self, active):
+        key = active.tobytes()
+        op = self.cache.get(key)
+        if op is None:
+            a = np.flatnonzero(active)
+            A = np.eye(a.size) + self.k[a, None] * self.D[np.ix_(a, a)]
+            op = (a, np.linalg.solve(A, np.diag(self.k[a])))
+            if len(self.cache) < self.max_cache:
+                self.cache[key] = op
+        return op
+
+    def solve(self, gstar, active):
+        f = np.zeros(self.k.size)
+        for _ in range(50):
+            a, op = self._operator(active)
+            f = np.zeros(self.k.size)
+            f[a] = op @ gstar[a]
+            new = (gstar - self.D @ f) > 0
+            if np.array_equal(new, active):
+                return f, active
+            active = new
+        return f, active
 
 
 def simulate(
@@ -179,7 +203,7 @@ def simulate(
     output_nodes: Sequence[int] = (),
     contact: bool = True,
     margin: float = 0.01,
-    save_every: int = 1,
+    save_every: int | None = None,
     initial_modal: np.ndarray | None = None,
     initial_velocity: np.ndarray | None = None,
     progress: Callable[[float], None] | None = None,
@@ -195,7 +219,10 @@ def simulate(
     duration : float
         Simulated time (s).
     dt : float, optional
-        Time step (s); default min(1e-4, 1/(20 f_max)) with f_max the highest modal frequency.
+        Time step (s); default min(h, 1/(20 f_max)) with f_max the highest modal frequency and
+        h = 2.5e-5 s with road contact (halving it then changes contact forces by < 0.1 %: the
+        scheme is second order, the error coming from nodes entering and leaving the patch
+        within a step), 1e-4 s without.
     road : RoadProfile, optional
         Road under the tyre (default flat when the basis is loaded, none otherwise).
     forces : sequence of PointForce
@@ -206,8 +233,8 @@ def simulate(
         Include the road contact.
     margin : float
         Candidate contact nodes are those with static gap below ``margin`` (m).
-    save_every : int
-        Keep every n-th step.
+    save_every : int, optional
+        Keep every n-th step (default: a 10 kHz output rate, or every step if dt is longer).
     initial_modal, initial_velocity : ndarray, optional
         Initial η, η̇ (default rest at the static state).
     progress : callable, optional
@@ -224,16 +251,21 @@ def simulate(
     if not (np.isfinite(duration) and duration > 0):
         raise ValueError(f"duration = {duration!r} s must be > 0")
     fmax = float(b.frequencies_hz.max())
-    dt = float(dt) if dt is not None else min(1e-4, 1.0 / (20.0 * max(fmax, 1.0)))
+    if road is None and b.load > 0:
+        road = flat()
+    if not contact:
+        road = None
+    h = 2.5e-5 if road is not None else 1e-4
+    dt = float(dt) if dt is not None else min(h, 1.0 / (20.0 * max(fmax, 1.0)))
     if not (np.isfinite(dt) and dt > 0):
         raise ValueError(f"dt = {dt!r} s must be > 0")
     nsteps = int(np.ceil(duration / dt - 1e-9))
     if nsteps > 20_000_000:
         raise ValueError(f"{nsteps} steps is too many: raise dt or shorten the duration")
-    if road is None and b.load > 0:
-        road = flat()
-    if not contact:
-        road = None
+    if save_every is None:
+        save_every = max(1, int(round(1e-4 / dt)))
+    if save_every < 1:
+        raise ValueError(f"save_every = {save_every} must be >= 1")
     t0 = time.perf_counter()
     m = rot.nmodes
     lam, V, Vinv = rot.diagonalise()
@@ -291,10 +323,10 @@ def simulate(
         z = Vinv @ x0
     nsave = nsteps // save_every + 1
     t_out = np.empty(nsave)
-    eta_out = np.empty((m, nsave))
-    etad_out = np.empty((m, nsave))
+    z_out = np.empty((2 * m, nsave), dtype=complex)
     fc_out = np.empty((cand.size, nsave))
-    patch_out = np.empty(nsave)
+    solver = _ContactSolver(k_c, D)
+    const_q = not space and not moving
 
     def road_gap(t):
         if road is None or not cand.size:
@@ -308,13 +340,12 @@ def simulate(
         gstar = road_gap(0.0) - np.real(Ac @ z)
         f_c, active = _solve_contact(k_c, gstar, np.zeros_like(D), gstar > 0)
         q = q_ext(0.0) + Pc @ f_c
+    q_const = q_ext(0.0) if const_q else None
 
     def save(i, t):
         t_out[i] = t
-        eta_out[:, i] = np.real(V1 @ z)
-        etad_out[:, i] = np.real(V2 @ z)
+        z_out[:, i] = z
         fc_out[:, i] = f_c
-        patch_out[i] = seg[active & on_line].sum() if cand.size else 0.0
 
     save(0, 0.0)
     a0 = E
@@ -323,11 +354,11 @@ def simulate(
     with threadpool_limits(1):  # small dense steps: BLAS threads only thrash
         for k in range(1, nsteps + 1):
             t = k * dt
-            qe = q_ext(t)
+            qe = q_const if const_q else q_ext(t)
             zs = a0 * z + b0 * q + g1 * qe
             if cand.size:
                 gstar = road_gap(t) - np.real(Ac @ zs)
-                f_c, active = _solve_contact(k_c, gstar, D, active)
+                f_c, active = solver.solve(gstar, active)
                 dq = Pc @ f_c
                 z = zs + g1 * dq
                 q = qe + dq
@@ -341,6 +372,9 @@ def simulate(
                     progress(k / nsteps)
                 if cancel is not None and cancel():
                     raise Cancelled(f"simulation cancelled at t = {t:.4g} s")
+    eta_out = np.real(V1 @ z_out)
+    etad_out = np.real(V2 @ z_out)
+    patch_out = ((fc_out > 0) & on_line[:, None]).T @ seg if cand.size else np.zeros(nsave)
     wall = time.perf_counter() - t0
     disp = (phi_o @ eta_out).reshape(outs.size, dim, nsave)
     hub = _hub_history(rot, eta_out, etad_out, t_out, fc_out, phi_c, f_static, q_static)
