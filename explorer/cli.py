@@ -18,6 +18,7 @@ from collections.abc import Sequence
 from solver.equilibrium import ConvergenceError
 from solver.presets import PresetError, list_presets, load_preset
 
+from .cli_explore import add_explore_command
 from .cli_loaded import add_load_arguments, add_loaded_commands
 
 log = logging.getLogger("tyremodal")
@@ -151,6 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="loaded state: include the road springs in the eigenproblem")
     p.set_defaults(func=cmd_modes)
     add_loaded_commands(sub)
+    add_explore_command(sub)
     return parser
 
 

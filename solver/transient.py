@@ -263,7 +263,7 @@ def simulate(
     if nsteps > 20_000_000:
         raise ValueError(f"{nsteps} steps is too many: raise dt or shorten the duration")
     if save_every is None:
-        save_every = max(1, int(round(1e-4 / dt)))
+        save_every = max(1, round(1e-4 / dt))
     if save_every < 1:
         raise ValueError(f"save_every = {save_every} must be >= 1")
     t0 = time.perf_counter()

@@ -64,7 +64,7 @@ def test_damped_energy_decays_at_modal_rate(unloaded):
     e = _energy(rot, res)
     w = unloaded.omega[k]
     # analytic: E(t) ∝ exp(-2ζωt) on average over a period (oscillation of relative size ~ζ)
-    period = int(round(2 * np.pi / w / 5e-5))
+    period = round(2 * np.pi / w / 5e-5)
     t_mid = res.time[-period:].mean()
     ratio = e[-period:].mean() / e[:period].mean()
     assert_allclose(ratio, np.exp(-2 * zeta * w * (t_mid - res.time[:period].mean())), rtol=0.02)
