@@ -10,10 +10,13 @@ first-order hold on the generalised force:
 Road contact: Winkler springs k_j at candidate tread nodes near the patch (preselected by their
 static gap, thesis recommendation), compression only. The force F contains the *change* of the
 contact force from the static state the basis is about, ``Φ_cᵀ (f_c(t) − f_c0)``: the road springs
-are not in the basis, so they are counted once. Because z_{k+1} depends on f_{k+1} only through
-γ₁, the contact displacement is ``u_c = u_c* + D f`` with the small one-step compliance D, and
-each step solves its contact forces consistently with that step's response by an active-set
-iteration (thesis recommendation 4) instead of lagging them one step.
+are not in the basis, so they are counted once. The springs of the static patch are linear as
+long as their nodes stay in contact, so they join the linear system (K̃ + Φ_cᵀK_AΦ_c, stepped
+exactly) and only the residual r = k(max(g, 0) − s g) of nodes that leave or join the patch
+remains nonlinear. Because z_{k+1} depends on r_{k+1} only through γ₁, the contact displacement
+is ``u_c = u_c* + D r`` with the small one-step compliance D, and each step solves its contact
+consistently with that step's response by an active-set iteration (thesis recommendation 4)
+instead of lagging it one step.
 
 Also here: the thesis's own approach as a baseline and cross-check, the same reduced equations
 integrated by ``scipy.integrate.solve_ivp`` (RK45 as Matlab's ode45) with the contact force
@@ -31,7 +34,7 @@ from threadpoolctl import threadpool_limits
 
 from .excitation import PointForce
 from .road import RoadProfile, flat
-from .rotating import RotatingModel
+from .rotating import RotatingModel, rotating_model
 from .steady import steady_rolling_force
 
 __all__ = ["TransientResult", "rolling_radius", "simulate", "simulate_ivp", "spectrum"]
@@ -156,41 +159,55 @@ def _candidates(basis, margin: float, road: RoadProfile | None):
 
 def _solve_contact(k, gstar, D, active):
     """f = k max(g* − D f, 0) by active-set iteration (small dense problem)."""
-    return _ContactSolver(k, D).solve(gstar, active)
+    f, _, active = _ContactSolver(k, D).solve(gstar, active)
+    return f, active
 
 
 class _ContactSolver:
-    """Per-step contact forces f = k max(g* − D f, 0) for a constant one-step compliance D.
+    """Per-step contact residual r = k (max(g, 0) − s g), g = g* − D r, by active sets.
 
-    The operator of each active set, (I + K_A D_AA)⁻¹ K_A, is computed once and cached: the
-    active set changes only when a node enters or leaves the patch.
+    ``s`` flags the nodes whose springs k are already inside the linear system (the static
+    patch); with s = 0 this is the plain contact force f = k max(g* − D f, 0). For a set A of
+    nodes in contact, r = K_d g with K_d = diag(k (1_A − s)), so (I + K_d D) r = K_d g*. The
+    operator of each set is computed once and cached (the set changes only when a node enters
+    or leaves the patch); when A equals the static patch, r = 0 and nothing is solved.
     """
 
-    def __init__(self, k: np.ndarray, D: np.ndarray, max_cache: int = 4096):
+    def __init__(
+        self, k: np.ndarray, D: np.ndarray, s: np.ndarray | None = None, max_cache: int = 4096
+    ):
         self.k, self.D, self.cache, self.max_cache = k, D, {}, max_cache
+        self.s = np.zeros(k.size, dtype=bool) if s is None else s.astype(bool)
 
     def _operator(self, active):
         key = active.tobytes()
         op = self.cache.get(key)
         if op is None:
-            a = np.flatnonzero(active)
-            A = np.eye(a.size) + self.k[a, None] * self.D[np.ix_(a, a)]
-            op = (a, np.linalg.solve(A, np.diag(self.k[a])))
+            kd = self.k * (active.astype(float) - self.s)
+            a = np.flatnonzero(kd)
+            A = np.eye(a.size) + kd[a, None] * self.D[np.ix_(a, a)]
+            op = (a, np.linalg.solve(A, np.diag(kd[a])))
             if len(self.cache) < self.max_cache:
                 self.cache[key] = op
         return op
 
     def solve(self, gstar, active):
-        f = np.zeros(self.k.size)
+        """Returns (r, g, active)."""
+        r = np.zeros(self.k.size)
+        g = gstar
         for _ in range(50):
             a, op = self._operator(active)
-            f = np.zeros(self.k.size)
-            f[a] = op @ gstar[a]
-            new = (gstar - self.D @ f) > 0
+            r = np.zeros(self.k.size)
+            if a.size:
+                r[a] = op @ gstar[a]
+                g = gstar - self.D @ r
+            else:
+                g = gstar
+            new = g > 0
             if np.array_equal(new, active):
-                return f, active
+                return r, g, active
             active = new
-        return f, active
+        return r, g, active
 
 
 def simulate(
@@ -219,10 +236,10 @@ def simulate(
     duration : float
         Simulated time (s).
     dt : float, optional
-        Time step (s); default min(h, 1/(20 f_max)) with f_max the highest modal frequency and
-        h = 2.5e-5 s with road contact (halving it then changes contact forces by < 0.1 %: the
-        scheme is second order, the error coming from nodes entering and leaving the patch
-        within a step), 1e-4 s without.
+        Time step (s), default 1e-4 s. The linear part (including the static patch's road
+        springs) is exact at any step; the error is second order, from nodes entering and leaving
+        the patch within a step: halving 1e-4 s changes contact forces by < 0.1 % of their
+        dynamic peak on a sine road (tests/test_transient.py).
     road : RoadProfile, optional
         Road under the tyre (default flat when the basis is loaded, none otherwise).
     forces : sequence of PointForce
@@ -255,8 +272,8 @@ def simulate(
         road = flat()
     if not contact:
         road = None
-    h = 2.5e-5 if road is not None else 1e-4
-    dt = float(dt) if dt is not None else min(h, 1.0 / (20.0 * max(fmax, 1.0)))
+    del fmax  # the linear part is exact at any step: no stability or resolution limit from it
+    dt = float(dt) if dt is not None else 1e-4
     if not (np.isfinite(dt) and dt > 0):
         raise ValueError(f"dt = {dt!r} s must be > 0")
     nsteps = int(np.ceil(duration / dt - 1e-9))
@@ -268,28 +285,36 @@ def simulate(
         raise ValueError(f"save_every = {save_every} must be >= 1")
     t0 = time.perf_counter()
     m = rot.nmodes
-    lam, V, Vinv = rot.diagonalise()
-    V1 = V[:m]
-    V2 = V[m:]
-    W2 = Vinv[:, m:]
-    E, g0, g1 = _foh(lam, dt)
     phi = b.shapes
     dim = b.dim
     radius = rolling_radius(rot)
     v_belt = rot.speed * radius
-
     cand = _candidates(b, margin, road)
     nodes_c = b.road_nodes[cand] if cand.size else np.zeros(0, dtype=int)
     k_c = b.road_bed[cand] if cand.size else np.zeros(0)
     gap0 = b.road_penetration[cand] if cand.size else np.zeros(0)
+    static_on = gap0 > 0
     f_static = k_c * np.maximum(gap0, 0.0)
     x_c = b.coords[nodes_c, 0] if cand.size else np.zeros(0)
     phi_c = phi[dim * nodes_c + 1] if cand.size else np.zeros((0, m))
+    k_lin = k_c * static_on
+    # the static patch's road springs go into the linear system, integrated exactly; only the
+    # nodes that leave or join the patch are left to the per-step contact solve
+    lin = rot
+    if np.any(static_on):
+        lin = rotating_model(
+            b, rot.speed, damping=rot.damping, extra_stiffness=phi_c.T @ (k_lin[:, None] * phi_c)
+        )
+    lam, V, Vinv = lin.diagonalise()
+    V1 = V[:m]
+    V2 = V[m:]
+    W2 = Vinv[:, m:]
+    E, g0, g1 = _foh(lam, dt)
+    f_roll = steady_rolling_force(rot)
     Pc = W2 @ phi_c.T  # (2m, nc)
     Ac = phi_c @ V1  # (nc, 2m)
     D = np.real(Ac @ (g1[:, None] * Pc)) if cand.size else np.zeros((0, 0))
-    q_static = -(Pc @ f_static) if cand.size else np.zeros(2 * m, dtype=complex)
-    q_static = q_static + W2 @ steady_rolling_force(rot)  # the rolling static deformation
+    q_static = W2 @ f_roll  # the rolling static deformation
     on_line = np.isin(nodes_c, b.tread_nodes)
     seg = b.road_area[cand] if cand.size and b.road_area is not None else np.zeros(cand.size)
 
@@ -304,8 +329,13 @@ def simulate(
     moving = [f for f in forces if f.fixed_to == "material"]
     p_space = [W2 @ (phi.T @ f.distribution(b, 0.0, rot.speed)) for f in space]
 
+    def road_offset(t):
+        if road is None or not cand.size:
+            return np.zeros(cand.size)
+        return road.height(x_c, t, v_belt)
+
     def q_ext(t):
-        q = q_static.copy()
+        q = q_static + Pc @ (k_lin * road_offset(t)) if cand.size else q_static.copy()
         for f, p in zip(space, p_space, strict=True):
             q = q + p * f.signal(t)
         for f in moving:
@@ -325,21 +355,18 @@ def simulate(
     t_out = np.empty(nsave)
     z_out = np.empty((2 * m, nsave), dtype=complex)
     fc_out = np.empty((cand.size, nsave))
-    solver = _ContactSolver(k_c, D)
-    const_q = not space and not moving
+    solver = _ContactSolver(k_c, D, static_on)
+    const_q = not space and not moving and (road is None or not cand.size)
 
-    def road_gap(t):
-        if road is None or not cand.size:
-            return gap0
-        return gap0 + road.height(x_c, t, v_belt)
-
-    f_c = f_static.copy()
-    active = f_c > 0
-    q = q_ext(0.0) + (Pc @ f_c if cand.size else 0.0)
-    if cand.size:  # consistent initial contact for a road that starts raised
-        gstar = road_gap(0.0) - np.real(Ac @ z)
-        f_c, active = _solve_contact(k_c, gstar, np.zeros_like(D), gstar > 0)
-        q = q_ext(0.0) + Pc @ f_c
+    # start: the road as it is at t = 0 (explicit, no step taken yet)
+    active = static_on.copy()
+    g = gap0 + road_offset(0.0) - np.real(Ac @ z) if cand.size else np.zeros(0)
+    f_c = k_c * np.maximum(g, 0.0)
+    r = f_c - k_lin * g if cand.size else np.zeros(0)  # r = k(max(g,0) − s g), s g = ... below
+    if cand.size:
+        r = k_c * (np.maximum(g, 0.0) - static_on * g) + k_lin * gap0 - f_static
+        active = g > 0
+    q = q_ext(0.0) + (Pc @ r if cand.size else 0.0)
     q_const = q_ext(0.0) if const_q else None
 
     def save(i, t):
@@ -357,11 +384,16 @@ def simulate(
             qe = q_const if const_q else q_ext(t)
             zs = a0 * z + b0 * q + g1 * qe
             if cand.size:
-                gstar = road_gap(t) - np.real(Ac @ zs)
-                f_c, active = solver.solve(gstar, active)
-                dq = Pc @ f_c
-                z = zs + g1 * dq
-                q = qe + dq
+                gstar = gap0 + road_offset(t) - np.real(Ac @ zs)
+                r, g, active = solver.solve(gstar, active)
+                f_c = k_c * np.maximum(g, 0.0)
+                if r.any():
+                    dq = Pc @ r
+                    z = zs + g1 * dq
+                    q = qe + dq
+                else:
+                    z = zs
+                    q = qe
             else:
                 z = zs
                 q = qe
@@ -377,7 +409,7 @@ def simulate(
     patch_out = ((fc_out > 0) & on_line[:, None]).T @ seg if cand.size else np.zeros(nsave)
     wall = time.perf_counter() - t0
     disp = (phi_o @ eta_out).reshape(outs.size, dim, nsave)
-    hub = _hub_history(rot, eta_out, etad_out, t_out, fc_out, phi_c, f_static, q_static)
+    hub = _hub_history(rot, eta_out, etad_out, t_out, fc_out, phi_c, f_static, f_roll)
     return TransientResult(
         time=t_out,
         modal=eta_out,
@@ -400,7 +432,7 @@ def simulate(
     )
 
 
-def _hub_history(rot, eta, etad, t, fc, phi_c, f_static, q_static):
+def _hub_history(rot, eta, etad, t, fc, phi_c, f_static, f_roll):
     """Hub force: the basis's hub rows on η, η̇, η̈ plus the static load."""
     b = rot.basis
     dim = b.dim
@@ -409,7 +441,7 @@ def _hub_history(rot, eta, etad, t, fc, phi_c, f_static, q_static):
     if b.hub is None:
         return np.repeat(static[:, None], t.size, axis=1)
     # η̈ = −K̃η − C̃η̇ + Φ_cᵀ(f_c − f_c0) (point forces are left out of the hub's inertia term)
-    forcing = phi_c.T @ (fc - f_static[:, None]) if fc.size else 0.0
+    forcing = f_roll[:, None] + (phi_c.T @ (fc - f_static[:, None]) if fc.size else 0.0)
     etadd = -rot.stiffness @ eta - rot.damping_matrix @ etad + forcing
     k_h, m_h, b_h, w_h = b.hub
     om = rot.speed
@@ -480,6 +512,7 @@ def simulate_ivp(
             lam = np.diag(K).clip(min=1e-12)
             scale = max(float(np.abs(phi_c.T @ f_static / lam).max()) if cand.size else 0.0, 1e-12)
         atol = rtol * scale
+    t_end = duration if t_eval is None else max(duration, float(np.max(t_eval)))
     return solve_ivp(
-        rhs, (0.0, duration), np.zeros(2 * m), method=method, rtol=rtol, atol=atol, t_eval=t_eval
+        rhs, (0.0, t_end), np.zeros(2 * m), method=method, rtol=rtol, atol=atol, t_eval=t_eval
     )

@@ -121,13 +121,13 @@ def test_flat_road_settles_to_stationary_rolling(loaded):
 def test_halving_the_step_changes_a_road_response_little(loaded):
     rot = rotating_model(loaded, 30.0, damping=Damping.modal(0.02))
     road = parse_road("sine:amp=0.002,wavelength=0.15")
-    a = simulate(rot, duration=0.1, dt=2.5e-5, road=road, save_every=4)  # the default step
-    b = simulate(rot, duration=0.1, dt=1.25e-5, road=road, save_every=8)
+    a = simulate(rot, duration=0.1, road=road)  # the default step, 1e-4 s
+    b = simulate(rot, duration=0.1, dt=a.dt / 2, road=road, save_every=2)
     da = a.total_contact_force - 3000.0
     db = b.total_contact_force - 3000.0
     change = np.abs(da - db).max() / np.abs(db).max()
     print(f"\nhalving dt changes the dynamic contact force by {change:.2e} of its peak")
-    # measured 3.6e-4 (and 6.0e-3, 1.5e-3 from 1e-4 and 5e-5: second order)
+    # measured 8.4e-4 (3.1e-3 from 2e-4, 2.3e-4 from 5e-5: second order)
     assert change < 1e-3
     ua, ub = a.displacement[0, 1], b.displacement[0, 1]
     assert np.abs(ua - ub).max() < 1e-3 * np.abs(ub).max()
