@@ -25,6 +25,7 @@ __all__ = [
     "RoadProfile",
     "cleat",
     "flat",
+    "heights",
     "iso8608",
     "parse_road",
     "profile_from_csv",
@@ -33,8 +34,14 @@ __all__ = [
 ]
 
 ISO8608_CLASSES = {
-    "A": 16e-6, "B": 64e-6, "C": 256e-6, "D": 1024e-6,
-    "E": 4096e-6, "F": 16384e-6, "G": 65536e-6, "H": 262144e-6,
+    "A": 16e-6,
+    "B": 64e-6,
+    "C": 256e-6,
+    "D": 1024e-6,
+    "E": 4096e-6,
+    "F": 16384e-6,
+    "G": 65536e-6,
+    "H": 262144e-6,
 }
 """Geometric-mean displacement PSD G_d(n₀) of each ISO 8608 class (m³), n₀ = 0.1 cycle/m."""
 
@@ -74,6 +81,22 @@ class RoadProfile:
         return np.interp(xi, self.xi, self.h, left=self.h[0], right=self.h[-1])
 
 
+def heights(profile: RoadProfile, x: np.ndarray, times: np.ndarray, speed: float) -> np.ndarray:
+    """Road offsets at positions x for many times, shape (len(times), len(x)) (m)."""
+    x = np.asarray(x, dtype=float)
+    times = np.asarray(times, dtype=float)
+    if profile.func is None:
+        out = profile.height(x[None, :], times[:, None], speed)
+        return np.broadcast_to(out, (times.size, x.size))
+    try:
+        out = np.asarray(profile.func(x[None, :], times[:, None], speed), dtype=float)
+        if out.shape == (times.size, x.size):
+            return out
+    except (ValueError, TypeError):  # a profile written for scalar t (e.g. with an if on t)
+        pass
+    return np.array([profile.height(x, t, speed) for t in times]).reshape(times.size, x.size)
+
+
 def flat() -> RoadProfile:
     """A flat road (zero offset)."""
     return RoadProfile(name="flat")
@@ -104,8 +127,12 @@ def cleat(height: float, length: float, *, start: float = 0.3, edge: float = 0.0
     rise = np.clip((xi - start) / edge, 0, 1)
     fall = np.clip((xi - start - length) / edge, 0, 1)
     h = height * (0.5 - 0.5 * np.cos(np.pi * rise)) * (0.5 + 0.5 * np.cos(np.pi * fall))
-    return RoadProfile(name=f"cleat:height={height:g},length={length:g}", xi=xi, h=h,
-                       params={"height": height, "length": length})
+    return RoadProfile(
+        name=f"cleat:height={height:g},length={length:g}",
+        xi=xi,
+        h=h,
+        params={"height": height, "length": length},
+    )
 
 
 def iso8608(
@@ -154,8 +181,12 @@ def iso8608(
     spec[idx[keep]] = 0.5 * amp[keep] * np.exp(1j * phase[keep]) * nfft
     h = np.fft.irfft(spec, n=nfft)
     h = np.append(h, h[0])[:nsamp]
-    return RoadProfile(name=f"{label},seed={seed}", xi=xi, h=h,
-                       params={"psd_n0": g0, "seed": seed, "dx": dx, "length": length})
+    return RoadProfile(
+        name=f"{label},seed={seed}",
+        xi=xi,
+        h=h,
+        params={"psd_n0": g0, "seed": seed, "dx": dx, "length": length},
+    )
 
 
 def profile_from_csv(path: str | Path) -> RoadProfile:
@@ -243,9 +274,7 @@ def parse_road(spec: str, *, speed_rad_s: float = 0.0) -> RoadProfile:
     elif kind in ("thesis", "thesis-y-con"):
         prof = thesis_y_con(speed_rad_s)
     else:
-        raise ValueError(
-            f"road {kind!r} must be flat, sine, cleat, iso8608, csv:PATH or thesis"
-        )
+        raise ValueError(f"road {kind!r} must be flat, sine, cleat, iso8608, csv:PATH or thesis")
     if opts:
         raise ValueError(f"road {kind!r}: unknown option(s) {', '.join(sorted(opts))}")
     return prof

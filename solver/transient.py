@@ -33,7 +33,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from .excitation import PointForce
-from .road import RoadProfile, flat
+from .road import RoadProfile, flat, heights
 from .rotating import RotatingModel, rotating_model
 from .steady import steady_rolling_force
 
@@ -178,6 +178,7 @@ class _ContactSolver:
     ):
         self.k, self.D, self.cache, self.max_cache = k, D, {}, max_cache
         self.s = np.zeros(k.size, dtype=bool) if s is None else s.astype(bool)
+        self.zero = np.zeros(k.size)
 
     def _operator(self, active):
         key = active.tobytes()
@@ -193,7 +194,11 @@ class _ContactSolver:
 
     def solve(self, gstar, active):
         """Returns (r, g, active)."""
-        r = np.zeros(self.k.size)
+        new = gstar > 0
+        if not np.any(new ^ self.s):  # the static patch, unchanged: nothing to solve
+            return self.zero, gstar, new
+        active = new
+        r = self.zero
         g = gstar
         for _ in range(50):
             a, op = self._operator(active)
@@ -301,11 +306,15 @@ def simulate(
     # the static patch's road springs go into the linear system, integrated exactly; only the
     # nodes that leave or join the patch are left to the per-step contact solve
     lin = rot
-    if np.any(static_on):
-        lin = rotating_model(
-            b, rot.speed, damping=rot.damping, extra_stiffness=phi_c.T @ (k_lin[:, None] * phi_c)
-        )
-    lam, V, Vinv = lin.diagonalise()
+    if np.any(static_on):  # cached on the model: repeated runs at this speed reuse it
+        key = ("transient-linear", cand.tobytes())
+        lin = rot._cache.get(key)
+        if lin is None:
+            k_road = phi_c.T @ (k_lin[:, None] * phi_c)
+            lin = rotating_model(b, rot.speed, damping=rot.damping, extra_stiffness=k_road)
+            rot._cache[key] = lin
+    with threadpool_limits(1):
+        lam, V, Vinv = lin.diagonalise()
     V1 = V[:m]
     V2 = V[m:]
     W2 = Vinv[:, m:]
@@ -356,18 +365,16 @@ def simulate(
     z_out = np.empty((2 * m, nsave), dtype=complex)
     fc_out = np.empty((cand.size, nsave))
     solver = _ContactSolver(k_c, D, static_on)
-    const_q = not space and not moving and (road is None or not cand.size)
 
     # start: the road as it is at t = 0 (explicit, no step taken yet)
     active = static_on.copy()
     g = gap0 + road_offset(0.0) - np.real(Ac @ z) if cand.size else np.zeros(0)
     f_c = k_c * np.maximum(g, 0.0)
-    r = f_c - k_lin * g if cand.size else np.zeros(0)  # r = k(max(g,0) − s g), s g = ... below
+    r = np.zeros(cand.size)
     if cand.size:
         r = k_c * (np.maximum(g, 0.0) - static_on * g) + k_lin * gap0 - f_static
         active = g > 0
     q = q_ext(0.0) + (Pc @ r if cand.size else 0.0)
-    q_const = q_ext(0.0) if const_q else None
 
     def save(i, t):
         t_out[i] = t
@@ -378,32 +385,49 @@ def simulate(
     a0 = E
     b0 = g0 - g1
     report = max(nsteps // 50, 1)
+    chunk = 2048
     with threadpool_limits(1):  # small dense steps: BLAS threads only thrash
-        for k in range(1, nsteps + 1):
-            t = k * dt
-            qe = q_const if const_q else q_ext(t)
-            zs = a0 * z + b0 * q + g1 * qe
-            if cand.size:
-                gstar = gap0 + road_offset(t) - np.real(Ac @ zs)
-                r, g, active = solver.solve(gstar, active)
-                f_c = k_c * np.maximum(g, 0.0)
-                if r.any():
-                    dq = Pc @ r
-                    z = zs + g1 * dq
-                    q = qe + dq
+        for c0 in range(1, nsteps + 1, chunk):
+            ks = np.arange(c0, min(c0 + chunk, nsteps + 1))
+            ts = ks * dt
+            # all that does not depend on the response, for a chunk of steps at once
+            if cand.size and road is not None:
+                r_ch = heights(road, x_c, ts, v_belt)
+                gap_ch = gap0[None, :] + r_ch
+                q_ch = q_static[None, :] + (k_lin[None, :] * r_ch) @ Pc.T
+            else:
+                gap_ch = np.broadcast_to(gap0, (ks.size, cand.size))
+                q_ch = np.broadcast_to(q_static, (ks.size, 2 * m)).copy()
+            for f, p in zip(space, p_space, strict=True):
+                q_ch = q_ch + np.array([f.signal(t) for t in ts])[:, None] * p[None, :]
+            for f in moving:
+                q_ch = q_ch + np.array(
+                    [(W2 @ (phi.T @ f.distribution(b, t, rot.speed))) * f.signal(t) for t in ts]
+                )
+            for i, k in enumerate(ks):
+                qe = q_ch[i]
+                zs = a0 * z + b0 * q + g1 * qe
+                if cand.size:
+                    gstar = gap_ch[i] - np.real(Ac @ zs)
+                    r, g, active = solver.solve(gstar, active)
+                    f_c = k_c * np.maximum(g, 0.0)
+                    if r.any():
+                        dq = Pc @ r
+                        z = zs + g1 * dq
+                        q = qe + dq
+                    else:
+                        z = zs
+                        q = qe
                 else:
                     z = zs
                     q = qe
-            else:
-                z = zs
-                q = qe
-            if k % save_every == 0:
-                save(k // save_every, t)
-            if k % report == 0:
-                if progress is not None:
-                    progress(k / nsteps)
-                if cancel is not None and cancel():
-                    raise Cancelled(f"simulation cancelled at t = {t:.4g} s")
+                if k % save_every == 0:
+                    save(k // save_every, ts[i])
+                if k % report == 0:
+                    if progress is not None:
+                        progress(k / nsteps)
+                    if cancel is not None and cancel():
+                        raise Cancelled(f"simulation cancelled at t = {ts[i]:.4g} s")
     eta_out = np.real(V1 @ z_out)
     etad_out = np.real(V2 @ z_out)
     patch_out = ((fc_out > 0) & on_line[:, None]).T @ seg if cand.size else np.zeros(nsave)
