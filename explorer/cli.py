@@ -20,6 +20,8 @@ from solver.presets import PresetError, list_presets, load_preset
 
 from .cli_explore import add_explore_command
 from .cli_loaded import add_load_arguments, add_loaded_commands
+from .cli_rotating import add_rotating_commands
+from .cli_transient import add_transient_command
 
 log = logging.getLogger("tyremodal")
 
@@ -148,11 +150,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--no-cache", action="store_true", help="recompute, do not use the disk cache")
     add_load_arguments(p, required=False)
-    p.add_argument("--with-road", action="store_true",
-                   help="loaded state: include the road springs in the eigenproblem")
+    p.add_argument(
+        "--with-road",
+        action="store_true",
+        help="loaded state: include the road springs in the eigenproblem",
+    )
     p.set_defaults(func=cmd_modes)
     add_loaded_commands(sub)
+    add_transient_command(sub)
     add_explore_command(sub)
+    add_rotating_commands(sub)
     return parser
 
 

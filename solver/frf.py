@@ -126,9 +126,7 @@ def _modal_terms(rot: RotatingModel):
 
 
 def _defective(rot: RotatingModel) -> bool:
-    if "condition" not in rot._cache:
-        rot._cache["condition"] = float(np.linalg.cond(rot.diagonalise()[1]))
-    return rot._cache["condition"] > MAX_CONDITION
+    return rot.eigenvector_condition() > MAX_CONDITION
 
 
 def _direct_modal_response(rot: RotatingModel, omega: np.ndarray, rhs: np.ndarray) -> np.ndarray:

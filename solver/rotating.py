@@ -246,9 +246,31 @@ class RotatingModel:
                 vinv = np.zeros_like(v)
                 for rows, cols, vb in pieces:
                     vinv[cols[:, :, None], rows[:, None, :]] = np.linalg.inv(vb)
+                self.eigenvector_condition()
             self._cache["inv"] = vinv
         lam, v = self._eig()
         return lam, v, self._cache["inv"]
+
+    def eigenvector_condition(self) -> float:
+        """2-norm condition number of V (cached under ``_cache["condition"]``).
+
+        For a block-structured V (see :meth:`_eig`) the singular values of V are those of its
+        blocks, so the condition number is max σ / min σ over the blocks, without an SVD of
+        the full 2m × 2m matrix. :func:`solver.frf` reads the same cache entry to decide
+        whether the modal expansion is usable (a defective state matrix has cond(V) → ∞).
+        """
+        if "condition" not in self._cache:
+            _, v = self._eig()
+            pieces = self._cache["blocks_of_state"]
+            if pieces is None:
+                cond = float(np.linalg.cond(v))
+            else:
+                sv = [np.linalg.svd(vb, compute_uv=False) for _, _, vb in pieces]
+                hi = max(float(s.max()) for s in sv)
+                lo = min(float(s.min()) for s in sv)
+                cond = hi / lo if lo > 0 else float("inf")
+            self._cache["condition"] = cond
+        return self._cache["condition"]
 
     def modes(self) -> ComplexModes:
         """Complex modes, one per conjugate pair, labelled (n, forward/backward, ζ)."""

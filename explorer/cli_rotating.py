@@ -1,0 +1,686 @@
+"""``tyremodal campbell``, ``tyremodal frf`` and ``tyremodal dispersion``: the rolling tyre.
+
+Each command builds the modal basis of a preset (:func:`solver.pipeline.modal_basis`, cached on
+disk), removes its rigid-body modes and evaluates the rotating reduced model at the requested
+speed(s). Speeds are in rad/s (Ω about the axle, positive counter-clockwise about +z) unless
+``--kmh`` says they are vehicle speeds in km/h, converted with the tread radius R (the mean radius
+of the tread nodes): Ω = v / 3.6 / R. Angles are in degrees about the axle from +x, counter-
+clockwise; the contact patch is at -90.
+
+As for every subcommand: a readable table by default, exactly one JSON object on stdout with
+``--json``, progress on stderr, and bad values end with a message naming the option and exit 2
+(a ``ValueError``, caught by :func:`explorer.cli.main`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+import time
+
+import numpy as np
+
+__all__ = ["add_rotating_commands", "parse_speeds", "tread_radius"]
+
+MAX_FREQUENCIES = 200_000
+"""Upper limit on the number of frequencies of one FRF / dispersion run."""
+
+MAX_SPEEDS = 100_000
+"""Upper limit on the number of speeds of one Campbell run."""
+
+DEFAULT_MODES = {"ring": 60, "torus": 40}
+"""Default number of modes (rigid-body modes included) by preset kind."""
+
+
+# --------------------------------------------------------------------------- argument parsing
+
+
+def _number(name: str, *, positive: bool = False, nonneg: bool = False, below: float = math.inf):
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
+        if positive and not v > 0:
+            raise argparse.ArgumentTypeError(f"{name} must be > 0, got {text}")
+        if nonneg and not v >= 0:
+            raise argparse.ArgumentTypeError(f"{name} must be >= 0, got {text}")
+        if not v < below:
+            raise argparse.ArgumentTypeError(f"{name} must be < {below:g}, got {text}")
+        return v
+
+    return parse
+
+
+def _count(name: str):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
+        if v < 1:
+            raise argparse.ArgumentTypeError(f"{name} must be >= 1, got {v}")
+        return v
+
+    return parse
+
+
+def parse_speeds(text: str) -> np.ndarray:
+    """``start:stop:count`` (evenly spaced, both ends included) or a comma list ``0,5,10``.
+
+    Raises ``ValueError`` naming ``--speeds`` for malformed or non-finite input.
+    """
+    text = text.strip()
+    if not text:
+        raise ValueError("--speeds is empty: give start:stop:count or a comma list")
+    if ":" in text:
+        parts = text.split(":")
+        if len(parts) != 3:
+            raise ValueError(f"--speeds {text!r}: expected start:stop:count, e.g. 0:100:11")
+        try:
+            start, stop = float(parts[0]), float(parts[1])
+        except ValueError:
+            raise ValueError(f"--speeds {text!r}: start and stop must be numbers") from None
+        try:
+            count = int(parts[2])
+        except ValueError:
+            raise ValueError(f"--speeds {text!r}: count must be an integer") from None
+        if not (math.isfinite(start) and math.isfinite(stop)):
+            raise ValueError(f"--speeds {text!r}: start and stop must be finite")
+        if not 1 <= count <= MAX_SPEEDS:
+            raise ValueError(f"--speeds {text!r}: count must be between 1 and {MAX_SPEEDS}")
+        if count == 1 and start != stop:
+            raise ValueError(f"--speeds {text!r}: count 1 needs start == stop")
+        return np.linspace(start, stop, count)
+    try:
+        vals = np.array([float(t) for t in text.split(",")])
+    except ValueError:
+        raise ValueError(
+            f"--speeds {text!r}: expected start:stop:count or a comma list of numbers"
+        ) from None
+    if not np.all(np.isfinite(vals)):
+        raise ValueError(f"--speeds {text!r}: every speed must be finite")
+    if vals.size > MAX_SPEEDS:
+        raise ValueError(f"--speeds: at most {MAX_SPEEDS} speeds, got {vals.size}")
+    return vals
+
+
+def _frequency_grid(fmin: float, fmax: float, df: float) -> np.ndarray:
+    """fmin, fmin + df, ... ≤ fmax (Hz), validated."""
+    if not fmin >= 0:
+        raise ValueError(f"--fmin must be >= 0 Hz, got {fmin:g}")
+    if not fmax > fmin:
+        raise ValueError(f"--fmax ({fmax:g} Hz) must be greater than --fmin ({fmin:g} Hz)")
+    if not df > 0:
+        raise ValueError(f"--df must be > 0 Hz, got {df:g}")
+    count = math.floor((fmax - fmin) / df * (1 + 1e-12)) + 1
+    if count > MAX_FREQUENCIES:
+        raise ValueError(
+            f"--fmin/--fmax/--df give {count} frequencies; at most {MAX_FREQUENCIES} "
+            f"(use a larger --df)"
+        )
+    return fmin + df * np.arange(count)
+
+
+def _check_png(path: str | None) -> None:
+    if path is not None and not path.lower().endswith(".png"):
+        raise ValueError(f"--plot {path!r}: the file name must end in .png")
+
+
+# --------------------------------------------------------------------------- shared steps
+
+
+def tread_radius(basis) -> float:
+    """R: mean distance of the tread nodes from the axle (m)."""
+    c = basis.coords[basis.tread_nodes]
+    return float(np.mean(np.hypot(c[:, 0], c[:, 1])))
+
+
+def _preset(args):
+    from solver.presets import load_preset
+
+    preset = load_preset(args.model)
+    changes = {}
+    if args.pressure is not None:
+        changes["pressure"] = args.pressure
+    if args.circumferential_elements is not None:
+        changes["circumferential_elements"] = args.circumferential_elements
+    return preset.with_options(**changes) if changes else preset
+
+
+def _basis(args):
+    """The elastic modal basis of the command's preset, with progress on stderr."""
+    from solver.pipeline import modal_basis
+
+    preset = _preset(args)
+    n_modes = args.modes if args.modes is not None else DEFAULT_MODES.get(preset.kind, 40)
+    t0 = time.perf_counter()
+    print(f"computing {n_modes} modes of {preset.name} ...", file=sys.stderr)
+    basis = modal_basis(preset, n_modes=n_modes, use_cache=not args.no_cache)
+    src = "cache" if basis.info.get("cache_hit") else "computed"
+    print(f"done in {time.perf_counter() - t0:.2f} s ({src})", file=sys.stderr)
+    elastic = basis.elastic()
+    if elastic.nmodes == 0:
+        raise ValueError(f"--modes {n_modes}: no elastic modes left (all are rigid-body modes)")
+    return preset, elastic
+
+
+def _damping(zeta: float):
+    from solver.damping import Damping
+
+    return Damping.modal(zeta) if zeta else None
+
+
+def _speed_rad_s(args, radius: float) -> float:
+    om = args.speed / 3.6 / radius if args.kmh else args.speed
+    if not math.isfinite(om):
+        raise ValueError(f"--speed {args.speed!r} must be finite")
+    return float(om)
+
+
+def _progress_bar():
+    """A ``progress(i, n)`` callback drawing on an interactive stderr, else None."""
+    if not sys.stderr.isatty():
+        return None
+
+    def progress(i: int, n: int) -> None:
+        end = "\n" if i == n else ""
+        print(f"\r  speed {i}/{n}", end=end, file=sys.stderr, flush=True)
+
+    return progress
+
+
+def _prime(rot) -> None:
+    """Diagonalise once; the block-wise eigenvector condition number is cached with it, so
+    :mod:`solver.frf` does not recompute it by an SVD of the full eigenvector matrix."""
+    rot.diagonalise()
+    rot.eigenvector_condition()
+
+
+def _save_figure(fig, path: str) -> None:
+    fig.savefig(path, dpi=fig.dpi)
+    print(f"wrote {path}", file=sys.stderr)
+
+
+def _add_common(p: argparse.ArgumentParser, *, damping_default: float) -> None:
+    p.add_argument("model", help="preset name (e.g. tyre-ring) or path to a .toml preset")
+    p.add_argument(
+        "--modes",
+        type=_count("--modes"),
+        default=None,
+        help="modes of the basis, rigid-body modes included (default 60 for rings, 40 for tori)",
+    )
+    p.add_argument(
+        "--damping",
+        type=_number("--damping", nonneg=True, below=10.0),
+        default=damping_default,
+        metavar="ZETA",
+        help=f"modal damping ratio ζ of every mode (default {damping_default:g})",
+    )
+    p.add_argument(
+        "--pressure",
+        type=_number("--pressure", nonneg=True),
+        default=None,
+        help="inflation pressure in Pa (default: the preset's)",
+    )
+    p.add_argument(
+        "--circumferential-elements",
+        type=_count("--circumferential-elements"),
+        default=None,
+        help="override the mesh density around the tyre",
+    )
+    p.add_argument("--no-cache", action="store_true", help="recompute, do not use the disk cache")
+
+
+# --------------------------------------------------------------------------- campbell
+
+
+def cmd_campbell(args) -> int:
+    from solver.campbell import campbell
+
+    speeds = parse_speeds(args.speeds)
+    _check_png(args.plot)
+    if args.centrifugal:
+        raise ValueError(
+            "--centrifugal: centrifugal stiffening over the speed range is not available yet "
+            "(the solver has no speed-dependent prestressed basis for Campbell diagrams)"
+        )
+    preset, basis = _basis(args)
+    radius = tread_radius(basis)
+    omega = speeds / 3.6 / radius if args.kmh else speeds
+    t0 = time.perf_counter()
+    print(
+        f"Campbell diagram: {basis.nmodes} modes, {omega.size} speeds "
+        f"{omega.min():.4g}..{omega.max():.4g} rad/s ...",
+        file=sys.stderr,
+    )
+    res = campbell(basis, omega, damping=_damping(args.damping), progress=_progress_bar())
+    print(f"done in {time.perf_counter() - t0:.2f} s", file=sys.stderr)
+    if args.plot:
+        from .figures import campbell_figure
+
+        fig = campbell_figure(
+            res,
+            standing=(basis.n, basis.frequencies_hz),
+            radius=radius,
+            title=f"{preset.name}, {basis.nmodes} modes, ζ = {args.damping:g}",
+        )
+        _save_figure(fig, args.plot)
+    out = res.to_dict()
+    if args.json:
+        out = {"model": preset.name, "tread_radius_m": radius, **out}
+        if args.kmh:
+            out["speeds_kmh"] = [float(v) for v in speeds]
+        print(json.dumps(out))
+        return 0
+    f = res.frequencies_hz
+    unit = "km/h" if args.kmh else "rad/s"
+    first, last = (speeds[0], speeds[-1])
+    print(
+        f"model {preset.name}: {basis.nmodes} elastic modes, tread radius {radius * 1e3:.2f} mm, "
+        f"damping ζ = {args.damping:g}"
+    )
+    print(f"speeds {first:g} .. {last:g} {unit} ({omega[0]:.4g} .. {omega[-1]:.4g} rad/s)")
+    head_a = f"f @ {first:g} {unit}"
+    head_b = f"f @ {last:g} {unit}"
+    print(f"{'branch':>6} {'n':>3} {'direction':>9} {head_a:>16} {head_b:>16}  stable")
+    for b in range(f.shape[1]):
+        stable = "yes" if res.stable[:, b].all() else "NO"
+        print(
+            f"{b + 1:6d} {int(res.n[b]):3d} {res.direction[b]:>9} "
+            f"{f[0, b]:13.3f} Hz {f[-1, b]:13.3f} Hz  {stable}"
+        )
+    crit = res.critical_speed
+    if crit is None:
+        print("stable at every speed")
+    else:
+        kmh = crit * radius * 3.6
+        print(f"first unstable speed: {crit:.4g} rad/s ({kmh:.4g} km/h)")
+    return 0
+
+
+# --------------------------------------------------------------------------- frf
+
+
+def _location(text: str, option: str) -> tuple[str, float]:
+    """("angle", degrees) or ("node", index) from ``ANGLE_DEG`` or ``node:N``."""
+    t = text.strip()
+    if t.lower().startswith("node:"):
+        try:
+            return "node", int(t[5:])
+        except ValueError:
+            raise ValueError(f"{option} {text!r}: node:N needs an integer node index") from None
+    try:
+        deg = float(t)
+    except ValueError:
+        raise ValueError(
+            f"{option} {text!r}: give an angle in degrees (contact patch at -90) or node:N"
+        ) from None
+    if not math.isfinite(deg):
+        raise ValueError(f"{option} {text!r}: the angle must be finite")
+    return "angle", deg
+
+
+def _resolve(basis, loc: tuple[str, float], option: str) -> dict:
+    from solver.frf import tread_node_at
+
+    kind, value = loc
+    if kind == "node":
+        nnodes = basis.coords.shape[0]
+        if not 0 <= value < nnodes:
+            raise ValueError(f"{option} node:{value}: the model has nodes 0..{nnodes - 1}")
+        node = int(value)
+    else:
+        node = tread_node_at(basis, math.radians(value))
+    x = basis.coords[node]
+    return {
+        "node": node,
+        "angle_deg": float(np.degrees(np.arctan2(x[1], x[0]))),
+        "radius_m": float(np.hypot(x[0], x[1])),
+    }
+
+
+def _probe(basis, node: int, direction: str, option: str) -> np.ndarray:
+    from solver.frf import probe
+
+    if direction == "axial" and basis.dim != 3:
+        raise ValueError(f"{option} axial: the {basis.model} model is 2D (radial or tangential)")
+    return probe(basis, node, direction)
+
+
+def _peaks(freq: np.ndarray, mag: np.ndarray, count: int = 12) -> list[int]:
+    """Indices of the largest local maxima of |H|, in frequency order."""
+    if mag.size < 3:
+        return [int(np.argmax(mag))]
+    inner = np.flatnonzero((mag[1:-1] > mag[:-2]) & (mag[1:-1] >= mag[2:])) + 1
+    if inner.size == 0:
+        return [int(np.argmax(mag))]
+    top = inner[np.argsort(mag[inner])[::-1][:count]]
+    return sorted(int(i) for i in top)
+
+
+_UNITS = {
+    "receptance": "m/N",
+    "mobility": "m/s/N",
+    "accelerance": "m/s²/N",
+    "hub force": "N/N",
+}
+
+
+def cmd_frf(args) -> int:
+    from solver.frf import frf, hub_frf
+    from solver.rotating import rotating_model
+
+    if not math.isfinite(args.speed):
+        raise ValueError(f"--speed {args.speed!r} must be finite")
+    freqs = _frequency_grid(args.fmin, args.fmax, args.df)
+    _check_png(args.plot)
+    drive_loc = _location(args.drive, "--drive")
+    if args.hub:
+        if args.response is not None or args.response_direction is not None:
+            raise ValueError("--hub gives the hub force: leave out --response/--response-direction")
+        if args.kind is not None:
+            raise ValueError("--kind does not apply to --hub (the hub FRF is force per force)")
+    elif args.response is None:
+        raise ValueError("--response is required (an angle in degrees or node:N), or use --hub")
+    resp_loc = None if args.hub else _location(args.response, "--response")
+
+    preset, basis = _basis(args)
+    radius = tread_radius(basis)
+    speed = _speed_rad_s(args, radius)
+    drive = _resolve(basis, drive_loc, "--drive")
+    drive["direction"] = args.direction
+    f_in = _probe(basis, drive["node"], args.direction, "--direction")
+    rot = rotating_model(basis, speed, damping=_damping(args.damping))
+    omega = 2 * np.pi * freqs
+    t0 = time.perf_counter()
+    _prime(rot)
+    if args.hub:
+        res = hub_frf(rot, omega, inputs=f_in)
+        outputs = ["x", "y", "z"][: basis.dim]
+        response = {"hub": True, "components": outputs}
+        what = f"hub force per unit {args.direction} force at node {drive['node']}"
+    else:
+        kind = args.kind or "receptance"
+        response = _resolve(basis, resp_loc, "--response")
+        response["direction"] = args.response_direction or args.direction
+        f_out = _probe(basis, response["node"], response["direction"], "--response-direction")
+        res = frf(rot, omega, outputs=f_out, inputs=f_in, kind=kind)
+        outputs = [response["direction"]]
+        what = (
+            f"{kind}: {response['direction']} at node {response['node']} "
+            f"({response['angle_deg']:.1f}°) per {args.direction} force at node {drive['node']} "
+            f"({drive['angle_deg']:.1f}°)"
+        )
+    print(
+        f"FRF at Ω = {speed:.4g} rad/s, {freqs.size} frequencies: {time.perf_counter() - t0:.3f} s",
+        file=sys.stderr,
+    )
+    h = res.frf[:, 0, :]  # (nout, nf): one input
+    if args.plot:
+        from .figures import frf_figure
+
+        fig = frf_figure(
+            res,
+            labels=[f"F_{c}" for c in outputs] if args.hub else None,
+            title=f"{preset.name}, ζ = {args.damping:g}",
+        )
+        _save_figure(fig, args.plot)
+    if args.csv:
+        with open(args.csv, "w", newline="") as fh:
+            w = csv.writer(fh)
+            head = ["frequency_hz"]
+            for o in outputs:
+                pre = f"{o}_" if len(outputs) > 1 else ""
+                head += [f"{pre}real", f"{pre}imag", f"{pre}magnitude", f"{pre}phase_deg"]
+            w.writerow(head)
+            for j, fz in enumerate(freqs):
+                row = [f"{fz:.10g}"]
+                for o in range(len(outputs)):
+                    z = h[o, j]
+                    row += [
+                        f"{z.real:.10g}",
+                        f"{z.imag:.10g}",
+                        f"{abs(z):.10g}",
+                        f"{math.degrees(np.angle(z)):.6g}",
+                    ]
+                w.writerow(row)
+        print(f"wrote {args.csv}", file=sys.stderr)
+    if args.json:
+        out = {
+            "model": preset.name,
+            **res.to_dict(),
+            "units": _UNITS.get(res.kind, ""),
+            "drive": drive,
+            "response": response,
+            "outputs": outputs,
+        }
+        print(json.dumps(out))
+        return 0
+    unit = _UNITS.get(res.kind, "")
+    print(f"model {preset.name}: {basis.nmodes} elastic modes, Ω = {speed:.4g} rad/s")
+    print(what)
+    for o, name in enumerate(outputs):
+        mag = np.abs(h[o])
+        label = f"F_{name}" if args.hub else "|H|"
+        print(f"peaks of {label} ({unit}):")
+        print(f"{'f (Hz)':>10} {'magnitude':>12} {'phase (°)':>10}")
+        for i in _peaks(freqs, mag):
+            print(f"{freqs[i]:10.2f} {mag[i]:12.4e} {np.degrees(np.angle(h[o, i])):10.1f}")
+    return 0
+
+
+# --------------------------------------------------------------------------- dispersion
+
+
+def _none_if_nan(a) -> list:
+    return [[None if not np.isfinite(v) else float(v) for v in row] for row in np.atleast_2d(a)]
+
+
+def cmd_dispersion(args) -> int:
+    from solver.frf import dispersion
+    from solver.rotating import rotating_model
+
+    if not math.isfinite(args.speed):
+        raise ValueError(f"--speed {args.speed!r} must be finite")
+    freqs = _frequency_grid(args.fmin, args.fmax, args.df)
+    _check_png(args.plot)
+    if args.npz is not None and not args.npz.lower().endswith(".npz"):
+        raise ValueError(f"--npz {args.npz!r}: the file name must end in .npz")
+    preset, basis = _basis(args)
+    radius = tread_radius(basis)
+    speed = _speed_rad_s(args, radius)
+    nbeta = basis.tread_beta.size
+    max_order = args.max_order
+    if max_order is None:  # the orders with a standing-tyre mode in (or near) the band, + 3
+        near = basis.n[basis.frequencies_hz <= 1.5 * freqs[-1]]
+        max_order = min(nbeta // 2, int(near.max() if near.size else basis.n.max()) + 3)
+    elif max_order > nbeta // 2:
+        raise ValueError(
+            f"--max-order {max_order}: the tread line has {nbeta} nodes, so at most {nbeta // 2}"
+        )
+    rot = rotating_model(basis, speed, damping=_damping(args.damping))
+    t0 = time.perf_counter()
+    _prime(rot)
+    res = dispersion(
+        rot, 2 * np.pi * freqs, drive_beta=math.radians(args.drive), max_order=max_order
+    )
+    modes = rot.modes()
+    print(
+        f"dispersion map at Ω = {speed:.4g} rad/s: {res.n.size} orders × {freqs.size} "
+        f"frequencies in {time.perf_counter() - t0:.2f} s",
+        file=sys.stderr,
+    )
+    if args.plot:
+        from .figures import dispersion_figure
+
+        fig = dispersion_figure(
+            res, modes, title=f"{preset.name}, ζ = {args.damping:g}, drive at {args.drive:g}°"
+        )
+        _save_figure(fig, args.plot)
+    if args.npz:
+        np.savez_compressed(
+            args.npz,
+            speed_rad_s=np.array(res.speed),
+            frequencies_hz=res.frequencies_hz,
+            n=res.n,
+            wavenumber_rad_m=res.wavenumber,
+            magnitude=res.magnitude,
+            kim_bolton_hz=res.kim_bolton,
+            mode_n=modes.n,
+            mode_direction=np.array(modes.direction),
+            mode_frequencies_hz=modes.frequencies_hz,
+            mode_damping_ratio=modes.damping_ratio,
+        )
+        print(f"wrote {args.npz}", file=sys.stderr)
+    if args.json:
+        out = {
+            "model": preset.name,
+            "speed_rad_s": res.speed,
+            "tread_radius_m": radius,
+            "n": [int(k) for k in res.n],
+            "wavenumber_rad_m": [float(k) for k in res.wavenumber],
+            "frequencies_hz": [float(f) for f in res.frequencies_hz],
+            "magnitude": res.magnitude.tolist(),
+            "kim_bolton_hz": _none_if_nan(res.kim_bolton),
+            "modes": [
+                {
+                    "n": int(modes.n[j]),
+                    "direction": modes.direction[j],
+                    "frequency_hz": float(modes.frequencies_hz[j]),
+                    "damping_ratio": float(modes.damping_ratio[j]),
+                }
+                for j in range(modes.n.size)
+            ],
+        }
+        print(json.dumps(out))
+        return 0
+    print(
+        f"model {preset.name}: {basis.nmodes} elastic modes, Ω = {speed:.4g} rad/s, "
+        f"tread radius {radius * 1e3:.2f} mm; ridge of |Ĥ(n, f)| per order n "
+        f"(+n: with the rotation)"
+    )
+    print(f"{'n':>4} {'k (rad/m)':>10} {'ridge f (Hz)':>13} {'mode f (Hz)':>12} {'Kim–Bolton':>11}")
+    show = min(max_order, 12)
+    for k in range(-show, show + 1):
+        ridge = res.ridge_frequency(k)
+        j = np.searchsorted(res.n, k)
+        kb = res.kim_bolton[:, j]
+        kb = kb[np.isfinite(kb)]
+        kb_txt = f"{kb.min():11.2f}" if kb.size else f"{'-':>11}"
+        want = "forward" if k > 0 else "backward" if k < 0 else None
+        sel = (modes.n == abs(k)) & (
+            np.array([d == want or d == "standing" for d in modes.direction]) if want else True
+        )
+        mf = modes.frequencies_hz[sel]
+        mf_txt = f"{mf.min():12.2f}" if mf.size else f"{'-':>12}"
+        print(f"{k:4d} {res.wavenumber[j]:10.3f} {ridge:13.2f} {mf_txt} {kb_txt}")
+    return 0
+
+
+# --------------------------------------------------------------------------- registration
+
+
+def add_rotating_commands(sub) -> None:
+    """Register ``campbell``, ``frf`` and ``dispersion`` on the ``tyremodal`` subparsers."""
+    p = sub.add_parser(
+        "campbell",
+        help="complex eigenfrequencies of the rolling tyre over speed (Campbell diagram)",
+        description="Eigenvalues of the rotating reduced model over a speed grid, tracked into "
+        "branches (n, forward/backward); stability from the real parts.",
+    )
+    _add_common(p, damping_default=0.0)
+    p.add_argument(
+        "--speeds",
+        required=True,
+        help="speeds as start:stop:count (e.g. 0:100:11) or a comma list (0,5,10); rad/s "
+        "unless --kmh",
+    )
+    p.add_argument(
+        "--kmh",
+        action="store_true",
+        help="the speeds are vehicle speeds in km/h (Ω = v / 3.6 / R, R the tread radius)",
+    )
+    p.add_argument(
+        "--centrifugal",
+        action="store_true",
+        help="centrifugal stiffening at each speed (not available yet: exits with status 2)",
+    )
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.add_argument("--plot", metavar="FILE.png", help="write the Campbell diagram as a PNG")
+    p.set_defaults(func=cmd_campbell)
+
+    p = sub.add_parser(
+        "frf",
+        help="frequency response of the rolling tyre between two points, or to the hub",
+        description="FRF of the rotating reduced model. Locations are angles in degrees about "
+        "the axle (from +x, counter-clockwise; the contact patch is at -90), mapped to the "
+        "nearest tread node, or node:N for any node of the mesh.",
+    )
+    _add_common(p, damping_default=0.02)
+    p.add_argument("--speed", type=_number("--speed"), required=True, help="Ω in rad/s (or --kmh)")
+    p.add_argument("--kmh", action="store_true", help="--speed is a vehicle speed in km/h")
+    p.add_argument("--drive", required=True, metavar="ANGLE_DEG|node:N", help="force location")
+    p.add_argument("--response", metavar="ANGLE_DEG|node:N", help="response location")
+    dirs = ("radial", "tangential", "axial")
+    p.add_argument("--direction", choices=dirs, default="radial", help="force direction")
+    p.add_argument(
+        "--response-direction",
+        choices=dirs,
+        default=None,
+        help="response direction (default: the force direction)",
+    )
+    p.add_argument(
+        "--kind",
+        choices=("receptance", "mobility", "accelerance"),
+        default=None,
+        help="displacement, velocity or acceleration per force (default receptance)",
+    )
+    p.add_argument(
+        "--hub", action="store_true", help="force on the hub (x, y[, z]) per unit drive force"
+    )
+    p.add_argument("--fmin", type=_number("--fmin"), required=True, help="lowest frequency, Hz")
+    p.add_argument("--fmax", type=_number("--fmax"), required=True, help="highest frequency, Hz")
+    p.add_argument("--df", type=_number("--df"), required=True, help="frequency step, Hz")
+    out = p.add_mutually_exclusive_group()
+    out.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    out.add_argument("--csv", metavar="FILE", help="write the FRF as CSV")
+    p.add_argument("--plot", metavar="FILE.png", help="write magnitude and phase as a PNG")
+    p.set_defaults(func=cmd_frf)
+
+    p = sub.add_parser(
+        "dispersion",
+        help="dispersion map |Ĥ(n, f)| of the rolling tyre's tread (spatial FFT of FRFs)",
+        description="FRFs from a radial drive to the radial response of every tread node, "
+        "Fourier-transformed around the circumference; +n are waves travelling with the "
+        "rotation. The Kim–Bolton lines f_s + nΩ/2π are a pure-transport reference.",
+    )
+    _add_common(p, damping_default=0.02)
+    p.add_argument("--speed", type=_number("--speed"), required=True, help="Ω in rad/s (or --kmh)")
+    p.add_argument("--kmh", action="store_true", help="--speed is a vehicle speed in km/h")
+    p.add_argument("--fmin", type=_number("--fmin"), default=0.0, help="Hz (default 0)")
+    p.add_argument("--fmax", type=_number("--fmax"), default=400.0, help="Hz (default 400)")
+    p.add_argument("--df", type=_number("--df"), default=1.0, help="Hz (default 1)")
+    p.add_argument(
+        "--drive",
+        type=_number("--drive"),
+        default=0.0,
+        metavar="ANGLE_DEG",
+        help="angle of the radial drive in degrees (default 0)",
+    )
+    p.add_argument(
+        "--max-order",
+        type=_count("--max-order"),
+        default=None,
+        help="largest |n| of the map (default: the largest n of the basis's modes below "
+        "1.5 fmax, + 3)",
+    )
+    p.add_argument("--npz", metavar="FILE.npz", help="write the map's arrays as NPZ")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.add_argument("--plot", metavar="FILE.png", help="write the map as a PNG")
+    p.set_defaults(func=cmd_dispersion)

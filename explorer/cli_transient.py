@@ -1,0 +1,153 @@
+"""``tyremodal simulate``: the rolling, loaded tyre on a road, in the time domain."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+import time
+
+import numpy as np
+
+
+class _Progress:
+    """A one-line progress bar on stderr, shown only for runs longer than a second."""
+
+    def __init__(self, label: str):
+        self.label, self.t0, self.shown = label, time.perf_counter(), False
+
+    def __call__(self, fraction: float) -> None:
+        if time.perf_counter() - self.t0 < 1.0 and fraction < 1.0:
+            return
+        self.shown = True
+        n = int(30 * fraction)
+        bar = "#" * n + "-" * (30 - n)
+        print(
+            f"\r{self.label} [{bar}] {100 * fraction:5.1f} %", end="", file=sys.stderr, flush=True
+        )
+
+    def close(self) -> None:
+        if self.shown:
+            print(file=sys.stderr)
+
+
+def _write_csv(path, res) -> None:
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        dim = res.hub_force.shape[0]
+        head = ["time_s", "contact_force_n", "patch_length_m"]
+        head += [f"hub_force_{c}_n" for c in "xyz"[:dim]]
+        head += [f"centre_u{c}_m" for c in "xyz"[:dim]]
+        w.writerow(head)
+        for i, t in enumerate(res.time):
+            row = [t, res.total_contact_force[i], res.patch_length[i]]
+            row += list(res.hub_force[:, i]) + list(res.displacement[0, :, i])
+            w.writerow([f"{v:.9g}" for v in row])
+
+
+def cmd_simulate(args) -> int:
+    from solver.damping import Damping
+    from solver.pipeline import modal_basis
+    from solver.road import parse_road
+    from solver.rotating import rotating_model
+    from solver.transient import simulate
+
+    from .cli import _load_model
+
+    preset = _load_model(args)
+    speed = args.speed / 3.6 if args.kmh else args.speed
+    print(f"modal basis of {preset.name} ({args.modes} modes) ...", file=sys.stderr)
+    basis = modal_basis(
+        preset,
+        n_modes=args.modes,
+        deflection=args.deflection,
+        load=args.load,
+        use_cache=not args.no_cache,
+    ).elastic()
+    if args.kmh:  # km/h -> m/s -> rad/s with the rolling radius
+        r = float(np.mean(np.hypot(*basis.coords[basis.tread_nodes, :2].T))) - basis.deflection / 3
+        speed = speed / r
+    road = parse_road(args.road, speed_rad_s=speed)
+    rot = rotating_model(basis, speed, damping=Damping.modal(args.damping))
+    bar = _Progress(f"simulating {args.duration:g} s")
+    res = simulate(rot, duration=args.duration, dt=args.dt, road=road, progress=bar)
+    bar.close()
+    print(
+        f"done: {res.steps} steps in {res.wall_time:.2f} s "
+        f"(real-time factor {args.duration / res.wall_time:.2f}); belt speed "
+        f"{res.belt_speed:.2f} m/s, rolling radius {res.rolling_radius * 1e3:.1f} mm",
+        file=sys.stderr,
+    )
+    if args.npz:
+        np.savez(
+            args.npz,
+            time=res.time,
+            modal=res.modal,
+            contact_force=res.contact_force,
+            contact_nodes=res.contact_nodes,
+            total_contact_force=res.total_contact_force,
+            hub_force=res.hub_force,
+            displacement=res.displacement,
+            output_nodes=res.output_nodes,
+            patch_length=res.patch_length,
+        )
+    if args.csv:
+        _write_csv(args.csv, res)
+    if args.rrd:
+        from .recording import record_transient
+
+        record_transient(res, basis, path=args.rrd)
+    out = res.summary()
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(f"model {preset.name}: Ω = {speed:.3f} rad/s, road {res.road}, load {basis.load:.0f} N")
+    for k, v in out.items():
+        print(f"  {k:<22} {v:.6g}")
+    return 0
+
+
+def add_transient_command(sub) -> None:
+    """Register ``simulate``."""
+    from .cli import _nonneg_float, _positive_int
+    from .cli_loaded import add_load_arguments
+
+    def positive(name):
+        f = _nonneg_float(name)
+
+        def parse(text):
+            v = f(text)
+            if v == 0:
+                raise argparse.ArgumentTypeError(f"{name} must be > 0")
+            return v
+
+        return parse
+
+    p = sub.add_parser("simulate", help="transient of the rolling tyre on a road")
+    p.add_argument("model", help="preset name or path to a .toml preset")
+    p.add_argument("--speed", type=float, required=True, help="rotation speed Ω in rad/s")
+    p.add_argument("--kmh", action="store_true", help="--speed is a vehicle speed in km/h")
+    add_load_arguments(p, required=True)
+    p.add_argument(
+        "--road",
+        default="flat",
+        help="flat | sine:amp=1e-3,wavelength=0.1 | cleat:height=0.01,length=0.02 | "
+        "iso8608:class=C,seed=1 | csv:PATH | thesis",
+    )
+    p.add_argument("--duration", type=positive("--duration"), default=0.5, help="s")
+    p.add_argument("--dt", type=positive("--dt"), default=None, help="time step in s")
+    p.add_argument("--modes", type=_positive_int("--modes"), default=100)
+    p.add_argument(
+        "--damping",
+        type=_nonneg_float("--damping"),
+        default=0.02,
+        help="modal damping ratio ζ (default 0.02)",
+    )
+    p.add_argument("--pressure", type=_nonneg_float("--pressure"), default=None)
+    p.add_argument("--npz", default=None, help="write the time histories to FILE.npz")
+    p.add_argument("--csv", default=None, help="write the main time series to FILE.csv")
+    p.add_argument("--rrd", default=None, help="write a rerun recording FILE.rrd")
+    p.add_argument("--json", action="store_true", help="one JSON summary object on stdout")
+    p.add_argument("--no-cache", action="store_true")
+    p.set_defaults(func=cmd_simulate)
