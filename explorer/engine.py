@@ -1,0 +1,503 @@
+"""The explorer's calls into the solver, with in-memory caches; no physics of its own.
+
+Everything here runs on the explorer's single worker thread (:mod:`explorer.state`). A request
+(:class:`~explorer.state.Params`) becomes, in stages:
+
+1. a :class:`BasisBundle`: the modal basis about the (loaded) state
+   (``solver.pipeline.modal_basis``, disk-cached), the display surface, the static deformed
+   shape and the contact patch;
+2. a :class:`FastResult`: the rotating model at the requested speed and its complex modes (this is
+   the part that must follow a slider within 150 ms);
+3. the slower plots' data: Campbell diagram, point FRF at the contact patch, dispersion map.
+
+A basis of the 3D torus takes minutes; it is computed in a child process so that it can be
+cancelled (the child fills the disk cache; the worker then loads it from there).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import json
+import logging
+import subprocess
+import sys
+import threading
+import time
+from collections import OrderedDict
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from solver.campbell import CampbellResult, campbell
+from solver.damping import Damping
+from solver.equilibrium import solve_inflation, solve_loaded
+from solver.frf import DispersionResult, FRFResult, dispersion, frf, probe, tread_node_at
+from solver.mesh import ring_mesh, torus_mesh
+from solver.model import build_model
+from solver.modes import ModalBasis
+from solver.pipeline import modal_basis
+from solver.presets import load_preset
+from solver.rotating import ComplexModes, RotatingModel, rotating_model
+
+from .scene import ContactGeometry, TyreSurface, surface_for
+from .state import Check, Params, Superseded
+
+__all__ = [
+    "SPEED_OF_SOUND",
+    "BasisBundle",
+    "Engine",
+    "FastResult",
+    "mode_rows",
+    "split_summary",
+]
+
+log = logging.getLogger(__name__)
+
+SPEED_OF_SOUND = 343.0
+"""c (m/s) of the cavity-resonance marker f = c / l_cav."""
+
+RING_CAVITY_FRACTION = 0.8
+"""A ring preset has no cavity geometry: its default mean cavity radius is this share of the
+tread radius (a passenger tyre's cavity centre sits at about 0.8 R); the GUI can override it."""
+
+Progress = Callable[[float | None, str], None]
+
+
+def _no_progress(fraction: float | None, text: str) -> None:
+    pass
+
+
+@dataclass(frozen=True, eq=False)
+class BasisBundle:
+    """A modal basis with what the display needs.
+
+    Attributes
+    ----------
+    key : tuple
+        :meth:`Params.basis_key` it was made for.
+    preset : RingPreset | TorusPreset
+        The preset (pressure override applied).
+    basis : ModalBasis
+        Elastic modes (rigid-body modes removed), about the (loaded) state.
+    road_stiffness : ndarray or None
+        Reduced linearised road springs for a loaded basis (added to the rotating model).
+    surface : TyreSurface
+    static_u : ndarray, (ns, 3)
+        Static displacement of the surface nodes from the reference (m).
+    static_exact : bool
+        False when the static shape is a visual approximation (torus: contact flattening only).
+    contact : ContactGeometry
+    radius : float
+        Mean tread radius R (m): Ω = v / R.
+    surface_shapes : ndarray, (ns, 3, m)
+        Mode shapes at the surface nodes.
+    cavity_radius : float
+        Default mean cavity radius (m).
+    info : dict
+        Timings and cache provenance.
+    """
+
+    key: tuple
+    preset: object
+    basis: ModalBasis
+    road_stiffness: np.ndarray | None
+    surface: TyreSurface
+    static_u: np.ndarray
+    static_exact: bool
+    contact: ContactGeometry
+    radius: float
+    surface_shapes: np.ndarray
+    cavity_radius: float
+    info: dict = field(default_factory=dict)
+
+    @property
+    def has_pressure(self) -> bool:
+        return bool(getattr(self.preset, "pressure", 0.0) > 0)
+
+    @property
+    def deflection_mm(self) -> float:
+        return 1e3 * float(self.basis.deflection)
+
+    def mode_shape(self, modes: ComplexModes, index: int) -> np.ndarray:
+        """Complex shape of one complex mode at the surface nodes, (ns, 3): Φ_s · z."""
+        return np.einsum("ncm,m->nc", self.surface_shapes, modes.vectors[:, index])
+
+
+@dataclass(frozen=True, eq=False)
+class FastResult:
+    """The rotating model at one speed and its complex modes."""
+
+    params: Params
+    generation: int
+    bundle: BasisBundle
+    speed: float  # Ω (rad/s)
+    rot: RotatingModel
+    modes: ComplexModes
+    seconds: float
+
+    @property
+    def speed_ms(self) -> float:
+        return self.params.speed_kmh / 3.6
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return self.modes.frequencies_hz
+
+
+def mode_rows(modes: ComplexModes) -> list[dict]:
+    """One row per complex mode: frequency, n, travel direction, ζ, stability."""
+    rows = []
+    for j in range(modes.eigenvalues.size):
+        rows.append(
+            {
+                "index": j,
+                "frequency_hz": float(modes.frequencies_hz[j]),
+                "n": int(modes.n[j]),
+                "direction": modes.direction[j],
+                "damping_ratio": float(modes.damping_ratio[j]),
+                "stable": bool(modes.stable[j]),
+            }
+        )
+    return rows
+
+
+def split_summary(modes: ComplexModes, n: int = 2) -> dict | None:
+    """Lowest backward and forward mode of wave number n, and their split (Hz)."""
+    f = modes.frequencies_hz
+    bwd = [j for j in range(f.size) if modes.n[j] == n and modes.direction[j] == "backward"]
+    fwd = [j for j in range(f.size) if modes.n[j] == n and modes.direction[j] == "forward"]
+    if not bwd or not fwd:
+        same = [j for j in range(f.size) if modes.n[j] == n]
+        if len(same) < 2:
+            return None
+        a, b = same[0], same[1]
+    else:
+        a, b = bwd[0], fwd[0]
+    return {
+        "n": n,
+        "backward_hz": float(f[a]),
+        "forward_hz": float(f[b]),
+        "split_hz": float(f[b] - f[a]),
+        "labels": (modes.direction[a], modes.direction[b]),
+    }
+
+
+def _basis_child(spec: dict) -> None:  # pragma: no cover - runs in the child process
+    """Child process body: compute a basis into the disk cache, report one JSON line."""
+    try:
+        from solver.presets import RingPreset, TorusPreset
+
+        cls = {"ring": RingPreset, "torus": TorusPreset}[spec["kind"]]
+        preset = cls(**spec["preset"])  # exactly the parent's preset: the same cache key
+        modal_basis(preset, n_modes=spec["n_modes"], pressure=spec["pressure"], load=spec["load"])
+        print(json.dumps({"status": "ok"}), flush=True)
+    except Exception as exc:
+        print(
+            json.dumps({"status": "error", "message": f"{type(exc).__name__}: {exc}"}), flush=True
+        )
+
+
+class Engine:
+    """Solver calls with small in-memory caches (bases, meshes, static shapes, Campbell)."""
+
+    def __init__(self, *, max_bases: int = 6, subprocess_kinds: tuple[str, ...] = ("torus",)):
+        self._bases: OrderedDict[tuple, BasisBundle] = OrderedDict()
+        self._max_bases = max_bases
+        self._campbell: OrderedDict[tuple, CampbellResult] = OrderedDict()
+        self._models: dict = {}
+        self._lock = threading.Lock()
+        self.subprocess_kinds = subprocess_kinds
+        self.fast_count = 0
+        self.child: subprocess.Popen | None = None  # the last basis child process
+
+    # ---------------------------------------------------------------- presets and bases
+    @staticmethod
+    def preset(params: Params):
+        """The preset of a request, pressure override applied (raises PresetError/ValueError)."""
+        preset = load_preset(params.model)
+        if params.pressure_kpa is not None and preset.pressure > 0:
+            preset = preset.with_options(pressure=float(params.pressure_kpa) * 1e3)
+        return preset
+
+    def bundle(self, params: Params, check: Check, progress: Progress = _no_progress):
+        key = params.basis_key()
+        with self._lock:
+            if key in self._bases:
+                self._bases.move_to_end(key)
+                return self._bases[key]
+        t0 = time.perf_counter()
+        preset = self.preset(params)
+        load = float(params.load_n) if params.load_n > 0 else None
+        if (
+            load is not None
+            and preset.kind == "ring"
+            and not (preset.foundation_radial > 0 or preset.foundation_tangential > 0)
+        ):
+            raise ValueError(
+                f"model {preset.name!r} is a free ring (no foundation): it cannot carry a road "
+                "load; set the load to 0 or choose a ring on a foundation (tyre-ring)"
+            )
+        pressure = preset.pressure if preset.pressure > 0 else None
+        progress(
+            None,
+            f"modal basis of {preset.name} ({params.n_modes} modes"
+            + (f", {load:g} N" if load else "")
+            + ")",
+        )
+        if preset.kind in self.subprocess_kinds:
+            self._basis_in_child(params, preset, pressure, load, check, progress)
+        full = modal_basis(preset, n_modes=int(params.n_modes), pressure=pressure, load=load)
+        t1 = time.perf_counter()
+        if check.basis_stale(key):
+            raise Superseded()
+        basis = full.elastic()
+        mesh = self._mesh(preset)
+        if not np.allclose(mesh.coords, basis.coords, atol=1e-9):
+            raise RuntimeError("the basis's nodes do not match the preset's mesh")
+        surface = surface_for(preset, mesh)
+        progress(None, "static deformed shape")
+        static_u, exact, road_y = self._static(preset, basis, surface, pressure, load, check, key)
+        contact = self._contact(basis, surface, static_u, road_y, load is not None)
+        dim = basis.dim
+        shapes = basis.shapes.reshape(-1, dim, basis.nmodes)[surface.nodes]
+        if dim == 2:
+            shapes = np.concatenate([shapes, np.zeros((shapes.shape[0], 1, shapes.shape[2]))], 1)
+        radius = float(np.mean(np.hypot(*basis.coords[basis.tread_nodes, :2].T)))
+        cavity = (
+            float(preset.tube_centre_radius)
+            if preset.kind == "torus"
+            else RING_CAVITY_FRACTION * radius
+        )
+        k_road = basis.road_stiffness() if load is not None else None
+        bundle = BasisBundle(
+            key=key,
+            preset=preset,
+            basis=basis,
+            road_stiffness=k_road,
+            surface=surface,
+            static_u=static_u,
+            static_exact=exact,
+            contact=contact,
+            radius=radius,
+            surface_shapes=shapes,
+            cavity_radius=cavity,
+            info={
+                "basis_seconds": t1 - t0,
+                "total_seconds": time.perf_counter() - t0,
+                "cache_hit": bool(full.info.get("cache_hit")),
+                "dof": int(full.free_dofs.size),
+            },
+        )
+        with self._lock:
+            self._bases[key] = bundle
+            while len(self._bases) > self._max_bases:
+                self._bases.popitem(last=False)
+        return bundle
+
+    def _basis_in_child(self, params, preset, pressure, load, check: Check, progress) -> None:
+        """Fill the disk cache from a child process; terminate it when the request goes stale.
+
+        A plain ``python -c`` child (not multiprocessing): it does not re-import the caller's
+        main module, and it can be killed at any point without harm (cache writes are atomic).
+        """
+        key = params.basis_key()
+        spec = {
+            "kind": preset.kind,
+            "preset": dataclasses.asdict(preset),
+            "n_modes": int(params.n_modes),
+            "pressure": pressure,
+            "load": load,
+        }
+        code = (
+            "import json, sys; from explorer.engine import _basis_child; "
+            "_basis_child(json.loads(sys.argv[1]))"
+        )
+        proc = subprocess.Popen(
+            [sys.executable, "-c", code, json.dumps(spec)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        self.child = proc
+        t0 = time.monotonic()
+        try:
+            while proc.poll() is None:
+                try:
+                    proc.wait(0.25)
+                except subprocess.TimeoutExpired:
+                    pass
+                if check.basis_stale(key):
+                    raise Superseded()
+                progress(
+                    None,
+                    f"computing the modal basis of {preset.name}: "
+                    f"{time.monotonic() - t0:.0f} s (Cancel stops it)",
+                )
+            out, err = proc.communicate(timeout=10)
+        finally:
+            if proc.poll() is None:
+                proc.terminate()
+                try:
+                    proc.wait(5)
+                except subprocess.TimeoutExpired:  # pragma: no cover - defensive
+                    proc.kill()
+                    proc.wait()
+        report = {}
+        for line in out.splitlines()[::-1]:
+            with contextlib.suppress(ValueError):
+                report = json.loads(line)
+                break
+        if report.get("status") != "ok":
+            tail = err.strip().splitlines()[-1:] if err else []
+            raise RuntimeError(
+                report.get("message")
+                or (tail[0] if tail else f"the basis computation ended with code {proc.returncode}")
+            )
+
+    def _mesh(self, preset):
+        k = ("mesh", preset.kind, preset.source or preset.name, repr(preset))
+        if k not in self._models:
+            self._models[k] = ring_mesh(preset) if preset.kind == "ring" else torus_mesh(preset)
+        return self._models[k]
+
+    def _static(self, preset, basis, surface, pressure, load, check: Check, key):
+        """Static displacement of the surface nodes, whether it is exact, and the road height."""
+        carried = getattr(basis, "static_displacement", None)
+        if carried is not None:  # a basis that carries its equilibrium (future solver versions)
+            u = surface.node_rows(np.asarray(carried).reshape(-1, basis.dim))
+            road_y = getattr(basis, "road_height", None)
+            if road_y is None:
+                road_y = self._touch_height(basis, surface, u) + basis.deflection
+            return u, True, float(road_y)
+        if preset.kind == "ring":
+            mk = ("fe", preset.source or preset.name, repr(preset))
+            if mk not in self._models:
+                self._models[mk] = build_model(preset)
+            model = self._models[mk]
+
+            def cb(step, steps, it, res):
+                if check.basis_stale(key):
+                    raise Superseded()
+
+            if load is not None:
+                eq = solve_loaded(model, load=load, pressure=pressure, progress=cb)
+                u = surface.node_rows(eq.displacement)
+                return u, True, float(eq.contact.road_height)
+            eq = solve_inflation(model, pressure=pressure)
+            u = surface.node_rows(eq.displacement)
+            return u, True, self._touch_height(basis, surface, u)
+        # torus: the basis does not carry its equilibrium; draw the contact flattening only
+        u = np.zeros((surface.nodes.size, 3))
+        y_touch = self._touch_height(basis, surface, u)
+        road_y = y_touch + (basis.deflection if load is not None else 0.0)
+        if load is not None:
+            y = basis.coords[surface.nodes, 1]
+            u[:, 1] = np.maximum(road_y - y, 0.0)
+        return u, load is None, float(road_y)
+
+    @staticmethod
+    def _touch_height(basis: ModalBasis, surface: TyreSurface, u: np.ndarray) -> float:
+        y = basis.coords[surface.nodes, 1] + u[:, 1]
+        return float(y.min())
+
+    @staticmethod
+    def _contact(basis, surface: TyreSurface, static_u, road_y: float, loaded: bool):
+        if not loaded or basis.road_nodes is None or basis.road_nodes.size == 0:
+            return ContactGeometry(road_y=road_y, loaded=False, patch_points=np.zeros((0, 3)))
+        nodes = basis.road_nodes[basis.road_springs > 0]
+        c = np.zeros((nodes.size, 3))
+        c[:, : basis.dim] = basis.coords[nodes]
+        idx = np.searchsorted(surface.nodes, nodes)
+        ok = (idx < surface.nodes.size) & (
+            surface.nodes[np.minimum(idx, surface.nodes.size - 1)] == nodes
+        )
+        c[ok] += static_u[idx[ok]]
+        if basis.dim == 2:  # spread the line contact of the ring across its width
+            zs = np.linspace(-0.45, 0.45, 7) * surface.width
+            c = np.concatenate([c + np.array([0.0, 0.0, z]) for z in zs])
+        c[:, 1] = np.maximum(c[:, 1], road_y) + 1e-4
+        return ContactGeometry(road_y=road_y, loaded=True, patch_points=c)
+
+    # ---------------------------------------------------------------- fast stage
+    @staticmethod
+    def damping(params: Params) -> Damping:
+        return Damping.modal(float(params.damping_pct) / 100.0)
+
+    def fast(self, params: Params, generation: int, check: Check, progress=_no_progress):
+        """Complex modes at the requested speed (the bundle is computed first if needed)."""
+        bundle = self.bundle(params, check, progress)
+        t0 = time.perf_counter()
+        speed = float(params.speed_kmh) / 3.6 / bundle.radius
+        rot = rotating_model(
+            bundle.basis,
+            speed,
+            damping=self.damping(params),
+            extra_stiffness=bundle.road_stiffness,
+        )
+        modes = rot.modes()
+        self.fast_count += 1
+        return FastResult(
+            params=params,
+            generation=generation,
+            bundle=bundle,
+            speed=speed,
+            rot=rot,
+            modes=modes,
+            seconds=time.perf_counter() - t0,
+        )
+
+    # ---------------------------------------------------------------- plots' data
+    def campbell(self, fast: FastResult, check: Check, n_speeds: int = 41) -> CampbellResult:
+        p = fast.params
+        key = (fast.bundle.key, float(p.damping_pct), float(p.max_speed_kmh), n_speeds)
+        if key in self._campbell:
+            return self._campbell[key]
+        speeds = np.linspace(0.0, p.max_speed_kmh / 3.6 / fast.bundle.radius, n_speeds)
+        res = campbell(
+            fast.bundle.basis,
+            speeds,
+            damping=self.damping(p),
+            extra_stiffness=fast.bundle.road_stiffness,
+            progress=lambda i, n: check(),
+        )
+        self._campbell[key] = res
+        while len(self._campbell) > 8:
+            self._campbell.popitem(last=False)
+        return res
+
+    @staticmethod
+    def frequency_grid(fast: FastResult, n: int) -> np.ndarray:
+        """Analysis frequencies (rad/s): up to the basis's top mode (≤ 500 Hz)."""
+        fmax = min(float(fast.bundle.basis.frequencies_hz.max()) * 1.02, 500.0)
+        return 2 * np.pi * np.linspace(max(fmax / n, 1.0), fmax, n)
+
+    def point_frf(self, fast: FastResult, n: int = 900) -> FRFResult:
+        """Radial point FRF at the contact patch (β = -π/2)."""
+        b = fast.bundle.basis
+        node = tread_node_at(b, -np.pi / 2)
+        e = probe(b, node, "radial")
+        return frf(
+            fast.rot, self.frequency_grid(fast, n), outputs=e, inputs=e, kind=fast.params.frf_kind
+        )
+
+    def dispersion(self, fast: FastResult, n: int = 180) -> DispersionResult:
+        b = fast.bundle.basis
+        order = int(min(max(int(b.n.max()) + 1, 8), b.tread_beta.size // 2))
+        return dispersion(
+            fast.rot, self.frequency_grid(fast, n), drive_beta=-np.pi / 2, max_order=order
+        )
+
+    @staticmethod
+    def markers(fast: FastResult) -> dict:
+        """Mechanism frequencies (Hz): tread impact v/λ and cavity resonance c/(2π r_cav)."""
+        p = fast.params
+        r_cav = p.cavity_radius_m if p.cavity_radius_m else fast.bundle.cavity_radius
+        lam = max(float(p.block_length_m), 1e-6)
+        return {
+            "tread_impact_hz": fast.speed_ms / lam,
+            "cavity_hz": SPEED_OF_SOUND / (2 * np.pi * r_cav),
+            "cavity_radius_m": float(r_cav),
+            "block_length_m": lam,
+        }
