@@ -18,6 +18,7 @@ from collections.abc import Sequence
 from solver.equilibrium import ConvergenceError
 from solver.presets import PresetError, list_presets, load_preset
 
+from .argtypes import count, number
 from .cli_explore import add_explore_command
 from .cli_loaded import add_load_arguments, add_loaded_commands
 from .cli_rotating import add_rotating_commands
@@ -31,29 +32,11 @@ class UsageError(ValueError):
 
 
 def _positive_int(name: str):
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
-        if v < 1:
-            raise argparse.ArgumentTypeError(f"{name} must be >= 1, got {v}")
-        return v
-
-    return parse
+    return count(name)
 
 
 def _nonneg_float(name: str):
-    def parse(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not v >= 0:
-            raise argparse.ArgumentTypeError(f"{name} must be >= 0, got {text}")
-        return v
-
-    return parse
+    return number(name, nonneg=True)
 
 
 def _load_model(args) -> object:

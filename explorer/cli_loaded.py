@@ -9,18 +9,11 @@ import time
 
 import numpy as np
 
+from .argtypes import number
+
 
 def _float(name: str, *, positive: bool = False):
-    def parse(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not np.isfinite(v) or v < 0 or (positive and v == 0):
-            raise argparse.ArgumentTypeError(f"{name} must be {'> 0' if positive else '>= 0'}")
-        return v
-
-    return parse
+    return number(name, positive=positive, nonneg=True)
 
 
 def _loads(text: str) -> list[float]:

@@ -23,6 +23,8 @@ import time
 
 import numpy as np
 
+from .argtypes import count, number
+
 __all__ = ["add_rotating_commands", "parse_speeds", "tread_radius"]
 
 MAX_FREQUENCIES = 200_000
@@ -38,36 +40,8 @@ DEFAULT_MODES = {"ring": 60, "torus": 40}
 # --------------------------------------------------------------------------- argument parsing
 
 
-def _number(name: str, *, positive: bool = False, nonneg: bool = False, below: float = math.inf):
-    def parse(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not math.isfinite(v):
-            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
-        if positive and not v > 0:
-            raise argparse.ArgumentTypeError(f"{name} must be > 0, got {text}")
-        if nonneg and not v >= 0:
-            raise argparse.ArgumentTypeError(f"{name} must be >= 0, got {text}")
-        if not v < below:
-            raise argparse.ArgumentTypeError(f"{name} must be < {below:g}, got {text}")
-        return v
-
-    return parse
-
-
-def _count(name: str):
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
-        if v < 1:
-            raise argparse.ArgumentTypeError(f"{name} must be >= 1, got {v}")
-        return v
-
-    return parse
+_number = number
+_count = count
 
 
 def parse_speeds(text: str) -> np.ndarray:

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import sys
 import time
 
 import numpy as np
+
+from .argtypes import number
 
 
 class _Progress:
@@ -114,15 +115,7 @@ def add_transient_command(sub) -> None:
     from .cli_loaded import add_load_arguments
 
     def positive(name):
-        f = _nonneg_float(name)
-
-        def parse(text):
-            v = f(text)
-            if v == 0:
-                raise argparse.ArgumentTypeError(f"{name} must be > 0")
-            return v
-
-        return parse
+        return number(name, positive=True)
 
     p = sub.add_parser("simulate", help="transient of the rolling tyre on a road")
     p.add_argument("model", help="preset name or path to a .toml preset")

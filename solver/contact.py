@@ -17,7 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .model import FEModel
-from .shape1d import gauss, lagrange2
+from .shape1d import gauss, lagrange2, quad9_rule
 
 __all__ = ["ContactState", "Road", "road_for"]
 
@@ -77,12 +77,7 @@ def _line_weights(coords: np.ndarray, nodes_line: np.ndarray, ndof_nodes: int) -
 
 
 def _surface_weights(coords: np.ndarray, patches: np.ndarray, nnodes: int) -> np.ndarray:
-    g, wg = gauss(3)
-    n1, d1 = lagrange2(g)
-    N = np.einsum("ga,hb->ghab", n1, n1).reshape(9, 9)
-    Nx = np.einsum("ga,hb->ghab", d1, n1).reshape(9, 9)
-    Ny = np.einsum("ga,hb->ghab", n1, d1).reshape(9, 9)
-    w = np.outer(wg, wg).ravel()
+    w, N, Nx, Ny = quad9_rule()
     x = coords[patches]
     da = np.linalg.norm(
         np.cross(np.einsum("qa,eai->eqi", Nx, x), np.einsum("qa,eai->eqi", Ny, x)), axis=-1

@@ -54,6 +54,27 @@ class ModalContactResult:
     displacement_modal: np.ndarray
 
 
+def _active_set(H: np.ndarray, k: np.ndarray, gap: np.ndarray, max_iter: int):
+    """f = k max(gap − H f, 0) by the active-set iteration of thesis §5.7.1.
+
+    Returns (f, iterations, converged): on an active set A, (I + K_A H_AA) f_A = K_A gap_A; the
+    set is updated from the new penetration until it reproduces itself.
+    """
+    active = gap > 0
+    f = np.zeros(k.size)
+    for iterations in range(1, max_iter + 1):
+        a = np.flatnonzero(active)
+        f = np.zeros(k.size)
+        if a.size:
+            A = np.eye(a.size) + k[a, None] * H[np.ix_(a, a)]
+            f[a] = np.linalg.solve(A, k[a] * gap[a])
+        new_active = (gap - H @ f) > 0
+        if np.array_equal(new_active, active):
+            return f, iterations, True
+        active = new_active
+    return f, max_iter, False
+
+
 def residual_flexibility(
     model: FEModel, state: Equilibrium, basis: ModalBasis, dofs: np.ndarray
 ) -> np.ndarray:
@@ -117,22 +138,7 @@ def modal_static_contact(
     if correction is not None:
         H = H + correction
     k = np.asarray(springs, dtype=float)
-    active = gap0 > 0
-    f = np.zeros(k.size)
-    converged = False
-    iterations = 0
-    while iterations < max_iter:
-        iterations += 1
-        a = np.flatnonzero(active)
-        f = np.zeros(k.size)
-        if a.size:
-            A = np.eye(a.size) + k[a, None] * H[np.ix_(a, a)]
-            f[a] = np.linalg.solve(A, k[a] * gap0[a])
-        new_active = (gap0 - H @ f) > 0
-        if np.array_equal(new_active, active):  # the active set reproduces itself: converged
-            converged = True
-            break
-        active = new_active
+    f, iterations, converged = _active_set(H, k, np.asarray(gap0, dtype=float), max_iter)
     f = np.maximum(f, 0.0)
     eta = (phi.T @ f) / lam
     return ModalContactResult(
@@ -166,21 +172,7 @@ def stationary_rolling_contact(rot, *, max_iter: int = 100) -> ModalContactResul
     fs = steady_rolling_force(rot)
     u_fs = phi @ np.linalg.solve(rot.stiffness, fs)  # the rolling deformation's own share
     gap_eff = g0 + H @ f0 - u_fs  # g = g₀ − H (f − f₀) − Φ_c K̃⁻¹ F_s
-    active = g0 > 0
-    converged = False
-    iterations = 0
-    f = f0.copy()
-    while iterations < max_iter:
-        iterations += 1
-        a = np.flatnonzero(active)
-        f = np.zeros(k.size)
-        A = np.eye(a.size) + k[a, None] * H[np.ix_(a, a)]
-        f[a] = np.linalg.solve(A, k[a] * gap_eff[a])
-        new = (gap_eff - H @ f) > 0
-        if np.array_equal(new, active):
-            converged = True
-            break
-        active = new
+    f, iterations, converged = _active_set(H, k, gap_eff, max_iter)
     eta = np.linalg.solve(rot.stiffness, phi.T @ (f - f0) + fs)
     return ModalContactResult(
         force=f,

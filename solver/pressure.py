@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .shape1d import gauss, lagrange2
+from .shape1d import gauss, lagrange2, quad9_rule
 
 __all__ = ["PressureSurface", "pressure_force_and_stiffness"]
 
@@ -65,13 +65,7 @@ def _cross_matrix(v: np.ndarray) -> np.ndarray:
 
 
 def _surface(x: np.ndarray, surf: PressureSurface, p: float):
-    g, wg = gauss(3)
-    n1, d1 = lagrange2(g)
-    # tensor product at the 3x3 Gauss points: index (g1, g2) -> q, local (a, b) -> 3a + b
-    N = np.einsum("ga,hb->ghab", n1, n1).reshape(9, 9)
-    Nx = np.einsum("ga,hb->ghab", d1, n1).reshape(9, 9)
-    Ny = np.einsum("ga,hb->ghab", n1, d1).reshape(9, 9)
-    w = np.outer(wg, wg).ravel()
+    w, N, Nx, Ny = quad9_rule()
     xs = np.einsum("qa,eai->eqi", Nx, x)
     ys = np.einsum("qa,eai->eqi", Ny, x)
     normal = np.cross(xs, ys)
