@@ -81,6 +81,8 @@ def with_static_correction(
         road_penetration=basis.road_penetration,
         road_bed=basis.road_bed,
         road_area=basis.road_area,
+        static_displacement=basis.static_displacement,
+        road_height=basis.road_height,
         deflection=basis.deflection,
         load=basis.load,
         includes_road=basis.includes_road,

@@ -274,8 +274,16 @@ def dispersion(
     b = rot.basis
     drive = tread_node_at(b, drive_beta)
     beta_d = float(np.arctan2(b.coords[drive, 1], b.coords[drive, 0]))
-    outs = np.array([probe(b, int(nd), "radial") for nd in b.tread_nodes])
-    h = frf(rot, omega, outputs=outs, inputs=probe(b, drive, "radial")).frf[:, 0, :]
+    # radial rows of Φ along the tread, without dense DOF-space probes
+    x = b.coords[b.tread_nodes]
+    er = x[:, :2] / np.hypot(x[:, 0], x[:, 1])[:, None]
+    dim = b.dim
+    phi_r = (
+        er[:, 0, None] * b.shapes[dim * b.tread_nodes]
+        + er[:, 1, None] * b.shapes[dim * b.tread_nodes + 1]
+    )  # (ntread, m)
+    eta = _modal_response(rot, omega, b.shapes.T @ probe(b, drive, "radial")[:, None])
+    h = np.einsum("jm,mf->jf", phi_r, eta[:, 0, :])
     rel = b.tread_beta - beta_d
     w = _angle_weights(b.tread_beta)
     nmax = max_order if max_order is not None else b.tread_beta.size // 2

@@ -90,6 +90,10 @@ class ModalBasis:
         :func:`solver.steady.steady_rolling_force`).
     deflection, load : float
         Road rise δ (m) and contact force F (N) of the state (0 when unloaded).
+    static_displacement : ndarray, shape (nnodes, dim), optional
+        Displacement of the static state the basis is about, from the reference mesh (m).
+    road_height : float or None
+        Road plane y = h of a loaded state (m).
     includes_road : bool
         True when the road springs are inside the eigenproblem (the "tyre on the road" modes).
     info : dict
@@ -117,11 +121,14 @@ class ModalBasis:
     road_bed: np.ndarray | None = None
     road_area: np.ndarray | None = None
     rolling_load: np.ndarray | None = None
+    static_displacement: np.ndarray | None = None
+    road_height: float | None = None
     deflection: float = 0.0
     load: float = 0.0
     includes_road: bool = False
     info: dict = field(default_factory=dict)
 
+    _OPERATORS = ("convective", "convective2", "spin", "hub", "rolling_load", "static_displacement")
     _ROAD = ("road_nodes", "road_springs", "road_penetration", "road_bed", "road_area")
 
     def road_stiffness(self) -> np.ndarray:
@@ -186,6 +193,8 @@ class ModalBasis:
             road_bed=self.road_bed,
             road_area=self.road_area,
             rolling_load=None if self.rolling_load is None else self.rolling_load[:, idx],
+            static_displacement=self.static_displacement,
+            road_height=self.road_height,
             deflection=self.deflection,
             load=self.load,
             includes_road=self.includes_road,
@@ -224,9 +233,10 @@ class ModalBasis:
             "pressure": np.array(self.pressure),
             **{
                 k: getattr(self, k)
-                for k in ("convective", "convective2", "spin", "hub", "rolling_load", *self._ROAD)
+                for k in (*self._OPERATORS, *self._ROAD)
                 if getattr(self, k) is not None
             },
+            **({} if self.road_height is None else {"road_height": np.array(self.road_height)}),
             "deflection": np.array(self.deflection),
             "load": np.array(self.load),
             "includes_road": np.array(self.includes_road),
@@ -251,6 +261,10 @@ class ModalBasis:
             spin=np.asarray(a["spin"]) if "spin" in a else None,
             hub=np.asarray(a["hub"]) if "hub" in a else None,
             rolling_load=np.asarray(a["rolling_load"]) if "rolling_load" in a else None,
+            static_displacement=(
+                np.asarray(a["static_displacement"]) if "static_displacement" in a else None
+            ),
+            road_height=float(a["road_height"]) if "road_height" in a else None,
             **{k: (np.asarray(a[k]) if k in a else None) for k in cls._ROAD},
             deflection=float(a["deflection"]) if "deflection" in a else 0.0,
             load=float(a["load"]) if "load" in a else 0.0,
@@ -530,6 +544,8 @@ def compute_modes(
         pressure=state.pressure,
         **ops,
         **_road_fields(model, state),
+        static_displacement=state.displacement.copy(),
+        road_height=None if state.contact is None else float(state.contact.road_height),
         includes_road=bool(with_road and state.contact is not None),
         info={
             "dof": int(nfree),
