@@ -107,21 +107,22 @@ def internal_force_and_tangent(
     strain = np.stack([Egl[:, :, p, q] * (1.0 if p == q else 2.0) for (p, q) in pairs], axis=-1)
     stress = strain @ D  # D symmetric
     B = _strain_operator(F, quad.dN)  # (nel, nqp, nv, nloc)
-    fe = np.einsum("eq,eqvl,eqv->el", w, B, stress)
-    # material part: Σ_q w Bᵀ D B as one batched product per element
-    sqrtw = np.sqrt(w)[:, :, None, None]
-    L = np.linalg.cholesky(D)  # D = L Lᵀ
-    BL = np.einsum("vk,eqvl->eqkl", L, B) * sqrtw  # (nel, nqp, nv, nloc)
+    fe = np.einsum("eqvl,eqv->el", B, stress * w[..., None], optimize=True)
+    # material part: Σ_q w Bᵀ D B = Σ_q (Lᵀ B √w)ᵀ (Lᵀ B √w) with D = L Lᵀ, one contraction per
+    # element (einsum's optimised path: a batched matmul through many small BLAS calls with
+    # threads thrashes on two shared cores, 30x slower)
+    L = np.linalg.cholesky(D)
+    BL = np.swapaxes(np.swapaxes(B, 2, 3) @ L, 2, 3) * np.sqrt(w)[:, :, None, None]
     BL = BL.reshape(nel, nqp * len(pairs), nen * dim)
-    ke = np.matmul(BL.transpose(0, 2, 1), BL)
+    ke = np.einsum("ekl,ekm->elm", BL, BL, optimize=True)
     # geometric part: ∫ N_a,j S_jl N_b,l δ_ik
     S = np.zeros((nel, nqp, dim, dim))
     for v, (p, q) in enumerate(pairs):
         S[:, :, p, q] = stress[:, :, v]
         S[:, :, q, p] = stress[:, :, v]
     if u_nodes is not None and np.any(stress):
-        SdN = np.einsum("eqjl,eqbl->eqbj", S, quad.dN)
-        kg = np.einsum("eq,eqaj,eqbj->eab", w, quad.dN, SdN)
+        SdN = np.einsum("eqjl,eqbl->eqbj", S, quad.dN, optimize=True)
+        kg = np.einsum("eqaj,eqbj->eab", quad.dN * w[..., None, None], SdN, optimize=True)
         ke = ke.reshape(nel, nen, dim, nen, dim)
         ke += kg[:, :, None, :, None] * eye[None, None, :, None, :]
         ke = ke.reshape(nel, nen * dim, nen * dim)
