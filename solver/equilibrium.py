@@ -245,7 +245,7 @@ def solve_loaded(
     pressure: float | None = None,
     speed: float = 0.0,
     road: Road | None = None,
-    steps: int = 4,
+    steps: int | None = None,
     tol: float = 1e-9,
     max_iter: int = 40,
     progress=None,
@@ -270,8 +270,10 @@ def solve_loaded(
         Ω (rad/s) of the optional centrifugal prestress ρΩ²r (dead load on the reference).
     road : Road, optional
         Candidate nodes and bed springs (default :func:`solver.contact.road_for`).
-    steps : int
-        Load steps.
+    steps : int, optional
+        Load steps. Default: one step, and on a failure to converge the load is cut into
+        2, 4 and 8 steps before giving up (one step is the fastest where it converges: 12 Newton
+        iterations for the torus at 4500 N against 34 in four steps).
     progress : callable, optional
         ``progress(step, steps, iteration, residual)``.
 
@@ -283,6 +285,27 @@ def solve_loaded(
     ConvergenceError
         Newton did not converge (last residual and a hint in the message).
     """
+    if steps is None:
+        for n in (1, 2, 4, 8):
+            try:
+                return solve_loaded(
+                    model,
+                    deflection=deflection,
+                    load=load,
+                    pressure=pressure,
+                    speed=speed,
+                    road=road,
+                    steps=n,
+                    tol=tol,
+                    max_iter=max_iter,
+                    progress=progress,
+                )
+            except ConvergenceError as exc:
+                if n == 8:
+                    raise
+                log.info("loaded equilibrium in %d step(s) failed (%s); retrying", n, exc)
+    if steps < 1:
+        raise ValueError(f"steps = {steps} must be >= 1")
     if (deflection is None) == (load is None):
         raise ValueError("give exactly one of deflection (m) or load (N)")
     height_max = _section_height(model)
