@@ -116,15 +116,9 @@ def tread_radius(basis) -> float:
 
 
 def _preset(args):
-    from solver.presets import load_preset
+    from .cli import _load_model
 
-    preset = load_preset(args.model)
-    changes = {}
-    if args.pressure is not None:
-        changes["pressure"] = args.pressure
-    if args.circumferential_elements is not None:
-        changes["circumferential_elements"] = args.circumferential_elements
-    return preset.with_options(**changes) if changes else preset
+    return _load_model(args)
 
 
 def _basis(args):
@@ -135,7 +129,13 @@ def _basis(args):
     n_modes = args.modes if args.modes is not None else DEFAULT_MODES.get(preset.kind, 40)
     t0 = time.perf_counter()
     print(f"computing {n_modes} modes of {preset.name} ...", file=sys.stderr)
-    basis = modal_basis(preset, n_modes=n_modes, use_cache=not args.no_cache)
+    basis = modal_basis(
+        preset,
+        n_modes=n_modes,
+        deflection=getattr(args, "deflection", None),
+        load=getattr(args, "load", None),
+        use_cache=not args.no_cache,
+    )
     src = "cache" if basis.info.get("cache_hit") else "computed"
     print(f"done in {time.perf_counter() - t0:.2f} s ({src})", file=sys.stderr)
     elastic = basis.elastic()
@@ -209,6 +209,9 @@ def _add_common(p: argparse.ArgumentParser, *, damping_default: float) -> None:
         help="override the mesh density around the tyre",
     )
     p.add_argument("--no-cache", action="store_true", help="recompute, do not use the disk cache")
+    from .cli_loaded import add_load_arguments
+
+    add_load_arguments(p, required=False)  # a loaded basis: the road springs join the model
 
 
 # --------------------------------------------------------------------------- campbell
@@ -233,7 +236,13 @@ def cmd_campbell(args) -> int:
         f"{omega.min():.4g}..{omega.max():.4g} rad/s ...",
         file=sys.stderr,
     )
-    res = campbell(basis, omega, damping=_damping(args.damping), progress=_progress_bar())
+    res = campbell(
+        basis,
+        omega,
+        damping=_damping(args.damping),
+        extra_stiffness=basis.road_stiffness(),
+        progress=_progress_bar(),
+    )
     print(f"done in {time.perf_counter() - t0:.2f} s", file=sys.stderr)
     if args.plot:
         from .figures import campbell_figure
@@ -370,7 +379,9 @@ def cmd_frf(args) -> int:
     drive = _resolve(basis, drive_loc, "--drive")
     drive["direction"] = args.direction
     f_in = _probe(basis, drive["node"], args.direction, "--direction")
-    rot = rotating_model(basis, speed, damping=_damping(args.damping))
+    rot = rotating_model(
+        basis, speed, damping=_damping(args.damping), extra_stiffness=basis.road_stiffness()
+    )
     omega = 2 * np.pi * freqs
     t0 = time.perf_counter()
     _prime(rot)
@@ -478,7 +489,9 @@ def cmd_dispersion(args) -> int:
         raise ValueError(
             f"--max-order {max_order}: the tread line has {nbeta} nodes, so at most {nbeta // 2}"
         )
-    rot = rotating_model(basis, speed, damping=_damping(args.damping))
+    rot = rotating_model(
+        basis, speed, damping=_damping(args.damping), extra_stiffness=basis.road_stiffness()
+    )
     t0 = time.perf_counter()
     _prime(rot)
     res = dispersion(
