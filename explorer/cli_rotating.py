@@ -222,11 +222,6 @@ def cmd_campbell(args) -> int:
 
     speeds = parse_speeds(args.speeds)
     _check_png(args.plot)
-    if args.centrifugal:
-        raise ValueError(
-            "--centrifugal: centrifugal stiffening over the speed range is not available yet "
-            "(the solver has no speed-dependent prestressed basis for Campbell diagrams)"
-        )
     preset, basis = _basis(args)
     radius = tread_radius(basis)
     omega = speeds / 3.6 / radius if args.kmh else speeds
@@ -241,6 +236,7 @@ def cmd_campbell(args) -> int:
         omega,
         damping=_damping(args.damping),
         extra_stiffness=basis.road_stiffness(),
+        centrifugal=args.centrifugal,
         progress=_progress_bar(),
     )
     print(f"done in {time.perf_counter() - t0:.2f} s", file=sys.stderr)
@@ -596,7 +592,7 @@ def add_rotating_commands(sub) -> None:
     p.add_argument(
         "--centrifugal",
         action="store_true",
-        help="centrifugal stiffening at each speed (not available yet: exits with status 2)",
+        help="add the centrifugal prestress stiffness Ω²ΦᵀK_σΦ at each speed",
     )
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--plot", metavar="FILE.png", help="write the Campbell diagram as a PNG")

@@ -109,6 +109,7 @@ def campbell(
     *,
     damping: Damping | None = None,
     extra_stiffness: np.ndarray | None = None,
+    centrifugal: bool = False,
     progress=None,
 ) -> CampbellResult:
     """Complex eigenvalues of the rotating reduced model over ``speeds`` (rad/s), tracked.
@@ -120,6 +121,8 @@ def campbell(
     speeds : array_like
         Speed grid Ω (rad/s), in the order to track along (usually ascending).
     damping : Damping, optional
+    centrifugal : bool
+        Include the centrifugal prestress stiffness Ω² ΦᵀK_σΦ at each speed.
     extra_stiffness : ndarray, optional
         Added reduced stiffness (road springs).
     progress : callable, optional
@@ -131,7 +134,9 @@ def campbell(
     prev = None
     lam_all, n_all, dir_all = [], [], []
     for i, om in enumerate(speeds):
-        cm = rotating_model(basis, om, damping=damping, extra_stiffness=extra_stiffness).modes()
+        cm = rotating_model(
+            basis, om, damping=damping, extra_stiffness=extra_stiffness, centrifugal=centrifugal
+        ).modes()
         if prev is not None:
             p = _match(prev, cm)
             cm = ComplexModes(

@@ -17,7 +17,13 @@ import numpy as np
 
 from .assembly import Quadrature
 
-__all__ = ["Material", "internal_force_and_tangent", "lame_matrix", "mass_matrices"]
+__all__ = [
+    "Material",
+    "geometric_matrices",
+    "internal_force_and_tangent",
+    "lame_matrix",
+    "mass_matrices",
+]
 
 # Voigt pairs: 3D [11, 22, 33, 23, 13, 12]; 2D [11, 22, 12]
 _VOIGT = {3: [(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)], 2: [(0, 0), (1, 1), (0, 1)]}
@@ -136,4 +142,22 @@ def mass_matrices(quad: Quadrature, mat: Material) -> np.ndarray:
     me = np.einsum("eq,eqa,eqb->eab", w, quad.N, quad.N)
     nel, nen, _ = me.shape
     out = me[:, :, None, :, None] * np.eye(dim)[None, None, :, None, :]
+    return out.reshape(nel, nen * dim, nen * dim)
+
+
+def geometric_matrices(quad: Quadrature, mat: Material, stress: np.ndarray) -> np.ndarray:
+    """Element geometric (stress) stiffness ∫ ∇N S ∇Nᵀ dV ⊗ I of a given stress field.
+
+    ``stress`` is (nel, nqp, nvoigt) in Pa (second Piola–Kirchhoff, Voigt order of this module).
+    """
+    dim = quad.dim
+    nel, nqp, nen, _ = quad.dN.shape
+    w = quad.weight * (mat.thickness if dim == 2 else 1.0)
+    S = np.zeros((nel, nqp, dim, dim))
+    for v, (p, q) in enumerate(_VOIGT[dim]):
+        S[:, :, p, q] = stress[:, :, v]
+        S[:, :, q, p] = stress[:, :, v]
+    SdN = np.einsum("eqjl,eqbl->eqbj", S, quad.dN, optimize=True)
+    kg = np.einsum("eqaj,eqbj->eab", quad.dN * w[..., None, None], SdN, optimize=True)
+    out = kg[:, :, None, :, None] * np.eye(dim)[None, None, :, None, :]
     return out.reshape(nel, nen * dim, nen * dim)

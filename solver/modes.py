@@ -26,6 +26,7 @@ import scipy.sparse.linalg as spla
 
 from .contact import road_for
 from .convection import convective_matrices, spin_operator
+from .elasticity import geometric_matrices, internal_force_and_tangent
 from .equilibrium import Equilibrium, solve_inflation
 from .model import FEModel
 
@@ -90,6 +91,9 @@ class ModalBasis:
         :func:`solver.steady.steady_rolling_force`).
     deflection, load : float
         Road rise δ (m) and contact force F (N) of the state (0 when unloaded).
+    centrifugal : ndarray, shape (nmodes, nmodes), optional
+        Projected geometric stiffness of the centrifugal prestress per unit Ω² (see
+        :func:`centrifugal_stiffness`); the rotating model adds Ω² times it on request.
     static_displacement : ndarray, shape (nnodes, dim), optional
         Displacement of the static state the basis is about, from the reference mesh (m).
     road_height : float or None
@@ -121,6 +125,7 @@ class ModalBasis:
     road_bed: np.ndarray | None = None
     road_area: np.ndarray | None = None
     rolling_load: np.ndarray | None = None
+    centrifugal: np.ndarray | None = None
     static_displacement: np.ndarray | None = None
     road_height: float | None = None
     deflection: float = 0.0
@@ -128,7 +133,15 @@ class ModalBasis:
     includes_road: bool = False
     info: dict = field(default_factory=dict)
 
-    _OPERATORS = ("convective", "convective2", "spin", "hub", "rolling_load", "static_displacement")
+    _OPERATORS = (
+        "convective",
+        "convective2",
+        "spin",
+        "hub",
+        "rolling_load",
+        "static_displacement",
+        "centrifugal",
+    )
     _ROAD = ("road_nodes", "road_springs", "road_penetration", "road_bed", "road_area")
 
     def road_stiffness(self) -> np.ndarray:
@@ -193,6 +206,7 @@ class ModalBasis:
             road_bed=self.road_bed,
             road_area=self.road_area,
             rolling_load=None if self.rolling_load is None else self.rolling_load[:, idx],
+            centrifugal=sub2(self.centrifugal),
             static_displacement=self.static_displacement,
             road_height=self.road_height,
             deflection=self.deflection,
@@ -261,6 +275,7 @@ class ModalBasis:
             spin=np.asarray(a["spin"]) if "spin" in a else None,
             hub=np.asarray(a["hub"]) if "hub" in a else None,
             rolling_load=np.asarray(a["rolling_load"]) if "rolling_load" in a else None,
+            centrifugal=np.asarray(a["centrifugal"]) if "centrifugal" in a else None,
             static_displacement=(
                 np.asarray(a["static_displacement"]) if "static_displacement" in a else None
             ),
@@ -348,6 +363,37 @@ def _component_sum(dim: int, ndof: int, rows: np.ndarray) -> sp.csr_matrix:
     return sp.csr_matrix((np.ones(rows.size), (comp, rows)), shape=(dim, ndof))
 
 
+def centrifugal_stiffness(model: FEModel, state: Equilibrium, phi: np.ndarray) -> np.ndarray:
+    """Φᵀ K_σ Φ of the centrifugal prestress per unit Ω² (kg), for the optional stiffening.
+
+    The steady centrifugal load of the reference, Ω² M X_⊥ (X_⊥: in-plane position), is applied
+    to the tangent of the state (a linear solve; an unclamped ring's self-equilibrated load is
+    solved with its rigid-body fields constrained) and the geometric stiffness of the resulting
+    stress is projected. The load's dependence on the displacement is already in W.
+    """
+    x = model.coords.copy()
+    if model.dim == 3:
+        x[:, 2] = 0.0
+    f = model.mass @ x.ravel()
+    free = model.free_dofs
+    K = model.restrict(state.tangent)
+    rhs = f[free]
+    if model.fixed_dofs.size == 0 and model.foundation.nnz == 0:
+        c = sp.csr_matrix(model.rigid_body_vectors()[free])
+        K = sp.bmat([[K, c], [c.T, None]], format="csc")
+        rhs = np.concatenate([rhs, np.zeros(c.shape[1])])
+    u = np.zeros(model.ndof)
+    u[free] = spla.spsolve(sp.csc_matrix(K), rhs)[: free.size]
+    # linear stress of u: evaluate at a tiny multiple so the quadratic strain terms vanish
+    scale = 1e-6 / max(np.abs(u).max(), 1e-300)
+    _, _, stress, _ = internal_force_and_tangent(
+        model.quad, model.material, scale * u.reshape(-1, model.dim)
+    )
+    kg = model.pattern.assemble(geometric_matrices(model.quad, model.material, stress / scale))
+    r = phi.T @ (kg @ phi)
+    return 0.5 * (r + r.T)
+
+
 def project_rotating_operators(model: FEModel, state: Equilibrium, shapes: np.ndarray) -> dict:
     """Projected Eulerian operators and hub-force rows of a basis (see :class:`ModalBasis`)."""
     B, Wt = convective_matrices(model)
@@ -369,6 +415,7 @@ def project_rotating_operators(model: FEModel, state: Equilibrium, shapes: np.nd
         zero = np.zeros((model.dim, phi.shape[1]))
         rows = [S @ (model.foundation @ phi), zero, zero, zero]
     out["hub"] = np.stack(rows)
+    out["centrifugal"] = centrifugal_stiffness(model, state, phi)
     if state.reference_displacement is not None:
         ud = (state.displacement - state.reference_displacement).ravel()
         out["rolling_load"] = np.stack(

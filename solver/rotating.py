@@ -358,6 +358,7 @@ def rotating_model(
     *,
     damping: Damping | None = None,
     extra_stiffness: np.ndarray | None = None,
+    centrifugal: bool = False,
 ) -> RotatingModel:
     """Reduced Eulerian model of ``basis`` spinning at ``speed`` (rad/s).
 
@@ -370,6 +371,8 @@ def rotating_model(
         Ω in rad/s (any sign; negative spins clockwise).
     damping : Damping, optional
         Structural damping (default none).
+    centrifugal : bool
+        Add the centrifugal prestress stiffness Ω² ΦᵀK_σΦ (off by default, as in DESIGN.md).
     extra_stiffness : ndarray, shape (m, m), optional
         Added reduced stiffness, e.g. linearised road springs ΦᵀK_roadΦ.
     """
@@ -382,6 +385,10 @@ def rotating_model(
     d = damping.modal_coefficients(basis.omega)
     b = basis.convective
     k = np.diag(basis.omega**2) - om**2 * basis.convective2 + om * d[:, None] * (b - basis.spin)
+    if centrifugal:
+        if basis.centrifugal is None:
+            raise ValueError("the basis has no centrifugal prestress operator")
+        k = k + om**2 * basis.centrifugal
     if extra_stiffness is not None:
         k = k + extra_stiffness
     c = np.diag(d) + 2.0 * om * b

@@ -167,7 +167,6 @@ def test_dispersion_json_npz_plot(tmp_path):
     [
         (("campbell", "tyre-ring", "--speeds", "0:100"), "--speeds"),
         (("campbell", "tyre-ring", "--speeds", "0,fast"), "--speeds"),
-        (("campbell", "tyre-ring", "--speeds", "0:10:3", "--centrifugal"), "--centrifugal"),
         (("campbell", "tyre-ring", "--speeds", "0:10:3", "--damping", "-0.1"), "--damping"),
         (("frf", "tyre-ring", "--speed", "nan", "--drive", "0", "--response", "0",
           "--fmin", "0", "--fmax", "10", "--df", "1"), "--speed"),

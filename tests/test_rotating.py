@@ -436,3 +436,35 @@ def test_frf_free_ring_with_rigid_modes_at_rest():
         ]
     )
     assert_allclose(h, ref, rtol=1e-8)
+
+
+def test_centrifugal_prestress_is_the_hoop_tension_of_a_spinning_ring():
+    """Analytic: a free ring spinning at Ω carries the hoop tension T = ρAΩ²a². Its geometric
+    stiffness alone (frozen at Ω, no W, no Coriolis) must give the thin-ring frequencies with
+    that tension and no follower load stiffness (ring_theory, load_stiffness=False)."""
+    from ring_theory import ring_frequencies
+
+    p = load_preset("seed-ring")
+    basis = compute_modes(build_model(p), n_modes=20)
+    el = basis.elastic()
+    speed = 15.0
+    w = np.sqrt(
+        np.clip(np.linalg.eigvalsh(np.diag(el.omega**2) + speed**2 * el.centrifugal), 0, None)
+    )
+    tension = p.mass_per_length * speed**2 * p.radius**2
+    for n in (2, 3, 4):
+        th = ring_frequencies(
+            n,
+            radius=p.radius,
+            ea=p.axial_stiffness,
+            ei=p.bending_stiffness,
+            rho_a=p.mass_per_length,
+            tension=tension,
+            load_stiffness=False,
+        )[0]
+        # measured 3e-5, 6e-4, 1.4e-3: the same continuum-vs-thin-ring gap as at rest
+        assert_allclose(np.sort(w)[2 * (n - 2)], th, rtol=2e-3)
+    # with the prestress the free ring's rigid rotation is no longer driven unstable by W
+    speeds = np.linspace(0.0, 20.0, 5)
+    assert campbell(basis, speeds).critical_speed is not None
+    assert campbell(basis, speeds, centrifugal=True).critical_speed is None
