@@ -249,6 +249,7 @@ def solve_loaded(
     tol: float = 1e-9,
     max_iter: int = 40,
     progress=None,
+    contact: bool = True,
 ) -> Equilibrium:
     """Loaded equilibrium: inflation, then the road pressed against the tyre, with its tangent.
 
@@ -276,6 +277,8 @@ def solve_loaded(
         iterations for the torus at 4500 N against 34 in four steps).
     progress : callable, optional
         ``progress(step, steps, iteration, residual)``.
+    contact : bool
+        False: no road at all (only with ``deflection=0``), for the centrifugal prestress alone.
 
     Raises
     ------
@@ -299,6 +302,7 @@ def solve_loaded(
                     tol=tol,
                     max_iter=max_iter,
                     progress=progress,
+                    contact=contact,
                 )
             except ConvergenceError as exc:
                 if n == 8:
@@ -308,6 +312,8 @@ def solve_loaded(
         raise ValueError(f"steps = {steps} must be >= 1")
     if (deflection is None) == (load is None):
         raise ValueError("give exactly one of deflection (m) or load (N)")
+    if not contact and (load is not None or deflection):
+        raise ValueError("without the road (contact=False) the deflection must be 0 and no load")
     height_max = _section_height(model)
     if deflection is not None and not (0.0 <= deflection < height_max):
         raise ValueError(
@@ -329,6 +335,10 @@ def solve_loaded(
     road = road or road_for(model)
     coords = model.coords
     y_touch = float(np.min(coords[road.nodes, 1] + inflated.displacement[road.nodes, 1]))
+    if not contact:  # no road: e.g. the centrifugal prestress alone
+        road = Road(
+            nodes=road.nodes[:0], stiffness=road.stiffness[:0], area=road.area[:0], dim=road.dim
+        )
     free = model.free_dofs
     ndof = model.ndof
     f_cent = np.zeros(ndof)

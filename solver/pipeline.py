@@ -87,7 +87,7 @@ def modal_basis(
         if deflection is None and load is None and not centrifugal_speed:
             state = solve_inflation(fe)
         elif deflection is None and load is None:
-            state = solve_loaded(fe, deflection=0.0, speed=centrifugal_speed)
+            state = solve_loaded(fe, deflection=0.0, speed=centrifugal_speed, contact=False)
         else:
             state = solve_loaded(fe, deflection=deflection, load=load, speed=centrifugal_speed)
         t2 = time.perf_counter()

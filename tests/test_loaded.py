@@ -238,3 +238,25 @@ def test_load_sweep_cli_reports_trend():
     n3 = next(row for row in out["modes"] if row["n"] == 3)
     # what this model shows: the structural n = 3 frequency falls with load (thesis fig. 4.5 trend)
     assert n3["frequencies_hz"][2] < n3["frequencies_hz"][0]
+
+
+def test_centrifugal_body_force_expands_the_ring():
+    # uninflated, so that the tangent is the linear one (inflated, SVK's stiffening at 0.7 %
+    # hoop strain and the pressure's work change it by about 1.5 %)
+    p = load_preset("tyre-ring").with_options(pressure=0.0)
+    m = build_model(p)
+    st = solve_inflation(m)
+    speed = 100.0
+    eq = solve_loaded(m, deflection=0.0, speed=speed, contact=False)
+    r = np.hypot(*m.coords.T)
+    ur = np.einsum("ij,ij->i", eq.displacement - st.displacement, m.coords) / r
+    # analytic: ρAΩ²a = (EA/a² + k_r) w for a uniform expansion on the radial foundation
+    expected = (
+        p.mass_per_length
+        * speed**2
+        * p.radius
+        / (p.axial_stiffness / p.radius**2 + p.foundation_radial)
+    )
+    # measured -0.26 %: SVK stiffening at the 0.19 % hoop strain of 100 rad/s
+    assert_allclose(ur[m.centre_nodes], expected, rtol=5e-3)
+    assert eq.speed == speed

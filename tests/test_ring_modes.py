@@ -156,3 +156,29 @@ def test_matrix_and_mode_properties(name):
     for n in range(2, 6):  # degenerate pairs of the axisymmetric ring
         pair = el.omega[el.n == n][:2]
         assert_allclose(pair[0], pair[1], rtol=1e-6)
+
+
+def test_graded_mesh_keeps_frequencies_and_rotating_split():
+    """Finer elements at the contact patch (contact_refinement): the consistent G and W need no
+    uniform spacing (the thesis's spat_der.m did)."""
+    from solver.rotating import rotating_model
+
+    p = load_preset("seed-ring")
+    uniform = compute_modes(build_model(p), n_modes=16).elastic()
+    graded = compute_modes(
+        build_model(p.with_options(contact_refinement=0.6)), n_modes=16
+    ).elastic()
+    for n in (2, 3, 4):
+        # cross-method: same ring, graded vs uniform mesh
+        assert_allclose(
+            graded.omega[graded.n == n][:2], uniform.omega[uniform.n == n][:2], rtol=2e-3
+        )
+    speed = 5.0
+    cm = rotating_model(graded, speed).modes()
+    for n in (2, 3):
+        w = graded.omega[graded.n == n].mean()
+        s = np.sqrt(w**2 + (2 * n * speed / (n**2 + 1)) ** 2 - speed**2)
+        split = n * speed * (n**2 - 1) / (n**2 + 1)
+        f = np.sort(cm.eigenvalues.imag[cm.n == n])[:2]
+        # analytic (Bryan, inextensional ring): S ∓ nΩ(n²-1)/(n²+1)
+        assert_allclose(f, [s - split, s + split], rtol=5e-3)

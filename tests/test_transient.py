@@ -193,3 +193,33 @@ def test_reduced_transient_converges_to_full_order():
     assert np.all(np.diff(rows[:, 0]) < 0)
     assert np.all(rows[1:, 1] <= rows[1:, 0] * 1.01)
     assert rows[-1, 0] < 5e-3 and rows[2, 1] < 5e-3
+
+
+def test_material_fixed_force_travels_with_the_tyre(unloaded):
+    speed = 20.0
+    f_mat = PointForce(beta=0.0, direction="radial", signal=lambda t: 1.0, fixed_to="material")
+    f_sp = PointForce(beta=0.0, direction="radial", signal=lambda t: 1.0, fixed_to="space")
+    # at t = 0 both act at β = 0, radially
+    assert_allclose(
+        f_mat.distribution(unloaded, 0.0, speed),
+        f_sp.distribution(unloaded, 0.0, speed),
+        atol=1e-12,
+    )
+    # after a quarter turn the material force acts at β = π/2, radially (along +y), unit total
+    t = (np.pi / 2) / speed
+    d = f_mat.distribution(unloaded, t, speed).reshape(-1, 2)
+    assert_allclose(d.sum(axis=0), [0.0, 1.0], atol=1e-9)
+    nodes = np.flatnonzero(np.abs(d).sum(axis=1))
+    beta = np.arctan2(unloaded.coords[nodes, 1], unloaded.coords[nodes, 0])
+    assert np.all(np.abs(beta - np.pi / 2) < 2 * np.pi / 180)
+    # a constant force carried round by the tyre: in the tyre's own frame the load is static,
+    # so after the start-up its fixed-frame response is a pattern turning at Ω (the radial
+    # displacement under the force stays constant)
+    rot = rotating_model(unloaded, speed, damping=Damping.modal(0.2))
+    res = simulate(rot, duration=0.6, dt=1e-4, contact=False, forces=[f_mat])
+    u = unloaded.shapes @ res.modal  # (ndof, nt)
+    under = []
+    for i in range(res.time.size - 2000, res.time.size, 250):
+        dd = f_mat.distribution(unloaded, res.time[i], speed)
+        under.append(dd @ u[:, i])
+    assert np.ptp(under) < 2e-3 * np.abs(np.mean(under))
