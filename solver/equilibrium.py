@@ -138,7 +138,7 @@ def solve_inflation(
     pressure : float, optional
         Inflation pressure (Pa); default: the preset's.
     steps : int, optional
-        Load steps of the pressure ramp (default: 1 below 1e5 Pa·m/E·h scale, else 4).
+        Load steps of the pressure ramp (default 2).
     tol : float
         Convergence when the free-DOF residual norm is below ``tol`` times the external force norm.
     max_iter : int
@@ -159,13 +159,14 @@ def solve_inflation(
     free = model.free_dofs
     history: list[float] = []
     iterations = 0
-    if p_target == 0.0:
-        r, K_T, stress, _ = _state(model, u, 0.0)
-        K_T = K_T + model.foundation
+    if p_target == 0.0:  # the reference state: the model's linear stiffness, no stress
+        nel, nqp = model.quad.weight.shape
+        stress = np.zeros((nel, nqp, 3 if model.dim == 2 else 6))
+        r = np.zeros(ndof)
         return Equilibrium(
             displacement=u.reshape(-1, model.dim),
             stress=stress,
-            tangent=K_T.tocsr(),
+            tangent=(model.stiffness + model.foundation).tocsr(),
             tangent_asymmetry=0.0,
             pressure=0.0,
             converged=True,
@@ -193,7 +194,16 @@ def solve_inflation(
                 c = sp.csr_matrix(constraint)
                 A = sp.bmat([[A, c], [c.T, None]], format="csc")
                 rhs = np.concatenate([rhs, np.zeros(constraint.shape[1])])
-            du = spla.spsolve(sp.csc_matrix(A), rhs)[: free.size]
+            if constraint is None:  # symmetric positive definite: MMD ordering, no pivoting
+                lu = spla.splu(
+                    sp.csc_matrix(A),
+                    permc_spec="MMD_AT_PLUS_A",
+                    options=dict(SymmetricMode=True),
+                    diag_pivot_thresh=0.0,
+                )
+                du = lu.solve(rhs)
+            else:  # bordered by the rigid-body constraints (zero diagonal block): pivoting
+                du = spla.spsolve(sp.csc_matrix(A), rhs)[: free.size]
             u[free] += du
         else:
             raise ConvergenceError(

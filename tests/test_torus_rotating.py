@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from numpy.testing import assert_allclose
 
 from solver.campbell import campbell
 from solver.pipeline import modal_basis
@@ -29,6 +30,9 @@ THESIS = {
         [305.1, 325.1, 345.1, 365.0, 385.0, 405.0],
     ),
 }
+
+
+GOLDEN_KAPPA = {(1, 111.0): 0.978, (1, 230.1): 0.347, (2, 254.5): 1.957, (2, 305.1): 1.597}
 
 
 @pytest.mark.slow
@@ -62,4 +66,6 @@ def test_torus_split_factors_at_table_6_1_speeds():
         assert camp.direction[pair[1]] == "forward" and camp.direction[pair[0]] == "backward"
         # Coriolis coupling makes the split smaller than the thesis's pure ±nΩ
         assert np.all(kappa < n) and np.all(kappa > 0.1 * n)
+        # golden (this mesh): axial n = 1, 2 pairs split almost as nΩ; the radial ones much less
+        assert_allclose(kappa.mean(), GOLDEN_KAPPA[(n, f_thesis)], rtol=0.02)
     assert camp.critical_speed is None  # stable up to 100π rad/s
