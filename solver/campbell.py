@@ -17,7 +17,7 @@ from scipy.optimize import linear_sum_assignment
 
 from .damping import Damping
 from .modes import ModalBasis, mac
-from .rotating import ComplexModes, rotating_model
+from .rotating import ComplexModes, damping_ratio, is_stable, rotating_model
 
 __all__ = ["CampbellResult", "campbell"]
 
@@ -53,12 +53,11 @@ class CampbellResult:
 
     @property
     def damping_ratio(self) -> np.ndarray:
-        return -self.eigenvalues.real / np.maximum(np.abs(self.eigenvalues), 1e-300)
+        return damping_ratio(self.eigenvalues)
 
     @property
     def stable(self) -> np.ndarray:
-        tol = 1e-9 * max(np.abs(self.eigenvalues).max(), 1.0)
-        return self.eigenvalues.real <= tol
+        return is_stable(self.eigenvalues)
 
     def to_dict(self) -> dict:
         """The CLI's ``--json`` object."""
@@ -162,8 +161,7 @@ def campbell(
     for b in range(nb):
         labels = [dir_all[i][b] for i in moving]
         direction.append(max(set(labels), key=labels.count))
-    tol = 1e-9 * max(np.abs(lam).max(), 1.0)
-    unstable = np.any(lam.real > tol, axis=1)
+    unstable = np.any(~is_stable(lam), axis=1)
     crit = float(speeds[np.argmax(unstable)]) if unstable.any() else None
     return CampbellResult(
         speeds=speeds,

@@ -40,6 +40,17 @@ On an axisymmetric mesh the projected operators couple modes of different n only
 genuine same-n couplings), so the state matrix splits into small exact blocks."""
 
 
+def damping_ratio(lam: np.ndarray) -> np.ndarray:
+    """ζ = -Re λ / |λ| of complex eigenvalues (dimensionless)."""
+    return -lam.real / np.maximum(np.abs(lam), 1e-300)
+
+
+def is_stable(lam: np.ndarray) -> np.ndarray:
+    """False where Re λ > 1e-9 max|λ| (a growing mode); the tolerance absorbs round-off."""
+    tol = 1e-9 * max(np.abs(lam).max(), 1.0)
+    return lam.real <= tol
+
+
 def tread_components(basis: ModalBasis) -> np.ndarray:
     """Cylindrical components (r, θ, z) of every mode along the tread line, (3, ntread, nmodes)."""
     dim = basis.dim
@@ -159,13 +170,12 @@ class ComplexModes:
     @property
     def damping_ratio(self) -> np.ndarray:
         """ζ = -Re λ / |λ| (dimensionless)."""
-        return -self.eigenvalues.real / np.maximum(np.abs(self.eigenvalues), 1e-300)
+        return damping_ratio(self.eigenvalues)
 
     @property
     def stable(self) -> np.ndarray:
         """False where a mode grows (Re λ > 1e-9 |λ|max)."""
-        tol = 1e-9 * max(np.abs(self.eigenvalues).max(), 1.0)
-        return self.eigenvalues.real <= tol
+        return is_stable(self.eigenvalues)
 
     def physical(self, basis: ModalBasis) -> np.ndarray:
         """Complex mode shapes on all DOFs, ``shapes[dof, mode]``."""
