@@ -13,9 +13,10 @@ so every client sees and edits the same state):
   presentation only, the newest data wins);
 * the animation loop sends the tyre's vertex positions at a paced rate (:class:`AnimationLoop`).
 
-The results panel is a list of :class:`Panel` objects; a new analysis (the transient response, when
-its solver exists) adds a tab with ``app.add_panel(MyPanel())`` and gets its ``compute`` called on
-the worker and ``show`` called with the result, like the built-in ones.
+The results panel is a list of :class:`Panel` objects; a new analysis adds a tab with
+``app.add_panel(MyPanel())`` and gets its ``compute`` called on the worker and ``show`` called with
+the result, like the built-in ones (the transient response: :mod:`explorer.transient_panel`). A
+panel that draws the tyre itself sets ``app.scene_owner`` to itself; the animation loop then waits.
 """
 
 from __future__ import annotations
@@ -60,8 +61,9 @@ class Panel:
     and ``show`` (push the data to the GUI). ``fast`` panels run right after the complex modes, in
     the 150 ms budget; the others once the sliders rest.
 
-    The transient panel will look like this (``solver.transient.simulate`` polls ``cancel``, so a
-    slider moved during a long run stops it at once)::
+    A transient panel looks like this (``solver.transient.simulate`` polls ``cancel``, so a
+    slider moved during a long run stops it at once; the full one, with a Run button, playback
+    and rerun logging, is :class:`explorer.transient_panel.TransientPanel`)::
 
         class TransientPanel(Panel):
             title = "Transient"
@@ -246,29 +248,32 @@ class AnimationLoop(threading.Thread):
         self.frames = 0
         self.shown_generation = 0
         self.shown_at: dict[int, float] = {}
-        self._stop = threading.Event()
+        self._halt = threading.Event()
         self._key = None
         self._bundle = None
         self._shape = None
 
     def stop(self) -> None:
-        self._stop.set()
+        self._halt.set()
 
     def run(self) -> None:
         last = time.monotonic()
-        while not self._stop.is_set():
+        while not self._halt.is_set():
             t0 = time.monotonic()
             try:
                 self.step(t0 - last)
             except Exception:  # the loop must survive a bad frame
                 log.exception("animation frame failed")
             last = t0
-            self._stop.wait(max(0.0, self.period - (time.monotonic() - t0)))
+            self._halt.wait(max(0.0, self.period - (time.monotonic() - t0)))
 
     def step(self, dt: float) -> None:
         app = self.app
         res = app.result
         if res is None:
+            return
+        if app.scene_owner is not None:  # a panel draws the tyre (the transient playback)
+            self._bundle = None  # redraw everything once it hands the view back
             return
         view = app.view.snapshot()
         b = res.bundle
@@ -439,6 +444,7 @@ class ExplorerApp:
         self._mode_labels: dict[str, int] = {}
         self._custom_models: list[str] = []
         self.panels: list[Panel] = []
+        self.scene_owner: Panel | None = None  # a panel drawing the tyre; the animation waits
         self.live: LiveLogger | None = None
         self.rerun_message = ""
         if rerun != "off":
@@ -451,7 +457,15 @@ class ExplorerApp:
         self._configure_scene()
         self._build_gui()
         self.tyre_view = ViserTyreView(self.server, light=light)
-        for panel in (ModesPanel(), CampbellPanel(), FRFPanel(), DispersionPanel()):
+        from .transient_panel import TransientPanel  # it subclasses Panel, defined here
+
+        for panel in (
+            ModesPanel(),
+            CampbellPanel(),
+            FRFPanel(),
+            DispersionPanel(),
+            TransientPanel(),
+        ):
             self.add_panel(panel)
         self.worker = Worker(
             self.slot, self._compute, on_error=self._on_error, cancel_event=self.cancel_event

@@ -42,6 +42,7 @@ __all__ = [
     "rrd_bytes",
     "save_rrd",
     "start_live",
+    "transient_blueprint",
 ]
 
 log = logging.getLogger(__name__)
@@ -272,14 +273,19 @@ def record_transient(
     exaggeration: float | None = None,
     max_frames: int = 300,
     max_modes: int = 12,
+    static_u: np.ndarray | None = None,
+    road_y: float | None = None,
 ):
     """Log a transient response (``solver.transient.TransientResult``) to rerun.
 
     Series (physical time): hub force, total contact force, contact-patch length, the largest
     modal coordinates and the displacement of each output node; and the tyre surface deforming
     with the dynamic displacement Φ η(t) about the static state (exaggerated, at most
-    ``max_frames`` frames). Writes ``path`` (.rrd, with the default blueprint) or logs into
-    ``rec``. Returns the path (or None).
+    ``max_frames`` frames), with the contact patch (candidate nodes whose contact force is > 0)
+    per frame. ``static_u`` (surface nodes, (ns, 3), m) draws the surface about the static
+    deformed shape instead of the reference one; ``road_y`` is the static road level (m; default
+    an estimate from the lowest reference vertex and the basis's deflection). Writes ``path``
+    (.rrd, with :func:`transient_blueprint`) or logs into ``rec``. Returns the path (or None).
     """
     t = np.asarray(res.time, dtype=float)
     dim = res.hub_force.shape[0]
@@ -313,13 +319,25 @@ def record_transient(
             u = np.concatenate([u, np.zeros((*u.shape[:2], 1))], axis=2)
         peak = float(np.linalg.norm(u, axis=2).max()) or 1.0
         scale = exaggeration if exaggeration is not None else 0.03 * surf.radius / peak
-        positions = surf.reference[None] + scale * u[:, surf.node_of_vertex]
+        static = 0.0 if static_u is None else np.asarray(static_u, float)[None]
+        u_shown = static + scale * u  # (nt, ns, 3)
+        positions = surf.reference[None] + u_shown[:, surf.node_of_vertex]
         mag = scale * np.linalg.norm(u, axis=2)[:, surf.node_of_vertex]
-        colours = vertex_colours(mag.ravel(), 0.03 * surf.radius).reshape(*mag.shape, 3)
-        road_y = float(surf.reference[:, 1].min() + basis.deflection)
-        log_static_scene(r, surf, road_y=road_y)
+        colours = vertex_colours(mag.ravel(), scale * peak).reshape(*mag.shape, 3)
+        y_road = (
+            float(road_y)
+            if road_y is not None
+            else float(surf.reference[:, 1].min() + basis.deflection)
+        )
+        log_static_scene(r, surf, road_y=y_road)
         log_mesh(r, MESH_PATH, surf.faces)
         log_vertex_positions(r, MESH_PATH, t[idx], positions, colours)
+        nodes = np.asarray(getattr(res, "contact_nodes", np.zeros(0, dtype=int)), dtype=int)
+        force = getattr(res, "contact_force", None)
+        if nodes.size and force is not None:
+            _log_contact_patch(
+                r, t[idx], basis, surf, nodes, np.asarray(force)[:, idx], u_shown, y_road
+            )
         r.log(
             "tyre/info",
             rr.TextDocument(
@@ -332,7 +350,49 @@ def record_transient(
     if rec is not None:
         build(rec)
         return None
-    return save_rrd(path, build, blueprint=default_blueprint(series=TRANSIENT_SERIES))
+    return save_rrd(path, build, blueprint=transient_blueprint())
+
+
+PATCH_PATH = "tyre/contact_patch"
+
+
+def transient_blueprint() -> rrb.Blueprint:
+    """The tyre beside the transient's series (and the output nodes' displacements)."""
+    return default_blueprint(series=(*TRANSIENT_SERIES[:3], "transient/node_displacement"))
+
+
+def _log_contact_patch(rec, times, basis, surf, nodes, force, u_shown, road_y) -> None:
+    """Contact patch per frame: the candidate nodes with contact force > 0, on the road plane.
+
+    ``u_shown`` (nt, ns, 3) is the displayed displacement of the surface nodes; candidate nodes
+    off the display surface are drawn at their reference position. A 2D ring's line contact is
+    spread across its width.
+    """
+    c = np.zeros((nodes.size, 3))
+    c[:, : basis.dim] = basis.coords[nodes]
+    idx = np.searchsorted(surf.nodes, nodes)
+    idx_c = np.minimum(idx, surf.nodes.size - 1)
+    on_surface = surf.nodes[idx_c] == nodes
+    zs = np.linspace(-0.45, 0.45, 7) * surf.width if basis.dim == 2 else np.zeros(1)
+    pts, counts = [], []
+    for k in range(times.size):
+        on = force[:, k] > 0
+        p = c.copy()
+        p[on_surface] += u_shown[k, idx_c[on_surface]]
+        p = p[on]
+        p[:, 1] = np.maximum(p[:, 1], road_y) + 1e-4
+        if zs.size > 1:
+            p = np.concatenate([p + np.array([0.0, 0.0, z]) for z in zs])
+        pts.append(p)
+        counts.append(p.shape[0])
+    rec.send_columns(
+        PATCH_PATH,
+        indexes=[_times(times)],
+        columns=rr.Points3D.columns(
+            positions=np.concatenate(pts).astype(np.float32) if pts else np.zeros((0, 3))
+        ).partition(lengths=counts),
+    )
+    rec.log(PATCH_PATH, rr.Points3D.from_fields(colors=[(230, 40, 40)], radii=0.003), static=True)
 
 
 def save_rrd(path, build: Callable, *, blueprint: rrb.Blueprint | None = None) -> Path:

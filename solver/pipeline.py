@@ -11,7 +11,7 @@ import dataclasses
 import logging
 import time
 
-from .cache import cache_key, cached_arrays
+from .cache import cache_key, cached_arrays, store_entry
 from .equilibrium import solve_inflation, solve_loaded
 from .model import build_model
 from .modes import ModalBasis, compute_modes
@@ -102,7 +102,15 @@ def modal_basis(
         return basis.arrays()
 
     arrays, hit = cached_arrays(key, compute, use_cache=use_cache)
+    try:
+        basis = ModalBasis.from_arrays(arrays, info=info)
+    except (KeyError, TypeError, ValueError) as exc:  # an entry of another layout: recompute
+        log.warning("cached basis of %s has another layout (%s): recomputing", preset.name, exc)
+        arrays, hit = cached_arrays(key, compute, use_cache=False)
+        if use_cache:
+            store_entry(key, arrays)
+        basis = ModalBasis.from_arrays(arrays, info=info)
     info["cache_hit"] = hit
     info.setdefault("dof", int(arrays["free_dofs"].size))
     log.info("modal basis of %s: %s", preset.name, "from cache" if hit else "computed")
-    return ModalBasis.from_arrays(arrays, info=info)
+    return basis

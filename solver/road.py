@@ -256,10 +256,11 @@ def parse_road(spec: str, *, speed_rad_s: float = 0.0) -> RoadProfile:
             if default is None:
                 raise ValueError(f"road {kind!r} needs {key}=...")
             return default
+        text = opts.pop(key)
         try:
-            return float(opts.pop(key))
+            return float(text)
         except ValueError:
-            raise ValueError(f"road option {key} = {opts[key]!r} must be a number") from None
+            raise ValueError(f"road option {key} = {text!r} must be a number") from None
 
     if kind == "flat":
         prof = flat()

@@ -384,7 +384,7 @@ def simulate(
     save(0, 0.0)
     a0 = E
     b0 = g0 - g1
-    report = max(nsteps // 50, 1)
+    report = max(min(nsteps // 50, 1000), 1)  # progress and cancel checks
     chunk = 2048
     with threadpool_limits(1):  # small dense steps: BLAS threads only thrash
         for c0 in range(1, nsteps + 1, chunk):

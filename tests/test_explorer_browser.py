@@ -3,7 +3,8 @@
 Needs ``/usr/bin/chromium`` (``apt-get install -y chromium``; never ``playwright install``). The
 page must connect, show the GUI and the tyre, and a speed change made *in the page* (keyboard on
 the slider) must move the mode table's n = 2 split on the server and in every open page. The
-screenshot goes to ``artifacts/explorer.png`` and ``assets/explorer.png`` (README).
+screenshot goes to ``artifacts/explorer.png`` (and to ``assets/explorer.png``, the README's
+picture, with ``TYREMODAL_UPDATE_SCREENSHOT=1``).
 """
 
 from __future__ import annotations
@@ -189,7 +190,8 @@ def test_explorer_in_chromium():
             out = ROOT / "artifacts" / "explorer.png"
             out.parent.mkdir(exist_ok=True)
             page.screenshot(path=str(out))
-            shutil.copyfile(out, ROOT / "assets" / "explorer.png")
+            if os.environ.get("TYREMODAL_UPDATE_SCREENSHOT"):  # refresh the README picture
+                shutil.copyfile(out, ROOT / "assets" / "explorer.png")
             browser.close()
     finally:
         app.stop()
