@@ -284,7 +284,7 @@ class ModalBasis:
             deflection=float(a["deflection"]) if "deflection" in a else 0.0,
             load=float(a["load"]) if "load" in a else 0.0,
             includes_road=bool(a["includes_road"]) if "includes_road" in a else False,
-            info=info or {},
+            info={} if info is None else info,
         )
 
 

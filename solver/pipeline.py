@@ -110,7 +110,7 @@ def modal_basis(
         if use_cache:
             store_entry(key, arrays)
         basis = ModalBasis.from_arrays(arrays, info=info)
-    info["cache_hit"] = hit
-    info.setdefault("dof", int(arrays["free_dofs"].size))
+    basis.info["cache_hit"] = hit
+    basis.info.setdefault("dof", int(arrays["free_dofs"].size))
     log.info("modal basis of %s: %s", preset.name, "from cache" if hit else "computed")
     return basis
