@@ -1,7 +1,8 @@
 """On-disk cache of computed arrays (modal bases), keyed by a hash of every input.
 
 Entries are ``.npz`` files in ``$TYREMODAL_CACHE`` (default ``~/.cache/tyremodal``). The key hashes
-the caller's inputs *and* the solver's source code, so a code change never serves stale physics.
+the caller's inputs *and* the source of the solver modules a basis depends on
+(``BASIS_MODULES``), so a code change never serves stale physics.
 Writes are atomic (temporary file + ``os.replace``); each entry stores a SHA-256 of its arrays, and
 an entry that fails to load or to verify is reported, deleted and recomputed.
 """
@@ -35,16 +36,38 @@ def cache_dir() -> Path:
     return path
 
 
+# the modules whose code decides a cached modal basis (the responses computed from a basis are
+# never cached, so their modules stay out of the key and editing them keeps the cache)
+BASIS_MODULES = (
+    "assembly",
+    "cache",
+    "contact",
+    "convection",
+    "elasticity",
+    "equilibrium",
+    "foundation",
+    "mesh",
+    "model",
+    "modes",
+    "pipeline",
+    "presets",
+    "pressure",
+    "shape1d",
+)
+
+
 def _source_hash() -> str:
     h = hashlib.sha256()
-    for f in sorted(Path(__file__).resolve().parent.glob("*.py")):
-        h.update(f.name.encode())
+    folder = Path(__file__).resolve().parent
+    for name in BASIS_MODULES:
+        f = folder / f"{name}.py"
+        h.update(name.encode())
         h.update(f.read_bytes())
     return h.hexdigest()
 
 
 def cache_key(**inputs: Any) -> str:
-    """SHA-256 of the JSON of ``inputs`` (sorted keys) and of the solver's source."""
+    """SHA-256 of the JSON of ``inputs`` (sorted keys) and of the basis modules' source."""
     text = json.dumps(inputs, sort_keys=True, default=repr)
     return hashlib.sha256((text + _source_hash()).encode()).hexdigest()[:32]
 

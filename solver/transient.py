@@ -315,10 +315,20 @@ def simulate(
             rot._cache[key] = lin
     with threadpool_limits(1):
         lam, V, Vinv = lin.diagonalise()
-    V1 = V[:m]
-    V2 = V[m:]
-    W2 = Vinv[:, m:]
+    # a real system's modes come in conjugate pairs: step one of each and double its real part
+    # (exact, half the work); with real eigenvalues (overdamped modes) keep them all
+    upper = np.flatnonzero(lam.imag > 0)
+    lower = np.flatnonzero(lam.imag < 0)
+    paired = upper.size == lower.size and upper.size * 2 == lam.size
+    keep = upper if paired else np.arange(lam.size)
+    twice = 2.0 if paired else 1.0
+    lam = lam[keep]
+    V1 = twice * V[:m, keep]
+    V2 = twice * V[m:, keep]
+    W2 = Vinv[keep, m:]
+    Vinv = Vinv[keep]
     E, g0, g1 = _foh(lam, dt)
+    nz = lam.size
     f_roll = steady_rolling_force(rot)
     Pc = W2 @ phi_c.T  # (2m, nc)
     Ac = phi_c @ V1  # (nc, 2m)
@@ -351,7 +361,7 @@ def simulate(
             q = q + (W2 @ (phi.T @ f.distribution(b, t, rot.speed))) * f.signal(t)
         return q
 
-    z = np.zeros(2 * m, dtype=complex)
+    z = np.zeros(nz, dtype=complex)
     if initial_modal is not None or initial_velocity is not None:
         x0 = np.concatenate(
             [
@@ -362,7 +372,7 @@ def simulate(
         z = Vinv @ x0
     nsave = nsteps // save_every + 1
     t_out = np.empty(nsave)
-    z_out = np.empty((2 * m, nsave), dtype=complex)
+    z_out = np.empty((nz, nsave), dtype=complex)
     fc_out = np.empty((cand.size, nsave))
     solver = _ContactSolver(k_c, D, static_on)
 
@@ -397,7 +407,7 @@ def simulate(
                 q_ch = q_static[None, :] + (k_lin[None, :] * r_ch) @ Pc.T
             else:
                 gap_ch = np.broadcast_to(gap0, (ks.size, cand.size))
-                q_ch = np.broadcast_to(q_static, (ks.size, 2 * m)).copy()
+                q_ch = np.broadcast_to(q_static, (ks.size, nz)).copy()
             for f, p in zip(space, p_space, strict=True):
                 q_ch = q_ch + np.array([f.signal(t) for t in ts])[:, None] * p[None, :]
             for f in moving:
