@@ -57,7 +57,7 @@ def bench_ring(args):
     e_ours = _err(short.modal, fine.modal)
     print(f"ours error vs dt/4 reference over {tb:g} s: {e_ours:.2e}")
     best = None
-    for rtol in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
+    for rtol in (1e-2, 3e-3, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
         t0 = time.perf_counter()
         sol = simulate_ivp(rot, duration=tb, road=road, t_eval=fine.time, rtol=rtol)
         wall = time.perf_counter() - t0
