@@ -174,10 +174,16 @@ class _ContactSolver:
     """
 
     def __init__(
-        self, k: np.ndarray, D: np.ndarray, s: np.ndarray | None = None, max_cache: int = 4096
+        self,
+        k: np.ndarray,
+        D: np.ndarray,
+        s: np.ndarray | None = None,
+        P: np.ndarray | None = None,
+        max_cache: int = 4096,
     ):
         self.k, self.D, self.cache, self.max_cache = k, D, {}, max_cache
         self.s = np.zeros(k.size, dtype=bool) if s is None else s.astype(bool)
+        self.P = np.zeros((0, k.size)) if P is None else P
         self.zero = np.zeros(k.size)
 
     def _operator(self, active):
@@ -187,32 +193,39 @@ class _ContactSolver:
             kd = self.k * (active.astype(float) - self.s)
             a = np.flatnonzero(kd)
             A = np.eye(a.size) + kd[a, None] * self.D[np.ix_(a, a)]
-            op = (a, np.linalg.solve(A, np.diag(kd[a])))
+            # only the columns of the nodes off their static state are ever needed
+            op = (a, np.linalg.solve(A, np.diag(kd[a])), self.D[:, a], self.P[:, a])
             if len(self.cache) < self.max_cache:
                 self.cache[key] = op
         return op
 
     def solve(self, gstar, active):
         """Returns (r, g, active)."""
+        r, g, active, _ = self.solve_projected(gstar, active)
+        return r, g, active
+
+    def solve_projected(self, gstar, active):
+        """Returns (r, g, active, P r) with P r None when r = 0."""
         new = gstar > 0
         if not np.any(new ^ self.s):  # the static patch, unchanged: nothing to solve
-            return self.zero, gstar, new
+            return self.zero, gstar, new, None
         active = new
-        r = self.zero
-        g = gstar
+        r, g, pr = self.zero, gstar, None
         for _ in range(50):
-            a, op = self._operator(active)
-            r = np.zeros(self.k.size)
+            a, op, d_a, p_a = self._operator(active)
             if a.size:
-                r[a] = op @ gstar[a]
-                g = gstar - self.D @ r
+                ra = op @ gstar[a]
+                g = gstar - d_a @ ra
+                r = np.zeros(self.k.size)
+                r[a] = ra
+                pr = p_a @ ra if p_a.shape[0] else None
             else:
-                g = gstar
+                r, g, pr = self.zero, gstar, None
             new = g > 0
             if np.array_equal(new, active):
-                return r, g, active
+                return r, g, active, pr
             active = new
-        return r, g, active
+        return r, g, active, pr
 
 
 def simulate(
@@ -374,7 +387,7 @@ def simulate(
     t_out = np.empty(nsave)
     z_out = np.empty((nz, nsave), dtype=complex)
     fc_out = np.empty((cand.size, nsave))
-    solver = _ContactSolver(k_c, D, static_on)
+    solver = _ContactSolver(k_c, D, static_on, Pc)
 
     # start: the road as it is at t = 0 (explicit, no step taken yet)
     active = static_on.copy()
@@ -419,10 +432,9 @@ def simulate(
                 zs = a0 * z + b0 * q + g1 * qe
                 if cand.size:
                     gstar = gap_ch[i] - np.real(Ac @ zs)
-                    r, g, active = solver.solve(gstar, active)
+                    r, g, active, dq = solver.solve_projected(gstar, active)
                     f_c = k_c * np.maximum(g, 0.0)
-                    if r.any():
-                        dq = Pc @ r
+                    if dq is not None:
                         z = zs + g1 * dq
                         q = qe + dq
                     else:
