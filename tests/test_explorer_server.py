@@ -7,7 +7,6 @@ numbers are cross-method: the same solver calls made directly.
 
 from __future__ import annotations
 
-import socket
 import statistics
 import threading
 import time
@@ -19,6 +18,8 @@ import pytest
 pytest.importorskip("viser")
 pytest.importorskip("trimesh")
 
+from explorer_helpers import free_port, wait_for
+
 from explorer.app import ExplorerApp, Panel
 from explorer.state import Check, Params, RequestSlot, Superseded, Worker
 from solver.damping import Damping
@@ -27,21 +28,6 @@ from solver.rotating import rotating_model
 N_MODES = 24
 LATENCY_BUDGET = 0.150  # s, issue 6: slider -> eigenvalues, table and animation
 ARTIFACTS = Path(__file__).resolve().parent.parent / "artifacts"
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def wait_for(pred, timeout=30.0, step=0.002):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if pred():
-            return True
-        time.sleep(step)
-    return False
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,6 @@ springs, ``parse_road``, ``simulate``) or physical (the mean road force carries 
 
 from __future__ import annotations
 
-import socket
 import time
 from pathlib import Path
 
@@ -19,6 +18,7 @@ pytest.importorskip("viser")
 pytest.importorskip("trimesh")
 pytest.importorskip("rerun")
 
+from explorer_helpers import free_port, wait_for
 from rerun.chunk import RrdReader
 
 from explorer.app import ExplorerApp
@@ -44,21 +44,6 @@ N_MODES = 24
 LOAD = 3000.0
 ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM = Path("/usr/bin/chromium")
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def wait_for(pred, timeout=30.0, step=0.005):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if pred():
-            return True
-        time.sleep(step)
-    return False
 
 
 @pytest.fixture(scope="module")
