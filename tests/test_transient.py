@@ -96,7 +96,7 @@ def test_impulse_spectrum_equals_rotating_frf(unloaded):
     p = probe(unloaded, node, "radial")
     h = frf(rot, 2 * np.pi * freq[band], outputs=p, inputs=p).frf[0, 0]
     err = np.abs(h_fft[band] - h) / np.abs(h).max()
-    # cross-method: FFT of the transient vs the modal FRF; measured max 4e-4 of the peak
+    # cross-method: FFT of the transient vs the modal FRF; measured max 5.4e-4 of the peak
     # (first-order hold of the pulse, finite record)
     assert err.max() < 5e-3
 
