@@ -361,18 +361,23 @@ def simulate(
     moving = [f for f in forces if f.fixed_to == "material"]
     p_space = [W2 @ (phi.T @ f.distribution(b, 0.0, rot.speed)) for f in space]
 
-    def road_offset(t):
-        if road is None or not cand.size:
-            return np.zeros(cand.size)
-        return road.height(x_c, t, v_belt)
-
-    def q_ext(t):
-        q = q_static + Pc @ (k_lin * road_offset(t)) if cand.size else q_static.copy()
+    def forcing(ts):
+        """All that does not depend on the response, for many steps at once: the gaps under
+        the road, and the generalised force (rolling load, road on the linear springs, forces)."""
+        if cand.size and road is not None:
+            r_ch = heights(road, x_c, ts, v_belt)
+            gap_ch = gap0[None, :] + r_ch
+            q_ch = q_static[None, :] + (k_lin[None, :] * r_ch) @ Pc.T
+        else:
+            gap_ch = np.broadcast_to(gap0, (ts.size, cand.size))
+            q_ch = np.broadcast_to(q_static, (ts.size, nz)).copy()
         for f, p in zip(space, p_space, strict=True):
-            q = q + p * f.signal(t)
+            q_ch = q_ch + np.array([f.signal(t) for t in ts])[:, None] * p[None, :]
         for f in moving:
-            q = q + (W2 @ (phi.T @ f.distribution(b, t, rot.speed))) * f.signal(t)
-        return q
+            q_ch = q_ch + np.array(
+                [(W2 @ (phi.T @ f.distribution(b, t, rot.speed))) * f.signal(t) for t in ts]
+            )
+        return gap_ch, q_ch
 
     z = np.zeros(nz, dtype=complex)
     if initial_modal is not None or initial_velocity is not None:
@@ -390,14 +395,12 @@ def simulate(
     solver = _ContactSolver(k_c, D, static_on, Pc)
 
     # start: the road as it is at t = 0 (explicit, no step taken yet)
-    active = static_on.copy()
-    g = gap0 + road_offset(0.0) - np.real(Ac @ z) if cand.size else np.zeros(0)
+    gap_start, q_start = forcing(np.zeros(1))
+    g = gap_start[0] - np.real(Ac @ z) if cand.size else np.zeros(0)
     f_c = k_c * np.maximum(g, 0.0)
-    r = np.zeros(cand.size)
-    if cand.size:
-        r = k_c * (np.maximum(g, 0.0) - static_on * g) + k_lin * gap0 - f_static
-        active = g > 0
-    q = q_ext(0.0) + (Pc @ r if cand.size else 0.0)
+    active = g > 0
+    r = k_c * (np.maximum(g, 0.0) - static_on * g)  # the springs not in the linear system
+    q = q_start[0] + (Pc @ r if cand.size else 0.0)
 
     def save(i, t):
         t_out[i] = t
@@ -413,20 +416,7 @@ def simulate(
         for c0 in range(1, nsteps + 1, chunk):
             ks = np.arange(c0, min(c0 + chunk, nsteps + 1))
             ts = ks * dt
-            # all that does not depend on the response, for a chunk of steps at once
-            if cand.size and road is not None:
-                r_ch = heights(road, x_c, ts, v_belt)
-                gap_ch = gap0[None, :] + r_ch
-                q_ch = q_static[None, :] + (k_lin[None, :] * r_ch) @ Pc.T
-            else:
-                gap_ch = np.broadcast_to(gap0, (ks.size, cand.size))
-                q_ch = np.broadcast_to(q_static, (ks.size, nz)).copy()
-            for f, p in zip(space, p_space, strict=True):
-                q_ch = q_ch + np.array([f.signal(t) for t in ts])[:, None] * p[None, :]
-            for f in moving:
-                q_ch = q_ch + np.array(
-                    [(W2 @ (phi.T @ f.distribution(b, t, rot.speed))) * f.signal(t) for t in ts]
-                )
+            gap_ch, q_ch = forcing(ts)
             for i, k in enumerate(ks):
                 qe = q_ch[i]
                 zs = a0 * z + b0 * q + g1 * qe
