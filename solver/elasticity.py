@@ -73,8 +73,8 @@ def _strain_operator(F: np.ndarray, dN: np.ndarray) -> np.ndarray:
 
 
 def internal_force_and_tangent(
-    quad: Quadrature, mat: Material, u_nodes: np.ndarray | None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    quad: Quadrature, mat: Material, u_nodes: np.ndarray | None, *, tangent: bool = True
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
     """Element internal forces and tangents of the SVK solid.
 
     Parameters
@@ -85,6 +85,8 @@ def internal_force_and_tangent(
         Material; in 2D ``mat.thickness`` scales the integrals (plane stress).
     u_nodes : ndarray, shape (nnodes, dim), or None
         Nodal displacements (m); None means the reference state (linear stiffness).
+    tangent : bool
+        False: forces and stresses only (``ke`` is None), a third of the cost.
 
     Returns
     -------
@@ -114,6 +116,8 @@ def internal_force_and_tangent(
     stress = strain @ D  # D symmetric
     B = _strain_operator(F, quad.dN)  # (nel, nqp, nv, nloc)
     fe = np.einsum("eqvl,eqv->el", B, stress * w[..., None], optimize=True)
+    if not tangent:
+        return fe, None, stress, strain
     # material part: Σ_q w Bᵀ D B = Σ_q (Lᵀ B √w)ᵀ (Lᵀ B √w) with D = L Lᵀ, one contraction per
     # element (einsum's optimised path: a batched matmul through many small BLAS calls with
     # threads thrashes on two shared cores, 30x slower)

@@ -108,15 +108,20 @@ def _needs_rigid_constraint(model: FEModel) -> bool:
     return model.fixed_dofs.size == 0
 
 
-def _state(model: FEModel, u: np.ndarray, p: float):
+def _state(model: FEModel, u: np.ndarray, p: float, *, tangent: bool = True):
+    """Residual r = f_int − f_p, tangent (None without ``tangent``), stress, pressure force."""
     u_nodes = u.reshape(-1, model.dim)
-    fe, ke, stress, _ = internal_force_and_tangent(model.quad, model.material, u_nodes)
+    fe, ke, stress, _ = internal_force_and_tangent(
+        model.quad, model.material, u_nodes, tangent=tangent
+    )
     f_int = model.pattern.assemble_vector(fe)
-    K = model.pattern.assemble(ke)
     if p != 0.0 and model.pressure_surface is not None:
         f_p, K_p = _pressure_terms(model, u_nodes, p)
     else:
         f_p, K_p = np.zeros(model.ndof), None
+    if not tangent:
+        return f_int - f_p, None, stress, f_p
+    K = model.pattern.assemble(ke)
     K_T = K if K_p is None else K + K_p
     return f_int - f_p, K_T, stress, f_p
 
@@ -381,8 +386,9 @@ def solve_loaded(
             else:
                 delta = d2 * (f_target / f2) ** (1 / 1.3)
         prev_active = None
+        lu, lu_active, res_prev = None, None, np.inf
         for it in range(max_iter):
-            r_int, K_T, stress, f_p = _state(model, u, p)
+            r_int, _, stress, f_p = _state(model, u, p, tangent=False)
             g = road.penetration(coords, u, y_touch + delta)
             f_c, K_c = road.assemble(g, ndof)
             f_f = model.foundation @ (u - u_inf)
@@ -400,16 +406,24 @@ def solve_loaded(
             same_set = prev_active is not None and np.array_equal(active, prev_active)
             if res < tol and res_d < tol and (same_set or it > 0 or f_c.any()):
                 break
+            # modified Newton: while the residual falls fast and the contact set holds, the last
+            # factorisation is reused (a residual costs a third of a tangent, a tenth of a
+            # factorisation)
+            reuse = lu is not None and np.array_equal(active, lu_active) and res < 0.1 * res_prev
+            res_prev = res
             prev_active = active
             iterations += 1
-            A = model.restrict(K_T + K_c + model.foundation)
-            A = sp.csc_matrix(0.5 * (A + A.T))
-            lu = spla.splu(
-                A,
-                permc_spec="MMD_AT_PLUS_A",
-                options=dict(SymmetricMode=True),
-                diag_pivot_thresh=0.0,
-            )
+            if not reuse:
+                _, K_T, _, _ = _state(model, u, p)
+                A = model.restrict(K_T + K_c + model.foundation)
+                A = sp.csc_matrix(0.5 * (A + A.T))
+                lu = spla.splu(
+                    A,
+                    permc_spec="MMD_AT_PLUS_A",
+                    options=dict(SymmetricMode=True),
+                    diag_pivot_thresh=0.0,
+                )
+                lu_active = active.copy()
             du0 = lu.solve(-r[free])
             if f_target is not None:
                 c = np.zeros(ndof)
@@ -439,6 +453,7 @@ def solve_loaded(
                 "or a smaller load; check the road stiffness."
             )
         done.append((delta, float(road.force(road.penetration(coords, u, y_touch + delta)).sum())))
+    _, K_T, _, _ = _state(model, u, p)  # the tangent at the converged state
     g = road.penetration(coords, u, y_touch + delta)
     fc = road.force(g)
     x_cur = coords + u.reshape(-1, model.dim)
