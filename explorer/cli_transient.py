@@ -52,7 +52,7 @@ def cmd_simulate(args) -> int:
     from solver.pipeline import modal_basis
     from solver.road import parse_road
     from solver.rotating import rotating_model
-    from solver.transient import simulate
+    from solver.transient import rolling_radius, simulate
 
     from .cli import _load_model
 
@@ -67,8 +67,7 @@ def cmd_simulate(args) -> int:
         use_cache=not args.no_cache,
     ).elastic()
     if args.kmh:  # km/h -> m/s -> rad/s with the rolling radius
-        r = float(np.mean(np.hypot(*basis.coords[basis.tread_nodes, :2].T))) - basis.deflection / 3
-        speed = speed / r
+        speed = speed / rolling_radius(basis)
     road = parse_road(args.road, speed_rad_s=speed)
     rot = rotating_model(basis, speed, damping=Damping.modal(args.damping))
     bar = _Progress(f"simulating {args.duration:g} s")

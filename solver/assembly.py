@@ -13,11 +13,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 from skfem import Basis, ElementHex2, ElementQuad2
 
 from .mesh import StructuredMesh
 
-__all__ = ["Quadrature", "SparsePattern", "element_dofs", "quadrature"]
+__all__ = ["Quadrature", "SparsePattern", "element_dofs", "factor_spd", "quadrature"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,3 +104,15 @@ class SparsePattern:
     def assemble_vector(self, fe: np.ndarray) -> np.ndarray:
         """Global vector from element vectors ``fe`` of shape (nel, nloc)."""
         return np.bincount(self.edofs.ravel(), weights=fe.ravel(), minlength=self.ndof)
+
+
+def factor_spd(a: sp.spmatrix):
+    """SuperLU factorisation of a symmetric positive definite matrix (``.solve`` takes vectors or
+    blocks): MMD ordering on AᵀA + A, symmetric mode, no pivoting. scipy's default (COLAMD with
+    partial pivoting) fills in two to six times more on these meshes."""
+    return spla.splu(
+        sp.csc_matrix(a),
+        permc_spec="MMD_AT_PLUS_A",
+        options=dict(SymmetricMode=True),
+        diag_pivot_thresh=0.0,
+    )

@@ -9,15 +9,28 @@ those DOFs exactly.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import scipy.linalg as sla
-import scipy.sparse.linalg as spla
 
+from .assembly import factor_spd
 from .equilibrium import Equilibrium
 from .model import FEModel
-from .modes import ModalBasis, label_modes, project_rotating_operators
+from .modes import ModalBasis, label_modes, node_masses, project_rotating_operators
 
-__all__ = ["with_static_correction"]
+__all__ = ["static_shapes", "with_static_correction"]
+
+
+def static_shapes(model: FEModel, state: Equilibrium, dofs: np.ndarray) -> np.ndarray:
+    """ψ_j = K⁻¹ e_j on the free DOFs for unit loads at the free ``dofs``, shape (nfree, ndofs)."""
+    free = model.free_dofs
+    pos = np.searchsorted(free, dofs)
+    if pos.max(initial=-1) >= free.size or not np.array_equal(free[pos], dofs):
+        raise ValueError("correction DOFs must be free DOFs")
+    rhs = np.zeros((free.size, dofs.size))
+    rhs[pos, np.arange(dofs.size)] = 1.0
+    return factor_spd(model.restrict(state.tangent)).solve(rhs)
 
 
 def with_static_correction(
@@ -35,17 +48,8 @@ def with_static_correction(
         Free DOFs to correct (e.g. the y-DOFs of the road's candidate nodes).
     """
     free = model.free_dofs
-    pos = np.searchsorted(free, dofs)
-    if not np.array_equal(free[pos], dofs):
-        raise ValueError("correction DOFs must be free DOFs")
-    K = model.restrict(state.tangent).tocsc()
     M = model.restrict(model.mass)
-    lu = spla.splu(
-        K, permc_spec="MMD_AT_PLUS_A", options=dict(SymmetricMode=True), diag_pivot_thresh=0.0
-    )
-    rhs = np.zeros((free.size, dofs.size))
-    rhs[pos, np.arange(dofs.size)] = 1.0
-    psi = lu.solve(rhs)
+    psi = static_shapes(model, state, dofs)
     phi = basis.shapes[free]
     # M-orthogonalise Ψ against Φ, then orthonormalise the rest (drop dependent directions)
     psi = psi - phi @ (phi.T @ (M @ psi))
@@ -54,37 +58,23 @@ def with_static_correction(
     keep = w > 1e-12 * w.max()
     q = psi @ (v[:, keep] / np.sqrt(w[keep]))
     Q = np.hstack([phi, q])
-    kq = Q.T @ (K @ Q)
+    kq = Q.T @ (model.restrict(state.tangent) @ Q)
     lam, y = sla.eigh(0.5 * (kq + kq.T))
     vecs = Q @ y
     vecs = vecs / np.sqrt(np.einsum("ij,ij->j", vecs, M @ vecs))
     shapes = model.expand(vecs)
-    node_mass = np.asarray(model.mass.sum(axis=1)).ravel().reshape(-1, model.dim)[:, 0]
-    n, direction = label_modes(model.coords, shapes, model.tread_nodes, model.tread_beta, node_mass)
+    n, direction = label_modes(
+        model.coords, shapes, model.tread_nodes, model.tread_beta, node_masses(model)
+    )
     ops = project_rotating_operators(model, state, shapes)
     omega = np.sqrt(np.clip(lam, 0.0, None))
-    return ModalBasis(
-        model=basis.model,
+    return dataclasses.replace(
+        basis,
         omega=omega,
         shapes=shapes,
-        coords=basis.coords,
-        free_dofs=basis.free_dofs,
         n=n,
         direction=direction,
         rigid=np.zeros(omega.size, dtype=bool),
-        tread_nodes=basis.tread_nodes,
-        tread_beta=basis.tread_beta,
-        pressure=basis.pressure,
         **ops,
-        road_nodes=basis.road_nodes,
-        road_springs=basis.road_springs,
-        road_penetration=basis.road_penetration,
-        road_bed=basis.road_bed,
-        road_area=basis.road_area,
-        static_displacement=basis.static_displacement,
-        road_height=basis.road_height,
-        deflection=basis.deflection,
-        load=basis.load,
-        includes_road=basis.includes_road,
         info={**basis.info, "static_corrections": int(q.shape[1])},
     )

@@ -20,7 +20,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .assembly import SparsePattern, element_dofs
+from .assembly import SparsePattern, element_dofs, factor_spd
 from .contact import ContactState, Road, patch_length, road_for
 from .elasticity import internal_force_and_tangent
 from .model import FEModel
@@ -200,13 +200,7 @@ def solve_inflation(
                 A = sp.bmat([[A, c], [c.T, None]], format="csc")
                 rhs = np.concatenate([rhs, np.zeros(constraint.shape[1])])
             if constraint is None:  # symmetric positive definite: MMD ordering, no pivoting
-                lu = spla.splu(
-                    sp.csc_matrix(A),
-                    permc_spec="MMD_AT_PLUS_A",
-                    options=dict(SymmetricMode=True),
-                    diag_pivot_thresh=0.0,
-                )
-                du = lu.solve(rhs)
+                du = factor_spd(A).solve(rhs)
             else:  # bordered by the rigid-body constraints (zero diagonal block): pivoting
                 du = spla.spsolve(sp.csc_matrix(A), rhs)[: free.size]
             u[free] += du
@@ -417,12 +411,7 @@ def solve_loaded(
                 _, K_T, _, _ = _state(model, u, p)
                 A = model.restrict(K_T + K_c + model.foundation)
                 A = sp.csc_matrix(0.5 * (A + A.T))
-                lu = spla.splu(
-                    A,
-                    permc_spec="MMD_AT_PLUS_A",
-                    options=dict(SymmetricMode=True),
-                    diag_pivot_thresh=0.0,
-                )
+                lu = factor_spd(A)
                 lu_active = active.copy()
             du0 = lu.solve(-r[free])
             if f_target is not None:

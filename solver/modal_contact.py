@@ -17,8 +17,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse.linalg as spla
 
+from .correction import static_shapes
 from .equilibrium import Equilibrium
 from .model import FEModel
 from .modes import ModalBasis
@@ -79,17 +79,7 @@ def residual_flexibility(
     model: FEModel, state: Equilibrium, basis: ModalBasis, dofs: np.ndarray
 ) -> np.ndarray:
     """(K⁻¹ − Φ Λ⁻¹ Φᵀ) at the given DOFs: the static correction of a truncated basis (m/N)."""
-    free = model.free_dofs
-    pos = np.searchsorted(free, dofs)
-    if not np.array_equal(free[pos], dofs):
-        raise ValueError("correction DOFs must be free DOFs")
-    K = model.restrict(state.tangent).tocsc()
-    lu = spla.splu(
-        K, permc_spec="MMD_AT_PLUS_A", options=dict(SymmetricMode=True), diag_pivot_thresh=0.0
-    )
-    rhs = np.zeros((free.size, dofs.size))
-    rhs[pos, np.arange(dofs.size)] = 1.0
-    exact = lu.solve(rhs)[pos]
+    exact = static_shapes(model, state, dofs)[np.searchsorted(model.free_dofs, dofs)]
     el = ~basis.rigid
     phi = basis.shapes[dofs][:, el]
     modal = phi @ (phi.T / basis.omega[el, None] ** 2)

@@ -24,6 +24,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .assembly import factor_spd
 from .contact import road_for
 from .convection import convective_matrices, spin_operator
 from .elasticity import geometric_matrices, internal_force_and_tangent
@@ -330,6 +331,11 @@ def _angle_weights(beta: np.ndarray) -> np.ndarray:
     return 0.5 * (nxt - prv)
 
 
+def node_masses(model: FEModel) -> np.ndarray:
+    """Row-sum (lumped) mass of each node, one component (kg)."""
+    return np.asarray(model.mass.sum(axis=1)).ravel().reshape(-1, model.dim)[:, 0]
+
+
 def label_modes(
     coords: np.ndarray,
     shapes: np.ndarray,
@@ -383,7 +389,10 @@ def centrifugal_stiffness(model: FEModel, state: Equilibrium, phi: np.ndarray) -
         K = sp.bmat([[K, c], [c.T, None]], format="csc")
         rhs = np.concatenate([rhs, np.zeros(c.shape[1])])
     u = np.zeros(model.ndof)
-    u[free] = spla.spsolve(sp.csc_matrix(K), rhs)[: free.size]
+    if K.shape[0] == free.size:  # supported: positive definite
+        u[free] = factor_spd(K).solve(rhs)
+    else:  # bordered by the rigid-body constraints (zero diagonal block): pivoting
+        u[free] = spla.spsolve(sp.csc_matrix(K), rhs)[: free.size]
     # linear stress of u: evaluate at a tiny multiple so the quadratic strain terms vanish
     scale = 1e-6 / max(np.abs(u).max(), 1e-300)
     _, _, stress, _ = internal_force_and_tangent(
@@ -462,9 +471,7 @@ def _shift_invert_operator(A: sp.csc_matrix, method: str):
     """
     n = A.shape[0]
     if method == "splu":
-        lu = spla.splu(
-            A, permc_spec="MMD_AT_PLUS_A", options=dict(SymmetricMode=True), diag_pivot_thresh=0.0
-        )
+        lu = factor_spd(A)
         return spla.LinearOperator(A.shape, matvec=lu.solve, matmat=lu.solve, dtype=float), lu
     if method == "cholespy":
         try:
@@ -573,7 +580,7 @@ def compute_modes(
     omega = np.sqrt(np.clip(vals, 0.0, None))
     rigid = omega / (2 * np.pi) < RIGID_BODY_HZ
     shapes = model.expand(vecs)
-    node_mass = np.asarray(model.mass.sum(axis=1)).ravel().reshape(-1, model.dim)[:, 0]
+    node_mass = node_masses(model)
     n, direction = label_modes(model.coords, shapes, model.tread_nodes, model.tread_beta, node_mass)
     ops = project_rotating_operators(model, state, shapes)
     log.info("modes of %s: %d DOF, eigen %.2f s", model.name, nfree, t_eig)

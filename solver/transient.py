@@ -133,9 +133,10 @@ def spectrum(signal: np.ndarray, dt: float, *, method: str = "welch", nperseg: i
     raise ValueError(f"spectrum method {method!r} must be 'welch' or 'fft'")
 
 
-def rolling_radius(rot: RotatingModel) -> float:
-    """Effective rolling radius R_e = R − δ/3 (m): R the tread radius, δ the static deflection."""
-    b = rot.basis
+def rolling_radius(rot_or_basis) -> float:
+    """Effective rolling radius R_e = R − δ/3 (m) of a rotating model or a basis: R the tread
+    radius, δ the static deflection."""
+    b = getattr(rot_or_basis, "basis", rot_or_basis)
     r = float(np.mean(np.hypot(b.coords[b.tread_nodes, 0], b.coords[b.tread_nodes, 1])))
     return r - b.deflection / 3.0
 
