@@ -15,7 +15,9 @@ to ``tracemalloc``). A child reports
   ``compute_modes`` alone (VmHWM reset through ``/proc/self/clear_refs`` after assembly; where that
   is not allowed it is the whole-process peak).
 
-Methods: ``splu`` (SuperLU, MMD on AᵀA+A, symmetric mode; the solver's default), ``cholespy``
+Methods: ``auto`` (the solver's default: cyclic symmetry, one sector-sized Lanczos solve per
+harmonic, when the model is axisymmetric, as every preset's unloaded state is; else ``splu``),
+``splu`` (full-size shift-invert Lanczos with SuperLU, MMD on AᵀA+A, symmetric mode), ``cholespy``
 (CHOLMOD sparse Cholesky) and ``scipy-default`` (``eigsh(K, k, M, sigma=σ)``: scipy factorises
 K - σM by SuperLU with its default COLAMD ordering and partial pivoting). All variants of one row
 run in the same invocation, one after another, so the ratios compare like with like.
@@ -33,7 +35,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-METHODS = ("splu", "cholespy", "scipy-default")
+METHODS = ("auto", "splu", "cholespy", "scipy-default")
 
 
 def _status_kib(field: str) -> int | None:
@@ -255,7 +257,7 @@ def main(argv=None) -> int:
         plan = [
             ("seed-ring", 40, METHODS),
             ("tyre-ring", 40, METHODS),
-            ("seed-torus", 12, ("splu", "cholespy")),
+            ("seed-torus", 12, ("auto", "splu", "cholespy")),
         ]
     else:
         plan = [

@@ -27,6 +27,7 @@ import scipy.sparse.linalg as spla
 from .assembly import factor_spd
 from .contact import road_for
 from .convection import convective_matrices, spin_operator
+from .cyclic import cyclic_blocks, cyclic_modes
 from .elasticity import geometric_matrices, internal_force_and_tangent
 from .equilibrium import Equilibrium, solve_inflation
 from .model import FEModel
@@ -514,7 +515,7 @@ def compute_modes(
     state: Equilibrium | None = None,
     *,
     n_modes: int = 40,
-    method: str = "splu",
+    method: str = "auto",
     sigma: float | None = None,
     tol: float = 0.0,
     with_road: bool = False,
@@ -530,8 +531,12 @@ def compute_modes(
         (the reference state when the preset has no pressure).
     n_modes : int
         Number of modes, rigid-body modes included.
-    method : {"splu", "cholespy", "scipy-default"}
-        Shift-invert factorisation: SuperLU with MMD ordering in symmetric mode (default);
+    method : {"auto", "cyclic", "splu", "cholespy", "scipy-default"}
+        ``"auto"`` (default): ``"cyclic"`` when the model and its state are cyclically symmetric
+        (uniform mesh, no road; checked on the matrices, see :mod:`solver.cyclic`), else
+        ``"splu"``. ``"cyclic"``: one sector-sized problem per harmonic (an error when the model
+        is not cyclically symmetric). The full-size shift-invert Lanczos solves factorise
+        K - σM by SuperLU with MMD ordering in symmetric mode (``"splu"``);
         sparse Cholesky by CHOLMOD through the optional ``cholespy`` package (falls back to
         "splu" when K - σM is not positive definite); or scipy's default ``eigsh(sigma=...)``
         path (baseline for benchmarks).
@@ -567,13 +572,24 @@ def compute_modes(
         diag_ratio = np.median(K.diagonal() / M.diagonal())
         sigma = -1e-6 * diag_ratio
     t1 = time.perf_counter()
-    if method == "scipy-default":
+    harmonic = None
+    if method in ("auto", "cyclic"):
+        blocks = cyclic_blocks(model, K, M)
+        if blocks is None and method == "cyclic":
+            raise ValueError(
+                f"method 'cyclic': {model.name} in this state is not cyclically symmetric "
+                "(graded mesh, road contact or a non-axisymmetric load); use method='splu'"
+            )
+        method = "splu" if blocks is None else "cyclic"
+    if method == "cyclic":
+        vals, vecs, harmonic = cyclic_modes(blocks, n_modes, sigma=sigma, tol=tol)
+    elif method == "scipy-default":
         vals, vecs = spla.eigsh(K, k=n_modes, M=M, sigma=sigma, which="LM", tol=tol)
     else:
         op, _lu = _shift_invert_operator((K - sigma * M).tocsc(), method)
         vals, vecs = spla.eigsh(K, k=n_modes, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol)
     t_eig = time.perf_counter() - t1
-    order = np.argsort(vals)
+    order = np.argsort(vals, kind="stable")
     vals, vecs = vals[order], vecs[:, order]
     # mass-normalise exactly (ARPACK's M-orthonormality is to its tolerance)
     vecs = vecs / np.sqrt(np.einsum("ij,ij->j", vecs, M @ vecs))
@@ -608,5 +624,6 @@ def compute_modes(
             "state_seconds": t_state,
             "eigen_seconds": t_eig,
             "min_eigenvalue": float(vals[0]),
+            **({} if harmonic is None else {"harmonic": harmonic[order].tolist()}),
         },
     )

@@ -40,7 +40,7 @@ def modal_basis(
     load: float | None = None,
     with_road: bool = False,
     centrifugal_speed: float = 0.0,
-    method: str = "splu",
+    method: str = "auto",
     use_cache: bool = True,
 ) -> ModalBasis:
     """The modal basis of a preset about its inflated state.

@@ -147,7 +147,7 @@ def test_matrix_and_mode_properties(name):
     assert_allclose(m.total_mass(), p.mass_per_length * 2 * np.pi * p.radius, rtol=1e-7)
     K = m.restrict(m.stiffness + m.foundation)
     assert abs(K - K.T).max() <= 1e-12 * abs(K).max()
-    b = compute_modes(m, n_modes=20)
+    b = compute_modes(m, n_modes=20, method="splu")  # no symmetry assumed: pairs are a test
     assert b.omega.min() >= 0.0
     assert b.info["min_eigenvalue"] > -1e-6 * b.omega.max() ** 2  # K positive semi-definite
     phi = b.shapes[m.free_dofs]

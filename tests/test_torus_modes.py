@@ -44,7 +44,17 @@ def torus_model():
 @pytest.fixture(scope="module")
 def torus_modes(torus_model):
     _, model = torus_model
-    return compute_modes(model, n_modes=N_MODES)
+    # the full-size Lanczos solve, which assumes no symmetry (the default solve is cyclic)
+    return compute_modes(model, n_modes=N_MODES, method="splu")
+
+
+def test_default_cyclic_solve_equals_full_lanczos(torus_modes, torus_model):
+    _, model = torus_model
+    cyc = compute_modes(model, n_modes=N_MODES)
+    assert cyc.info["method"] == "cyclic"
+    # cross-method: per-harmonic solve vs full-size Lanczos on the preset mesh (54 720 DOF)
+    assert_allclose(cyc.omega, torus_modes.omega, rtol=1e-8)
+    assert_allclose(cyc.n, torus_modes.n, atol=0)
 
 
 def _entries(basis) -> dict[int, list[float]]:
