@@ -32,7 +32,14 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["CyclicBlocks", "CyclicStructure", "cyclic_blocks", "cyclic_modes", "cyclic_structure"]
+__all__ = [
+    "CyclicBlocks",
+    "CyclicStructure",
+    "cyclic_blocks",
+    "cyclic_modes",
+    "cyclic_structure",
+    "solve_axisymmetric",
+]
 
 log = logging.getLogger(__name__)
 
@@ -180,8 +187,14 @@ def _harmonic_eig(K, M, k: int, sigma: float, tol: float):
     """Lowest k eigenpairs of one harmonic (ascending)."""
     m = K.shape[0]
     if m <= DENSE_SIZE or k >= m - 1:
-        w, v = sla.eigh(K.toarray(), M.toarray(), subset_by_index=[0, min(k, m) - 1])
-        return w, v
+        # dense shift-invert, M v = μ (K - σM) v with μ = 1/(λ - σ): the low modes are the
+        # largest μ, computed to full relative accuracy even when K spans many decades
+        Md = M.toarray()
+        mu, v = sla.eigh(Md, (K - sigma * M).toarray(), subset_by_index=[m - min(k, m), m - 1])
+        lam = sigma + 1.0 / mu[::-1]
+        v = v[:, ::-1]
+        v = v / np.sqrt(np.real(np.einsum("ij,ij->j", v.conj(), Md @ v)))
+        return lam, v
     lu = spla.splu(
         (K - sigma * M).tocsc(),
         permc_spec="MMD_AT_PLUS_A",
@@ -274,3 +287,27 @@ def cyclic_modes(
     vals = np.array([t[0] for t in items])
     harm = np.array([t[1] for t in items], dtype=np.int64)
     return vals, out, harm
+
+
+def solve_axisymmetric(blocks: CyclicBlocks, f: np.ndarray, *, rtol: float = 1e-9) -> np.ndarray:
+    """Solve K u = f for an axisymmetric load f (free DOFs, Cartesian) on the n = 0 harmonic.
+
+    An axisymmetric f has the same cylindrical components in every sector, and so has u: the
+    sector problem ``K_0 w = f_s`` with ``K_0 = Σ_d K_d`` gives it at the cost of one sector.
+
+    Raises
+    ------
+    ValueError
+        When f is not axisymmetric (relative deviation between sectors above ``rtol``).
+    """
+    st = blocks.structure
+    fs = (st.rotation.T @ f)[st.perm].reshape(st.sectors, st.size)
+    g = fs.mean(axis=0)
+    dev = np.abs(fs - g).max()
+    if dev > rtol * max(np.abs(g).max(), 1e-300):
+        raise ValueError(f"load is not axisymmetric (sector deviation {dev:.2e})")
+    K0, _ = blocks.harmonic(0)
+    w = spla.splu(K0.tocsc(), permc_spec="MMD_AT_PLUS_A").solve(g)
+    u = np.empty(st.sectors * st.size)
+    u[st.perm] = np.tile(w, st.sectors)
+    return st.rotation @ u

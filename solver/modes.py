@@ -27,7 +27,7 @@ import scipy.sparse.linalg as spla
 from .assembly import factor_spd
 from .contact import road_for
 from .convection import convective_matrices, spin_operator
-from .cyclic import cyclic_blocks, cyclic_modes
+from .cyclic import CyclicBlocks, cyclic_blocks, cyclic_modes, solve_axisymmetric
 from .elasticity import geometric_matrices, internal_force_and_tangent
 from .equilibrium import Equilibrium, solve_inflation
 from .model import FEModel
@@ -370,13 +370,20 @@ def _component_sum(dim: int, ndof: int, rows: np.ndarray) -> sp.csr_matrix:
     return sp.csr_matrix((np.ones(rows.size), (comp, rows)), shape=(dim, ndof))
 
 
-def centrifugal_stiffness(model: FEModel, state: Equilibrium, phi: np.ndarray) -> np.ndarray:
+def centrifugal_stiffness(
+    model: FEModel,
+    state: Equilibrium,
+    phi: np.ndarray,
+    *,
+    blocks: CyclicBlocks | None = None,
+) -> np.ndarray:
     """Φᵀ K_σ Φ of the centrifugal prestress per unit Ω² (kg), for the optional stiffening.
 
     The steady centrifugal load of the reference, Ω² M X_⊥ (X_⊥: in-plane position), is applied
     to the tangent of the state (a linear solve; an unclamped ring's self-equilibrated load is
     solved with its rigid-body fields constrained) and the geometric stiffness of the resulting
-    stress is projected. The load's dependence on the displacement is already in W.
+    stress is projected. The load's dependence on the displacement is already in W. With the
+    cyclic ``blocks`` of the state's tangent the solve is done on one sector (axisymmetric load).
     """
     x = model.coords.copy()
     if model.dim == 3:
@@ -390,21 +397,29 @@ def centrifugal_stiffness(model: FEModel, state: Equilibrium, phi: np.ndarray) -
         K = sp.bmat([[K, c], [c.T, None]], format="csc")
         rhs = np.concatenate([rhs, np.zeros(c.shape[1])])
     u = np.zeros(model.ndof)
-    if K.shape[0] == free.size:  # supported: positive definite
+    if blocks is not None and K.shape[0] == free.size:
+        u[free] = solve_axisymmetric(blocks, rhs)
+    elif K.shape[0] == free.size:  # supported: positive definite
         u[free] = factor_spd(K).solve(rhs)
     else:  # bordered by the rigid-body constraints (zero diagonal block): pivoting
         u[free] = spla.spsolve(sp.csc_matrix(K), rhs)[: free.size]
     # linear stress of u: evaluate at a tiny multiple so the quadratic strain terms vanish
     scale = 1e-6 / max(np.abs(u).max(), 1e-300)
     _, _, stress, _ = internal_force_and_tangent(
-        model.quad, model.material, scale * u.reshape(-1, model.dim)
+        model.quad, model.material, scale * u.reshape(-1, model.dim), tangent=False
     )
     kg = model.pattern.assemble(geometric_matrices(model.quad, model.material, stress / scale))
     r = phi.T @ (kg @ phi)
     return 0.5 * (r + r.T)
 
 
-def project_rotating_operators(model: FEModel, state: Equilibrium, shapes: np.ndarray) -> dict:
+def project_rotating_operators(
+    model: FEModel,
+    state: Equilibrium,
+    shapes: np.ndarray,
+    *,
+    blocks: CyclicBlocks | None = None,
+) -> dict:
     """Projected Eulerian operators and hub-force rows of a basis (see :class:`ModalBasis`)."""
     B, Wt = convective_matrices(model)
     E = spin_operator(model.ndof, model.dim)
@@ -425,7 +440,7 @@ def project_rotating_operators(model: FEModel, state: Equilibrium, shapes: np.nd
         zero = np.zeros((model.dim, phi.shape[1]))
         rows = [S @ (model.foundation @ phi), zero, zero, zero]
     out["hub"] = np.stack(rows)
-    out["centrifugal"] = centrifugal_stiffness(model, state, phi)
+    out["centrifugal"] = centrifugal_stiffness(model, state, phi, blocks=blocks)
     if state.reference_displacement is not None:
         ud = (state.displacement - state.reference_displacement).ravel()
         out["rolling_load"] = np.stack(
@@ -572,7 +587,7 @@ def compute_modes(
         diag_ratio = np.median(K.diagonal() / M.diagonal())
         sigma = -1e-6 * diag_ratio
     t1 = time.perf_counter()
-    harmonic = None
+    harmonic = blocks = None
     if method in ("auto", "cyclic"):
         blocks = cyclic_blocks(model, K, M)
         if blocks is None and method == "cyclic":
@@ -598,7 +613,9 @@ def compute_modes(
     shapes = model.expand(vecs)
     node_mass = node_masses(model)
     n, direction = label_modes(model.coords, shapes, model.tread_nodes, model.tread_beta, node_mass)
-    ops = project_rotating_operators(model, state, shapes)
+    ops = project_rotating_operators(
+        model, state, shapes, blocks=blocks if method == "cyclic" else None
+    )
     log.info("modes of %s: %d DOF, eigen %.2f s", model.name, nfree, t_eig)
     return ModalBasis(
         model=model.name,

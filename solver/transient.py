@@ -30,7 +30,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from .excitation import PointForce
 from .road import RoadProfile, flat, heights
@@ -195,10 +195,53 @@ class _ContactSolver:
             a = np.flatnonzero(kd)
             A = np.eye(a.size) + kd[a, None] * self.D[np.ix_(a, a)]
             # only the columns of the nodes off their static state are ever needed
-            op = (a, np.linalg.solve(A, np.diag(kd[a])), self.D[:, a], self.P[:, a])
+            op = (
+                a,
+                np.linalg.solve(A, np.diag(kd[a])),
+                np.ascontiguousarray(self.D[:, a]),
+                self.P[:, a],
+            )
             if len(self.cache) < self.max_cache:
                 self.cache[key] = op
         return op
+
+    def stepper(self, beta: np.ndarray):
+        """Prepare :meth:`step` for the stepping loop: ``beta`` (nz,) weighs the modal force of
+        a contact residual in the next step's state (see :func:`simulate`)."""
+        self.s_key = self.s.tobytes()
+        self.p_beta = beta[:, None] * self.P
+        self.steps = {}
+
+    def step(self, gstar):
+        """One time step's contact: (g, a, g*_a, op), with a = None when no node is off its
+        static state (then r = 0 and g = g*). For a set a: r_a = op[1] @ g*_a and the next
+        step's modal force β ⊙ P r = op[3] @ g*_a.
+
+        The hot path of :func:`simulate`: a set that holds over several steps costs one lookup.
+        """
+        active = gstar > 0
+        key = active.tobytes()
+        if key == self.s_key:
+            return gstar, None, None, None
+        for _ in range(50):
+            op = self.steps.get(key)
+            if op is None:
+                a, inv, d_a, _ = self._operator(active)
+                # g = g* - D_a r_a and β P r with r_a = inv g*_a folded into one product each
+                op = (a, inv, d_a @ inv, self.p_beta[:, a] @ inv)
+                if len(self.steps) < self.max_cache:
+                    self.steps[key] = op
+            a = op[0]
+            if not a.size:
+                return gstar, None, None, None
+            ga = gstar[a]
+            g = gstar - op[2] @ ga
+            new_key = (g > 0).tobytes()
+            if new_key == key:
+                break
+            key = new_key
+            active = g > 0
+        return g, a, ga, op
 
     def solve(self, gstar, active):
         """Returns (r, g, active)."""
@@ -227,6 +270,67 @@ class _ContactSolver:
                 return r, g, active, pr
             active = new
         return r, g, active, pr
+
+
+_CONTROLLER = None
+
+
+def _one_thread():
+    """A context with BLAS limited to one thread (the controller is built once: building it
+    scans the loaded libraries, which costs more than a short simulation's set-up)."""
+    global _CONTROLLER
+    if _CONTROLLER is None:
+        _CONTROLLER = ThreadpoolController()
+    return _CONTROLLER.limit(limits=1)
+
+
+def _stepping_operators(rot: RotatingModel, lin: RotatingModel, phi_c: np.ndarray, dt: float):
+    """The discrete-time operators of :func:`simulate` for one model, candidate set and step
+    (cached on the model by the caller)."""
+    m = rot.nmodes
+    with _one_thread():
+        lam, V, Vinv = lin.diagonalise()
+    # a real system's modes come in conjugate pairs: step one of each and double its real part
+    # (exact, half the work); with real eigenvalues (overdamped modes) keep them all
+    upper = np.flatnonzero(lam.imag > 0)
+    lower = np.flatnonzero(lam.imag < 0)
+    paired = upper.size == lower.size and upper.size * 2 == lam.size
+    keep = upper if paired else np.arange(lam.size)
+    twice = 2.0 if paired else 1.0
+    lam = lam[keep]
+    V1 = twice * V[:m, keep]
+    V2 = twice * V[m:, keep]
+    W2 = Vinv[keep, m:]
+    E, g0, g1 = _foh(lam, dt)
+    f_roll = steady_rolling_force(rot)
+    Pc = W2 @ phi_c.T  # (nz, nc)
+    Ac = phi_c @ V1  # (nc, nz)
+    v12 = np.vstack([V1, V2])
+    v_ri = np.empty((2 * m, 2 * lam.size))  # Re(v12 z) = v_ri @ (interleaved re, im of z)
+    v_ri[:, 0::2] = v12.real
+    v_ri[:, 1::2] = -v12.imag
+    ac_ri = np.empty((phi_c.shape[0], 2 * lam.size))
+    ac_ri[:, 0::2] = Ac.real
+    ac_ri[:, 1::2] = -Ac.imag
+    return {
+        "v_ri": v_ri,
+        "v_g1p": np.real(v12 @ (g1[:, None] * Pc)),
+        "ac_ri": ac_ri,
+        "nz": lam.size,
+        "E": E,
+        "g0": g0,
+        "g1": g1,
+        "V1": V1,
+        "V2": V2,
+        "W2": W2,
+        "Vinv": Vinv[keep],
+        "Pc": Pc,
+        "Ac": Ac,
+        "D": np.real(Ac @ (g1[:, None] * Pc)),
+        "f_roll": f_roll,
+        "q_static": W2 @ f_roll,  # the rolling static deformation
+        "pct_ri": np.ascontiguousarray(Pc.T).view(float),  # (nc, 2nz): re, im, re, im, …
+    }
 
 
 def simulate(
@@ -327,27 +431,15 @@ def simulate(
             k_road = phi_c.T @ (k_lin[:, None] * phi_c)
             lin = rotating_model(b, rot.speed, damping=rot.damping, extra_stiffness=k_road)
             rot._cache[key] = lin
-    with threadpool_limits(1):
-        lam, V, Vinv = lin.diagonalise()
-    # a real system's modes come in conjugate pairs: step one of each and double its real part
-    # (exact, half the work); with real eigenvalues (overdamped modes) keep them all
-    upper = np.flatnonzero(lam.imag > 0)
-    lower = np.flatnonzero(lam.imag < 0)
-    paired = upper.size == lower.size and upper.size * 2 == lam.size
-    keep = upper if paired else np.arange(lam.size)
-    twice = 2.0 if paired else 1.0
-    lam = lam[keep]
-    V1 = twice * V[:m, keep]
-    V2 = twice * V[m:, keep]
-    W2 = Vinv[keep, m:]
-    Vinv = Vinv[keep]
-    E, g0, g1 = _foh(lam, dt)
-    nz = lam.size
-    f_roll = steady_rolling_force(rot)
-    Pc = W2 @ phi_c.T  # (2m, nc)
-    Ac = phi_c @ V1  # (nc, 2m)
-    D = np.real(Ac @ (g1[:, None] * Pc)) if cand.size else np.zeros((0, 0))
-    q_static = W2 @ f_roll  # the rolling static deformation
+    key = ("transient-ops", cand.tobytes(), dt)
+    ops = rot._cache.get(key)
+    if ops is None:
+        ops = _stepping_operators(rot, lin, phi_c, dt)
+        rot._cache[key] = ops
+    nz, E, g0, g1 = ops["nz"], ops["E"], ops["g0"], ops["g1"]
+    W2, Vinv = ops["W2"], ops["Vinv"]
+    Pc, Ac, D, q_static, pct_ri = ops["Pc"], ops["Ac"], ops["D"], ops["q_static"], ops["pct_ri"]
+    f_roll = ops["f_roll"]
     on_line = np.isin(nodes_c, b.tread_nodes)
     seg = b.road_area[cand] if cand.size and b.road_area is not None else np.zeros(cand.size)
 
@@ -368,7 +460,8 @@ def simulate(
         if cand.size and road is not None:
             r_ch = heights(road, x_c, ts, v_belt)
             gap_ch = gap0[None, :] + r_ch
-            q_ch = q_static[None, :] + (k_lin[None, :] * r_ch) @ Pc.T
+            # a real product on the interleaved (re, im) view of P_cᵀ: no complex upcast
+            q_ch = q_static[None, :] + ((k_lin[None, :] * r_ch) @ pct_ri).view(complex)
         else:
             gap_ch = np.broadcast_to(gap0, (ts.size, cand.size))
             q_ch = np.broadcast_to(q_static, (ts.size, nz)).copy()
@@ -390,59 +483,76 @@ def simulate(
         )
         z = Vinv @ x0
     nsave = nsteps // save_every + 1
-    t_out = np.empty(nsave)
-    z_out = np.empty((nz, nsave), dtype=complex)
-    fc_out = np.empty((cand.size, nsave))
+    zs_out = np.empty((nsave, nz), dtype=complex)  # a row per saved step: contiguous writes
+    g_out = np.empty((nsave, cand.size))
     solver = _ContactSolver(k_c, D, static_on, Pc)
 
     # start: the road as it is at t = 0 (explicit, no step taken yet)
     gap_start, q_start = forcing(np.zeros(1))
     g = gap_start[0] - np.real(Ac @ z) if cand.size else np.zeros(0)
-    f_c = k_c * np.maximum(g, 0.0)
-    active = g > 0
     r = k_c * (np.maximum(g, 0.0) - static_on * g)  # the springs not in the linear system
     q = q_start[0] + (Pc @ r if cand.size else 0.0)
-
-    def save(i, t):
-        t_out[i] = t
-        z_out[:, i] = z
-        fc_out[:, i] = f_c
-
-    save(0, 0.0)
-    a0 = E
+    g_out[0] = g
     b0 = g0 - g1
+    # The state stepped is z* = z - γ₁ P r (z before this step's contact residual r): then
+    #   z*_{k+1} = e^{λΔt} z*_k + u_k + β P r_k,  u_k = (γ₀-γ₁) q^e_k + γ₁ q^e_{k+1},
+    #   β = e^{λΔt} γ₁ + γ₀ - γ₁,
+    # with q^e the response-independent force, computed for a whole chunk at once; and the
+    # contact's free gap g* = gap - Re(A_c z*). z itself is rebuilt for the saved steps only.
+    solver.stepper(E * g1 + b0)
+    zs = z.copy()
+    pb = None  # β P r of the previous step
+    if cand.size and np.any(r):
+        zs = z - g1 * (Pc @ r)
+        pb = (E * g1 + b0) * (Pc @ r)
+        q = q - Pc @ r
+    zs_out[0] = zs  # z* of the start (z = z* + γ₁ P r is rebuilt below)
+    ac_ri = ops["ac_ri"]  # Re(A_c z*) as one real product on the interleaved view of z*
+    zs_real = zs.view(float)  # (zs is updated in place from here on)
+    has_contact = cand.size > 0
+    step = solver.step
     report = max(min(nsteps // 50, 1000), 1)  # progress and cancel checks
-    chunk = 2048
-    with threadpool_limits(1):  # small dense steps: BLAS threads only thrash
+    chunk = 256  # steps per block of response-independent terms (cache-sized)
+    t_loop = time.perf_counter()
+    with _one_thread():  # small dense steps: BLAS threads only thrash
         for c0 in range(1, nsteps + 1, chunk):
-            ks = np.arange(c0, min(c0 + chunk, nsteps + 1))
-            ts = ks * dt
-            gap_ch, q_ch = forcing(ts)
-            for i, k in enumerate(ks):
-                qe = q_ch[i]
-                zs = a0 * z + b0 * q + g1 * qe
-                if cand.size:
-                    gstar = gap_ch[i] - np.real(Ac @ zs)
-                    r, g, active, dq = solver.solve_projected(gstar, active)
-                    f_c = k_c * np.maximum(g, 0.0)
-                    if dq is not None:
-                        z = zs + g1 * dq
-                        q = qe + dq
-                    else:
-                        z = zs
-                        q = qe
-                else:
-                    z = zs
-                    q = qe
+            c1 = min(c0 + chunk, nsteps + 1)
+            gap_ch, q_ch = forcing(np.arange(c0, c1) * dt)
+            q_prev = np.vstack([q[None, :], q_ch[:-1]])
+            u_ch = b0[None, :] * q_prev + g1[None, :] * q_ch
+            for i, k in enumerate(range(c0, c1)):
+                zs *= E
+                zs += u_ch[i]
+                if pb is not None:
+                    zs += pb
+                if has_contact:
+                    gstar = ac_ri @ zs_real
+                    np.subtract(gap_ch[i], gstar, out=gstar)
+                    g, a, ga, op = step(gstar)
+                    pb = None if a is None else op[3] @ ga
                 if k % save_every == 0:
-                    save(k // save_every, ts[i])
+                    j = k // save_every
+                    zs_out[j] = zs
+                    if cand.size:
+                        g_out[j] = g
                 if k % report == 0:
                     if progress is not None:
                         progress(k / nsteps)
                     if cancel is not None and cancel():
-                        raise Cancelled(f"simulation cancelled at t = {ts[i]:.4g} s")
-    eta_out = np.real(V1 @ z_out)
-    etad_out = np.real(V2 @ z_out)
+                        raise Cancelled(f"simulation cancelled at t = {k * dt:.4g} s")
+            q = q_ch[-1]
+    t_loop = time.perf_counter() - t_loop
+    t_out = np.arange(nsave) * (save_every * dt)
+    fc_out = (k_c[None, :] * np.maximum(g_out, 0.0)).T
+    # the residual of the springs outside the linear system, r = k (max(g, 0) - s g)
+    r_out = fc_out.T - (k_c * static_on)[None, :] * g_out
+    # [η; η̇] = Re([V1; V2] z) with z = z* + γ₁ P r, as real products on the interleaved
+    # (re, im) view of the saved z*
+    # (large products: BLAS threads pay here)
+    x_out = zs_out.view(float) @ ops["v_ri"].T
+    if cand.size:
+        x_out += r_out @ ops["v_g1p"].T
+    eta_out, etad_out = x_out[:, :m].T, x_out[:, m:].T
     patch_out = ((fc_out > 0) & on_line[:, None]).T @ seg if cand.size else np.zeros(nsave)
     wall = time.perf_counter() - t0
     disp = (phi_o @ eta_out).reshape(outs.size, dim, nsave)
@@ -465,7 +575,7 @@ def simulate(
         steps=nsteps,
         wall_time=wall,
         road=road.name if road is not None else "none",
-        info={"candidates": int(cand.size), "centre_node": centre},
+        info={"candidates": int(cand.size), "centre_node": centre, "stepping_seconds": t_loop},
     )
 
 
@@ -479,10 +589,12 @@ def _hub_history(rot, eta, etad, t, fc, phi_c, f_static, f_roll):
         return np.repeat(static[:, None], t.size, axis=1)
     # η̈ = −K̃η − C̃η̇ + Φ_cᵀ(f_c − f_c0) (point forces are left out of the hub's inertia term)
     forcing = f_roll[:, None] + (phi_c.T @ (fc - f_static[:, None]) if fc.size else 0.0)
-    etadd = -rot.stiffness @ eta - rot.damping_matrix @ etad + forcing
     k_h, m_h, b_h, w_h = b.hub
     om = rot.speed
-    dyn = (k_h - om**2 * w_h) @ eta + m_h @ etadd + 2 * om * (b_h @ etad)
+    # m_h η̈ without forming η̈ (dim rows instead of nmodes)
+    k_eff = k_h - om**2 * w_h - m_h @ rot.stiffness
+    c_eff = 2 * om * b_h - m_h @ rot.damping_matrix
+    dyn = k_eff @ eta + c_eff @ etad + m_h @ forcing
     return dyn + static[:, None]
 
 

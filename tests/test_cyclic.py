@@ -96,3 +96,19 @@ def test_loaded_state_is_detected_as_not_axisymmetric():
     assert cyclic_structure(model) is not None
     assert cyclic_blocks(model, model.restrict(state.tangent), model.restrict(model.mass)) is None
     assert compute_modes(model, state, n_modes=10).info["method"] == "splu"
+
+
+def test_axisymmetric_solve_equals_full_solve():
+    from solver.assembly import factor_spd
+    from solver.cyclic import solve_axisymmetric
+
+    model = build_model(load_preset("seed-torus").with_options(**COARSE_TORUS))
+    K = model.restrict(model.stiffness)
+    blocks = cyclic_blocks(model, K, model.restrict(model.mass))
+    x = model.coords.copy()
+    x[:, 2] = 0.0
+    f = (model.mass @ x.ravel())[model.free_dofs]  # the centrifugal load per unit Ω²
+    # cross-method: one sector (n = 0 harmonic) vs the full sparse factorisation
+    assert_allclose(solve_axisymmetric(blocks, f), factor_spd(K).solve(f), rtol=1e-9, atol=1e-14)
+    with pytest.raises(ValueError, match="not axisymmetric"):
+        solve_axisymmetric(blocks, f * (1.0 + model.coords[model.free_dofs // 3, 0]))
