@@ -21,6 +21,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
@@ -525,6 +526,51 @@ def _shift_invert_operator(A: sp.csc_matrix, method: str):
     raise ValueError(f"unknown eigen method {method!r}: use 'splu', 'cholespy' or 'scipy-default'")
 
 
+def _mass_operator(M: sp.csr_matrix, dim: int):
+    """x -> M x through the scalar mass matrix when M = M_s ⊗ I (a solid's consistent mass acts
+    on each component alike): one pass over M_s for all components, a ninth of the memory
+    traffic of M in 3D (ARPACK calls it about three times per Lanczos step). Falls back to M
+    itself when the structure does not hold (checked on a random vector)."""
+    n = M.shape[0]
+    if dim == 1 or n % dim:
+        return M
+    Ms = sp.csr_matrix(M)[0::dim][:, 0::dim]
+
+    def matvec(x):  # a vector (n,) or a block (n, k): rows node*dim + component
+        x = np.asarray(x)
+        return (Ms @ x.reshape(Ms.shape[0], -1)).reshape(x.shape)
+
+    x = np.random.default_rng(0).standard_normal(n)
+    ref = M @ x
+    if np.abs(matvec(x) - ref).max() > 1e-12 * np.abs(ref).max():
+        return M
+    return spla.LinearOperator(M.shape, matvec=matvec, matmat=matvec, dtype=float)
+
+
+def _ritz_refine(K: sp.spmatrix, M, vals: np.ndarray, vecs: np.ndarray, harmonic: np.ndarray):
+    """Rayleigh–Ritz of the original K, M on the cyclic modes of each harmonic.
+
+    The harmonic problems are built from K and M turned into cylindrical components, whose
+    rounding (ε‖K‖) shifts the lowest eigenvalues of a thin ring by ~1e-8 relative. The Ritz
+    values and vectors of the untouched matrices, harmonic by harmonic, remove that error to
+    first order (the neglected coupling between harmonics is itself round-off, so its effect
+    is second order) and keep every mode a pure harmonic.
+    """
+    kv = K @ vecs
+    mv = M @ vecs
+    vals = vals.copy()
+    out = vecs.copy()
+    for n in np.unique(harmonic):
+        j = np.flatnonzero(harmonic == n)
+        kr = vecs[:, j].T @ kv[:, j]
+        mr = vecs[:, j].T @ mv[:, j]
+        w, q = sla.eigh(0.5 * (kr + kr.T), 0.5 * (mr + mr.T))
+        vals[j] = w
+        out[:, j] = vecs[:, j] @ q
+    order = np.argsort(vals, kind="stable")
+    return vals[order], out[:, order], harmonic[order]
+
+
 def compute_modes(
     model: FEModel,
     state: Equilibrium | None = None,
@@ -598,11 +644,14 @@ def compute_modes(
         method = "splu" if blocks is None else "cyclic"
     if method == "cyclic":
         vals, vecs, harmonic = cyclic_modes(blocks, n_modes, sigma=sigma, tol=tol)
+        vals, vecs, harmonic = _ritz_refine(K, _mass_operator(M, model.dim), vals, vecs, harmonic)
     elif method == "scipy-default":
         vals, vecs = spla.eigsh(K, k=n_modes, M=M, sigma=sigma, which="LM", tol=tol)
     else:
         op, _lu = _shift_invert_operator((K - sigma * M).tocsc(), method)
-        vals, vecs = spla.eigsh(K, k=n_modes, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol)
+        vals, vecs = spla.eigsh(
+            K, k=n_modes, M=_mass_operator(M, model.dim), sigma=sigma, which="LM", OPinv=op, tol=tol
+        )
     t_eig = time.perf_counter() - t1
     order = np.argsort(vals, kind="stable")
     vals, vecs = vals[order], vecs[:, order]

@@ -46,8 +46,14 @@ def damping_ratio(lam: np.ndarray) -> np.ndarray:
 
 
 def is_stable(lam: np.ndarray) -> np.ndarray:
-    """False where Re λ > 1e-9 max|λ| (a growing mode); the tolerance absorbs round-off."""
-    tol = 1e-9 * max(np.abs(lam).max(), 1.0)
+    """False where Re λ > 1e-8 max|λ| (a growing mode).
+
+    The tolerance is √ε-scaled, not ε-scaled: a round-off δ in the reduced stiffness moves a
+    double zero eigenvalue (the rigid rotation of a free spinning ring, neutrally stable) to
+    ±√δ, so a free ring's rigid modes show Re λ ~ 1e-9 … 1e-8 max|λ| from round-off alone.
+    Physical instabilities (divergence, flutter) grow at rates of order Ω and far above it.
+    """
+    tol = 1e-8 * max(np.abs(lam).max(), 1.0)
     return lam.real <= tol
 
 
@@ -174,7 +180,7 @@ class ComplexModes:
 
     @property
     def stable(self) -> np.ndarray:
-        """False where a mode grows (Re λ > 1e-9 |λ|max)."""
+        """False where a mode grows (Re λ > 1e-8 |λ|max, see :func:`is_stable`)."""
         return is_stable(self.eigenvalues)
 
     def physical(self, basis: ModalBasis) -> np.ndarray:

@@ -30,12 +30,12 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from threadpoolctl import ThreadpoolController
 
 from .excitation import PointForce
 from .road import RoadProfile, flat, heights
 from .rotating import RotatingModel, rotating_model
 from .steady import steady_rolling_force
+from .threads import one_blas_thread
 
 __all__ = ["TransientResult", "rolling_radius", "simulate", "simulate_ivp", "spectrum"]
 
@@ -272,23 +272,11 @@ class _ContactSolver:
         return r, g, active, pr
 
 
-_CONTROLLER = None
-
-
-def _one_thread():
-    """A context with BLAS limited to one thread (the controller is built once: building it
-    scans the loaded libraries, which costs more than a short simulation's set-up)."""
-    global _CONTROLLER
-    if _CONTROLLER is None:
-        _CONTROLLER = ThreadpoolController()
-    return _CONTROLLER.limit(limits=1)
-
-
 def _stepping_operators(rot: RotatingModel, lin: RotatingModel, phi_c: np.ndarray, dt: float):
     """The discrete-time operators of :func:`simulate` for one model, candidate set and step
     (cached on the model by the caller)."""
     m = rot.nmodes
-    with _one_thread():
+    with one_blas_thread():
         lam, V, Vinv = lin.diagonalise()
     # a real system's modes come in conjugate pairs: step one of each and double its real part
     # (exact, half the work); with real eigenvalues (overdamped modes) keep them all
@@ -514,7 +502,7 @@ def simulate(
     report = max(min(nsteps // 50, 1000), 1)  # progress and cancel checks
     chunk = 256  # steps per block of response-independent terms (cache-sized)
     t_loop = time.perf_counter()
-    with _one_thread():  # small dense steps: BLAS threads only thrash
+    with one_blas_thread():  # small dense steps: BLAS threads only thrash
         for c0 in range(1, nsteps + 1, chunk):
             c1 = min(c0 + chunk, nsteps + 1)
             gap_ch, q_ch = forcing(np.arange(c0, c1) * dt)

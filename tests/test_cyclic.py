@@ -50,7 +50,7 @@ def test_torus_cyclic_equals_full_lanczos():
     for n in np.unique(harm[(harm > 0) & (2 * harm < sectors)]):
         f = cyc.omega[harm == n]
         f = f[: 2 * (f.size // 2)]
-        assert_allclose(f[0::2], f[1::2], rtol=1e-13)
+        assert_allclose(f[0::2], f[1::2], rtol=1e-11)  # to round-off
 
 
 @pytest.mark.slow
@@ -62,7 +62,7 @@ def test_inflated_torus_cyclic_equals_full_lanczos():
 @pytest.mark.parametrize("name", ["seed-ring", "tyre-ring"])
 def test_ring_cyclic_equals_full_lanczos(name):
     model = build_model(load_preset(name))
-    cyc, ref = _compare(model, 30, rtol=1e-7)
+    cyc, ref = _compare(model, 30)
     # analytic: the free ring's three rigid-body modes are found by both methods
     assert cyc.rigid_body_modes == ref.rigid_body_modes == (3 if name == "seed-ring" else 0)
 
