@@ -23,6 +23,7 @@ import scipy.sparse.linalg as spla
 from .assembly import SparsePattern, element_dofs, factor_spd
 from .contact import ContactState, Road, patch_length, road_for
 from .elasticity import internal_force_and_tangent
+from .mirror import factor_mirror, mirror_split
 from .model import FEModel
 from .pressure import pressure_force_and_stiffness
 
@@ -227,6 +228,13 @@ def solve_inflation(
     )
 
 
+TRIAL_TOL = 1e-4
+"""Relative residual of the trial step of load control (a predictor point, not a result)."""
+
+MIRROR_MIN_DOF = 5000
+"""Newton solves of models this large use the mirror-even half when the state allows it."""
+
+
 def _section_height(model: FEModel) -> float:
     """Largest physical road rise: tread to rim (torus) or half the radius (ring) (m)."""
     pr = model.preset
@@ -367,6 +375,7 @@ def solve_loaded(
         + [("load", load * k / steps) for k in range(1, steps + 1)]
     )
     done: list[tuple[float, float]] = [(0.0, 0.0)]  # converged (δ, F) pairs for the predictor
+    split = mirror_split(model) if model.free_dofs.size >= MIRROR_MIN_DOF else None
     for step, (mode, target) in enumerate(plan, start=1):
         d_target = target if mode in ("deflection", "trial") else None
         f_target = target if mode == "load" else None
@@ -398,7 +407,9 @@ def solve_loaded(
             if progress is not None:
                 progress(step, len(plan), it, history[-1])
             same_set = prev_active is not None and np.array_equal(active, prev_active)
-            if res < tol and res_d < tol and (same_set or it > 0 or f_c.any()):
+            # the trial step only gives the load predictor a point: 1e-4 is plenty for it
+            step_tol = max(tol, TRIAL_TOL) if mode == "trial" else tol
+            if res < step_tol and res_d < tol and (same_set or it > 0 or f_c.any()):
                 break
             # modified Newton: while the residual falls fast and the contact set holds, the last
             # factorisation is reused (a residual costs a third of a tangent, a tenth of a
@@ -410,8 +421,8 @@ def solve_loaded(
             if not reuse:
                 _, K_T, _, _ = _state(model, u, p)
                 A = model.restrict(K_T + K_c + model.foundation)
-                A = sp.csc_matrix(0.5 * (A + A.T))
-                lu = factor_spd(A)
+                A = 0.5 * (A + A.T.tocsr())
+                lu = factor_mirror(A, split)  # the even half when the state is mirror symmetric
                 lu_active = active.copy()
             du0 = lu.solve(-r[free])
             if f_target is not None:

@@ -30,7 +30,8 @@ from .contact import road_for
 from .convection import convective_matrices, spin_operator
 from .cyclic import CyclicBlocks, cyclic_blocks, cyclic_modes, solve_axisymmetric
 from .elasticity import geometric_matrices, internal_force_and_tangent
-from .equilibrium import Equilibrium, solve_inflation
+from .equilibrium import MIRROR_MIN_DOF, Equilibrium, solve_inflation
+from .mirror import MirrorSplit, factor_mirror, mirror_split
 from .model import FEModel
 
 __all__ = ["ModalBasis", "compute_modes", "label_modes", "mac"]
@@ -400,8 +401,9 @@ def centrifugal_stiffness(
     u = np.zeros(model.ndof)
     if blocks is not None and K.shape[0] == free.size:
         u[free] = solve_axisymmetric(blocks, rhs)
-    elif K.shape[0] == free.size:  # supported: positive definite
-        u[free] = factor_spd(K).solve(rhs)
+    elif K.shape[0] == free.size:  # supported: positive definite (the even half if mirrored)
+        split = mirror_split(model) if free.size >= MIRROR_MIN_DOF else None
+        u[free] = factor_mirror(sp.csc_matrix(K), split).solve(rhs)
     else:  # bordered by the rigid-body constraints (zero diagonal block): pivoting
         u[free] = spla.spsolve(sp.csc_matrix(K), rhs)[: free.size]
     # linear stress of u: evaluate at a tiny multiple so the quadratic strain terms vanish
@@ -429,13 +431,13 @@ def project_rotating_operators(
     out = {
         "convective": phi.T @ (B @ phi),
         "convective2": phi.T @ (Wt @ phi),
-        "spin": phi.T @ (M @ (E @ phi)),
+        "spin": phi.T @ (_mass_operator(M, model.dim) @ (E @ phi)),
     }
     out["convective"] = 0.5 * (out["convective"] - out["convective"].T)
     out["convective2"] = 0.5 * (out["convective2"] + out["convective2"].T)
     if model.fixed_dofs.size:  # clamped rim: minus the reactions at the clamped DOFs
         S = _component_sum(model.dim, model.ndof, model.fixed_dofs)
-        rows = [-(S @ (A @ phi)) for A in (state.tangent, M, B, Wt)]
+        rows = [-((S @ A) @ phi) for A in (state.tangent, M, B, Wt)]  # S A: a few rows
     else:  # foundation springs pull the rim along the ring's displacement
         S = _component_sum(model.dim, model.ndof, np.arange(model.ndof))
         zero = np.zeros((model.dim, phi.shape[1]))
@@ -571,6 +573,61 @@ def _ritz_refine(K: sp.spmatrix, M, vals: np.ndarray, vecs: np.ndarray, harmonic
     return vals[order], out[:, order], harmonic[order]
 
 
+def _mirror_eigsh(K, M, split: MirrorSplit, n_modes: int, *, sigma: float, tol: float, dim: int):
+    """The lowest modes from the mirror-even and mirror-odd halves (:mod:`solver.mirror`).
+
+    Each half is solved for about 0.6 n modes by shift-invert Lanczos; a half whose highest
+    computed eigenvalue lies below the global cut-off is solved again for more, so that no
+    mode can be missing.
+    """
+    mfull = _mass_operator(M, dim)
+    parts = {}
+    for name, q in split.halves():
+        kh = sp.csc_matrix(q.T @ K @ q)
+        kh = sp.csc_matrix(0.5 * (kh + kh.T))
+
+        def mh(x, q=q):
+            return q.T @ (mfull @ (q @ x))
+
+        size = q.shape[1]
+        parts[name] = {
+            "q": q,
+            "K": kh,
+            "M": spla.LinearOperator((size, size), matvec=mh, matmat=mh, dtype=float),
+            "k": min(int(np.ceil(0.6 * n_modes)) + 4, size),
+            "lu": factor_spd((kh - sigma * (q.T @ M @ q)).tocsc()),
+        }
+
+    def solve(p):
+        size = p["K"].shape[0]
+        if p["k"] >= size - 1:  # a small half: all of it, dense
+            w, v = sla.eigh(p["K"].toarray(), (p["q"].T @ M @ p["q"]).toarray())
+            return w, v
+        op = spla.LinearOperator(p["K"].shape, matvec=p["lu"].solve, matmat=p["lu"].solve)
+        w, v = spla.eigsh(p["K"], k=p["k"], M=p["M"], sigma=sigma, which="LM", OPinv=op, tol=tol)
+        order = np.argsort(w)
+        return w[order], v[:, order]
+
+    found = {name: solve(p) for name, p in parts.items()}
+    while True:
+        lam = np.sort(np.concatenate([w for w, _ in found.values()]))
+        cut = lam[min(n_modes, lam.size) - 1]
+        short = [
+            name
+            for name, (w, _) in found.items()
+            if w.size < parts[name]["K"].shape[0] and w[-1] <= cut
+        ]
+        if not short:
+            break
+        for name in short:
+            parts[name]["k"] = min(int(1.5 * parts[name]["k"]) + 4, parts[name]["K"].shape[0])
+            found[name] = solve(parts[name])
+    vals = np.concatenate([found[name][0] for name in parts])
+    vecs = np.hstack([parts[name]["q"] @ found[name][1] for name in parts])
+    order = np.argsort(vals, kind="stable")[:n_modes]
+    return vals[order], vecs[:, order]
+
+
 def compute_modes(
     model: FEModel,
     state: Equilibrium | None = None,
@@ -592,11 +649,13 @@ def compute_modes(
         (the reference state when the preset has no pressure).
     n_modes : int
         Number of modes, rigid-body modes included.
-    method : {"auto", "cyclic", "splu", "cholespy", "scipy-default"}
+    method : {"auto", "cyclic", "mirror", "splu", "cholespy", "scipy-default"}
         ``"auto"`` (default): ``"cyclic"`` when the model and its state are cyclically symmetric
         (uniform mesh, no road; checked on the matrices, see :mod:`solver.cyclic`), else
-        ``"splu"``. ``"cyclic"``: one sector-sized problem per harmonic (an error when the model
-        is not cyclically symmetric). The full-size shift-invert Lanczos solves factorise
+        ``"mirror"`` when they are mirror symmetric (a loaded tyre on a flat road, see
+        :mod:`solver.mirror`), else ``"splu"``. ``"cyclic"``: one sector-sized problem per
+        harmonic; ``"mirror"``: the even and odd halves (each an error when the symmetry is
+        missing). The full-size shift-invert Lanczos solves factorise
         K - σM by SuperLU with MMD ordering in symmetric mode (``"splu"``);
         sparse Cholesky by CHOLMOD through the optional ``cholespy`` package (falls back to
         "splu" when K - σM is not positive definite); or scipy's default ``eigsh(sigma=...)``
@@ -634,6 +693,7 @@ def compute_modes(
         sigma = -1e-6 * diag_ratio
     t1 = time.perf_counter()
     harmonic = blocks = None
+    requested = method
     if method in ("auto", "cyclic"):
         blocks = cyclic_blocks(model, K, M)
         if blocks is None and method == "cyclic":
@@ -641,10 +701,23 @@ def compute_modes(
                 f"method 'cyclic': {model.name} in this state is not cyclically symmetric "
                 "(graded mesh, road contact or a non-axisymmetric load); use method='splu'"
             )
-        method = "splu" if blocks is None else "cyclic"
+        method = "mirror" if blocks is None and method == "auto" else method
+        method = "cyclic" if blocks is not None else method
+    split = None
+    if method == "mirror":
+        split = mirror_split(model)
+        if split is None or not (split.decouples(K) and split.decouples(M)):
+            if requested == "mirror":
+                raise ValueError(
+                    f"method 'mirror': {model.name} in this state is not mirror symmetric "
+                    "(mesh, constraints or load); use method='splu'"
+                )
+            split, method = None, "splu"
     if method == "cyclic":
         vals, vecs, harmonic = cyclic_modes(blocks, n_modes, sigma=sigma, tol=tol)
         vals, vecs, harmonic = _ritz_refine(K, _mass_operator(M, model.dim), vals, vecs, harmonic)
+    elif method == "mirror":
+        vals, vecs = _mirror_eigsh(K, M, split, n_modes, sigma=sigma, tol=tol, dim=model.dim)
     elif method == "scipy-default":
         vals, vecs = spla.eigsh(K, k=n_modes, M=M, sigma=sigma, which="LM", tol=tol)
     else:

@@ -81,10 +81,11 @@ def test_harmonics_are_refined_until_none_is_missing():
     assert np.bincount(ha).max() > 2  # a harmonic holds several modes: refinement was needed
 
 
-def test_graded_mesh_falls_back_to_full_lanczos():
+def test_graded_mesh_falls_back_to_the_mirror_halves():
     model = build_model(load_preset("seed-ring").with_options(contact_refinement=0.5))
     assert cyclic_structure(model) is None
-    assert compute_modes(model, n_modes=10).info["method"] == "splu"
+    # graded about the contact patch: no longer cyclic, still mirror symmetric
+    assert compute_modes(model, n_modes=10).info["method"] == "mirror"
     with pytest.raises(ValueError, match="not cyclically symmetric"):
         compute_modes(model, n_modes=10, method="cyclic")
 
@@ -95,7 +96,7 @@ def test_loaded_state_is_detected_as_not_axisymmetric():
     # the mesh is uniform, but the tangent about the loaded state is not block circulant
     assert cyclic_structure(model) is not None
     assert cyclic_blocks(model, model.restrict(state.tangent), model.restrict(model.mass)) is None
-    assert compute_modes(model, state, n_modes=10).info["method"] == "splu"
+    assert compute_modes(model, state, n_modes=10).info["method"] == "mirror"
 
 
 def test_axisymmetric_solve_equals_full_solve():
