@@ -576,7 +576,7 @@ def _ritz_refine(K: sp.spmatrix, M, vals: np.ndarray, vecs: np.ndarray, harmonic
 def _mirror_eigsh(K, M, split: MirrorSplit, n_modes: int, *, sigma: float, tol: float, dim: int):
     """The lowest modes from the mirror-even and mirror-odd halves (:mod:`solver.mirror`).
 
-    Each half is solved for about 0.6 n modes by shift-invert Lanczos; a half whose highest
+    Each half is solved for about 0.55 n modes by shift-invert Lanczos; a half whose highest
     computed eigenvalue lies below the global cut-off is solved again for more, so that no
     mode can be missing.
     """
@@ -594,7 +594,9 @@ def _mirror_eigsh(K, M, split: MirrorSplit, n_modes: int, *, sigma: float, tol: 
             "q": q,
             "K": kh,
             "M": spla.LinearOperator((size, size), matvec=mh, matmat=mh, dtype=float),
-            "k": min(int(np.ceil(0.6 * n_modes)) + 4, size),
+            # each degenerate pair of the unloaded tyre gives one even and one odd mode, so
+            # the halves hold about n/2 each (measured 104 + 96 for the seed torus at 4500 N)
+            "k": min(int(np.ceil(0.55 * n_modes)) + 6, size),
             "lu": factor_spd((kh - sigma * (q.T @ M @ q)).tocsc()),
         }
 
@@ -635,7 +637,7 @@ def compute_modes(
     n_modes: int = 40,
     method: str = "auto",
     sigma: float | None = None,
-    tol: float = 0.0,
+    tol: float = 1e-10,
     with_road: bool = False,
 ) -> ModalBasis:
     """Lowest modes of a model about a static state.
@@ -664,7 +666,9 @@ def compute_modes(
         Shift (rad²/s²); default slightly below zero so that K - σM is positive definite even with
         rigid-body modes.
     tol : float
-        ARPACK tolerance (0: machine precision).
+        ARPACK's relative tolerance on the Ritz values (0: machine precision). The default
+        1e-10 gives the seed torus's 200 loaded frequencies to 2e-14 of the machine-precision
+        run, about 10 % faster.
     with_road : bool
         Put the linearised road springs of a loaded state into the eigenproblem (the thesis's
         chapter-4 "tyre on the road" modes). Off by default: the structural basis excludes them
