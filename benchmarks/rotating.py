@@ -35,15 +35,7 @@ from solver.damping import Damping
 from solver.frf import frf, probe, tread_node_at
 from solver.modes import mac
 from solver.rotating import rotating_model
-
-
-def best_of(fn, repeats: int) -> tuple[float, object]:
-    best, out = np.inf, None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
+from timing import best_of
 
 
 def baseline_campbell(basis, speeds, damping, *, track: bool = True) -> np.ndarray:

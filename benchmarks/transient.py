@@ -30,6 +30,7 @@ from solver.pipeline import modal_basis
 from solver.road import iso8608
 from solver.rotating import rotating_model
 from solver.transient import simulate, simulate_ivp
+from timing import best_of
 
 
 def _err(a, ref):
@@ -42,13 +43,9 @@ def _force_err(f, ref):
 
 
 def _best(fn, repeat):
-    """(result, best wall time of ``repeat`` calls): the least disturbed run on a shared box."""
-    best, out = np.inf, None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return out, best
+    """(result, best wall time of ``repeat`` calls)."""
+    wall, out = best_of(fn, repeat)
+    return out, wall
 
 
 def bench_ring(args):
