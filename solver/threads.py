@@ -8,15 +8,14 @@ parallel Python threads (numpy releases the GIL inside its loops).
 from __future__ import annotations
 
 import os
+import threading
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
 
 from threadpoolctl import ThreadpoolController
 
 __all__ = ["map_chunks", "one_blas_thread"]
 
 _CONTROLLER: ThreadpoolController | None = None
-_POOL: ThreadPoolExecutor | None = None
 
 
 def one_blas_thread():
@@ -42,12 +41,39 @@ def workers() -> int:
 
 
 def map_chunks(fn: Callable, chunks: Sequence) -> list:
-    """``[fn(c) for c in chunks]`` over the worker threads, BLAS at one thread each."""
-    global _POOL
+    """``[fn(c) for c in chunks]`` over the worker threads, BLAS at one thread each.
+
+    The caller works too; the helpers are daemon threads started per call (a few tens of µs),
+    so that no pool outlives the call or holds up the interpreter's exit. An exception in any
+    chunk is raised here.
+    """
     n = workers()
     with one_blas_thread():
         if n == 1 or len(chunks) < 2:
             return [fn(c) for c in chunks]
-        if _POOL is None or _POOL._max_workers != n:
-            _POOL = ThreadPoolExecutor(max_workers=n, thread_name_prefix="tyremodal")
-        return list(_POOL.map(fn, chunks))
+        out: list = [None] * len(chunks)
+        errors: list[BaseException] = []
+        todo = iter(range(len(chunks)))
+        lock = threading.Lock()
+
+        def work() -> None:
+            while not errors:
+                with lock:
+                    i = next(todo, None)
+                if i is None:
+                    return
+                try:
+                    out[i] = fn(chunks[i])
+                except BaseException as exc:  # handed to the caller below
+                    errors.append(exc)
+                    return
+
+        helpers = [threading.Thread(target=work, daemon=True) for _ in range(n - 1)]
+        for h in helpers:
+            h.start()
+        work()
+        for h in helpers:
+            h.join()
+        if errors:
+            raise errors[0]
+        return out
