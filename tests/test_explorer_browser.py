@@ -67,6 +67,9 @@ def test_explore_command_serves_the_page():
         stderr=subprocess.STDOUT,
         text=True,
         env=env,
+        # as from a terminal: a shell's background job starts with SIGINT ignored, and Python
+        # then installs no KeyboardInterrupt handler (Ctrl-C is what this test is about)
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         url = None
