@@ -163,8 +163,8 @@ def ncv_study(n_modes: int = 200, ncvs=(None, 250, 300, 350)) -> None:
     import numpy as np
     import scipy.sparse.linalg as spla
 
+    from solver.eigensolvers import shift_invert_operator
     from solver.model import build_model
-    from solver.modes import _shift_invert_operator
     from solver.presets import load_preset
 
     model = build_model(load_preset("seed-torus"))
@@ -172,7 +172,7 @@ def ncv_study(n_modes: int = 200, ncvs=(None, 250, 300, 350)) -> None:
     M = model.restrict(model.mass).tocsc()
     sigma = -1e-6 * np.median(K.diagonal() / M.diagonal())  # as compute_modes
     t0 = time.perf_counter()
-    op, _f = _shift_invert_operator((K - sigma * M).tocsc(), "splu")
+    op, _f = shift_invert_operator((K - sigma * M).tocsc(), "splu")
     t_fact = time.perf_counter() - t0
     cnt = {"solve": [0, 0.0], "M": [0, 0.0]}
 

@@ -21,17 +21,16 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .assembly import factor_spd
 from .contact import road_for
 from .convection import convective_matrices, spin_operator
-from .cyclic import CyclicBlocks, cyclic_blocks, cyclic_modes, solve_axisymmetric
+from .cyclic import CyclicBlocks, solve_axisymmetric
+from .eigensolvers import mass_operator, solve_eigen
 from .elasticity import geometric_matrices, internal_force_and_tangent
 from .equilibrium import MIRROR_MIN_DOF, Equilibrium, solve_inflation
-from .mirror import MirrorSplit, factor_mirror, mirror_split
+from .mirror import factor_mirror, mirror_split
 from .model import FEModel
 
 __all__ = ["ModalBasis", "compute_modes", "label_modes", "mac"]
@@ -431,7 +430,7 @@ def project_rotating_operators(
     out = {
         "convective": phi.T @ (B @ phi),
         "convective2": phi.T @ (Wt @ phi),
-        "spin": phi.T @ (_mass_operator(M, model.dim) @ (E @ phi)),
+        "spin": phi.T @ (mass_operator(M, model.dim) @ (E @ phi)),
     }
     out["convective"] = 0.5 * (out["convective"] - out["convective"].T)
     out["convective2"] = 0.5 * (out["convective2"] + out["convective2"].T)
@@ -477,157 +476,6 @@ def _road_fields(model: FEModel, state: Equilibrium) -> dict:
         "deflection": c.deflection,
         "load": c.total_force,
     }
-
-
-def _shift_invert_operator(A: sp.csc_matrix, method: str):
-    """The operator x -> A⁻¹ x for shift-invert Lanczos, and the factor object it keeps alive.
-
-    ``"splu"``: SuperLU with the ``MMD_AT_PLUS_A`` ordering in symmetric mode (no pivoting, works
-    for indefinite A too). ``"cholespy"``: sparse Cholesky (CHOLMOD through ``cholespy``) of the
-    lower triangle; A must be symmetric positive definite (the default shift below zero makes it
-    so for a stable state); when it is not, or when the indices do not fit in int32, this falls
-    back to ``"splu"`` with a warning, so the method is safe to request for any state.
-    """
-    n = A.shape[0]
-    if method == "splu":
-        lu = factor_spd(A)
-        return spla.LinearOperator(A.shape, matvec=lu.solve, matmat=lu.solve, dtype=float), lu
-    if method == "cholespy":
-        try:
-            from cholespy import CholeskySolverD, MatrixType
-        except ImportError as exc:  # pragma: no cover - depends on the environment
-            raise ImportError(
-                "eigen method 'cholespy' needs the cholespy package (pip install cholespy); "
-                "method='splu' needs nothing extra"
-            ) from exc
-        low = sp.tril(A, format="csc")  # CHOLMOD reads the lower triangle of a CSC matrix
-        low.sort_indices()
-        if low.nnz >= 2**31 - 1:
-            log.warning("cholespy: %d non-zeros do not fit int32 indices; using splu", low.nnz)
-            return _shift_invert_operator(A, "splu")
-        try:
-            chol = CholeskySolverD(
-                n,
-                np.ascontiguousarray(low.indptr, dtype=np.int32),
-                np.ascontiguousarray(low.indices, dtype=np.int32),
-                np.ascontiguousarray(low.data, dtype=np.float64),
-                MatrixType.CSC,
-            )
-        except ValueError as exc:  # "Matrix is not positive definite!"
-            log.warning("cholespy: %s (K - σM is not positive definite); using splu", exc)
-            return _shift_invert_operator(A, "splu")
-
-        def solve(b: np.ndarray) -> np.ndarray:
-            b = np.asarray(b, dtype=np.float64)
-            rhs = np.ascontiguousarray(b.reshape(n, -1))  # cholespy wants (n, nrhs), C order
-            x = np.empty_like(rhs)
-            chol.solve(rhs, x)
-            return x.reshape(b.shape)
-
-        return spla.LinearOperator(A.shape, matvec=solve, matmat=solve, dtype=float), chol
-    raise ValueError(f"unknown eigen method {method!r}: use 'splu', 'cholespy' or 'scipy-default'")
-
-
-def _mass_operator(M: sp.csr_matrix, dim: int):
-    """x -> M x through the scalar mass matrix when M = M_s ⊗ I (a solid's consistent mass acts
-    on each component alike): one pass over M_s for all components, a ninth of the memory
-    traffic of M in 3D (ARPACK calls it about three times per Lanczos step). Falls back to M
-    itself when the structure does not hold (checked on a random vector)."""
-    n = M.shape[0]
-    if dim == 1 or n % dim:
-        return M
-    Ms = sp.csr_matrix(M)[0::dim][:, 0::dim]
-
-    def matvec(x):  # a vector (n,) or a block (n, k): rows node*dim + component
-        x = np.asarray(x)
-        return (Ms @ x.reshape(Ms.shape[0], -1)).reshape(x.shape)
-
-    x = np.random.default_rng(0).standard_normal(n)
-    ref = M @ x
-    if np.abs(matvec(x) - ref).max() > 1e-12 * np.abs(ref).max():
-        return M
-    return spla.LinearOperator(M.shape, matvec=matvec, matmat=matvec, dtype=float)
-
-
-def _ritz_refine(K: sp.spmatrix, M, vals: np.ndarray, vecs: np.ndarray, harmonic: np.ndarray):
-    """Rayleigh–Ritz of the original K, M on the cyclic modes of each harmonic.
-
-    The harmonic problems are built from K and M turned into cylindrical components, whose
-    rounding (ε‖K‖) shifts the lowest eigenvalues of a thin ring by ~1e-8 relative. The Ritz
-    values and vectors of the untouched matrices, harmonic by harmonic, remove that error to
-    first order (the neglected coupling between harmonics is itself round-off, so its effect
-    is second order) and keep every mode a pure harmonic.
-    """
-    kv = K @ vecs
-    mv = M @ vecs
-    vals = vals.copy()
-    out = vecs.copy()
-    for n in np.unique(harmonic):
-        j = np.flatnonzero(harmonic == n)
-        kr = vecs[:, j].T @ kv[:, j]
-        mr = vecs[:, j].T @ mv[:, j]
-        w, q = sla.eigh(0.5 * (kr + kr.T), 0.5 * (mr + mr.T))
-        vals[j] = w
-        out[:, j] = vecs[:, j] @ q
-    order = np.argsort(vals, kind="stable")
-    return vals[order], out[:, order], harmonic[order]
-
-
-def _mirror_eigsh(K, M, split: MirrorSplit, n_modes: int, *, sigma: float, tol: float, dim: int):
-    """The lowest modes from the mirror-even and mirror-odd halves (:mod:`solver.mirror`).
-
-    Each half is solved for about 0.55 n modes by shift-invert Lanczos; a half whose highest
-    computed eigenvalue lies below the global cut-off is solved again for more, so that no
-    mode can be missing.
-    """
-    mfull = _mass_operator(M, dim)
-    parts = {}
-    for name, q in split.halves():
-        kh = sp.csc_matrix(q.T @ K @ q)
-        kh = sp.csc_matrix(0.5 * (kh + kh.T))
-
-        def mh(x, q=q):
-            return q.T @ (mfull @ (q @ x))
-
-        size = q.shape[1]
-        parts[name] = {
-            "q": q,
-            "K": kh,
-            "M": spla.LinearOperator((size, size), matvec=mh, matmat=mh, dtype=float),
-            # each degenerate pair of the unloaded tyre gives one even and one odd mode, so
-            # the halves hold about n/2 each (measured 104 + 96 for the seed torus at 4500 N)
-            "k": min(int(np.ceil(0.55 * n_modes)) + 6, size),
-            "lu": factor_spd((kh - sigma * (q.T @ M @ q)).tocsc()),
-        }
-
-    def solve(p):
-        size = p["K"].shape[0]
-        if p["k"] >= size - 1:  # a small half: all of it, dense
-            w, v = sla.eigh(p["K"].toarray(), (p["q"].T @ M @ p["q"]).toarray())
-            return w, v
-        op = spla.LinearOperator(p["K"].shape, matvec=p["lu"].solve, matmat=p["lu"].solve)
-        w, v = spla.eigsh(p["K"], k=p["k"], M=p["M"], sigma=sigma, which="LM", OPinv=op, tol=tol)
-        order = np.argsort(w)
-        return w[order], v[:, order]
-
-    found = {name: solve(p) for name, p in parts.items()}
-    while True:
-        lam = np.sort(np.concatenate([w for w, _ in found.values()]))
-        cut = lam[min(n_modes, lam.size) - 1]
-        short = [
-            name
-            for name, (w, _) in found.items()
-            if w.size < parts[name]["K"].shape[0] and w[-1] <= cut
-        ]
-        if not short:
-            break
-        for name in short:
-            parts[name]["k"] = min(int(1.5 * parts[name]["k"]) + 4, parts[name]["K"].shape[0])
-            found[name] = solve(parts[name])
-    vals = np.concatenate([found[name][0] for name in parts])
-    vecs = np.hstack([parts[name]["q"] @ found[name][1] for name in parts])
-    order = np.argsort(vals, kind="stable")[:n_modes]
-    return vals[order], vecs[:, order]
 
 
 def compute_modes(
@@ -696,39 +544,8 @@ def compute_modes(
         diag_ratio = np.median(K.diagonal() / M.diagonal())
         sigma = -1e-6 * diag_ratio
     t1 = time.perf_counter()
-    harmonic = blocks = None
-    requested = method
-    if method in ("auto", "cyclic"):
-        blocks = cyclic_blocks(model, K, M)
-        if blocks is None and method == "cyclic":
-            raise ValueError(
-                f"method 'cyclic': {model.name} in this state is not cyclically symmetric "
-                "(graded mesh, road contact or a non-axisymmetric load); use method='splu'"
-            )
-        method = "mirror" if blocks is None and method == "auto" else method
-        method = "cyclic" if blocks is not None else method
-    split = None
-    if method == "mirror":
-        split = mirror_split(model)
-        if split is None or not (split.decouples(K) and split.decouples(M)):
-            if requested == "mirror":
-                raise ValueError(
-                    f"method 'mirror': {model.name} in this state is not mirror symmetric "
-                    "(mesh, constraints or load); use method='splu'"
-                )
-            split, method = None, "splu"
-    if method == "cyclic":
-        vals, vecs, harmonic = cyclic_modes(blocks, n_modes, sigma=sigma, tol=tol)
-        vals, vecs, harmonic = _ritz_refine(K, _mass_operator(M, model.dim), vals, vecs, harmonic)
-    elif method == "mirror":
-        vals, vecs = _mirror_eigsh(K, M, split, n_modes, sigma=sigma, tol=tol, dim=model.dim)
-    elif method == "scipy-default":
-        vals, vecs = spla.eigsh(K, k=n_modes, M=M, sigma=sigma, which="LM", tol=tol)
-    else:
-        op, _lu = _shift_invert_operator((K - sigma * M).tocsc(), method)
-        vals, vecs = spla.eigsh(
-            K, k=n_modes, M=_mass_operator(M, model.dim), sigma=sigma, which="LM", OPinv=op, tol=tol
-        )
+    sol = solve_eigen(model, K, M, n_modes, method=method, sigma=sigma, tol=tol)
+    vals, vecs, method = sol.eigenvalues, sol.vectors, sol.method
     t_eig = time.perf_counter() - t1
     order = np.argsort(vals, kind="stable")
     vals, vecs = vals[order], vecs[:, order]
@@ -739,9 +556,7 @@ def compute_modes(
     shapes = model.expand(vecs)
     node_mass = node_masses(model)
     n, direction = label_modes(model.coords, shapes, model.tread_nodes, model.tread_beta, node_mass)
-    ops = project_rotating_operators(
-        model, state, shapes, blocks=blocks if method == "cyclic" else None
-    )
+    ops = project_rotating_operators(model, state, shapes, blocks=sol.blocks)
     log.info("modes of %s: %d DOF, eigen %.2f s", model.name, nfree, t_eig)
     return ModalBasis(
         model=model.name,
@@ -767,6 +582,6 @@ def compute_modes(
             "state_seconds": t_state,
             "eigen_seconds": t_eig,
             "min_eigenvalue": float(vals[0]),
-            **({} if harmonic is None else {"harmonic": harmonic[order].tolist()}),
+            **({} if sol.harmonic is None else {"harmonic": sol.harmonic[order].tolist()}),
         },
     )

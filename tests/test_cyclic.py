@@ -113,3 +113,9 @@ def test_axisymmetric_solve_equals_full_solve():
     assert_allclose(solve_axisymmetric(blocks, f), factor_spd(K).solve(f), rtol=1e-9, atol=1e-14)
     with pytest.raises(ValueError, match="not axisymmetric"):
         solve_axisymmetric(blocks, f * (1.0 + model.coords[model.free_dofs // 3, 0]))
+
+
+def test_unknown_eigen_method_names_the_choices():
+    model = build_model(load_preset("seed-ring"))
+    with pytest.raises(ValueError, match=r"unknown eigen method 'lanczos'.*cyclic, mirror"):
+        compute_modes(model, n_modes=6, method="lanczos")
