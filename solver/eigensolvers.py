@@ -19,6 +19,7 @@ components).
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,7 +28,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .assembly import factor_spd
-from .cyclic import CyclicBlocks, cyclic_blocks, cyclic_modes
+from .cyclic import cyclic_blocks, cyclic_modes, solve_axisymmetric
 from .mirror import MirrorSplit, mirror_split
 
 __all__ = [
@@ -59,15 +60,17 @@ class EigenSolution:
         The method that ran (``"auto"`` resolved).
     harmonic : ndarray of int or None
         Harmonic of each mode (``"cyclic"`` only).
-    blocks : CyclicBlocks or None
-        The sector blocks (``"cyclic"`` only), for axisymmetric static solves.
+    static_solve : callable or None
+        ``b -> K⁻¹ b`` on the free DOFs for a load with the matrices' symmetry (axisymmetric for
+        ``"cyclic"``: one sector; mirror-even for ``"mirror"``: conjugate gradients on the even
+        half preconditioned by its shifted factorisation), reusing the solve's set-up.
     """
 
     eigenvalues: np.ndarray
     vectors: np.ndarray
     method: str
     harmonic: np.ndarray | None = None
-    blocks: CyclicBlocks | None = None
+    static_solve: Callable[[np.ndarray], np.ndarray] | None = None
 
 
 def shift_invert_operator(A: sp.csc_matrix, method: str):
@@ -164,37 +167,35 @@ def ritz_refine(K: sp.spmatrix, M, vals: np.ndarray, vecs: np.ndarray, harmonic:
     return vals[order], out[:, order], harmonic[order]
 
 
-def mirror_eigsh(K, M, split: MirrorSplit, n_modes: int, *, sigma: float, tol: float, dim: int):
+def mirror_eigsh(K, M, split: MirrorSplit, n_modes: int, *, sigma: float, tol: float):
     """The lowest modes from the mirror-even and mirror-odd halves (:mod:`solver.mirror`).
 
     Each half is solved for about 0.55 n modes by shift-invert Lanczos; a half whose highest
     computed eigenvalue lies below the global cut-off is solved again for more, so that no
     mode can be missing.
     """
-    mfull = mass_operator(M, dim)
     parts = {}
     for name, q in split.halves():
-        kh = sp.csc_matrix(q.T @ K @ q)
+        qt = sp.csr_matrix(q.T)
+        kh = qt @ K @ q
         kh = sp.csc_matrix(0.5 * (kh + kh.T))
-
-        def mh(x, q=q):
-            return q.T @ (mfull @ (q @ x))
-
+        mh = sp.csr_matrix(qt @ M @ q)  # explicit: a sixth of M's non-zeros, the fastest M x
+        mh = 0.5 * (mh + mh.T.tocsr())
         size = q.shape[1]
         parts[name] = {
             "q": q,
             "K": kh,
-            "M": spla.LinearOperator((size, size), matvec=mh, matmat=mh, dtype=float),
+            "M": mh,
             # each degenerate pair of the unloaded tyre gives one even and one odd mode, so
             # the halves hold about n/2 each (measured 104 + 96 for the seed torus at 4500 N)
             "k": min(int(np.ceil(0.55 * n_modes)) + 6, size),
-            "lu": factor_spd((kh - sigma * (q.T @ M @ q)).tocsc()),
+            "lu": factor_spd((kh - sigma * mh).tocsc()),
         }
 
     def solve(p):
         size = p["K"].shape[0]
         if p["k"] >= size - 1:  # a small half: all of it, dense
-            w, v = sla.eigh(p["K"].toarray(), (p["q"].T @ M @ p["q"]).toarray())
+            w, v = sla.eigh(p["K"].toarray(), p["M"].toarray())
             return w, v
         op = spla.LinearOperator(p["K"].shape, matvec=p["lu"].solve, matmat=p["lu"].solve)
         w, v = spla.eigsh(p["K"], k=p["k"], M=p["M"], sigma=sigma, which="LM", OPinv=op, tol=tol)
@@ -218,7 +219,20 @@ def mirror_eigsh(K, M, split: MirrorSplit, n_modes: int, *, sigma: float, tol: f
     vals = np.concatenate([found[name][0] for name in parts])
     vecs = np.hstack([parts[name]["q"] @ found[name][1] for name in parts])
     order = np.argsort(vals, kind="stable")[:n_modes]
-    return vals[order], vecs[:, order]
+    even = parts["symmetric"]
+
+    def even_solve(b: np.ndarray) -> np.ndarray:
+        """K x = b for mirror-even b: CG on the even half, preconditioned by (K - σM)⁻¹ there
+        (its spectrum λ/(λ - σ) lies in [λ₁/(λ₁ - σ), 1): a dozen iterations)."""
+        q = even["q"]
+        bh = q.T @ b
+        pre = spla.LinearOperator(even["K"].shape, matvec=even["lu"].solve, dtype=float)
+        x, info = spla.cg(even["K"], bh, rtol=1e-12, atol=0.0, maxiter=200, M=pre)
+        if info != 0:  # not converged: solve directly
+            x = factor_spd(even["K"]).solve(bh)
+        return q @ x
+
+    return vals[order], vecs[:, order], even_solve
 
 
 def solve_eigen(
@@ -232,7 +246,7 @@ def solve_eigen(
         An unknown method, or ``"cyclic"`` / ``"mirror"`` requested where the matrices lack
         that symmetry.
     """
-    harmonic = blocks = None
+    harmonic = blocks = static_solve = None
     requested = method
     if method not in METHODS:
         raise ValueError(f"unknown eigen method {method!r}: use one of {', '.join(METHODS)}")
@@ -258,8 +272,12 @@ def solve_eigen(
     if method == "cyclic":
         vals, vecs, harmonic = cyclic_modes(blocks, n_modes, sigma=sigma, tol=tol)
         vals, vecs, harmonic = ritz_refine(K, mass_operator(M, model.dim), vals, vecs, harmonic)
+
+        def static_solve(b, blocks=blocks):
+            return solve_axisymmetric(blocks, b)
+
     elif method == "mirror":
-        vals, vecs = mirror_eigsh(K, M, split, n_modes, sigma=sigma, tol=tol, dim=model.dim)
+        vals, vecs, static_solve = mirror_eigsh(K, M, split, n_modes, sigma=sigma, tol=tol)
     elif method == "scipy-default":
         vals, vecs = spla.eigsh(K, k=n_modes, M=M, sigma=sigma, which="LM", tol=tol)
     else:
@@ -272,5 +290,5 @@ def solve_eigen(
         vectors=np.asarray(vecs),
         method=method,
         harmonic=harmonic,
-        blocks=blocks if method == "cyclic" else None,
+        static_solve=static_solve,
     )

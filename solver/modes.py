@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -26,7 +27,6 @@ import scipy.sparse.linalg as spla
 
 from .contact import road_for
 from .convection import convective_matrices, spin_operator
-from .cyclic import CyclicBlocks, solve_axisymmetric
 from .eigensolvers import mass_operator, solve_eigen
 from .elasticity import geometric_matrices, internal_force_and_tangent
 from .equilibrium import MIRROR_MIN_DOF, Equilibrium, solve_inflation
@@ -376,7 +376,7 @@ def centrifugal_stiffness(
     state: Equilibrium,
     phi: np.ndarray,
     *,
-    blocks: CyclicBlocks | None = None,
+    static_solve: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> np.ndarray:
     """Φᵀ K_σ Φ of the centrifugal prestress per unit Ω² (kg), for the optional stiffening.
 
@@ -384,7 +384,8 @@ def centrifugal_stiffness(
     to the tangent of the state (a linear solve; an unclamped ring's self-equilibrated load is
     solved with its rigid-body fields constrained) and the geometric stiffness of the resulting
     stress is projected. The load's dependence on the displacement is already in W. With the
-    cyclic ``blocks`` of the state's tangent the solve is done on one sector (axisymmetric load).
+    ``static_solve`` (free-DOF b -> K⁻¹ b for a load with the state's symmetry, from the eigen
+    solve: one sector, or the even half) the solve reuses what the eigen-solve set up.
     """
     x = model.coords.copy()
     if model.dim == 3:
@@ -398,8 +399,8 @@ def centrifugal_stiffness(
         K = sp.bmat([[K, c], [c.T, None]], format="csc")
         rhs = np.concatenate([rhs, np.zeros(c.shape[1])])
     u = np.zeros(model.ndof)
-    if blocks is not None and K.shape[0] == free.size:
-        u[free] = solve_axisymmetric(blocks, rhs)
+    if static_solve is not None and K.shape[0] == free.size:
+        u[free] = static_solve(rhs)
     elif K.shape[0] == free.size:  # supported: positive definite (the even half if mirrored)
         split = mirror_split(model) if free.size >= MIRROR_MIN_DOF else None
         u[free] = factor_mirror(sp.csc_matrix(K), split).solve(rhs)
@@ -420,7 +421,7 @@ def project_rotating_operators(
     state: Equilibrium,
     shapes: np.ndarray,
     *,
-    blocks: CyclicBlocks | None = None,
+    static_solve: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> dict:
     """Projected Eulerian operators and hub-force rows of a basis (see :class:`ModalBasis`)."""
     B, Wt = convective_matrices(model)
@@ -442,7 +443,7 @@ def project_rotating_operators(
         zero = np.zeros((model.dim, phi.shape[1]))
         rows = [S @ (model.foundation @ phi), zero, zero, zero]
     out["hub"] = np.stack(rows)
-    out["centrifugal"] = centrifugal_stiffness(model, state, phi, blocks=blocks)
+    out["centrifugal"] = centrifugal_stiffness(model, state, phi, static_solve=static_solve)
     if state.reference_displacement is not None:
         ud = (state.displacement - state.reference_displacement).ravel()
         out["rolling_load"] = np.stack(
@@ -556,7 +557,7 @@ def compute_modes(
     shapes = model.expand(vecs)
     node_mass = node_masses(model)
     n, direction = label_modes(model.coords, shapes, model.tread_nodes, model.tread_beta, node_mass)
-    ops = project_rotating_operators(model, state, shapes, blocks=sol.blocks)
+    ops = project_rotating_operators(model, state, shapes, static_solve=sol.static_solve)
     log.info("modes of %s: %d DOF, eigen %.2f s", model.name, nfree, t_eig)
     return ModalBasis(
         model=model.name,

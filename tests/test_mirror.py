@@ -92,3 +92,18 @@ def test_an_asymmetric_state_is_detected(loaded_torus):
     assert compute_modes(model, skew, n_modes=6).info["method"] == "splu"
     with pytest.raises(ValueError, match="not mirror symmetric"):
         compute_modes(model, skew, n_modes=6, method="mirror")
+
+
+def test_static_solve_of_the_mirror_eigen_solution(loaded_torus):
+    from solver.eigensolvers import solve_eigen
+
+    model, state = loaded_torus
+    K = model.restrict(state.tangent)
+    M = model.restrict(model.mass)
+    sol = solve_eigen(model, K, M, 20, method="auto", sigma=-1e3, tol=1e-10)
+    assert sol.method == "mirror"
+    x = model.coords.copy()
+    x[:, 2] = 0.0
+    b = (model.mass @ x.ravel())[model.free_dofs]  # even: the centrifugal load
+    # cross-method: preconditioned CG on the even half vs the full factorisation
+    assert_allclose(sol.static_solve(b), factor_spd(K).solve(b), rtol=1e-8, atol=1e-15)
