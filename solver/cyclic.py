@@ -32,6 +32,9 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .assembly import factor_spd
+from .spectrum import lowest_over_groups
+
 __all__ = [
     "CyclicBlocks",
     "CyclicStructure",
@@ -195,12 +198,7 @@ def _harmonic_eig(K, M, k: int, sigma: float, tol: float):
         v = v[:, ::-1]
         v = v / np.sqrt(np.real(np.einsum("ij,ij->j", v.conj(), Md @ v)))
         return lam, v
-    lu = spla.splu(
-        (K - sigma * M).tocsc(),
-        permc_spec="MMD_AT_PLUS_A",
-        options=dict(SymmetricMode=True),
-        diag_pivot_thresh=0.0,
-    )
+    lu = factor_spd(K - sigma * M)
     op = spla.LinearOperator(K.shape, matvec=lu.solve, matmat=lu.solve, dtype=K.dtype)
     w, v = spla.eigsh(K, k=k, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol)
     w = np.real(w)
@@ -248,24 +246,17 @@ def cyclic_modes(
     mult = np.where((harmonics == 0) | (2 * harmonics == N), 1, 2)
     if initial is None:
         initial = int(np.ceil(2.0 * n_modes / mult.sum())) + 4
-    k0 = int(np.clip(initial, 1, m))
-    want = {int(n): k0 for n in harmonics}
-    solved: dict[int, tuple] = {}
     mats = {int(n): blocks.harmonic(int(n)) for n in harmonics}
-    while True:
-        for n, k in want.items():
-            if n not in solved or solved[n][0].size < k:
-                solved[n] = _harmonic_eig(*mats[n], min(k, m), sigma, tol)
-        lam = np.concatenate([np.repeat(solved[n][0], mult[n]) for n in want])
-        cut = np.sort(lam)[min(n_modes, lam.size) - 1]
-        short = [n for n in want if solved[n][0].size < m and solved[n][0][-1] <= cut]
-        if not short:
-            break
-        for n in short:
-            want[n] = min(2 * want[n], m)
+    solved = lowest_over_groups(
+        lambda n, k: _harmonic_eig(*mats[n], k, sigma, tol),
+        sizes={int(n): m for n in harmonics},
+        first={int(n): initial for n in harmonics},
+        n_modes=n_modes,
+        multiplicity={int(n): int(mult[n]) for n in harmonics},
+    )
     # assemble the real modes: (eigenvalue, harmonic, index, part)
     items = []
-    for n in want:
+    for n in solved:
         for j, w in enumerate(solved[n][0]):
             items.extend((w, n, j, p) for p in range(mult[n]))
     items.sort(key=lambda t: (t[0], t[1], t[2], t[3]))
@@ -307,7 +298,7 @@ def solve_axisymmetric(blocks: CyclicBlocks, f: np.ndarray, *, rtol: float = 1e-
     if dev > rtol * max(np.abs(g).max(), 1e-300):
         raise ValueError(f"load is not axisymmetric (sector deviation {dev:.2e})")
     K0, _ = blocks.harmonic(0)
-    w = spla.splu(K0.tocsc(), permc_spec="MMD_AT_PLUS_A").solve(g)
+    w = factor_spd(K0).solve(g)
     u = np.empty(st.sectors * st.size)
     u[st.perm] = np.tile(w, st.sectors)
     return st.rotation @ u

@@ -30,6 +30,7 @@ import scipy.sparse.linalg as spla
 from .assembly import factor_spd
 from .cyclic import cyclic_blocks, cyclic_modes, solve_axisymmetric
 from .mirror import MirrorSplit, mirror_split
+from .spectrum import lowest_over_groups
 
 __all__ = [
     "METHODS",
@@ -181,41 +182,30 @@ def mirror_eigsh(K, M, split: MirrorSplit, n_modes: int, *, sigma: float, tol: f
         kh = sp.csc_matrix(0.5 * (kh + kh.T))
         mh = sp.csr_matrix(qt @ M @ q)  # explicit: a sixth of M's non-zeros, the fastest M x
         mh = 0.5 * (mh + mh.T.tocsr())
-        size = q.shape[1]
         parts[name] = {
             "q": q,
             "K": kh,
             "M": mh,
-            # each degenerate pair of the unloaded tyre gives one even and one odd mode, so
-            # the halves hold about n/2 each (measured 104 + 96 for the seed torus at 4500 N)
-            "k": min(int(np.ceil(0.55 * n_modes)) + 6, size),
             "lu": factor_spd((kh - sigma * mh).tocsc()),
         }
 
-    def solve(p):
-        size = p["K"].shape[0]
-        if p["k"] >= size - 1:  # a small half: all of it, dense
-            w, v = sla.eigh(p["K"].toarray(), p["M"].toarray())
-            return w, v
+    def solve(name, k):
+        p = parts[name]
+        if k >= p["K"].shape[0] - 1:  # a small half: all of it, dense
+            return sla.eigh(p["K"].toarray(), p["M"].toarray())
         op = spla.LinearOperator(p["K"].shape, matvec=p["lu"].solve, matmat=p["lu"].solve)
-        w, v = spla.eigsh(p["K"], k=p["k"], M=p["M"], sigma=sigma, which="LM", OPinv=op, tol=tol)
+        w, v = spla.eigsh(p["K"], k=k, M=p["M"], sigma=sigma, which="LM", OPinv=op, tol=tol)
         order = np.argsort(w)
         return w[order], v[:, order]
 
-    found = {name: solve(p) for name, p in parts.items()}
-    while True:
-        lam = np.sort(np.concatenate([w for w, _ in found.values()]))
-        cut = lam[min(n_modes, lam.size) - 1]
-        short = [
-            name
-            for name, (w, _) in found.items()
-            if w.size < parts[name]["K"].shape[0] and w[-1] <= cut
-        ]
-        if not short:
-            break
-        for name in short:
-            parts[name]["k"] = min(int(1.5 * parts[name]["k"]) + 4, parts[name]["K"].shape[0])
-            found[name] = solve(parts[name])
+    # each degenerate pair of the unloaded tyre gives one even and one odd mode, so the halves
+    # hold about n/2 each (measured 104 + 96 for the seed torus at 4500 N)
+    found = lowest_over_groups(
+        solve,
+        sizes={name: p["K"].shape[0] for name, p in parts.items()},
+        first={name: int(np.ceil(0.55 * n_modes)) + 6 for name in parts},
+        n_modes=n_modes,
+    )
     vals = np.concatenate([found[name][0] for name in parts])
     vecs = np.hstack([parts[name]["q"] @ found[name][1] for name in parts])
     order = np.argsort(vals, kind="stable")[:n_modes]

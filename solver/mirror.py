@@ -24,6 +24,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
+from .assembly import factor_spd
+
 __all__ = ["MirrorSplit", "SymmetricFactor", "factor_mirror", "mirror_split"]
 
 DECOUPLED_RTOL = 1e-10
@@ -108,8 +110,6 @@ class SymmetricFactor:
     """
 
     def __init__(self, a: sp.spmatrix, split: MirrorSplit):
-        from .assembly import factor_spd
-
         self._a = a
         self._split = split
         q = split.symmetric
@@ -123,8 +123,6 @@ class SymmetricFactor:
 def factor_mirror(a: sp.spmatrix, split: MirrorSplit | None):
     """:class:`SymmetricFactor` of A when ``split`` is given and A decouples the halves, else
     the full SPD factorisation (:func:`solver.assembly.factor_spd`)."""
-    from .assembly import factor_spd
-
     if split is not None and split.decouples(a):
         return SymmetricFactor(a, split)
     return factor_spd(a)

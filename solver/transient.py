@@ -487,12 +487,13 @@ def simulate(
     #   β = e^{λΔt} γ₁ + γ₀ - γ₁,
     # with q^e the response-independent force, computed for a whole chunk at once; and the
     # contact's free gap g* = gap - Re(A_c z*). z itself is rebuilt for the saved steps only.
-    solver.stepper(E * g1 + b0)
+    beta = E * g1 + b0
+    solver.stepper(beta)
     zs = z.copy()
     pb = None  # β P r of the previous step
     if cand.size and np.any(r):
         zs = z - g1 * (Pc @ r)
-        pb = (E * g1 + b0) * (Pc @ r)
+        pb = beta * (Pc @ r)
         q = q - Pc @ r
     zs_out[0] = zs  # z* of the start (z = z* + γ₁ P r is rebuilt below)
     ac_ri = ops["ac_ri"]  # Re(A_c z*) as one real product on the interleaved view of z*
