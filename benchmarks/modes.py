@@ -1,6 +1,6 @@
 """Benchmark: assembly and eigen-solve times of every preset, our shift-invert against scipy's.
 
-    python benchmarks/modes.py            # full run (about 7 minutes on 2 cores)
+    python benchmarks/modes.py            # full run (about 5 minutes on 2 cores)
     python benchmarks/modes.py --quick    # under a minute: fewer modes, no torus baseline
     python benchmarks/modes.py --ncv      # only: ARPACK's ncv for seed-torus at 200 modes
 

@@ -23,7 +23,7 @@ import scipy.sparse.linalg as spla
 from .assembly import SparsePattern, element_dofs, factor_spd
 from .contact import ContactState, Road, patch_length, road_for
 from .elasticity import internal_force_and_tangent
-from .mirror import factor_mirror, mirror_split
+from .mirror import factor_mirror, split_for_solves
 from .model import FEModel
 from .pressure import pressure_force_and_stiffness
 
@@ -231,9 +231,6 @@ def solve_inflation(
 TRIAL_TOL = 1e-4
 """Relative residual of the trial step of load control (a predictor point, not a result)."""
 
-MIRROR_MIN_DOF = 5000
-"""Newton solves of models this large use the mirror-even half when the state allows it."""
-
 
 def _section_height(model: FEModel) -> float:
     """Largest physical road rise: tread to rim (torus) or half the radius (ring) (m)."""
@@ -375,7 +372,7 @@ def solve_loaded(
         + [("load", load * k / steps) for k in range(1, steps + 1)]
     )
     done: list[tuple[float, float]] = [(0.0, 0.0)]  # converged (δ, F) pairs for the predictor
-    split = mirror_split(model) if model.free_dofs.size >= MIRROR_MIN_DOF else None
+    split = split_for_solves(model)  # Newton solves on the even half when the state allows
     for step, (mode, target) in enumerate(plan, start=1):
         d_target = target if mode in ("deflection", "trial") else None
         f_target = target if mode == "load" else None

@@ -26,7 +26,17 @@ from scipy.spatial import cKDTree
 
 from .assembly import factor_spd
 
-__all__ = ["MirrorSplit", "SymmetricFactor", "factor_mirror", "mirror_split"]
+__all__ = [
+    "MirrorSplit",
+    "SymmetricFactor",
+    "factor_mirror",
+    "mirror_split",
+    "split_for_solves",
+]
+
+MIN_DOF = 5000
+"""Static solves of models this large use the even half (:func:`split_for_solves`); below it a
+full factorisation is as fast as setting the halves up."""
 
 DECOUPLED_RTOL = 1e-10
 """Largest ‖Q_aᵀ A Q_s x‖ / ‖A‖‖x‖ (random x) accepted as no coupling between the halves."""
@@ -118,6 +128,12 @@ class SymmetricFactor:
     def solve(self, b: np.ndarray) -> np.ndarray:
         q = self._split.symmetric
         return q @ self._lu.solve(q.T @ np.asarray(b, dtype=float))
+
+
+def split_for_solves(model) -> MirrorSplit | None:
+    """The mirror split of a model worth using for static solves (``MIN_DOF`` free DOFs or
+    more), or None."""
+    return mirror_split(model) if model.free_dofs.size >= MIN_DOF else None
 
 
 def factor_mirror(a: sp.spmatrix, split: MirrorSplit | None):

@@ -29,8 +29,8 @@ from .contact import road_for
 from .convection import convective_matrices, spin_operator
 from .eigensolvers import mass_operator, solve_eigen
 from .elasticity import geometric_matrices, internal_force_and_tangent
-from .equilibrium import MIRROR_MIN_DOF, Equilibrium, solve_inflation
-from .mirror import factor_mirror, mirror_split
+from .equilibrium import Equilibrium, solve_inflation
+from .mirror import factor_mirror, split_for_solves
 from .model import FEModel
 
 __all__ = ["ModalBasis", "compute_modes", "label_modes", "mac"]
@@ -402,8 +402,7 @@ def centrifugal_stiffness(
     if static_solve is not None and K.shape[0] == free.size:
         u[free] = static_solve(rhs)
     elif K.shape[0] == free.size:  # supported: positive definite (the even half if mirrored)
-        split = mirror_split(model) if free.size >= MIRROR_MIN_DOF else None
-        u[free] = factor_mirror(sp.csc_matrix(K), split).solve(rhs)
+        u[free] = factor_mirror(sp.csc_matrix(K), split_for_solves(model)).solve(rhs)
     else:  # bordered by the rigid-body constraints (zero diagonal block): pivoting
         u[free] = spla.spsolve(sp.csc_matrix(K), rhs)[: free.size]
     # linear stress of u: evaluate at a tiny multiple so the quadratic strain terms vanish

@@ -13,7 +13,7 @@ import scipy.sparse as sp
 from numpy.testing import assert_allclose
 
 from solver import build_model, compute_modes, load_preset
-from solver import equilibrium as eq_module
+from solver import mirror as mirror_module
 from solver.assembly import factor_spd
 from solver.equilibrium import solve_loaded
 from solver.mirror import SymmetricFactor, mirror_split
@@ -70,7 +70,7 @@ def test_even_solve_equals_full_solve(loaded_torus):
 
 def test_equilibrium_with_even_solves_equals_full_solves(loaded_torus, monkeypatch):
     model, state = loaded_torus
-    monkeypatch.setattr(eq_module, "MIRROR_MIN_DOF", 10**9)  # full-size Newton solves
+    monkeypatch.setattr(mirror_module, "MIN_DOF", 10**9)  # full-size Newton solves
     full = solve_loaded(model, load=2000.0)
     # cross-method: Newton with the even half of each tangent vs the full tangent
     assert_allclose(state.displacement, full.displacement, rtol=0, atol=1e-9 * 0.01)
