@@ -18,7 +18,8 @@ from collections.abc import Sequence
 from solver.equilibrium import ConvergenceError
 from solver.presets import PresetError, list_presets, load_preset
 
-from .argtypes import count, number
+from .argtypes import OneLineParser, count, number
+from .cli_checks import MAX_PRESSURE_PA, UsageError, check_args
 from .cli_explore import add_explore_command
 from .cli_loaded import add_load_arguments, add_loaded_commands
 from .cli_rotating import add_rotating_commands
@@ -27,16 +28,17 @@ from .cli_transient import add_transient_command
 log = logging.getLogger("tyremodal")
 
 
-class UsageError(ValueError):
-    """A command-line value is out of range."""
-
-
 def _positive_int(name: str):
     return count(name)
 
 
 def _nonneg_float(name: str):
     return number(name, nonneg=True)
+
+
+def _pressure(name: str = "--pressure"):
+    """Inflation pressure (Pa) in the preset schema's range."""
+    return number(name, nonneg=True, high=MAX_PRESSURE_PA, unit="Pa")
 
 
 def _load_model(args) -> object:
@@ -99,7 +101,7 @@ def cmd_modes(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="tyremodal",
         description="The open tyre-vibration explorer: modes of loaded, rolling tyres.",
     )
@@ -120,13 +122,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--pressure",
-        type=_nonneg_float("--pressure"),
+        type=_pressure(),
         default=None,
         help="inflation pressure in Pa (default: the preset's)",
     )
     p.add_argument(
         "--circumferential-elements",
-        type=_positive_int("--circumferential-elements"),
+        type=count("--circumferential-elements", low=8, high=4000),
         default=None,
         help="override the mesh density around the tyre",
     )
@@ -158,6 +160,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 0
     try:
+        check_args(args)  # every range, before any computation
         return int(args.func(args) or 0)
     except (PresetError, UsageError, ConvergenceError, ValueError) as exc:
         print(f"tyremodal {args.command}: error: {exc}", file=sys.stderr)

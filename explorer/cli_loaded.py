@@ -33,7 +33,7 @@ def add_load_arguments(p: argparse.ArgumentParser, *, required: bool) -> None:
     g = p.add_mutually_exclusive_group(required=required)
     g.add_argument(
         "--deflection",
-        type=_float("--deflection"),
+        type=_float("--deflection"),  # its upper bound depends on the model (cli_checks)
         default=None,
         help="road rise above first touch of the inflated tyre, in m",
     )
@@ -164,14 +164,14 @@ def cmd_load_sweep(args) -> int:
 
 def add_loaded_commands(sub) -> None:
     """Register ``static`` and ``load-sweep``."""
-    from .cli import _nonneg_float, _positive_int
+    from .cli import _positive_int, _pressure
 
     p = sub.add_parser("static", help="loaded equilibrium: inflation and road contact")
     p.add_argument("model", help="preset name or path to a .toml preset")
     add_load_arguments(p, required=True)
     p.add_argument(
         "--pressure",
-        type=_nonneg_float("--pressure"),
+        type=_pressure(),
         default=None,
         help="inflation pressure in Pa (default: the preset's)",
     )
@@ -187,7 +187,7 @@ def add_loaded_commands(sub) -> None:
         help="comma list of hub loads in N (default 0,300,2000,3300,4500)",
     )
     p.add_argument("--modes", type=_positive_int("--modes"), default=20)
-    p.add_argument("--pressure", type=_nonneg_float("--pressure"), default=None)
+    p.add_argument("--pressure", type=_pressure(), default=None, help="Pa")
     p.add_argument(
         "--with-road",
         action="store_true",

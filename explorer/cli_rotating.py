@@ -23,7 +23,8 @@ import time
 
 import numpy as np
 
-from .argtypes import count, number
+from .argtypes import count, number, output_file
+from .cli_checks import MAX_FREQUENCY_HZ, MAX_PRESSURE_PA
 
 __all__ = ["add_rotating_commands", "parse_speeds", "tread_radius"]
 
@@ -42,6 +43,11 @@ DEFAULT_MODES = {"ring": 60, "torus": 40}
 
 _number = number
 _count = count
+
+
+def _hz(name: str):
+    """A frequency in [0, MAX_FREQUENCY_HZ] Hz."""
+    return number(name, nonneg=True, high=MAX_FREQUENCY_HZ, unit="Hz")
 
 
 def parse_speeds(text: str) -> np.ndarray:
@@ -198,13 +204,13 @@ def _add_common(p: argparse.ArgumentParser, *, damping_default: float) -> None:
     )
     p.add_argument(
         "--pressure",
-        type=_number("--pressure", nonneg=True),
+        type=_number("--pressure", nonneg=True, high=MAX_PRESSURE_PA, unit="Pa"),
         default=None,
         help="inflation pressure in Pa (default: the preset's)",
     )
     p.add_argument(
         "--circumferential-elements",
-        type=_count("--circumferential-elements"),
+        type=_count("--circumferential-elements", low=8, high=4000),
         default=None,
         help="override the mesh density around the tyre",
     )
@@ -595,7 +601,12 @@ def add_rotating_commands(sub) -> None:
         help="add the centrifugal prestress stiffness Ω²ΦᵀK_σΦ at each speed",
     )
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    p.add_argument("--plot", metavar="FILE.png", help="write the Campbell diagram as a PNG")
+    p.add_argument(
+        "--plot",
+        type=output_file("--plot", suffix=".png"),
+        metavar="FILE.png",
+        help="write the Campbell diagram as a PNG",
+    )
     p.set_defaults(func=cmd_campbell)
 
     p = sub.add_parser(
@@ -627,13 +638,20 @@ def add_rotating_commands(sub) -> None:
     p.add_argument(
         "--hub", action="store_true", help="force on the hub (x, y[, z]) per unit drive force"
     )
-    p.add_argument("--fmin", type=_number("--fmin"), required=True, help="lowest frequency, Hz")
-    p.add_argument("--fmax", type=_number("--fmax"), required=True, help="highest frequency, Hz")
-    p.add_argument("--df", type=_number("--df"), required=True, help="frequency step, Hz")
+    p.add_argument("--fmin", type=_hz("--fmin"), required=True, help="lowest frequency, Hz")
+    p.add_argument("--fmax", type=_hz("--fmax"), required=True, help="highest frequency, Hz")
+    p.add_argument("--df", type=_hz("--df"), required=True, help="frequency step, Hz")
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    out.add_argument("--csv", metavar="FILE", help="write the FRF as CSV")
-    p.add_argument("--plot", metavar="FILE.png", help="write magnitude and phase as a PNG")
+    out.add_argument(
+        "--csv", type=output_file("--csv"), metavar="FILE", help="write the FRF as CSV"
+    )
+    p.add_argument(
+        "--plot",
+        type=output_file("--plot", suffix=".png"),
+        metavar="FILE.png",
+        help="write magnitude and phase as a PNG",
+    )
     p.set_defaults(func=cmd_frf)
 
     p = sub.add_parser(
@@ -646,12 +664,12 @@ def add_rotating_commands(sub) -> None:
     _add_common(p, damping_default=0.02)
     p.add_argument("--speed", type=_number("--speed"), required=True, help="Ω in rad/s (or --kmh)")
     p.add_argument("--kmh", action="store_true", help="--speed is a vehicle speed in km/h")
-    p.add_argument("--fmin", type=_number("--fmin"), default=0.0, help="Hz (default 0)")
-    p.add_argument("--fmax", type=_number("--fmax"), default=400.0, help="Hz (default 400)")
-    p.add_argument("--df", type=_number("--df"), default=1.0, help="Hz (default 1)")
+    p.add_argument("--fmin", type=_hz("--fmin"), default=0.0, help="Hz (default 0)")
+    p.add_argument("--fmax", type=_hz("--fmax"), default=400.0, help="Hz (default 400)")
+    p.add_argument("--df", type=_hz("--df"), default=1.0, help="Hz (default 1)")
     p.add_argument(
         "--drive",
-        type=_number("--drive"),
+        type=_number("--drive", low=-360.0, high=360.0, unit="degrees"),
         default=0.0,
         metavar="ANGLE_DEG",
         help="angle of the radial drive in degrees (default 0)",
@@ -663,7 +681,17 @@ def add_rotating_commands(sub) -> None:
         help="largest |n| of the map (default: the largest n of the basis's modes below "
         "1.5 fmax, + 3)",
     )
-    p.add_argument("--npz", metavar="FILE.npz", help="write the map's arrays as NPZ")
+    p.add_argument(
+        "--npz",
+        type=output_file("--npz", suffix=".npz"),
+        metavar="FILE.npz",
+        help="write the map's arrays as NPZ",
+    )
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    p.add_argument("--plot", metavar="FILE.png", help="write the map as a PNG")
+    p.add_argument(
+        "--plot",
+        type=output_file("--plot", suffix=".png"),
+        metavar="FILE.png",
+        help="write the map as a PNG",
+    )
     p.set_defaults(func=cmd_dispersion)

@@ -9,7 +9,8 @@ import time
 
 import numpy as np
 
-from .argtypes import number
+from .argtypes import number, output_file
+from .cli_checks import MAX_DURATION_S
 
 
 class _Progress:
@@ -110,7 +111,7 @@ def cmd_simulate(args) -> int:
 
 def add_transient_command(sub) -> None:
     """Register ``simulate``."""
-    from .cli import _nonneg_float, _positive_int
+    from .cli import _positive_int, _pressure
     from .cli_loaded import add_load_arguments
 
     def positive(name):
@@ -118,7 +119,9 @@ def add_transient_command(sub) -> None:
 
     p = sub.add_parser("simulate", help="transient of the rolling tyre on a road")
     p.add_argument("model", help="preset name or path to a .toml preset")
-    p.add_argument("--speed", type=float, required=True, help="rotation speed Ω in rad/s")
+    p.add_argument(
+        "--speed", type=number("--speed"), required=True, help="rotation speed Ω in rad/s"
+    )
     p.add_argument("--kmh", action="store_true", help="--speed is a vehicle speed in km/h")
     add_load_arguments(p, required=True)
     p.add_argument(
@@ -127,19 +130,41 @@ def add_transient_command(sub) -> None:
         help="flat | sine:amp=1e-3,wavelength=0.1 | cleat:height=0.01,length=0.02 | "
         "iso8608:class=C,seed=1 | csv:PATH | thesis",
     )
-    p.add_argument("--duration", type=positive("--duration"), default=0.5, help="s")
-    p.add_argument("--dt", type=positive("--dt"), default=None, help="time step in s")
+    p.add_argument(
+        "--duration",
+        type=number("--duration", positive=True, high=MAX_DURATION_S, unit="s"),
+        default=0.5,
+        help=f"simulated time in s, at most {MAX_DURATION_S:g} (default 0.5)",
+    )
+    p.add_argument(
+        "--dt",
+        type=positive("--dt"),
+        default=None,
+        help="time step in s (default 1e-4; 10 to 1e6 steps per run)",
+    )
     p.add_argument("--modes", type=_positive_int("--modes"), default=100)
     p.add_argument(
         "--damping",
-        type=_nonneg_float("--damping"),
+        type=number("--damping", nonneg=True, below=10.0),
         default=0.02,
         help="modal damping ratio ζ (default 0.02)",
     )
-    p.add_argument("--pressure", type=_nonneg_float("--pressure"), default=None)
-    p.add_argument("--npz", default=None, help="write the time histories to FILE.npz")
-    p.add_argument("--csv", default=None, help="write the main time series to FILE.csv")
-    p.add_argument("--rrd", default=None, help="write a rerun recording FILE.rrd")
+    p.add_argument("--pressure", type=_pressure(), default=None, help="Pa")
+    p.add_argument(
+        "--npz",
+        type=output_file("--npz"),
+        default=None,
+        help="write the time histories to FILE.npz",
+    )
+    p.add_argument(
+        "--csv",
+        type=output_file("--csv"),
+        default=None,
+        help="write the main time series to FILE.csv",
+    )
+    p.add_argument(
+        "--rrd", type=output_file("--rrd"), default=None, help="write a rerun recording FILE.rrd"
+    )
     p.add_argument("--json", action="store_true", help="one JSON summary object on stdout")
     p.add_argument("--no-cache", action="store_true")
     p.set_defaults(func=cmd_simulate)

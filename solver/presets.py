@@ -265,6 +265,7 @@ def _range_text(rng: tuple) -> str:
 
 
 def _in_range(v: float, rng: tuple) -> bool:
+    """Whether ``v`` lies in the range; exact for integers of any size (no float conversion)."""
     lo, hi, kind = rng
     if lo is not None and (v < lo or (kind[0] == "(" and v == lo)):
         return False
@@ -296,7 +297,8 @@ def _check_schema(data: dict, schema: dict, where: str) -> dict[str, Any]:
                     f"got {type(value).__name__} {value!r}"
                 )
             if rng is not None:
-                if not math.isfinite(value) or not _in_range(value, rng):
+                finite = isinstance(value, int) or math.isfinite(value)
+                if not finite or not _in_range(value, rng):
                     raise PresetError(
                         f"{where}: field {field} = {value!r} is out of range {_range_text(rng)}"
                     )
@@ -310,7 +312,61 @@ def _require(flat: dict, field: str, where: str) -> Any:
     return flat[field]
 
 
+# dataclass field -> schema field, for the fields :meth:`with_options` may change directly
+_RING_FIELDS = {
+    "radius": "geometry.radius_m",
+    "pressure": "inflation.pressure_pa",
+    "circumferential_elements": "mesh.circumferential_elements",
+    "radial_elements": "mesh.radial_elements",
+    "contact_refinement": "mesh.contact_refinement",
+    "poisson_ratio": "material.poisson_ratio",
+    "youngs_modulus": "material.youngs_modulus_pa",
+    "density": "material.density_kg_m3",
+    "width": "geometry.width_m",
+    "foundation_radial": "foundation.radial_stiffness_n_m2",
+    "foundation_tangential": "foundation.tangential_stiffness_n_m2",
+    "road_stiffness": "road.bed_stiffness_n_m2",
+}
+_TORUS_FIELDS = {
+    "outer_radius": "geometry.outer_radius_m",
+    "tube_radius": "geometry.tube_radius_m",
+    "wall_thickness": "geometry.wall_thickness_m",
+    "pressure": "inflation.pressure_pa",
+    "circumferential_elements": "mesh.circumferential_elements",
+    "section_elements": "mesh.section_elements",
+    "wall_elements": "mesh.wall_elements",
+    "contact_refinement": "mesh.contact_refinement",
+    "poisson_ratio": "material.poisson_ratio",
+    "youngs_modulus": "material.youngs_modulus_pa",
+    "density": "material.density_kg_m3",
+    "road_stiffness": "road.bed_stiffness_n_m3",
+}
+
+
+def _check_fields(p: Any, fields: dict[str, str], schema: dict, where: str) -> None:
+    """Type and range of a preset's dataclass fields against the file schema (the same limits a
+    file gets, so an override cannot skip them)."""
+    for attr, dotted in fields.items():
+        section, key = dotted.split(".")
+        typ, rng = schema[section][key]
+        value = getattr(p, attr)
+        if typ is int and (isinstance(value, bool) or not isinstance(value, int)):
+            raise PresetError(
+                f"{where}: field {dotted} must be an integer, got {type(value).__name__} {value!r}"
+            )
+        if isinstance(value, bool) or not isinstance(value, _Num):
+            raise PresetError(
+                f"{where}: field {dotted} must be a number, got {type(value).__name__} {value!r}"
+            )
+        finite = isinstance(value, int) or math.isfinite(value)
+        if rng is not None and (not finite or not _in_range(value, rng)):
+            raise PresetError(
+                f"{where}: field {dotted} = {value!r} is out of range {_range_text(rng)}"
+            )
+
+
 def _validate_ring(p: RingPreset, where: str) -> None:
+    _check_fields(p, _RING_FIELDS, _RING_SCHEMA, where)
     if p.thickness >= p.radius:
         raise PresetError(
             f"{where}: section thickness h = {p.thickness:g} m must be smaller than the radius "
@@ -332,6 +388,7 @@ def _validate_ring(p: RingPreset, where: str) -> None:
 
 
 def _validate_torus(p: TorusPreset, where: str) -> None:
+    _check_fields(p, _TORUS_FIELDS, _TORUS_SCHEMA, where)
     if p.tube_radius >= p.outer_radius:
         raise PresetError(
             f"{where}: geometry.tube_radius_m = {p.tube_radius:g} must be smaller than "
@@ -449,7 +506,8 @@ def load_preset(name_or_path: str | os.PathLike) -> Preset:
     path = resolve_preset_path(name_or_path)
     where = str(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        # utf-8-sig: a file saved with a byte-order mark (some Windows editors) is accepted
+        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))
     except tomllib.TOMLDecodeError as exc:
         raise PresetError(f"{where}: not valid TOML: {exc}") from None
     except (OSError, UnicodeDecodeError) as exc:

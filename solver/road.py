@@ -189,13 +189,9 @@ def iso8608(
     )
 
 
-def profile_from_csv(path: str | Path) -> RoadProfile:
-    """A user profile from a CSV of (x in m, h in m) rows; a header row is allowed."""
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"road CSV {path}: no such file")
+def _csv_rows(path: Path) -> list[tuple[float, float]]:
     rows = []
-    with path.open(newline="", encoding="utf-8") as fh:
+    with path.open(newline="", encoding="utf-8-sig") as fh:
         for lineno, row in enumerate(csv.reader(fh), start=1):
             if not row or row[0].strip().startswith("#"):
                 continue
@@ -207,6 +203,20 @@ def profile_from_csv(path: str | Path) -> RoadProfile:
                 raise ValueError(
                     f"road CSV {path}, line {lineno}: expected two numbers (x m, h m), got {row}"
                 ) from None
+    return rows
+
+
+def profile_from_csv(path: str | Path) -> RoadProfile:
+    """A user profile from a CSV of (x in m, h in m) rows; a header row is allowed."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"road CSV {path}: no such file")
+    try:
+        rows = _csv_rows(path)
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise ValueError(f"road CSV {path}: not a text CSV of (x m, h m) rows ({exc})") from None
+    except OSError as exc:
+        raise ValueError(f"road CSV {path}: cannot be read ({exc.strerror})") from None
     if len(rows) < 2:
         raise ValueError(f"road CSV {path}: needs at least two (x, h) rows")
     a = np.array(rows)
@@ -235,6 +245,17 @@ def thesis_y_con(speed_rad_s: float) -> RoadProfile:
         return 0.05 + 0.01 * wave
 
     return RoadProfile(name="thesis-y-con", func=f)
+
+
+def _seed(text: str) -> int:
+    """The ``seed`` option of an iso8608 road: an integer in [0, 2**63)."""
+    try:
+        seed = int(text)
+    except ValueError:
+        raise ValueError(f"road option seed = {text!r} must be an integer in [0, 2**63)") from None
+    if not 0 <= seed < 2**63:
+        raise ValueError(f"road option seed = {text!r} must be an integer in [0, 2**63)")
+    return seed
 
 
 def parse_road(spec: str, *, speed_rad_s: float = 0.0) -> RoadProfile:
@@ -271,7 +292,7 @@ def parse_road(spec: str, *, speed_rad_s: float = 0.0) -> RoadProfile:
     elif kind == "iso8608":
         cls = opts.pop("class", "C")
         psd = num("psd", 0.0) or None
-        prof = iso8608(cls, psd=psd, seed=int(num("seed", 0.0)), length=num("length", 200.0))
+        prof = iso8608(cls, psd=psd, seed=_seed(opts.pop("seed", "0")), length=num("length", 200.0))
     elif kind in ("thesis", "thesis-y-con"):
         prof = thesis_y_con(speed_rad_s)
     else:

@@ -175,7 +175,7 @@ def test_dispersion_json_npz_plot(tmp_path):
         (("frf", "tyre-ring", "--speed", "1", "--drive", "0", "--response", "0",
           "--fmin", "0", "--fmax", "10", "--df", "0"), "--df"),
         (("frf", "tyre-ring", "--speed", "1", "--drive", "0", "--response", "0",
-          "--fmin", "0", "--fmax", "1e6", "--df", "1"), "200000"),
+          "--fmin", "0", "--fmax", "20000", "--df", "0.05"), "200000"),
         (("frf", "tyre-ring", *MODES, "--speed", "1", "--drive", "node:100000",
           "--response", "0", "--fmin", "0", "--fmax", "10", "--df", "1"), "--drive"),
         (("dispersion", "tyre-ring", *MODES, "--speed", "1", "--max-order", "999"),
