@@ -26,6 +26,7 @@ run in the same invocation, one after another, so the ratios compare like with l
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import resource
@@ -282,6 +283,9 @@ def main(argv=None) -> int:
             else None
         )
         for m in methods:
+            if m == "cholespy" and importlib.util.find_spec("cholespy") is None:
+                print(f"{name:<11} {k:>5} {'':>7} cholespy       (not installed: the bench extra)")
+                continue
             r = base if m == "scipy-default" else run_child(name, m, k, args.threads)
             print(_fmt_row(r, base), flush=True)
         if base is None:

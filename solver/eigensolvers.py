@@ -90,11 +90,12 @@ def shift_invert_operator(A: sp.csc_matrix, method: str):
     if method == "cholespy":
         try:
             from cholespy import CholeskySolverD, MatrixType
-        except ImportError as exc:  # pragma: no cover - depends on the environment
-            raise ImportError(
-                "eigen method 'cholespy' needs the cholespy package (pip install cholespy); "
-                "method='splu' needs nothing extra"
-            ) from exc
+        except ImportError:  # an optional extra: pip install "tyre-modal[bench]"
+            log.warning(
+                "eigen method 'cholespy' needs the optional cholespy package "
+                '(pip install "tyre-modal[bench]"); using splu'
+            )
+            return shift_invert_operator(A, "splu")
         low = sp.tril(A, format="csc")  # CHOLMOD reads the lower triangle of a CSC matrix
         low.sort_indices()
         if low.nnz >= 2**31 - 1:

@@ -24,6 +24,7 @@ import math
 import os
 import tomllib
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -42,11 +43,17 @@ class PresetError(ValueError):
 
 
 def assets_dir() -> Path:
-    """The folder holding model presets and reference data (``TYREMODAL_ASSETS`` overrides it)."""
+    """The folder holding model presets and reference data (``TYREMODAL_ASSETS`` overrides it).
+
+    The package resource ``solver/assets``: in a checkout (and an editable install) a symlink to
+    the repository's top-level ``assets/``, in a wheel a copy of ``assets/models/*.toml`` shipped
+    as package data. Packages installed by pip live on the file system, so the resource is a
+    folder path.
+    """
     env = os.environ.get("TYREMODAL_ASSETS")
     if env:
         return Path(env)
-    return Path(__file__).resolve().parent.parent / "assets"
+    return Path(str(resources.files(__package__) / "assets"))
 
 
 def list_presets() -> list[str]:

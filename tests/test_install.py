@@ -1,0 +1,131 @@
+"""A regular (non-editable) install works: the wheel ships the presets and the CLI runs from it."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _clean_env(tmp_path: Path) -> dict:
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("TYREMODAL_", "PYTHON"))}
+    env["TYREMODAL_CACHE"] = str(tmp_path / "cache")
+    return env
+
+
+@pytest.mark.slow
+def test_wheel_installs_into_a_fresh_venv_and_runs(tmp_path):
+    wheels = tmp_path / "wheels"
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "-q", "-w", str(wheels)],
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    (wheel,) = wheels.glob("tyre_modal-*.whl")
+    names = set(zipfile.ZipFile(wheel).namelist())
+    for preset in ("seed-ring", "tyre-ring", "seed-torus"):
+        assert f"solver/assets/models/{preset}.toml" in names
+    # the deps come from the system site-packages; the wheel goes into the venv itself, so
+    # that the venv's own copy shadows any editable install of the checkout
+    venv = tmp_path / "venv"
+    subprocess.run(
+        [sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)],
+        check=True,
+        timeout=300,
+    )
+    py = venv / "bin" / "python"
+    subprocess.run(
+        [sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps",
+         "--ignore-installed", "-q", str(wheel)],
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )  # fmt: skip
+    outside = tmp_path / "elsewhere"
+    outside.mkdir()
+    env = _clean_env(tmp_path)
+    where = subprocess.run(
+        [str(py), "-c", "import solver, explorer, solver.presets as p; "
+         "print(solver.__file__); print(explorer.__file__); print(p.assets_dir())"],
+        cwd=outside, env=env, capture_output=True, text=True, check=True, timeout=120,
+    )  # fmt: skip
+    paths = where.stdout.split()
+    for path in paths:
+        assert Path(path).resolve().is_relative_to(venv.resolve()), paths  # not the checkout
+    run = subprocess.run(
+        [str(venv / "bin" / "tyremodal"), "modes", "tyre-ring", "--modes", "12", "--json"],
+        cwd=outside,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout)
+    assert out["model"] == "tyre-ring" and len(out["frequencies_hz"]) == 12
+    # cross-method: the same basis as the checkout's own code
+    from solver.pipeline import modal_basis
+
+    ref = modal_basis("tyre-ring", n_modes=12, use_cache=False)
+    assert out["frequencies_hz"] == pytest.approx(list(ref.frequencies_hz), rel=1e-9)
+
+
+@pytest.mark.slow
+def test_editable_install_finds_the_presets_of_its_checkout(tmp_path):
+    venv = tmp_path / "venv"
+    subprocess.run(
+        [sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)],
+        check=True,
+        timeout=300,
+    )
+    py = venv / "bin" / "python"
+    subprocess.run(
+        [sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps",
+         "--ignore-installed", "-q", "-e", str(ROOT)],
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )  # fmt: skip
+    outside = tmp_path / "elsewhere"
+    outside.mkdir()
+    where = subprocess.run(
+        [str(py), "-c", "import solver.presets as p; print(p.assets_dir()); "
+         "print(' '.join(p.list_presets()))"],
+        cwd=outside, env=_clean_env(tmp_path), capture_output=True, text=True, check=True,
+        timeout=120,
+    )  # fmt: skip
+    folder, names = where.stdout.splitlines()
+    assert Path(folder).resolve() == (ROOT / "assets").resolve()
+    assert {"seed-ring", "tyre-ring", "seed-torus"} <= set(names.split())
+
+
+def test_cholespy_is_optional(monkeypatch, caplog):
+    """Without the ``bench`` extra the cholespy method falls back to splu with one warning."""
+    import logging
+
+    from numpy.testing import assert_allclose
+
+    from solver.equilibrium import solve_inflation
+    from solver.model import build_model
+    from solver.modes import compute_modes
+    from solver.presets import load_preset
+
+    fe = build_model(load_preset("tyre-ring").with_options(circumferential_elements=40))
+    state = solve_inflation(fe)
+    ref = compute_modes(fe, state, n_modes=8, method="splu")
+    monkeypatch.setitem(sys.modules, "cholespy", None)  # import cholespy -> ImportError
+    with caplog.at_level(logging.WARNING, logger="solver.eigensolvers"):
+        got = compute_modes(fe, state, n_modes=8, method="cholespy")
+    assert any("bench" in r.getMessage() for r in caplog.records)
+    assert_allclose(got.omega, ref.omega, rtol=1e-9)  # cross-method: the splu result
