@@ -12,8 +12,9 @@ Limits (each message names the option and the range)
   tyre has long lost its meaning (the belt's critical speeds lie far below it);
 * deflection: [0, δ_max), δ_max the largest road rise of :func:`solver.equilibrium.solve_loaded`
   (ring: half the radius; torus: tread to rim);
-* load: (0, F_max], F_max the force of a *rigid* tread pressed δ_max into the road's Winkler bed
-  (a deformable tyre at δ_max carries less, so a larger load cannot be in range);
+* load: (0, F_max], F_max the force a *rigid* tread pressed δ_max into the road's Winkler bed
+  would feel, and for a ring at most what its foundation passes to the hub at δ_max (a
+  deformable tyre at δ_max carries less, so a larger load cannot be in range);
 * mesh and modes: the preset's schema ranges, fewer modes than free DOFs, and the memory the
   model would need (:func:`solver.memory.check_fits`);
 * simulate: ``duration`` ≤ :data:`MAX_DURATION_S`, at least :data:`MIN_STEPS` and at most
@@ -105,8 +106,11 @@ def load_limit(p: RingPreset | TorusPreset) -> float:
 
     Ring (bed k in N/m², tread radius R, cos θ0 = 1 − δ/R):
     ``F = k R (2 R sin θ0 − 2 (R − δ) θ0)`` (the penetration R cos θ − (R − δ) integrated over
-    the arc). Torus (bed k in N/m³): ``F ≤ k δ L_around L_across`` with the chords of the
-    penetrated zone ``L_around = 2 sqrt(2 R δ − δ²)`` and ``L_across = 2 sqrt(2 r_t δ − δ²)``
+    the arc), and at most what the foundation can pass to the hub, ``2π a max(k_r, k_t) δ``
+    (zero for a free ring: it cannot carry a load). These are upper bounds only: a load between
+    the deformable model's real capacity and the bound reaches the solver. Torus (bed k in N/m³):
+    ``F ≤ k δ L_around L_across`` with the chords of the penetrated zone
+    ``L_around = 2 sqrt(2 R δ − δ²)`` and ``L_across = 2 sqrt(2 r_t δ − δ²)``
     (2 r_t once δ ≥ r_t).
     """
     d = largest_road_rise(p)
@@ -115,7 +119,11 @@ def load_limit(p: RingPreset | TorusPreset) -> float:
     if isinstance(p, RingPreset):
         c = max(-1.0, 1.0 - d / r)
         th = math.acos(c)
-        return k * r * (2.0 * r * math.sin(th) - 2.0 * (r - d) * th)
+        bed = k * r * (2.0 * r * math.sin(th) - 2.0 * (r - d) * th)
+        # the hub force is the foundation's (the follower pressure on the closed ring has no
+        # resultant): at most 2π a max(k_r, k_t) δ for displacements up to δ
+        found = 2.0 * math.pi * p.radius * max(p.foundation_radial, p.foundation_tangential) * d
+        return min(bed, found)
     around = 2.0 * math.sqrt(max(2.0 * r * d - d * d, 0.0)) if d < r else 2.0 * r
     rt = p.tube_radius
     across = 2.0 * math.sqrt(2.0 * rt * d - d * d) if d < rt else 2.0 * rt
@@ -180,22 +188,31 @@ def _check_loading(args, preset) -> None:
     dmax = largest_road_rise(preset)
     fmax = load_limit(preset)
     d = getattr(args, "deflection", None)
+    f = getattr(args, "load", None)
+    loaded = d is not None or f is not None or any(getattr(args, "loads", None) or ())
+    if loaded and fmax == 0.0:
+        option = "--deflection" if d is not None else "--load" if f is not None else "--loads"
+        raise UsageError(
+            f"{option}: model {preset.name} has neither a rim nor a foundation, so it cannot "
+            "carry a road load (use a preset with a foundation, e.g. tyre-ring)"
+        )
+    if getattr(args, "with_road", False) and d is None and f is None and not hasattr(args, "loads"):
+        raise UsageError("--with-road needs a loaded state: give --load or --deflection")
     if d is not None and not 0.0 <= d < dmax:
         raise UsageError(
             f"--deflection {d:g} is out of range [0, {dmax:.4g}) m for {preset.name} (the largest "
             "road rise)"
         )
-    f = getattr(args, "load", None)
     if f is not None and not 0.0 < f <= fmax:
         raise UsageError(
-            f"--load {f:g} is out of range (0, {fmax:.4g}] N for {preset.name} (a rigid tread "
-            f"pressed {dmax:.4g} m into the road bed carries {fmax:.4g} N)"
+            f"--load {f:g} is out of range (0, {fmax:.4g}] N for {preset.name} (the most its road "
+            f"bed and foundation pass to the hub at the largest road rise, {dmax:.4g} m)"
         )
     for v in getattr(args, "loads", None) or ():
         if not 0.0 <= v <= fmax:
             raise UsageError(
-                f"--loads {v:g} is out of range [0, {fmax:.4g}] N for {preset.name} (a rigid tread "
-                f"pressed {dmax:.4g} m into the road bed carries {fmax:.4g} N)"
+                f"--loads {v:g} is out of range [0, {fmax:.4g}] N for {preset.name} (the most its "
+                f"road bed and foundation pass to the hub at the largest road rise, {dmax:.4g} m)"
             )
 
 
@@ -243,11 +260,23 @@ def _check_frequencies(args) -> None:
 
 def _check_locations(args, preset) -> None:
     nnodes = mesh_counts(preset).ndof // (2 if isinstance(preset, RingPreset) else 3)
+    for option in ("direction", "response_direction"):
+        if getattr(args, option, None) == "axial" and isinstance(preset, RingPreset):
+            flag = "--" + option.replace("_", "-")
+            raise UsageError(f"{flag} axial: the {preset.name} model is 2D (radial or tangential)")
     for option in ("drive", "response"):
         text = getattr(args, option, None)
         if not isinstance(text, str):
             continue
         t = text.strip().lower()
+        if not t.startswith("node:"):
+            try:
+                angle = float(t)
+            except ValueError:
+                continue  # the command's own parser names the option
+            if not -360.0 <= angle <= 360.0:
+                raise UsageError(f"--{option} {text} is out of range [-360, 360] degrees")
+            continue
         if t.startswith("node:"):
             try:
                 node = int(t[5:])

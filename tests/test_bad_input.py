@@ -62,6 +62,9 @@ CASES = [
     (("modes", "tyre-ring", "--deflection", "5"), "--deflection"),
     (("modes", "tyre-ring", "--load", "1", "--deflection", "0.01"), "--deflection"),
     (("modes", "tyre-ring", "--modes", "0"), "--modes"),
+    (("modes", "tyre-ring", "--with-road"), "--with-road"),
+    (("modes", "seed-ring", "--load", "100"), "--load"),
+    (("static", "seed-ring", "--deflection", "0.01"), "--deflection"),
     (("modes", "tyre-ring", "--modes", "1.5"), "--modes"),
     (("modes", "tyre-ring", "--modes", "99999999999"), "--modes"),
     (("modes", "tyre-ring", "--pressure", "1e308"), "--pressure"),
@@ -99,6 +102,10 @@ CASES = [
     (("campbell", "tyre-ring", "--speeds", "0:10:3", "--load", "1e308"), "--load"),
     # frf
     (("frf", "tyre-ring", "--speed", "1e308", *FRF), "--speed"),
+    (("frf", "tyre-ring", "--speed", "1", "--drive", "1e308", *FRF[2:]), "--drive"),
+    (("frf", "tyre-ring", "--speed", "1", *FRF, "--direction", "axial"), "--direction"),
+    (("frf", "tyre-ring", "--speed", "1", *FRF, "--response-direction", "axial"),
+     "--response-direction"),
     (("frf", "tyre-ring", "--speed", "nan", *FRF), "--speed"),
     (("frf", "tyre-ring", "--speed", "1", *FRF[:-2], "--df", "1e308"), "--df"),
     (("frf", "tyre-ring", "--speed", "1", *FRF[:-2], "--df", "200"), "--df"),  # one frequency
@@ -219,8 +226,12 @@ def test_physical_limits_of_the_presets():
     import math
 
     th = math.acos(1 - d / r)
-    assert load_limit(ring) == pytest.approx(1e7 * r * (2 * r * math.sin(th) - 2 * (r - d) * th))
+    bed = 1e7 * r * (2 * r * math.sin(th) - 2 * (r - d) * th)
+    # analytic: the foundation passes at most 2π a max(k_r, k_t) δ = 2π 0.3 1.2e6 0.15 N
+    foundation = 2 * math.pi * 0.3 * 1.2e6 * 0.15
+    assert load_limit(ring) == pytest.approx(min(bed, foundation), rel=1e-12)
     assert load_limit(ring) > 4500.0  # the README's load sweep stays in range
+    assert load_limit(load_preset("seed-ring")) == 0.0  # a free ring carries no road load
 
 
 def test_preset_with_a_byte_order_mark_loads(tmp_path):
