@@ -214,7 +214,9 @@ def test_physical_limits_of_the_presets():
     # analytic: c_L = sqrt(EA/ρA) = sqrt(1.3e6/3) m/s over the tread radius a + h/2
     assert speed_limit(ring) == pytest.approx((1.3e6 / 3.0) ** 0.5 / (0.3 + ring.thickness / 2))
     for name in ("seed-ring", "tyre-ring", "seed-torus"):
-        p = load_preset(name)
+        p = load_preset(name).with_options(circumferential_elements=8)  # δ_max: geometry only
+        if p.kind == "torus":
+            p = p.with_options(section_elements=4)
         # cross-method: the same δ_max as the solver's own range check
         assert largest_road_rise(p) == pytest.approx(
             _section_height(solver.model.build_model(p)), rel=1e-12
