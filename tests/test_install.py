@@ -21,9 +21,8 @@ def _clean_env(tmp_path: Path) -> dict:
     return env
 
 
-@pytest.mark.slow
-def test_wheel_installs_into_a_fresh_venv_and_runs(tmp_path):
-    # build from a copy (symlinks kept), so that the build leaves nothing in the checkout
+def _copy_checkout(tmp_path: Path) -> Path:
+    """A copy of the checkout (symlinks kept): builds then leave nothing in the real one."""
     src = tmp_path / "src"
     shutil.copytree(
         ROOT,
@@ -33,6 +32,12 @@ def test_wheel_installs_into_a_fresh_venv_and_runs(tmp_path):
             ".git", "build", "*.egg-info", "__pycache__", ".*_cache", "artifacts"
         ),
     )
+    return src
+
+
+@pytest.mark.slow
+def test_wheel_installs_into_a_fresh_venv_and_runs(tmp_path):
+    src = _copy_checkout(tmp_path)
     wheels = tmp_path / "wheels"
     subprocess.run(
         [sys.executable, "-m", "pip", "wheel", str(src), "--no-deps", "-q", "-w", str(wheels)],
@@ -93,6 +98,7 @@ def test_wheel_installs_into_a_fresh_venv_and_runs(tmp_path):
 
 @pytest.mark.slow
 def test_editable_install_finds_the_presets_of_its_checkout(tmp_path):
+    src = _copy_checkout(tmp_path)
     venv = tmp_path / "venv"
     subprocess.run(
         [sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)],
@@ -102,7 +108,7 @@ def test_editable_install_finds_the_presets_of_its_checkout(tmp_path):
     py = venv / "bin" / "python"
     subprocess.run(
         [sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps",
-         "--ignore-installed", "-q", "-e", str(ROOT)],
+         "--ignore-installed", "-q", "-e", str(src)],
         check=True,
         capture_output=True,
         text=True,
@@ -117,7 +123,7 @@ def test_editable_install_finds_the_presets_of_its_checkout(tmp_path):
         timeout=120,
     )  # fmt: skip
     folder, names = where.stdout.splitlines()
-    assert Path(folder).resolve() == (ROOT / "assets").resolve()
+    assert Path(folder).resolve() == (src / "assets").resolve()
     assert {"seed-ring", "tyre-ring", "seed-torus"} <= set(names.split())
 
 
