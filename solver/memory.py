@@ -23,7 +23,8 @@ imports) of ``solver.pipeline.modal_basis`` for the three presets (loaded and un
 refined variants from 2 160 to 136 000 DOFs and 30 to 300 modes. The estimate lies within
 -25 % / +16 % of every measured peak: seed-ring 20 MB (22 MB estimated), tyre-ring at 3 kN
 24 MB (22 MB), seed-torus 1.26 GB unloaded and 1.38 GB at 500 N (1.32 GB); the worst case is a
-2000 × 8 element seed-ring, 1.26 GB estimated for 1.68 GB measured.
+2000 × 8 element seed-ring, 1.26 GB estimated for 1.68 GB measured. A live peak itself varies
+from run to run (144-171 MB for a 1000-element tyre-ring at 3 kN, estimated 145 MB).
 
 ``check_fits(preset, limit_bytes=...)`` raises :class:`ModelTooLargeError` when the estimate
 exceeds the limit, by default :data:`DEFAULT_MEMORY_FRACTION` of the machine's physical memory.
