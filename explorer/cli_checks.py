@@ -39,9 +39,11 @@ __all__ = [
     "MIN_STEPS",
     "UsageError",
     "check_args",
+    "free_dofs",
     "largest_road_rise",
     "load_limit",
     "speed_limit",
+    "wave_speed",
 ]
 
 MAX_FREQUENCY_HZ = 20_000.0

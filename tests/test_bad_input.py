@@ -15,7 +15,13 @@ import solver.memory
 import solver.model
 import solver.pipeline
 from explorer.cli import build_parser, main
-from explorer.cli_checks import check_args, largest_road_rise, load_limit, speed_limit
+from explorer.cli_checks import (
+    check_args,
+    free_dofs,
+    largest_road_rise,
+    load_limit,
+    speed_limit,
+)
 from solver.presets import load_preset
 
 LOAD = ("--load", "3000")
@@ -217,10 +223,10 @@ def test_physical_limits_of_the_presets():
         p = load_preset(name).with_options(circumferential_elements=8)  # δ_max: geometry only
         if p.kind == "torus":
             p = p.with_options(section_elements=4)
+        fe = solver.model.build_model(p)
         # cross-method: the same δ_max as the solver's own range check
-        assert largest_road_rise(p) == pytest.approx(
-            _section_height(solver.model.build_model(p)), rel=1e-12
-        )
+        assert largest_road_rise(p) == pytest.approx(_section_height(fe), rel=1e-12)
+        assert free_dofs(p) == fe.free_dofs.size  # analytic count = the built model's
     # analytic: rigid circle R = 0.3 m pressed R/2 into k = 1e7 N/m²:
     # F = k R² (2 sin 60° − 2π/6)
     r = 0.3 + ring.thickness / 2
