@@ -73,6 +73,8 @@ def cache_dir() -> Path:
         path = Path(xdg) / "tyremodal"
     else:
         path = Path.home() / ".cache" / "tyremodal"
+    if path.exists() and not path.is_dir():
+        raise CacheUnavailableError(f"cache folder {path} is a file, not a folder")
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

@@ -123,7 +123,7 @@ def test_cache_pointing_at_a_file_falls_back(tmp_path, monkeypatch, caplog):
         _, hit = cached_arrays("k", _compute)
         _, hit = cached_arrays("k", _compute)
     assert not hit
-    assert str(f) in _one_warning(caplog)
+    assert f"{f} is a file, not a folder" in _one_warning(caplog)
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
