@@ -7,6 +7,7 @@ ones that fail the test, so a case passes only if it is refused *before* any com
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import pytest
 
@@ -48,7 +49,7 @@ def no_computation(monkeypatch):
 def _files(tmp_path):
     """Paths the cases refer to: a binary 'CSV', presets with a huge integer."""
     (tmp_path / "binary.csv").write_bytes(bytes(range(256)) * 4)
-    text = (load_preset("tyre-ring").source and open(load_preset("tyre-ring").source).read())
+    text = Path(load_preset("tyre-ring").source).read_text(encoding="utf-8")
     huge = "9" * 400  # a TOML integer far beyond a float
     for name, old, new in [
         ("radius", "radius_m = 0.3", f"radius_m = {huge}"),
