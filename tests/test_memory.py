@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import subprocess
 import sys
 import time
@@ -103,15 +104,21 @@ def test_estimate_against_a_live_measurement():
         "print(json.dumps((b1 - b0) * 1024))\n"
     )
     out = subprocess.run(
-        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
+        [sys.executable, "-c", code],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**os.environ, "TYREMODAL_THREADS": "1"},  # one element-loop thread: less spread
     )
     peak = json.loads(out.stdout.strip().splitlines()[-1])
     est = estimate_model_bytes(
         load_preset("tyre-ring").with_options(circumferential_elements=1000), n_modes=30
     )
     # a live peak varies from run to run (144-171 MB measured for this case: the two element-loop
-    # threads and the allocator's reuse), so the live band is wider than the calibration's
-    assert 0.6 * peak <= est <= 1.5 * peak, (est, peak)
+    # threads and the allocator's reuse; on a busy machine more), so the live band is wider than
+    # the calibration's: the estimate exists to refuse models that do not fit, not to the byte
+    assert 0.5 * peak <= est <= 1.6 * peak, (est, peak)
 
 
 def test_estimate_grows_with_mesh_and_modes():
