@@ -34,7 +34,7 @@ from solver.presets import list_presets, load_preset
 
 from . import plots
 from .engine import Engine, FastResult, mode_rows, split_summary
-from .recording import LiveLogger, record_mode, rrd_bytes, start_live
+from .recording import APP_MODE, LiveLogger, mode_blueprint, record_mode, rrd_bytes, start_live
 from .scene import ViserTyreView, band_of_faces
 from .state import Check, Params, RequestSlot, Superseded, ViewState, Worker
 
@@ -326,6 +326,8 @@ class AnimationLoop(threading.Thread):
                 positions,
                 vertex_colours(scalar, max(amp, 1e-12)),
                 {"series/modal_amplitudes": eta},
+                basis=b.basis,
+                contact=b.contact,
             )
 
 
@@ -449,7 +451,7 @@ class ExplorerApp:
         self.rerun_message = ""
         if rerun != "off":
             try:
-                rec, self.rerun_message = start_live(rerun)
+                rec, self.rerun_message = start_live(rerun, host=host)
                 self.live = LiveLogger(rec)
             except Exception as exc:  # a missing viewer must not stop the explorer
                 self.rerun_message = f"rerun {rerun} failed: {exc}"
@@ -926,7 +928,11 @@ class ExplorerApp:
                 index,
                 amplitude_fraction=max(view.amplitude_pct, 0.5) / 100.0,
                 cycles=float(self.cycles.value),
-            )
+            ),
+            blueprint=mode_blueprint(
+                radius=fast.bundle.radius, frequency_hz=float(fast.modes.frequencies_hz[index])
+            ),
+            application_id=APP_MODE,
         )
 
 

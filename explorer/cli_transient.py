@@ -97,7 +97,7 @@ def cmd_simulate(args) -> int:
     if args.rrd:
         from .recording import record_transient
 
-        record_transient(res, basis, path=args.rrd)
+        record_transient(res, basis, path=args.rrd, road=road, damping=args.damping)
     out = res.summary()
     if args.json:
         print(json.dumps(out))

@@ -17,7 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import trimesh
 
 __all__ = [
     "ContactGeometry",
@@ -99,6 +98,8 @@ class TyreSurface:
         return self.reference + self.vertex_field(node_displacement)
 
     def trimesh(self, node_displacement: np.ndarray | None = None) -> trimesh.Trimesh:
+        import trimesh  # lazily: its import costs ~0.5 s CPU, the rerun recording needs none
+
         return trimesh.Trimesh(self.positions(node_displacement), self.faces, process=False)
 
 
@@ -114,8 +115,10 @@ def _strip(a: np.ndarray, b: np.ndarray, periodic: bool = True) -> np.ndarray:
 
 def _orient(vertices: np.ndarray, faces: np.ndarray, outward: np.ndarray) -> np.ndarray:
     """Flip the strip's triangles if their normals point against ``outward`` (per face)."""
-    m = trimesh.Trimesh(vertices, faces, process=False)
-    if np.einsum("ij,ij->i", m.face_normals, outward).mean() < 0:
+    t = np.asarray(vertices, dtype=float)[faces]
+    normals = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])  # trimesh's face normals, unscaled
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
+    if np.einsum("ij,ij->i", normals, outward).mean() < 0:
         return faces[:, ::-1].copy()
     return faces
 

@@ -46,7 +46,13 @@ from solver.transient import Cancelled, TransientResult, simulate
 
 from . import plots
 from .app import Panel
-from .recording import new_recording, record_transient, rrd_bytes, transient_blueprint
+from .recording import (
+    APP_TRANSIENT,
+    new_recording,
+    record_transient,
+    rrd_bytes,
+    transient_blueprint,
+)
 from .scene import ContactGeometry, band_of_faces
 from .state import Superseded
 
@@ -725,16 +731,20 @@ class TransientPanel(Panel):
                 static_u=b.static_u,
                 road_y=b.contact.road_y,
                 exaggeration=run.exaggeration,
+                damping=run.fast.params.damping_pct / 100.0,
             )
 
         return build
 
     def _write_recording(self, run: TransientRun, live: bool) -> bytes:
-        data = rrd_bytes(self._log_into(run), blueprint=transient_blueprint())
+        bp = transient_blueprint(
+            radius=run.fast.bundle.radius, duration=float(run.result.time[-1] - run.result.time[0])
+        )
+        data = rrd_bytes(self._log_into(run), blueprint=bp, application_id=APP_TRANSIENT)
         if live:
             try:
-                rec = new_recording(recording_id=f"transient-run-{run.number}")
-                rec.connect_grpc(self.live_url, default_blueprint=transient_blueprint())
+                rec = new_recording(APP_TRANSIENT, recording_id=f"transient-run-{run.number}")
+                rec.connect_grpc(self.live_url, default_blueprint=bp)
                 self._log_into(run)(rec)
                 rec.flush()
                 rec.disconnect()

@@ -166,6 +166,10 @@ def test_transient_recording_round_trip(fast, tmp_path):
         output_nodes=np.array([int(b.tread_nodes[0])]),
         displacement=1e-5 * np.ones((1, 2, nt)),
         road="flat",
+        speed=22.0,
+        belt_speed=6.6,
+        rolling_radius=0.3,
+        dt=1e-4,
     )
     path = record_transient(res, b, path=tmp_path / "transient.rrd", max_frames=50)
     tt, f_hub = read_series(path, TRANSIENT_SERIES[0])
@@ -174,4 +178,7 @@ def test_transient_recording_round_trip(fast, tmp_path):
     _, f_c = read_series(path, TRANSIENT_SERIES[1])
     np.testing.assert_allclose(f_c[:, 0], res.total_contact_force, rtol=1e-15)
     _, pos = read_vertex_positions(path, MESH_PATH)
+    # the frame rule (4 per period of the fastest mode drawn), here capped at max_frames = 50
+    f_max = b.frequencies_hz.max()
+    assert 4 * f_max * t[-1] + 1 > 50
     assert pos.shape[0] == 50 and pos.shape[2] == 3

@@ -26,6 +26,7 @@ from explorer.recording import (
     MESH_PATH,
     PATCH_PATH,
     TRANSIENT_SERIES,
+    read_properties,
     read_series,
     read_vertex_positions,
 )
@@ -187,11 +188,21 @@ def test_recording_reads_back(tmp_path, panel, sine_run):
     np.testing.assert_allclose(uc[:, 1], run.centre_uy(), rtol=1e-6, atol=1e-12)
     # the mesh per frame, about the static shape, with the panel's exaggeration
     tv, pos = read_vertex_positions(path, MESH_PATH)
-    assert pos.shape[0] == 300 and pos.shape[1] == run.fast.bundle.surface.nvertices
+    assert pos.shape[1] == run.fast.bundle.surface.nvertices
+    # frames by the recording's rule: >= 4 per period of every mode drawn, at most 300
+    props = read_properties(path)
+    assert pos.shape[0] == props["frames"] <= 300
+    assert np.diff(tv).max() <= 1.0 / (4 * props["mesh_max_frequency_hz"]) + 1e-9
     b = run.fast.bundle
     k = int(np.argmin(np.abs(res.time - tv[-1])))
-    expect = b.surface.positions(b.static_u + run.exaggeration * run.dynamic(k))
+    # the mesh draws the modes its frames resolve (up to mesh_max_frequency_hz), no faster ones
+    drawn = b.basis.frequencies_hz <= props["mesh_max_frequency_hz"]
+    dyn = np.einsum("ncm,m->nc", b.surface_shapes[..., drawn], res.modal[drawn, k])
+    expect = b.surface.positions(b.static_u + run.exaggeration * dyn)
     np.testing.assert_allclose(pos[-1], expect, atol=2e-6)  # float32
+    # the modes left out (each below 1 % of the largest reach) move it by < 5 % of the peak
+    left_out = run.dynamic(k) - dyn
+    assert np.abs(left_out).max() < 0.05 * np.abs(run.dynamic(k)).max()
     chunks = [c for c in RrdReader(path).stream().to_chunks() if c.entity_path == "/" + PATCH_PATH]
     assert any(not c.is_static for c in chunks)  # the contact patch per frame
     panel.download.value = True  # a click: sends the same bytes to the clients
