@@ -303,14 +303,45 @@ def vertex_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return out
 
 
-# Polynomial fit of Google's Turbo colour map (A. Mikhailov / R. Du, Apache-2.0): channel =
-# c0 + c1 x + ... + c5 x^5 on x in [0, 1]; max error against the tabulated map ≈ 0.01.
-_TURBO = np.array(
+# Google's Turbo colour map (A. Mikhailov, Apache-2.0) at 33 evenly spaced knots, as tabulated in
+# matplotlib's ``turbo`` (0-255); linear in between: within 3.3/255 of the 256-entry table.
+_TURBO_KNOTS = np.array(
     [
-        [0.13572138, 4.61539260, -42.66032258, 132.13108234, -152.94239396, 59.28637943],
-        [0.09140261, 2.19418839, 4.84296658, -14.18503333, 4.27729857, 2.82956604],
-        [0.10667330, 12.64194608, -60.58204836, 110.36276771, -89.90310912, 27.34824973],
-    ]
+        (48, 18, 59),
+        (57, 42, 115),
+        (64, 64, 162),
+        (68, 86, 199),
+        (70, 107, 227),
+        (70, 128, 246),
+        (66, 148, 255),
+        (55, 168, 250),
+        (40, 188, 235),
+        (28, 205, 216),
+        (24, 221, 194),
+        (31, 233, 175),
+        (50, 242, 152),
+        (78, 249, 125),
+        (109, 254, 98),
+        (139, 255, 75),
+        (164, 252, 60),
+        (185, 246, 53),
+        (205, 236, 52),
+        (223, 223, 55),
+        (238, 207, 58),
+        (248, 190, 57),
+        (253, 172, 52),
+        (254, 150, 43),
+        (251, 126, 33),
+        (244, 102, 23),
+        (235, 80, 14),
+        (223, 63, 8),
+        (208, 47, 5),
+        (190, 33, 2),
+        (169, 22, 1),
+        (146, 11, 1),
+        (122, 4, 3),
+    ],
+    dtype=float,
 )
 _LUT_SIZE = 256
 _lut: np.ndarray | None = None
@@ -320,8 +351,9 @@ def _turbo_lut() -> np.ndarray:
     global _lut
     if _lut is None:
         x = np.linspace(0.0, 1.0, _LUT_SIZE)
-        rgb = np.stack([np.polyval(c[::-1], x) for c in _TURBO], axis=1)
-        _lut = (np.clip(rgb, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
+        knots = np.linspace(0.0, 1.0, _TURBO_KNOTS.shape[0])
+        rgb = np.stack([np.interp(x, knots, _TURBO_KNOTS[:, c]) for c in range(3)], axis=1)
+        _lut = np.rint(rgb).astype(np.uint8)
     return _lut
 
 
@@ -378,12 +410,15 @@ def log_series(
     )
 
 
-def log_static_scene(rec, surface, *, road_y=None, patch=None, root: str = WORLD) -> None:
+def log_static_scene(rec, surface, *, road_y=None, patch=None, root: str = WORLD) -> list[str]:
     """Rim, road plane (a thin slab under y = road_y, along x and z) and contact patch (static).
 
     Logged under ``root`` (default ``tyre``: ``tyre/rim``, ``tyre/road``, ``tyre/contact_patch``).
+    Returns the entity paths logged.
     """
+    logged = []
     if surface.rim_vertices.size:
+        logged.append(f"{root}/rim")
         rec.log(
             f"{root}/rim",
             rr.Mesh3D(
@@ -396,6 +431,7 @@ def log_static_scene(rec, surface, *, road_y=None, patch=None, root: str = WORLD
         )
     if road_y is not None:
         r = surface.radius
+        logged.append(f"{root}/road")
         rec.log(
             f"{root}/road",
             rr.Boxes3D(
@@ -407,11 +443,13 @@ def log_static_scene(rec, surface, *, road_y=None, patch=None, root: str = WORLD
             static=True,
         )
     if patch is not None and len(patch):
+        logged.append(f"{root}/contact_patch")
         rec.log(
             f"{root}/contact_patch",
             rr.Points3D(patch, colors=[(230, 40, 40)], radii=0.003),
             static=True,
         )
+    return logged
 
 
 def log_run_properties(rec, name: str, properties: dict) -> None:
@@ -1128,6 +1166,7 @@ class LiveLogger:
         self._frames: list = []
         self._surface_id = None
         self._root: str | None = None
+        self._paths: list[str] = []
         self._models = 0
         self._t0 = time.monotonic()
         self._last = self._t0
@@ -1171,7 +1210,8 @@ class LiveLogger:
         if self._root is not None:  # the previous model disappears now, its frames stay
             rec.set_time(TIMELINE, duration=self._last_times[0])
             rec.set_time(DISPLAY_TIMELINE, duration=self._last_times[1])
-            rec.log(self._root, rr.Clear(recursive=True))
+            for entity in self._paths:
+                rec.log(entity, rr.Clear(recursive=False))
             rec.reset_time()
         else:
             log_view_coordinates(rec)
@@ -1180,7 +1220,8 @@ class LiveLogger:
         log_mesh(
             rec, self.mesh_path, surface.faces, normals=vertex_normals(positions, surface.faces)
         )
-        log_static_scene(
+        self._paths = [self.mesh_path]
+        self._paths += log_static_scene(
             rec,
             surface,
             root=self._root,
@@ -1190,6 +1231,19 @@ class LiveLogger:
         if basis is not None:
             names = [_modal_name(basis, k) for k in range(basis.nmodes)]
             rec.log(MODAL_PATH, rr.SeriesLines(names=names), static=True)
+            log_run_properties(
+                rec,
+                f"live explorer: {basis.model}",
+                {
+                    "kind": "live",
+                    "preset": str(basis.model),
+                    "load_n": float(basis.load),
+                    "pressure_pa": float(basis.pressure),
+                    "n_modes": int(basis.nmodes),
+                    "model_number": int(self._models),
+                    "solver_version": solver_version(),
+                },
+            )
         rec.log(
             DESCRIPTION_PATH,
             rr.TextDocument(

@@ -7,6 +7,9 @@ calls spans several chunks and must come back whole and in order.
 
 from __future__ import annotations
 
+import dataclasses
+import re
+
 import numpy as np
 import pytest
 
@@ -182,3 +185,259 @@ def test_transient_recording_round_trip(fast, tmp_path):
     f_max = b.frequencies_hz.max()
     assert 4 * f_max * t[-1] + 1 > 50
     assert pos.shape[0] == 50 and pos.shape[2] == 3
+
+
+# ---------------------------------------------------------------------------------------------
+# recordings a reviewer can use: coordinates, blueprint, properties, units, normals
+
+
+def _store_chunks(path):
+    return list(RrdReader(path).stream().to_chunks())
+
+
+def _entities(path) -> set[str]:
+    """Every entity the recording store holds data for (properties aside)."""
+    return {
+        c.entity_path for c in _store_chunks(path) if not c.entity_path.startswith("/__properties")
+    }
+
+
+def _static(path, entity: str) -> dict:
+    """The static components logged at ``entity`` (column name -> first row's value)."""
+    out = {}
+    for c in _store_chunks(path):
+        if c.entity_path == entity and c.is_static:
+            rb = c.to_record_batch()
+            for name in rb.schema.names:
+                if not name.startswith("rerun.controls"):
+                    out[name] = rb.column(name).to_pylist()[-1]
+    return out
+
+
+def _series_names(path) -> dict[str, list[str]]:
+    out = {}
+    for c in _store_chunks(path):
+        if c.is_static and "SeriesLines:names" in c.to_record_batch().schema.names:
+            out[c.entity_path] = c.to_record_batch().column("SeriesLines:names").to_pylist()[-1]
+    return out
+
+
+def assert_self_explanatory(path, *, kind: str, mesh: str = "/" + MESH_PATH) -> dict:
+    """The checks every kind of recording must pass; returns its properties."""
+    from explorer.recording import blueprint_views, read_properties
+
+    # view coordinates: right-handed, Y up (Right, Up, Back) at the 3D view's origin
+    vc = _static(path, "/tyre")["ViewCoordinates:xyz"]
+    np.testing.assert_array_equal(vc, [[3, 1, 6]])  # analytic: rerun's RUB = RIGHT_HAND_Y_UP
+    # the blueprint has a view over every logged entity, a 3D view with a camera, a text view
+    views = blueprint_views(path)
+    origins = [v["origin"] for v in views]
+    for e in _entities(path):
+        assert any(e == o or e.startswith(o.rstrip("/") + "/") for o in origins), e
+    kinds = {v["kind"] for v in views}
+    assert {"3D", "TextDocument", "TimeSeries"} <= kinds
+    # no view stays empty: every view's origin holds data
+    for o in origins:
+        assert any(e == o or e.startswith(o + "/") for e in _entities(path)), o
+    # every series view and every line carries a unit
+    for v in views:
+        if v["kind"] == "TimeSeries":
+            assert "[" in v["name"] and v["name"].endswith("]"), v
+    for entity, names in _series_names(path).items():
+        assert names and all(re.search(r"\[[^\]]+\]", n) for n in names), (entity, names)
+    # a lit mesh: unit vertex normals, one per vertex, static
+    stat = _static(path, mesh)
+    normals = np.asarray(stat["Mesh3D:vertex_normals"])
+    _, pos = read_vertex_positions(path, mesh)
+    assert normals.shape == (pos.shape[1], 3)
+    np.testing.assert_allclose(np.linalg.norm(normals, axis=1), 1.0, atol=1e-6)  # analytic
+    props = read_properties(path)
+    assert props["kind"] == kind and props["name"]
+    assert props["solver_version"] == __import__("solver").__version__
+    return props
+
+
+def test_mode_recording_explains_itself(fast, tmp_path):
+    from explorer.recording import APP_MODE, mode_blueprint
+
+    f = float(fast.modes.frequencies_hz[4])
+    path = save_rrd(
+        tmp_path / "mode.rrd",
+        lambda rec: record_mode(rec, fast, 4, cycles=2.0),
+        blueprint=mode_blueprint(radius=fast.bundle.radius, frequency_hz=f),
+        application_id=APP_MODE,
+    )
+    props = assert_self_explanatory(path, kind="mode animation")
+    p = fast.params
+    assert props["preset"] == "tyre-ring" and props["mode_index"] == 4
+    np.testing.assert_allclose(props["speed_kmh"], p.speed_kmh, rtol=1e-12)
+    np.testing.assert_allclose(props["speed_rad_s"], fast.speed, rtol=1e-12)
+    np.testing.assert_allclose(props["mode_frequency_hz"], f, rtol=1e-12)
+    np.testing.assert_allclose(props["damping_ratio"], p.damping_pct / 100, rtol=1e-12)
+    assert props["n_modes"] == fast.bundle.basis.nmodes
+    assert RrdReader(path).recordings()[0].application_id == APP_MODE
+    assert "tread at -90°" in _series_names(path)["/" + NODE_PATH][1]
+
+
+@pytest.fixture(scope="module")
+def simulated(tmp_path_factory):
+    """``tyremodal simulate --rrd``: two runs with the same road seed and one with another."""
+    from explorer.cli import main
+
+    d = tmp_path_factory.mktemp("simulate")
+    paths = {}
+    for name, seed in (("a", 1), ("b", 1), ("c", 2)):
+        paths[name] = d / f"{name}.rrd"
+        argv = ["simulate", "tyre-ring", "--speed", "30", "--load", "3000", "--modes", "30"]
+        argv += ["--road", f"iso8608:class=C,seed={seed}", "--duration", "0.1"]
+        argv += ["--damping", "0.03", "--rrd", str(paths[name]), "--json"]
+        assert main(argv) == 0
+    return paths
+
+
+def test_simulate_recording_explains_itself(simulated):
+    from explorer.recording import APP_TRANSIENT, TRANSIENT_SERIES, read_properties
+
+    path = simulated["a"]
+    props = assert_self_explanatory(path, kind="transient")
+    # the run's values (from the command line) come back as properties
+    assert props["preset"] == "tyre-ring" and props["n_modes"] == 30
+    assert props["road"] == "iso8608:class=C,seed=1" and props["road_seed"] == 1
+    np.testing.assert_allclose(props["speed_rad_s"], 30.0, rtol=1e-12)
+    np.testing.assert_allclose(
+        props["speed_kmh"], 3.6 * 30.0 * props["rolling_radius_m"], rtol=1e-12
+    )  # analytic: v = Ω R_e
+    np.testing.assert_allclose(props["load_n"], 3000.0, rtol=1e-6)  # load control
+    np.testing.assert_allclose(props["damping_ratio"], 0.03, rtol=1e-12)
+    np.testing.assert_allclose(props["dt_s"], 1e-4, rtol=1e-12)  # the default step
+    np.testing.assert_allclose(props["duration_s"], 0.1, rtol=1e-9)
+    np.testing.assert_allclose(props["pressure_pa"], 2e5, rtol=1e-12)  # the preset's
+    assert props["exaggeration"] > 1
+    assert read_properties(simulated["c"])["road_seed"] == 2
+    assert RrdReader(path).recordings()[0].application_id == APP_TRANSIENT
+    # the hub force's dynamic part: the full series minus its mean
+    _, hub = read_series(path, TRANSIENT_SERIES[0])
+    _, dyn = read_series(path, TRANSIENT_SERIES[4])
+    np.testing.assert_allclose(dyn, hub - hub.mean(axis=0), atol=1e-9 * np.abs(hub).max())
+    # the road under the patch: the ISO 8608 profile at x = 0 (cross-method: solver.road)
+    from solver.road import heights, parse_road
+
+    t, h = read_series(path, TRANSIENT_SERIES[5])
+    prof = parse_road("iso8608:class=C,seed=1", speed_rad_s=30.0)
+    v = props["belt_speed_m_s"]
+    np.testing.assert_allclose(h[:, 0], heights(prof, np.zeros(1), t, v)[:, 0], atol=1e-12)
+    assert np.std(h) > 1e-5  # a class C road is rough (mm): the series is not flat
+    # frames: >= 4 per period of the fastest mode drawn on the mesh
+    tv, _ = read_vertex_positions(path, MESH_PATH)
+    assert tv.size == props["frames"]
+    assert np.diff(tv).max() * 4 * props["mesh_max_frequency_hz"] <= 1 + 1e-9
+
+
+def test_simulate_recordings_are_reproducible(simulated):
+    """``rerun rrd verify`` passes; same seed -> ``rrd compare --unordered`` passes, not else."""
+    import subprocess
+
+    from explorer.recording import rerun_executable
+
+    exe = rerun_executable()
+    a, b, c = (str(simulated[k]) for k in "abc")
+    verify = subprocess.run([exe, "rrd", "verify", a], capture_output=True, text=True)
+    assert verify.returncode == 0, verify.stderr
+    same = subprocess.run([exe, "rrd", "compare", "--unordered", a, b], capture_output=True)
+    assert same.returncode == 0, same.stderr.decode()[-2000:]
+    other = subprocess.run([exe, "rrd", "compare", "--unordered", a, c], capture_output=True)
+    assert other.returncode != 0  # another seed, another road: the comparison can fail
+
+
+def test_frame_rule():
+    from explorer.recording import frame_indices
+
+    t = np.arange(1001) * 1e-4  # 0.1 s
+    idx, f_lim = frame_indices(t, np.array([20.0, 100.0]), max_frames=300)
+    assert idx.size == 41  # analytic: ⌈4 · 100 Hz · 0.1 s⌉ + 1
+    assert f_lim >= 100.0 * (1 - 1e-12)  # (round-off of the time grid)
+    idx, f_lim = frame_indices(t, np.array([2000.0]), max_frames=300)
+    assert idx.size == 300 and f_lim < 2000.0  # capped: the 2 kHz mode cannot be drawn
+    np.testing.assert_allclose(f_lim, 1 / (4 * np.diff(t[idx]).max()), rtol=1e-12)
+    assert frame_indices(t, np.array([1e5]), max_frames=5000)[0].size == t.size  # every step
+    with pytest.raises(ValueError, match="frames_per_period"):
+        frame_indices(t, np.array([1.0]), frames_per_period=1)
+
+
+def test_turbo_table_matches_matplotlib():
+    mpl = pytest.importorskip("matplotlib")
+    from explorer.recording import turbo_colours
+
+    # the same scalar -> colour mapping as explorer.scene.vertex_colours (matplotlib), at the
+    # centres of matplotlib's 256 colour bins (where its table is exact)
+    t = (np.arange(256) + 0.5) / 256
+    t = t[(t >= 0.08) & (t <= 0.95)]
+    ours = turbo_colours((t - 0.08) / 0.87, 1.0).astype(float)
+    ref = np.asarray(mpl.colormaps["turbo"](t))[:, :3] * 255  # peer code: matplotlib's turbo
+    assert np.abs(ours - ref).max() <= 5  # 33 knots, linear, 8-bit rounding: ≤ 2 % per channel
+    assert np.all(turbo_colours(np.array([-1.0, 2.0]), 1.0) == turbo_colours(np.array([0, 1]), 1))
+
+
+def test_vertex_normals_of_an_octahedron():
+    from explorer.recording import vertex_normals
+
+    # analytic: on a regular octahedron each vertex ±e_i touches four equal faces placed
+    # symmetrically about it, so its normal is ±e_i; faces oriented outward (x·n > 0)
+    v = np.vstack([np.eye(3), -np.eye(3)])
+    faces = []
+    for sx in (0, 3):
+        for sy in (1, 4):
+            for sz in (2, 5):
+                f = [sx, sy, sz]
+                nrm = np.cross(v[f[1]] - v[f[0]], v[f[2]] - v[f[0]])
+                faces.append(f if nrm @ v[f].mean(axis=0) > 0 else f[::-1])
+    n = vertex_normals(v, np.array(faces))
+    np.testing.assert_allclose(n, v, atol=1e-12)
+    # an unused vertex gets the up direction instead of NaN
+    n2 = vertex_normals(np.vstack([v, [[5.0, 5.0, 5.0]]]), np.array(faces))
+    np.testing.assert_allclose(n2[-1], [0.0, 1.0, 0.0])
+
+
+def test_live_recording_explains_itself(fast, tmp_path):
+    """The live stream: named modal amplitudes, road and patch, a display timeline, and one
+    topology per model (switching clears the old model instead of overwriting its frames)."""
+    from explorer.recording import APP_LIVE, DISPLAY_TIMELINE, live_blueprint, new_recording
+
+    rec = new_recording(APP_LIVE)
+    path = tmp_path / "live.rrd"
+    rec.save(str(path), default_blueprint=live_blueprint(radius=fast.bundle.radius))
+    live = LiveLogger(rec, period=10.0)
+    b = fast.bundle
+    m = b.basis.nmodes
+    for k in range(4):
+        live.push(
+            0.01 * k,
+            b.surface,
+            b.surface.reference,
+            None,
+            {MODAL_PATH: np.full(m, float(k))},
+            basis=b.basis,
+            contact=b.contact,
+        )
+    other = dataclasses.replace(b.surface)  # another model's surface (a new object)
+    live.push(0.04, other, other.reference, None, {MODAL_PATH: np.zeros(m)}, basis=b.basis)
+    live.flush()
+    rec.flush()
+    rec.disconnect()
+    props = assert_self_explanatory(path, kind="live", mesh="/tyre/model_1/surface")
+    assert props["preset"] == "tyre-ring" and props["n_modes"] == b.basis.nmodes
+    names = _series_names(path)["/" + MODAL_PATH]
+    assert len(names) == m and names[0].startswith("η0 (")
+    ents = _entities(path)
+    assert {"/tyre/model_1/road", "/tyre/model_2/surface"} <= ents
+    assert ("/tyre/model_1/contact_patch" in ents) == b.contact.loaded
+    chunks = [c for c in _store_chunks(path) if c.entity_path == "/tyre/model_1/surface"]
+    cols = {n for c in chunks if not c.is_static for n in c.to_record_batch().schema.names}
+    assert DISPLAY_TIMELINE in cols and "time" in cols
+    clears = [
+        c
+        for c in _store_chunks(path)
+        if c.entity_path == "/tyre/model_1/surface"
+        and "Clear:is_recursive" in c.to_record_batch().schema.names
+    ]
+    assert clears  # the first model leaves the view when the second arrives
