@@ -60,7 +60,8 @@ def add_explore_command(sub) -> None:
         "--rerun",
         choices=("off", "spawn", "serve"),
         default="off",
-        help="stream the animation to rerun: spawn a viewer, or serve gRPC + web viewer",
+        help="stream the animation to rerun: spawn a native viewer, or serve its web viewer "
+        "(gRPC on port 9876, web on 9090; both listen on --host only, default 127.0.0.1)",
     )
     p.add_argument("--light", action="store_true", help="light rendering: no shadows, no env map")
     p.add_argument(

@@ -441,3 +441,37 @@ def test_live_recording_explains_itself(fast, tmp_path):
         and "Clear:is_recursive" in c.to_record_batch().schema.names
     ]
     assert clears  # the first model leaves the view when the second arrives
+
+
+def test_explorer_app_download_and_live_stream(tmp_path):
+    """The explorer's own producers: the mode download (``app.recording_bytes``) and the live
+    stream fed by the animation loop (with the loaded model's road and patch)."""
+    from explorer_helpers import free_port, wait_for
+
+    from explorer.app import ExplorerApp
+    from explorer.recording import APP_LIVE, APP_MODE, live_blueprint, new_recording
+
+    app = ExplorerApp("tyre-ring", port=free_port(), n_modes=24, light=True)
+    try:
+        assert wait_for(lambda: app.result is not None or app.error, 120), "no first result"
+        app.load.value = 3000.0
+        assert app.wait_idle(120) and app.error is None, app.error
+        rec = new_recording(APP_LIVE)
+        live_path = tmp_path / "live.rrd"
+        rec.save(str(live_path), default_blueprint=live_blueprint())
+        app.live = LiveLogger(rec, period=0.0)
+        assert wait_for(lambda: app.live.frames_sent >= 3, 30, step=0.05)
+        mode_path = tmp_path / "mode.rrd"
+        mode_path.write_bytes(app.recording_bytes())
+    finally:
+        app.stop()
+    rec.flush()
+    rec.disconnect()
+    props = assert_self_explanatory(mode_path, kind="mode animation")
+    np.testing.assert_allclose(props["load_n"], 3000.0)
+    assert RrdReader(mode_path).recordings()[0].application_id == APP_MODE
+    assert "/tyre/contact_patch" in _entities(mode_path)  # loaded: the patch is drawn
+    live = assert_self_explanatory(live_path, kind="live", mesh="/tyre/model_1/surface")
+    assert live["preset"] == "tyre-ring"
+    assert {"/tyre/model_1/road", "/tyre/model_1/contact_patch"} <= _entities(live_path)
+    assert all(n.startswith("η") for n in _series_names(live_path)["/" + MODAL_PATH])
