@@ -1136,9 +1136,9 @@ def start_live(
         while not _listening(host, grpc_port):
             if proc.poll() is not None:
                 err = proc.stderr.read().decode(errors="replace").strip() if proc.stderr else ""
-                raise RuntimeError(
-                    f"the rerun viewer ({' '.join(cmd[1:])}) exited: {err.splitlines()[-1:]}"
-                )
+                last = err.splitlines()[-1] if err else f"exit status {proc.returncode}"
+                hint = " (no display? try --rerun serve)" if mode == "spawn" else ""
+                raise RuntimeError(f"the rerun viewer ({' '.join(cmd[1:])}) exited{hint}: {last}")
             if time.monotonic() > deadline:
                 raise RuntimeError(f"the rerun viewer did not listen on {host}:{grpc_port}")
             time.sleep(0.1)
