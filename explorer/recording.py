@@ -213,13 +213,13 @@ def transient_blueprint(
 
     Played back looping so that the run (``duration`` s) takes about 20 s.
     """
+    named = dict(zip(TRANSIENT_SERIES, _TRANSIENT_VIEW_NAMES, strict=True))
+    order = [0, 4, 1, 2, 5, 6, 3]  # forces first, then the patch, the road, nodes, modes
     series = [
-        (p, n)
-        for p, n in zip(TRANSIENT_SERIES, _TRANSIENT_VIEW_NAMES, strict=True)
-        if road or p != "transient/road_under_patch"
+        (TRANSIENT_SERIES[k], named[TRANSIENT_SERIES[k]])
+        for k in order
+        if road or TRANSIENT_SERIES[k] != "transient/road_under_patch"
     ]
-    order = [0, 4, 1, 2, 5, 6, 3]  # forces first, then the patch, road, nodes, modes
-    series = [series[k] for k in order if k < len(series)] if road else series
     return _layout(
         radius=radius,
         series=series,
@@ -795,9 +795,12 @@ def record_transient(
 
     u = None
     if surf is not None:
-        shapes = basis.shapes.reshape(-1, basis.dim, basis.nmodes)[surf.nodes][..., drawn]
+        shapes = basis.shapes.reshape(-1, basis.dim, basis.nmodes)[surf.nodes]
         ns = shapes.shape[0]
-        u2 = (shapes.reshape(ns * basis.dim, -1) @ modal[drawn][:, idx]).T  # (nt, ns·dim)
+        rows = shapes.reshape(ns * basis.dim, -1)
+        u2 = (rows[:, drawn] @ modal[drawn][:, idx]).T  # (nt, ns·dim): the modes drawn
+        full = float(np.linalg.norm(rows @ modal[:, idx]))
+        shown = float(np.linalg.norm(u2)) / full if full > 0 else 1.0
         u = u2.reshape(idx.size, ns, basis.dim)
         if basis.dim == 2:
             u = np.concatenate([u, np.zeros((*u.shape[:2], 1))], axis=2)
@@ -810,6 +813,8 @@ def record_transient(
     props["frames"] = int(idx.size)
     props["mesh_max_frequency_hz"] = float(min(f_lim, freqs[drawn].max() if drawn.any() else 0))
     props["mesh_dropped_modes"] = int(dropped.size)
+    if surf is not None:
+        props["mesh_shown_fraction"] = shown  # ‖Φ_drawn η_drawn‖ / ‖Φ η‖ over the frames
     zeta = props.get("damping_ratio")
     name = (
         f"{basis.model} transient: {props['speed_kmh']:.0f} km/h, {basis.load:.0f} N, "
@@ -871,7 +876,8 @@ def record_transient(
                 + (
                     f" {dropped.size} faster modes that move it by ≥ 1 % of the largest are "
                     f"left out of the mesh (the frames would alias them; up to "
-                    f"{freqs[dropped].max():.0f} Hz); they are in the modal series."
+                    f"{freqs[dropped].max():.0f} Hz; the mesh shows {100 * shown:.0f} % of "
+                    "the dynamic displacement's norm); they are in the modal series."
                     if dropped.size
                     else ""
                 ),

@@ -83,7 +83,7 @@ def test_transient_recording_in_the_web_viewer(transient_rrd):
 
     grpc, web = free_port(), free_port()
     cmd = [rerun_executable(), "--serve-web", "--bind", "127.0.0.1", "--port", str(grpc)]
-    cmd += ["--web-viewer-port", str(web), str(transient_rrd)]
+    cmd += ["--web-viewer-port", str(web), "--hide-welcome-screen", str(transient_rrd)]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     out = ROOT / "artifacts" / "rerun-transient.png"
     out.parent.mkdir(exist_ok=True)
@@ -104,7 +104,7 @@ def test_transient_recording_in_the_web_viewer(transient_rrd):
                     img = np.asarray(Image.open(out).convert("RGB"))
                     h, w = img.shape[:2]
                     found = tyre_and_road(img[int(0.06 * h) : int(0.75 * h), : int(0.58 * w)])
-                    if found["count"] > 4000:
+                    if upright(found):  # (the page shows other things while it loads)
                         break
             finally:
                 browser.close()
@@ -113,10 +113,17 @@ def test_transient_recording_in_the_web_viewer(transient_rrd):
         proc.wait(timeout=10)
     assert img.std() > 20  # not blank
     assert found["count"] > 4000, found  # the tyre's coloured surface is drawn
-    # upright: the ring seen from the side is about as tall as wide (lying flat, as with the
-    # viewer's default Z up, it would be a wide, flat ellipse); the road reaches below it
-    assert found["height"] > 0.7 * found["width"], found
-    assert found["road_bottom"] > found["bottom"], found
+    assert upright(found), found
+
+
+def upright(found: dict) -> bool:
+    """The ring seen from the side is about as tall as wide (lying flat, as with the viewer's
+    default Z up, it is a wide, flat ellipse) and the road reaches below it (not a wall)."""
+    return (
+        found["count"] > 4000
+        and found["height"] > 0.7 * found["width"]
+        and found["road_bottom"] > found["bottom"]
+    )
 
 
 def test_live_serve_listens_on_loopback_only(fast_surface):
