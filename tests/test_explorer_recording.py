@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+import subprocess
 
 import numpy as np
 import pytest
@@ -251,6 +252,13 @@ def assert_self_explanatory(path, *, kind: str, mesh: str = "/" + MESH_PATH) -> 
     _, pos = read_vertex_positions(path, mesh)
     assert normals.shape == (pos.shape[1], 3)
     np.testing.assert_allclose(np.linalg.norm(normals, axis=1), 1.0, atol=1e-6)  # analytic
+    # and rerun itself reads the file without complaint
+    from explorer.recording import rerun_executable
+
+    verify = subprocess.run(
+        [rerun_executable(), "rrd", "verify", str(path)], capture_output=True, text=True
+    )
+    assert verify.returncode == 0, verify.stderr[-2000:]
     props = read_properties(path)
     assert props["kind"] == kind and props["name"]
     assert props["solver_version"] == __import__("solver").__version__
@@ -335,8 +343,6 @@ def test_simulate_recording_explains_itself(simulated):
 
 def test_simulate_recordings_are_reproducible(simulated):
     """``rerun rrd verify`` passes; same seed -> ``rrd compare --unordered`` passes, not else."""
-    import subprocess
-
     from explorer.recording import rerun_executable
 
     exe = rerun_executable()
