@@ -33,7 +33,7 @@ import viser
 from solver.presets import list_presets, load_preset
 
 from . import plots
-from .engine import Engine, FastResult, mode_rows, split_summary
+from .engine import Engine, FastResult, mode_rows, split_summary, split_text
 from .recording import LiveLogger, record_mode, rrd_bytes, start_live
 from .scene import ViserTyreView, band_of_faces
 from .state import Check, Params, RequestSlot, Superseded, ViewState, Worker
@@ -101,8 +101,9 @@ class Panel:
         """Show that the panel has no data (e.g. after an error)."""
 
 
-def _fmt_dir(d: str) -> str:
-    return {"forward": "forward", "backward": "backward", "standing": "standing"}.get(d, d)
+def _fmt_harmonic(h: int, label: str) -> str:
+    """Signed harmonic of a mode row: +n forward, −n backward, n standing."""
+    return f"{h:d}" if label == "standing" or h == 0 else f"{h:+d}".replace("-", "−")
 
 
 class ModesPanel(Panel):
@@ -128,16 +129,17 @@ class ModesPanel(Panel):
             + (f" — **⚠ {unstable} unstable**" if unstable else " — all stable")
         )
         lines = [
-            "| # | f (Hz) | n | wave | ζ (%) | stable |",
-            "|--:|--:|:-:|:-:|--:|:-:|",
+            "| # | f (Hz) | n | wave | purity (%) | ζ (%) | stable |",
+            "|--:|--:|:-:|:-:|--:|--:|:-:|",
         ]
         for r in rows:
             mark = "✓" if r["stable"] else "**⚠ unstable**"
             cells = [
                 f"{r['index'] + 1}",
                 f"{r['frequency_hz']:.2f}",
-                f"{r['n']}",
-                _fmt_dir(r["direction"]),
+                _fmt_harmonic(r["harmonic"], r["direction"]),
+                r["label"],
+                f"{100 * r['purity']:.0f}",
                 f"{100 * r['damping_ratio']:.2f}",
                 mark,
             ]
@@ -777,8 +779,9 @@ class ExplorerApp:
             for r in mode_rows(fast.modes):
                 flag = "" if r["stable"] else "  ⚠ unstable"
                 lab = (
-                    f"#{r['index'] + 1}  {r['frequency_hz']:.2f} Hz  n={r['n']}  "
-                    f"{r['direction']}{flag}"
+                    f"#{r['index'] + 1}  {r['frequency_hz']:.2f} Hz  "
+                    f"n={_fmt_harmonic(r['harmonic'], r['direction'])}  "
+                    f"{r['label']} {100 * r['purity']:.0f} %{flag}"
                 )
                 labels[lab] = r["index"]
             self._mode_labels = labels
@@ -807,7 +810,7 @@ class ExplorerApp:
         b = fast.bundle
         rows = mode_rows(fast.modes)
         unstable = sum(not r["stable"] for r in rows)
-        split = split_summary(fast.modes, 2)
+        split = split_summary(fast, 2)
         sel = rows[min(self.view.mode_index, len(rows) - 1)]
         p = fast.params
         lines = [
@@ -820,15 +823,12 @@ class ExplorerApp:
                 else "unloaded"
             )
             + f" · ζ = {p.damping_pct:.1f} %",
-            f"Animating #{sel['index'] + 1}: **{sel['frequency_hz']:.2f} Hz**, n = {sel['n']}, "
-            f"{sel['direction']}, ζ = {100 * sel['damping_ratio']:.2f} %"
+            f"Animating #{sel['index'] + 1}: **{sel['frequency_hz']:.2f} Hz**, "
+            f"n = {_fmt_harmonic(sel['harmonic'], sel['direction'])}, "
+            f"{sel['label']} ({100 * sel['purity']:.0f} %), ζ = {100 * sel['damping_ratio']:.2f} %"
             + ("" if sel["stable"] else " **⚠ unstable**"),
         ]
-        if split is not None:
-            lines.append(
-                f"n = 2 split: {split['backward_hz']:.2f} / {split['forward_hz']:.2f} Hz "
-                f"(Δ = {split['split_hz']:.2f} Hz)"
-            )
+        lines.append(split_text(split))
         lines.append(f"**⚠ {unstable} unstable mode(s)**" if unstable else "all modes stable")
         return "  \n".join(lines)
 

@@ -217,8 +217,46 @@ def _add_common(p: argparse.ArgumentParser, *, damping_default: float) -> None:
 # --------------------------------------------------------------------------- campbell
 
 
+def _signed(harmonic, label: str) -> str:
+    """+n / -n for travelling waves, n for standing ones."""
+    h = int(harmonic)
+    return f"{h:d}" if label == "standing" or h == 0 else f"{h:+d}"
+
+
+def _n2_pair(basis, speed: float, damping, centrifugal: bool) -> dict:
+    """The n = 2 pair of the tyre at rest, continued to ``speed`` (:func:`track_pair`)."""
+    from solver.campbell import TrackingError, track_pair
+
+    try:
+        pair = track_pair(
+            basis,
+            speed,
+            n=2,
+            damping=damping,
+            extra_stiffness=basis.road_stiffness(),
+            centrifugal=centrifugal,
+        )
+    except TrackingError as exc:
+        return {"tracked": False, "speed_rad_s": speed, "reason": str(exc)}
+    problem = pair.problem()
+    if problem is not None:
+        return {"tracked": False, "speed_rad_s": speed, "reason": problem}
+    f = pair.frequencies_hz
+    return {
+        "tracked": True,
+        "speed_rad_s": speed,
+        "backward_hz": float(f[0]),
+        "forward_hz": float(f[1]),
+        "split_hz": pair.split_hz,
+        "harmonic": [int(h) for h in pair.modes.harmonic],
+        "purity": [float(p) for p in pair.modes.purity],
+        "label": list(pair.modes.labels),
+    }
+
+
 def cmd_campbell(args) -> int:
     from solver.campbell import campbell
+    from solver.rotating import PURITY_THRESHOLD
 
     speeds = parse_speeds(args.speeds)
     _check_png(args.plot)
@@ -251,8 +289,9 @@ def cmd_campbell(args) -> int:
         )
         _save_figure(fig, args.plot)
     out = res.to_dict()
+    pair = _n2_pair(basis, float(omega[-1]), _damping(args.damping), args.centrifugal)
     if args.json:
-        out = {"model": preset.name, "tread_radius_m": radius, **out}
+        out = {"model": preset.name, "tread_radius_m": radius, **out, "n2_pair": pair}
         if args.kmh:
             out["speeds_kmh"] = [float(v) for v in speeds]
         print(json.dumps(out))
@@ -267,13 +306,29 @@ def cmd_campbell(args) -> int:
     print(f"speeds {first:g} .. {last:g} {unit} ({omega[0]:.4g} .. {omega[-1]:.4g} rad/s)")
     head_a = f"f @ {first:g} {unit}"
     head_b = f"f @ {last:g} {unit}"
-    print(f"{'branch':>6} {'n':>3} {'direction':>9} {head_a:>16} {head_b:>16}  stable")
+    print(
+        f"signed n: +n forward (with the rotation), -n backward; 'mixed' when the dominant wave "
+        f"carries < {100 * PURITY_THRESHOLD:.0f} % of the tread energy (purity)"
+    )
+    print(
+        f"{'branch':>6} {'n':>3} {'direction':>9} {'n @ last':>8} {'wave @ last':>11} "
+        f"{'purity':>6} {head_a:>16} {head_b:>16}  stable"
+    )
     for b in range(f.shape[1]):
         stable = "yes" if res.stable[:, b].all() else "NO"
         print(
             f"{b + 1:6d} {int(res.n[b]):3d} {res.direction[b]:>9} "
-            f"{f[0, b]:13.3f} Hz {f[-1, b]:13.3f} Hz  {stable}"
+            f"{_signed(res.harmonic[-1, b], res.labels[-1][b]):>8} {res.labels[-1][b]:>11} "
+            f"{100 * res.purity[-1, b]:5.0f}% {f[0, b]:13.3f} Hz {f[-1, b]:13.3f} Hz  {stable}"
         )
+    if pair["tracked"]:
+        print(
+            f"n = 2 pair continued from rest, at {last:g} {unit}: {pair['backward_hz']:.3f} / "
+            f"{pair['forward_hz']:.3f} Hz (split {pair['split_hz']:.3f} Hz; purity "
+            f"{100 * pair['purity'][0]:.0f} / {100 * pair['purity'][1]:.0f} %)"
+        )
+    else:
+        print(pair["reason"])
     crit = res.critical_speed
     if crit is None:
         print("stable at every speed")

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from solver.campbell import CampbellResult, campbell
+from solver.campbell import CampbellResult, TrackingError, campbell, track_pair
 from solver.damping import Damping
 from solver.equilibrium import solve_inflation, solve_loaded
 from solver.frf import DispersionResult, FRFResult, dispersion, frf, probe, tread_node_at
@@ -51,6 +51,7 @@ __all__ = [
     "FastResult",
     "mode_rows",
     "split_summary",
+    "split_text",
 ]
 
 log = logging.getLogger(__name__)
@@ -147,15 +148,24 @@ class FastResult:
 
 
 def mode_rows(modes: ComplexModes) -> list[dict]:
-    """One row per complex mode: frequency, n, travel direction, ζ, stability."""
+    """One row per complex mode: frequency, signed harmonic, wave kind and purity, ζ, stability.
+
+    ``harmonic`` is the dominant signed harmonic (+n forward, −n backward,
+    :func:`solver.rotating.travelling_wave_labels`), ``purity`` its energy share and ``label``
+    "forward" / "backward" / "standing", or "mixed" below :data:`PURITY_THRESHOLD`.
+    """
     rows = []
+    labels = modes.labels
     for j in range(modes.eigenvalues.size):
         rows.append(
             {
                 "index": j,
                 "frequency_hz": float(modes.frequencies_hz[j]),
                 "n": int(modes.n[j]),
+                "harmonic": int(modes.harmonic[j]),
                 "direction": modes.direction[j],
+                "purity": float(modes.purity[j]),
+                "label": labels[j],
                 "damping_ratio": float(modes.damping_ratio[j]),
                 "stable": bool(modes.stable[j]),
             }
@@ -163,25 +173,69 @@ def mode_rows(modes: ComplexModes) -> list[dict]:
     return rows
 
 
-def split_summary(modes: ComplexModes, n: int = 2) -> dict | None:
-    """Lowest backward and forward mode of wave number n, and their split (Hz)."""
-    f = modes.frequencies_hz
-    bwd = [j for j in range(f.size) if modes.n[j] == n and modes.direction[j] == "backward"]
-    fwd = [j for j in range(f.size) if modes.n[j] == n and modes.direction[j] == "forward"]
-    if not bwd or not fwd:
-        same = [j for j in range(f.size) if modes.n[j] == n]
-        if len(same) < 2:
-            return None
-        a, b = same[0], same[1]
-    else:
-        a, b = bwd[0], fwd[0]
+def split_summary(fast: FastResult, n: int = 2) -> dict:
+    """The n-wave pair of the unloaded tyre at rest, continued to the shown state, and its split.
+
+    The pair comes from :func:`solver.campbell.track_pair` on the shown basis with the shown
+    model's damping, road springs and centrifugal option (continued in load at rest, then in
+    speed; cached per basis). It is reported as ``tracked`` only while its members are still
+    n-waves: the backward member's dominant part −n (or a standing n wave) and the forward
+    member's +n (or standing n); their purities are part of the answer. Otherwise, or when the
+    continuation itself fails, ``tracked`` is False and ``reason`` says why; there is no
+    fallback pair.
+
+    Returns
+    -------
+    dict
+        ``n``, ``tracked``; when tracked ``backward_hz``, ``forward_hz``, ``split_hz``
+        (f_forward − f_backward), ``labels``, ``harmonic``, ``purity`` and ``index`` (the members'
+        rows in :func:`mode_rows`); else ``reason``.
+    """
+    rot = fast.rot
+    try:
+        pair = track_pair(
+            rot.basis,
+            rot.speed,
+            n=n,
+            damping=rot.damping,
+            extra_stiffness=rot.extra_stiffness,
+            centrifugal=rot.centrifugal,
+        )
+    except TrackingError as exc:
+        return {"n": n, "tracked": False, "reason": str(exc)}
+    problem = pair.problem()
+    if problem is not None:
+        return {"n": n, "tracked": False, "reason": problem}
+    m = pair.modes
+    labels = m.labels
+    f = m.frequencies_hz
     return {
         "n": n,
-        "backward_hz": float(f[a]),
-        "forward_hz": float(f[b]),
-        "split_hz": float(f[b] - f[a]),
-        "labels": (modes.direction[a], modes.direction[b]),
+        "tracked": True,
+        "backward_hz": float(f[0]),
+        "forward_hz": float(f[1]),
+        "split_hz": float(f[1] - f[0]),
+        "labels": labels,
+        "harmonic": (int(m.harmonic[0]), int(m.harmonic[1])),
+        "purity": (float(m.purity[0]), float(m.purity[1])),
+        "index": (int(pair.index[0]), int(pair.index[1])),
     }
+
+
+def split_text(split: dict) -> str:
+    """One headline line of :func:`split_summary`."""
+    if not split["tracked"]:
+        return split["reason"]
+    marks = [
+        "" if lab != "mixed" else f" mixed {100 * p:.0f} %"
+        for lab, p in zip(split["labels"], split["purity"], strict=True)
+    ]
+    return (
+        f"n = {split['n']} split: {split['backward_hz']:.2f} / {split['forward_hz']:.2f} Hz "
+        f"(Δ = {split['split_hz']:.2f} Hz"
+        + (f"; {marks[0].strip() or 'clean'} / {marks[1].strip() or 'clean'}" if any(marks) else "")
+        + ")"
+    )
 
 
 def _basis_child(spec: dict) -> None:  # pragma: no cover - runs in the child process

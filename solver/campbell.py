@@ -1,14 +1,24 @@
-"""Campbell diagrams: complex eigenvalues over a speed grid, tracked into branches by MAC.
+"""Campbell diagrams and mode tracking: complex eigenvalues followed by continuation.
 
 At each speed the complex modes of the reduced model are matched to the previous speed's by the
 Hungarian assignment on ``1 − MAC`` (modal coordinates of a mass-normalised basis, so the MAC is
 mass-weighted) plus a small eigenvalue-distance term, which keeps branches apart where their
 frequencies cross: crossing branches of different n, or forward and backward waves of one n, are
-orthogonal in shape.
+orthogonal in shape. Where an assignment is ambiguous (a matched MAC below
+:data:`MATCH_MAC`, typically a veering of modes that the road couples), the step is halved up to
+:data:`MAX_SUBSTEPS` times at intermediate speeds that are not reported.
+
+:func:`track_pair` follows one pair of modes, the unloaded, non-rotating n-wave pair, by
+continuation on the same basis: first in load (the road springs scaled from 0 to 1 at Ω = 0),
+then in speed (0 to Ω); it is what the explorer's "n = 2 split" headline shows. The pair is
+followed as a two-dimensional subspace (a degenerate pair has no preferred vectors), with
+adaptive steps that are halved where the continuation MAC is ambiguous; when even the smallest
+step is ambiguous the pair is reported as not tracked (:class:`TrackingError`).
 """
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,9 +27,40 @@ from scipy.optimize import linear_sum_assignment
 
 from .damping import Damping
 from .modes import ModalBasis, mac
-from .rotating import ComplexModes, damping_ratio, is_stable, rotating_model
+from .rotating import (
+    ComplexModes,
+    _basis_projector,
+    damping_ratio,
+    harmonic_energies,
+    is_stable,
+    rotating_model,
+)
+from .threads import one_blas_thread
 
-__all__ = ["CampbellResult", "campbell"]
+__all__ = [
+    "MATCH_MAC",
+    "MAX_SUBSTEPS",
+    "PAIR_MAC",
+    "CampbellResult",
+    "PairTrack",
+    "TrackingError",
+    "campbell",
+    "track_pair",
+]
+
+MATCH_MAC = 0.7
+"""A Campbell step whose matched MAC is below this for some branch is sub-stepped."""
+
+MAX_SUBSTEPS = 3
+"""At most this many halvings of a Campbell step (8 sub-steps); past it, the Hungarian assignment
+of the last sub-step is kept (a degenerate pair, e.g. at Ω = 0, has no better answer)."""
+
+PAIR_MAC = 0.8
+"""Continuation of a pair (:func:`track_pair`): each tracked mode must keep at least this share of
+its norm in the previous step's pair subspace, and every other mode less than 1 − PAIR_MAC."""
+
+PAIR_MIN_STEP = 2.0**-14
+"""Smallest continuation step of :func:`track_pair`, as a fraction of the load or speed span."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -38,6 +79,14 @@ class CampbellResult:
         "forward" / "backward" / "standing" per branch (most frequent label, speeds Ω ≠ 0).
     critical_speed : float or None
         Lowest speed at which some branch is unstable (Re λ > 0), None if stable throughout.
+    harmonic : ndarray of int, shape (ns, nb)
+        Signed harmonic of each branch's dominant wave part at each speed (+n forward, −n
+        backward; :func:`solver.rotating.travelling_wave_labels`).
+    purity : ndarray, shape (ns, nb)
+        Energy share of that part (0..1); "mixed" below
+        :data:`solver.rotating.PURITY_THRESHOLD`.
+    labels : tuple of tuple of str, (ns, nb)
+        "forward" / "backward" / "standing" / "mixed" per speed and branch.
     """
 
     speeds: np.ndarray
@@ -45,6 +94,9 @@ class CampbellResult:
     n: np.ndarray
     direction: tuple
     critical_speed: float | None
+    harmonic: np.ndarray
+    purity: np.ndarray
+    labels: tuple
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -71,6 +123,9 @@ class CampbellResult:
                     "frequencies_hz": [float(f) for f in self.frequencies_hz[:, b]],
                     "damping_ratio": [float(z) for z in self.damping_ratio[:, b]],
                     "stable": [bool(s) for s in self.stable[:, b]],
+                    "harmonic": [int(h) for h in self.harmonic[:, b]],
+                    "purity": [float(p) for p in self.purity[:, b]],
+                    "label": [row[b] for row in self.labels],
                 }
                 for b in range(self.eigenvalues.shape[1])
             ],
@@ -93,13 +148,24 @@ def _mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return mac(a, b)
 
 
-def _match(prev: ComplexModes, new: ComplexModes) -> np.ndarray:
-    """Permutation p such that new[p[j]] continues prev branch j."""
+def _match(prev: ComplexModes, new: ComplexModes) -> tuple[np.ndarray, float]:
+    """Permutation p such that new[p[j]] continues prev branch j, and the lowest matched MAC."""
     m = _mac(prev.vectors, new.vectors)
     scale = max(np.abs(prev.eigenvalues).max(), 1.0)
     dist = np.abs(prev.eigenvalues[:, None] - new.eigenvalues[None, :]) / scale
-    _, col = linear_sum_assignment((1.0 - m) + 0.1 * dist)
-    return col
+    row, col = linear_sum_assignment((1.0 - m) + 0.1 * dist)
+    return col, float(m[row, col].min(initial=1.0))
+
+
+def _advance(prev: ComplexModes, modes_at, speed: float, depth: int = 0) -> ComplexModes:
+    """The modes at ``speed`` ordered as the branches of ``prev``, sub-stepping where the
+    matched MAC is below :data:`MATCH_MAC` (at most :data:`MAX_SUBSTEPS` halvings)."""
+    new = modes_at(speed)
+    p, worst = _match(prev, new)
+    if worst >= MATCH_MAC or depth >= MAX_SUBSTEPS:
+        return new.take(p)
+    mid = _advance(prev, modes_at, 0.5 * (prev.speed + speed), depth + 1)
+    return _advance(mid, modes_at, speed, depth + 1)
 
 
 def campbell(
@@ -130,25 +196,22 @@ def campbell(
     speeds = np.asarray(speeds, dtype=float)
     if speeds.ndim != 1 or speeds.size == 0 or not np.all(np.isfinite(speeds)):
         raise ValueError("speeds must be a non-empty 1-D array of finite values (rad/s)")
-    prev = None
-    lam_all, n_all, dir_all = [], [], []
-    for i, om in enumerate(speeds):
-        cm = rotating_model(
+
+    def modes_at(om: float) -> ComplexModes:
+        return rotating_model(
             basis, om, damping=damping, extra_stiffness=extra_stiffness, centrifugal=centrifugal
         ).modes()
-        if prev is not None:
-            p = _match(prev, cm)
-            cm = ComplexModes(
-                speed=cm.speed,
-                eigenvalues=cm.eigenvalues[p],
-                vectors=cm.vectors[:, p],
-                n=cm.n[p],
-                direction=tuple(cm.direction[j] for j in p),
-                forward_share=cm.forward_share[p],
-            )
+
+    prev = None
+    lam_all, n_all, dir_all, harm_all, pur_all, lab_all = [], [], [], [], [], []
+    for i, om in enumerate(speeds):
+        cm = modes_at(om) if prev is None else _advance(prev, modes_at, float(om))
         lam_all.append(cm.eigenvalues)
         n_all.append(cm.n)
         dir_all.append(cm.direction)
+        harm_all.append(cm.harmonic)
+        pur_all.append(cm.purity)
+        lab_all.append(cm.labels)
         prev = cm
         if progress is not None:
             progress(i + 1, speeds.size)
@@ -169,4 +232,290 @@ def campbell(
         n=n_branch,
         direction=tuple(direction),
         critical_speed=crit,
+        harmonic=np.array(harm_all),
+        purity=np.array(pur_all),
+        labels=tuple(lab_all),
+    )
+
+
+# --------------------------------------------------------------------------- pair tracking
+
+
+class TrackingError(ValueError):
+    """A mode pair could not be followed by continuation (the message names where and why)."""
+
+
+@dataclass(frozen=True, eq=False)
+class PairTrack:
+    """The n-wave pair of the unloaded tyre at rest, continued to a loaded, rolling state.
+
+    Attributes
+    ----------
+    n : int
+        Wave number of the starting pair.
+    speed : float
+        Ω of the end state (rad/s).
+    index : ndarray of int, shape (2,)
+        The pair's positions in ``rotating_model(...).modes()`` of the end state, ordered
+        (backward, forward): by net travel direction when Ω ≠ 0 (the member whose tread energy
+        travels more against the rotation first), by frequency at Ω = 0.
+    modes : ComplexModes
+        The two modes, in that order (labels, purity, eigenvalues).
+    travel : ndarray, shape (2,)
+        Net travel share (Σ_{k>0} Eₖ − Σ_{k<0} Eₖ) / Σ Eₖ of each (+1: all forward).
+    load_steps, speed_steps : int
+        Accepted continuation steps in load (Ω = 0) and in speed.
+    min_mac : float
+        Smallest continuation MAC of an accepted step (≥ :data:`PAIR_MAC`).
+    """
+
+    n: int
+    speed: float
+    index: np.ndarray
+    modes: ComplexModes
+    travel: np.ndarray
+    load_steps: int
+    speed_steps: int
+    min_mac: float
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        """(backward, forward) frequencies (Hz)."""
+        return self.modes.frequencies_hz
+
+    @property
+    def split_hz(self) -> float:
+        """f_forward − f_backward (Hz)."""
+        f = self.modes.frequencies_hz
+        return float(f[1] - f[0])
+
+    def problem(self) -> str | None:
+        """Why the continued pair is no longer an n-wave pair, or None when it still is.
+
+        It still is while the backward member's dominant wave part is −n (or a standing n wave)
+        and the forward member's +n (or standing n), whatever their purity: a continued member
+        whose dominant part has become another harmonic has veered into another wave.
+        """
+        m = self.modes
+        for j, (role, want) in enumerate((("backward", -self.n), ("forward", self.n))):
+            h = int(m.harmonic[j])
+            if h == want or (m.direction[j] == "standing" and h == self.n):
+                continue
+            return (
+                f"n = {self.n} pair not tracked: followed from rest, its {role} member "
+                f"({m.frequencies_hz[j]:.2f} Hz) is now a {h:+d} {m.direction[j]} wave "
+                f"(purity {100 * m.purity[j]:.0f} %): the road couples it with other waves"
+            )
+        return None
+
+
+@dataclass
+class _Path:
+    """Accepted continuation points of one pair (Ω, orthonormal pair subspace), ascending |Ω|."""
+
+    speeds: list
+    spaces: list
+    load_steps: int
+    min_mac: float
+    speed_steps: int = 0
+
+
+_PATHS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _pair_modes(basis, om, scale, damping, extra, centrifugal):
+    """Eigenvalues (Im ≥ 0 half, ascending) and unit displacement vectors of one step."""
+    road = None if extra is None else scale * extra
+    rot = rotating_model(
+        basis, om, damping=damping, extra_stiffness=road, centrifugal=centrifugal
+    )
+    lam, v = rot._eig()
+    m = basis.nmodes
+    order = np.lexsort((-lam.real, -lam.imag))[:m]
+    order = order[np.argsort(lam[order].imag, kind="stable")]
+    vec = v[:m, order]
+    return lam[order], vec / np.linalg.norm(vec, axis=0)
+
+
+def _subspace_share(space: np.ndarray, vec: np.ndarray) -> np.ndarray:
+    """||Qᴴ v||² of unit vectors v in the span of the orthonormal columns Q (the pair MAC)."""
+    return np.sum(np.abs(space.conj().T @ vec) ** 2, axis=0)
+
+
+def _orth(vec: np.ndarray) -> np.ndarray:
+    q, _ = np.linalg.qr(vec)
+    return q
+
+
+def _continue(space, step_modes, start: float, end: float, what: str, n: int):
+    """Follow the pair subspace from parameter ``start`` to ``end`` with adaptive steps.
+
+    ``step_modes(t)`` gives (λ, V) at parameter t. A step is accepted when the two best-matching
+    modes keep ≥ PAIR_MAC of their norm in the previous subspace and every other mode keeps less
+    than 1 − PAIR_MAC; otherwise it is halved, down to PAIR_MIN_STEP of the span. Returns the
+    accepted (t, Q, λ, V, chosen) points (the last one at ``end``) and the smallest MAC.
+    """
+    span = end - start
+    h = span / 8.0
+    t = start
+    points, worst = [], 1.0
+    while (end - t) * np.sign(span) > 0:
+        t_new = t + h if abs(end - t) > abs(h) * 1.0000001 else end
+        lam, vec = step_modes(t_new)
+        share = _subspace_share(space, vec)
+        order = np.argsort(share)[::-1]
+        ok = share[order[1]] >= PAIR_MAC and (share.size < 3 or share[order[2]] < 1 - PAIR_MAC)
+        if not ok:
+            if abs(h) <= PAIR_MIN_STEP * abs(span):
+                third = float(share[order[2]]) if share.size > 2 else 0.0
+                why = (
+                    "a third mode lies in the pair's span (modes coalesce: a critical speed, "
+                    "unstable beyond)"
+                    if third >= PAIR_MAC
+                    else f"the continuation MAC is {share[order[1]]:.2f} and {third:.2f} for the "
+                    f"2nd and 3rd best modes (needs ≥ {PAIR_MAC} and < {1 - PAIR_MAC:.1f})"
+                )
+                raise TrackingError(
+                    f"n = {n} pair not tracked: at {what} = {t_new:.4g}, {why}, "
+                    f"even at a step of {abs(h):.3g}"
+                )
+            h *= 0.5
+            continue
+        chosen = np.sort(order[:2])
+        worst = min(worst, float(share[chosen].min()))
+        space = _orth(vec[:, chosen])
+        points.append((t_new, space, lam, vec, chosen))
+        t = t_new
+        h = np.sign(span) * min(abs(h) * 2.0, abs(span) / 4.0)
+    return points, worst
+
+
+def _net_travel(basis: ModalBasis, vec: np.ndarray, speed: float) -> np.ndarray:
+    """(Σ_{k>0} Eₖ − Σ_{k<0} Eₖ) / Σ Eₖ, signed so that + is with the rotation."""
+    power = harmonic_energies(_basis_projector(basis), vec)
+    nmax = (power.shape[0] - 1) // 2
+    net = (power[nmax + 1 :].sum(axis=0) - power[:nmax].sum(axis=0)) / np.maximum(
+        power.sum(axis=0), 1e-300
+    )
+    return -net if speed < 0 else net
+
+
+def track_pair(
+    basis: ModalBasis,
+    speed: float,
+    *,
+    n: int = 2,
+    damping: Damping | None = None,
+    extra_stiffness: np.ndarray | None = None,
+    centrifugal: bool = False,
+) -> PairTrack:
+    """Continue the unloaded, non-rotating n-wave pair of ``basis`` to the state at ``speed``.
+
+    The start is the two lowest basis modes labelled n (at Ω = 0 without road springs the
+    reduced model η̈ + D η̇ + Λ η = 0 is diagonal: its modes are the basis modes). The pair is then
+    followed, as a two-dimensional subspace of modal coordinates, along
+
+    1. the load: K̃ = Λ + s ΦᵀK_roadΦ at Ω = 0, s = 0 → 1 (skipped without ``extra_stiffness``);
+    2. the speed: the rotating model of :func:`solver.rotating.rotating_model` (with the same
+       damping, road and centrifugal options) from Ω = 0 to ``speed``.
+
+    Each step solves the full reduced eigenproblem and keeps the two modes with the largest share
+    ||Qᴴv||² of their (unit) vector in the previous pair's span Q; the step is halved where that
+    choice is ambiguous (see :data:`PAIR_MAC`). Accepted points are cached per basis and options,
+    so a later call continues from the nearest cached speed below.
+
+    Parameters
+    ----------
+    basis : ModalBasis
+        Basis with its convective operators (rigid-body modes removed).
+    speed : float
+        Ω (rad/s) of the end state.
+    n : int
+        Wave number of the pair.
+    damping, extra_stiffness, centrifugal
+        As for :func:`solver.rotating.rotating_model`.
+
+    Raises
+    ------
+    TrackingError
+        The basis has fewer than two n-wave modes, or a continuation step stays ambiguous at
+        the smallest step (:data:`PAIR_MIN_STEP` of the span).
+    """
+    if not np.isfinite(speed):
+        raise ValueError(f"speed = {speed!r} rad/s must be finite")
+    start = np.flatnonzero(basis.n == n)[:2]
+    if start.size < 2:
+        raise TrackingError(
+            f"n = {n} pair not tracked: the basis has {start.size} mode(s) labelled n = {n} "
+            "(raise the number of modes)"
+        )
+    damping = damping or Damping()
+    road = None
+    if extra_stiffness is not None and np.any(extra_stiffness):
+        road = np.asarray(extra_stiffness, dtype=float)
+    key = (
+        int(n),
+        bool(speed < 0),
+        damping.modal_coefficients(basis.omega).tobytes(),
+        None if road is None else road.tobytes(),
+        bool(centrifugal),
+    )
+    store = _PATHS.setdefault(basis, {})
+    with one_blas_thread():
+        path = store.get(key)
+        if path is None:
+            space = np.zeros((basis.nmodes, 2), dtype=complex)
+            space[start, [0, 1]] = 1.0
+            points, worst = [], 1.0
+            if road is not None:
+                points, worst = _continue(
+                    space,
+                    lambda s: _pair_modes(basis, 0.0, s, damping, road, centrifugal),
+                    0.0,
+                    1.0,
+                    "road-spring scale",
+                    n,
+                )
+                space = points[-1][1]
+            path = _Path(speeds=[0.0], spaces=[space], load_steps=len(points), min_mac=worst)
+            store[key] = path
+        j = int(np.searchsorted(np.abs(path.speeds), abs(speed), side="right")) - 1
+        om0, space = path.speeds[j], path.spaces[j]
+        worst = path.min_mac
+        if om0 != speed:
+            points, w = _continue(
+                space,
+                lambda om: _pair_modes(basis, om, 1.0, damping, road, centrifugal),
+                om0,
+                float(speed),
+                "Ω (rad/s)",
+                n,
+            )
+            worst = min(worst, w)
+            path.min_mac = worst
+            path.speed_steps += len(points)
+            for om, q, *_ in points:
+                i = int(np.searchsorted(np.abs(path.speeds), abs(om)))
+                if i < len(path.speeds) and path.speeds[i] == om:
+                    continue
+                path.speeds.insert(i, om)
+                path.spaces.insert(i, q)
+            space = points[-1][1]
+        cm = rotating_model(
+            basis, speed, damping=damping, extra_stiffness=road, centrifugal=centrifugal
+        ).modes()
+    share = _subspace_share(space, cm.vectors)
+    idx = np.sort(np.argsort(share)[::-1][:2])
+    travel = _net_travel(basis, cm.vectors[:, idx], speed)
+    if speed != 0 and travel[0] > travel[1]:
+        idx, travel = idx[::-1], travel[::-1]
+    return PairTrack(
+        n=int(n),
+        speed=float(speed),
+        index=idx,
+        modes=cm.take(idx),
+        travel=travel,
+        load_steps=path.load_steps,
+        speed_steps=path.speed_steps,
+        min_mac=worst,
     )

@@ -27,10 +27,22 @@ from scipy.sparse.csgraph import connected_components
 from .damping import Damping
 from .modes import ModalBasis, _angle_weights, _cylindrical
 
-__all__ = ["ComplexModes", "RotatingModel", "coupling_blocks", "rotating_model", "tread_components"]
+__all__ = [
+    "PURITY_THRESHOLD",
+    "ComplexModes",
+    "RotatingModel",
+    "WaveLabels",
+    "coupling_blocks",
+    "rotating_model",
+    "travelling_wave_labels",
+    "tread_components",
+    "wave_label",
+]
 
-FORWARD_FRACTION = 0.8
-"""A complex mode is 'forward' when this share of its n-wave power travels with the rotation."""
+PURITY_THRESHOLD = 0.5
+"""A complex mode whose dominant wave part carries less than this share of its tread energy is
+labelled "mixed" (:func:`travelling_wave_labels`): no single signed harmonic (or standing wave)
+then describes more than half of the mode."""
 
 COUPLING_TOL = 1e-9
 """Reduced-matrix entries below this scaled size count as no coupling (:func:`coupling_blocks`).
@@ -65,10 +77,54 @@ def tread_components(basis: ModalBasis) -> np.ndarray:
     return _cylindrical(basis.coords[basis.tread_nodes], sub)
 
 
+@dataclass(frozen=True, eq=False)
+class WaveLabels:
+    """Signed-harmonic labels of complex modes (see :func:`travelling_wave_labels`).
+
+    Attributes
+    ----------
+    n : ndarray of int, (k,)
+        |n| of the dominant wave part.
+    harmonic : ndarray of int, (k,)
+        Signed harmonic of the dominant part: +n forward, −n backward; a standing part (and
+        n = 0) is reported as +n with ``direction`` "standing".
+    direction : tuple of str
+        "forward", "backward" or "standing": the kind of the dominant part.
+    forward_share : ndarray, (k,)
+        E₊ₙ / (E₊ₙ + E₋ₙ) of the dominant |n| (0.5 for n = 0).
+    purity : ndarray, (k,)
+        Energy share of the dominant part in the whole tread spectrum, 0..1.
+    """
+
+    n: np.ndarray
+    harmonic: np.ndarray
+    direction: tuple
+    forward_share: np.ndarray
+    purity: np.ndarray
+
+
 def travelling_wave_labels(
-    tread: np.ndarray, beta: np.ndarray, vectors: np.ndarray
-) -> tuple[np.ndarray, tuple, np.ndarray]:
-    """Wave number, travel direction and forward share of complex modal vectors.
+    tread: np.ndarray, beta: np.ndarray, vectors: np.ndarray, *, speed: float = 1.0
+) -> WaveLabels:
+    """Dominant signed harmonic, travel direction and purity of complex modal vectors.
+
+    Sign convention (used by every label in the package). The tyre spins at Ω about +z; β is
+    the angle about +z in the axle-fixed frame. A mode's response is ``Re(Φ z e^{iωt})`` with
+    ω > 0, and its tread displacement (radial, tangential and, for the torus, axial
+    components) is expanded in signed harmonics,
+
+        u(β) e^{iωt} = Σₖ cₖ e^{−ikβ} e^{iωt},  i.e. real waves cos(kβ − ωt + φₖ),
+
+    so harmonic k > 0 is the travelling wave e^{i(kβ − ωt)}, whose crests move towards +β at
+    ω/k. With Ω > 0 that is *with* the rotation: **+n = forward, −n = backward**. For Ω < 0 the
+    signs are flipped, so that +n always means "with the rotation".
+
+    Energy. Eₖ = Σ_c |cₖ,c|² over the components c: by Parseval, the tread line's kinetic energy
+    density in harmonic k (the tread nodes carry equal mass per angle; trapezoidal weights on a
+    graded mesh). The pair ±n is split into a standing part S = 2 min(E₊ₙ, E₋ₙ) (the part where
+    both are equal) and a travelling part T = |E₊ₙ − E₋ₙ| signed by the larger one; n = 0 is
+    standing. The dominant part over all n and both kinds labels the mode, and its share of
+    Σₖ Eₖ is the ``purity``. Below :data:`PURITY_THRESHOLD` the mode is "mixed".
 
     Parameters
     ----------
@@ -78,15 +134,27 @@ def travelling_wave_labels(
         Angles of the tread nodes (rad).
     vectors : ndarray, shape (nmodes, k)
         Complex modal coordinates of k modes (response ``Re(Φ z e^{iωt})``, ω > 0).
+    speed : float
+        Ω (rad/s); only its sign is used.
 
     Returns
     -------
-    n : ndarray of int, (k,)
-    direction : tuple of "forward" | "backward" | "standing"
-    forward_share : ndarray, (k,)
-        Share of the n-wave power in e^{i(ωt - nβ)} (travelling towards +β, with the rotation).
+    WaveLabels
     """
-    return _labels_from_coefficients(_wave_projector(tread, beta), vectors)
+    return _labels_from_coefficients(_wave_projector(tread, beta), vectors, speed=speed)
+
+
+def harmonic_energies(projector: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """Tread energy Eₖ of each signed harmonic k = −nmax..nmax (sign convention of
+    :func:`travelling_wave_labels`, before any flip for Ω < 0), shape (2 nmax + 1, k)."""
+    nk = projector.shape[1] // 3
+    if vectors.size and np.count_nonzero(vectors) < 0.25 * vectors.size:
+        # block-structured vectors (see coupling_blocks): the same products, skipping zeros
+        coef = np.asarray(sp.csr_matrix(vectors.T) @ projector)
+    else:
+        coef = vectors.T @ projector  # (k, 3·nk)
+    coef = coef.reshape(vectors.shape[1], 3, nk)
+    return (np.abs(coef) ** 2).sum(axis=1).T  # (nk, k) ; positive k: towards +β
 
 
 def _wave_projector(tread: np.ndarray, beta: np.ndarray) -> np.ndarray:
@@ -114,32 +182,45 @@ def _basis_projector(basis: ModalBasis) -> np.ndarray:
     return p
 
 
-def _labels_from_coefficients(projector: np.ndarray, vectors: np.ndarray):
+def _labels_from_coefficients(projector: np.ndarray, vectors: np.ndarray, *, speed: float):
     """The body of :func:`travelling_wave_labels` from a :func:`_wave_projector`."""
-    nk = projector.shape[1] // 3
-    nmax = (nk - 1) // 2
-    if vectors.size and np.count_nonzero(vectors) < 0.25 * vectors.size:
-        # block-structured vectors (see coupling_blocks): the same products, skipping zeros
-        coef = np.asarray(sp.csr_matrix(vectors.T) @ projector)
-    else:
-        coef = vectors.T @ projector  # (k, 3·nk)
-    coef = coef.reshape(vectors.shape[1], 3, nk)
-    power = (np.abs(coef) ** 2).sum(axis=1).T  # (nk, k) ; positive k: forward
-    pos = power[nmax:]  # k = 0..nmax
+    power = harmonic_energies(projector, vectors)
+    nmax = (power.shape[0] - 1) // 2
+    k = vectors.shape[1]
+    pos = power[nmax:]  # k = 0..nmax: towards +β
     neg = power[nmax::-1]  # k = 0..-nmax
-    total = pos + neg
-    total[0] *= 0.5
-    n = np.argmax(total, axis=0)
-    fwd = pos[n, np.arange(n.size)]
-    bwd = neg[n, np.arange(n.size)]
+    if speed < 0:  # "+n" is with the rotation
+        pos, neg = neg, pos
+    total = np.maximum(power.sum(axis=0), 1e-300)
+    standing = 2.0 * np.minimum(pos, neg)
+    standing[0] = pos[0]  # n = 0 is standing (pos[0] is neg[0])
+    travelling = np.abs(pos - neg)
+    travelling[0] = 0.0
+    parts = np.concatenate([standing, travelling])  # (2 (nmax+1), k)
+    best = np.argmax(parts, axis=0)
+    is_travelling = best > nmax
+    n = np.where(is_travelling, best - (nmax + 1), best)
+    cols = np.arange(k)
+    fwd, bwd = pos[n, cols], neg[n, cols]
     share = np.where(n > 0, fwd / np.maximum(fwd + bwd, 1e-300), 0.5)
     direction = tuple(
-        "standing"
-        if k == 0 or (1 - FORWARD_FRACTION) < s < FORWARD_FRACTION
-        else ("forward" if s >= FORWARD_FRACTION else "backward")
-        for k, s in zip(n, share, strict=True)
+        ("forward" if f > r else "backward") if t else "standing"
+        for t, f, r in zip(is_travelling, fwd, bwd, strict=True)
     )
-    return n, direction, share
+    sign = np.where(is_travelling & (bwd > fwd), -1, 1)
+    return WaveLabels(
+        n=n,
+        harmonic=sign * n,
+        direction=direction,
+        forward_share=share,
+        purity=parts[best, cols] / total,
+    )
+
+
+def wave_label(harmonic: int, direction: str, purity: float) -> str:
+    """The wave kind to display: "forward", "backward", "standing" or "mixed" (purity below
+    :data:`PURITY_THRESHOLD`)."""
+    return "mixed" if purity < PURITY_THRESHOLD else direction
 
 
 @dataclass(frozen=True, eq=False)
@@ -157,9 +238,14 @@ class ComplexModes:
     n : ndarray of int
         Circumferential wave number.
     direction : tuple of str
-        "forward" (travels with the rotation), "backward" or "standing".
+        "forward" (travels with the rotation), "backward" or "standing": the kind of the
+        dominant wave part (see :func:`travelling_wave_labels` for the sign convention).
     forward_share : ndarray
-        Share of the wave's power travelling forward.
+        Share of the dominant |n|'s power travelling forward.
+    harmonic : ndarray of int
+        Signed harmonic of the dominant part (+n forward, −n backward, +n standing).
+    purity : ndarray
+        Energy share of the dominant part, 0..1; "mixed" below :data:`PURITY_THRESHOLD`.
     """
 
     speed: float
@@ -168,6 +254,35 @@ class ComplexModes:
     n: np.ndarray
     direction: tuple
     forward_share: np.ndarray
+    harmonic: np.ndarray
+    purity: np.ndarray
+
+    @property
+    def mixed(self) -> np.ndarray:
+        """True where no wave part carries :data:`PURITY_THRESHOLD` of the energy."""
+        return self.purity < PURITY_THRESHOLD
+
+    @property
+    def labels(self) -> tuple:
+        """Wave kind per mode: "forward", "backward", "standing" or "mixed"."""
+        return tuple(
+            wave_label(h, d, p)
+            for h, d, p in zip(self.harmonic, self.direction, self.purity, strict=True)
+        )
+
+    def take(self, index) -> ComplexModes:
+        """The modes ``index`` (an index array), in that order."""
+        idx = np.asarray(index, dtype=int)
+        return ComplexModes(
+            speed=self.speed,
+            eigenvalues=self.eigenvalues[idx],
+            vectors=self.vectors[:, idx],
+            n=self.n[idx],
+            direction=tuple(self.direction[j] for j in idx),
+            forward_share=self.forward_share[idx],
+            harmonic=self.harmonic[idx],
+            purity=self.purity[idx],
+        )
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -200,6 +315,11 @@ class RotatingModel:
     damping : Damping
     stiffness, damping_matrix : ndarray, shape (m, m)
         K̃ = Λ − Ω² W̃_r + Ω D (B_r − E_r) (+ road) and C̃ = D + 2Ω B_r.
+    extra_stiffness : ndarray or None
+        The added reduced stiffness it was built with (road springs).
+    centrifugal : bool
+        Whether K̃ holds the centrifugal prestress Ω² ΦᵀK_σΦ (so that the model can be
+        rebuilt at other speeds with the same options, e.g. by :func:`solver.campbell.track_pair`).
     """
 
     basis: ModalBasis
@@ -208,6 +328,7 @@ class RotatingModel:
     stiffness: np.ndarray
     damping_matrix: np.ndarray
     extra_stiffness: np.ndarray | None = None
+    centrifugal: bool = False
     _cache: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -362,9 +483,16 @@ def _select_modes(basis: ModalBasis, speed: float, lam: np.ndarray, vec: np.ndar
     order = order[np.argsort(lam[order].imag, kind="stable")]
     lam, vec = lam[order], vec[:, order]
     vec = vec / np.linalg.norm(vec, axis=0)
-    n, direction, share = _labels_from_coefficients(_basis_projector(basis), vec)
+    lab = _labels_from_coefficients(_basis_projector(basis), vec, speed=speed)
     return ComplexModes(
-        speed=speed, eigenvalues=lam, vectors=vec, n=n, direction=direction, forward_share=share
+        speed=speed,
+        eigenvalues=lam,
+        vectors=vec,
+        n=lab.n,
+        direction=lab.direction,
+        forward_share=lab.forward_share,
+        harmonic=lab.harmonic,
+        purity=lab.purity,
     )
 
 
@@ -415,4 +543,5 @@ def rotating_model(
         stiffness=k,
         damping_matrix=c,
         extra_stiffness=extra_stiffness,
+        centrifugal=bool(centrifugal),
     )

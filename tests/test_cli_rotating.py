@@ -49,7 +49,17 @@ def test_campbell_json_schema_and_physics():
     assert_allclose(out["speeds_rad_s"], np.linspace(0, 100, 6), rtol=0, atol=1e-12)
     assert len(out["branches"]) == 20  # one per elastic mode (the foundation ring has none rigid)
     for b in out["branches"]:
-        assert set(b) == {"n", "direction", "frequencies_hz", "damping_ratio", "stable"}
+        assert set(b) == {
+            "n",
+            "direction",
+            "frequencies_hz",
+            "damping_ratio",
+            "stable",
+            "harmonic",
+            "purity",
+            "label",
+        }
+        assert len(b["harmonic"]) == len(b["purity"]) == len(b["label"]) == 6
         assert b["direction"] in {"forward", "backward", "standing"}
         assert len(b["frequencies_hz"]) == len(b["damping_ratio"]) == len(b["stable"]) == 6
         assert all(b["stable"])  # undamped (default ζ = 0): neutrally stable below critical

@@ -33,10 +33,10 @@ pytestmark = pytest.mark.skipif(
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"]
 
 
-def split_text(modes) -> str:
+def split_text(fast) -> str:
     from explorer.engine import split_summary
 
-    s = split_summary(modes, 2)
+    s = split_summary(fast, 2)
     return f"n = 2 split: {s['backward_hz']:.2f} / {s['forward_hz']:.2f} Hz"
 
 
@@ -141,7 +141,7 @@ def test_explorer_in_chromium():
 
             # move the speed slider from the page: keyboard on the focused slider thumb
             before = page_split(page)
-            assert before == split_text(app.result.modes)
+            assert before == split_text(app.result)
             v0 = app.result.params.speed_kmh
             thumb = page.locator(f'[id="{app.speed._impl.uuid}"] [role=slider]')
             thumb.focus()
@@ -149,7 +149,7 @@ def test_explorer_in_chromium():
                 thumb.press("ArrowRight")
             assert wait_for(lambda: app.result.params.speed_kmh == v0 + 3, 20)
             assert app.wait_idle(30)
-            expected = split_text(app.result.modes)
+            expected = split_text(app.result)
             assert expected != before
             assert wait_for(lambda: page_split(page) == expected, 20), (page_split(page), expected)
 
@@ -164,7 +164,7 @@ def test_explorer_in_chromium():
                 thumb2.press("ArrowLeft")
             assert wait_for(lambda: app.result.params.speed_kmh == v0, 20)
             assert app.wait_idle(30)
-            expected2 = split_text(app.result.modes)
+            expected2 = split_text(app.result)
             assert wait_for(lambda: page_split(page) == expected2, 20)
             assert wait_for(lambda: page_split(page2) == expected2, 20)
             page2.close()
