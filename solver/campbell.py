@@ -18,6 +18,7 @@ step is ambiguous the pair is reported as not tracked (:class:`TrackingError`).
 
 from __future__ import annotations
 
+import dataclasses
 import weakref
 from dataclasses import dataclass
 
@@ -30,6 +31,7 @@ from .modes import ModalBasis, mac
 from .rotating import (
     ComplexModes,
     _basis_projector,
+    _labels_from_coefficients,
     damping_ratio,
     harmonic_energies,
     is_stable,
@@ -51,8 +53,8 @@ __all__ = [
 MATCH_MAC = 0.7
 """A Campbell step whose matched MAC is below this for some branch is sub-stepped."""
 
-MAX_SUBSTEPS = 3
-"""At most this many halvings of a Campbell step (8 sub-steps); past it, the Hungarian assignment
+MAX_SUBSTEPS = 2
+"""At most this many halvings of a Campbell step (4 sub-steps); past it, the Hungarian assignment
 of the last sub-step is kept (a degenerate pair, e.g. at Ω = 0, has no better answer)."""
 
 PAIR_MAC = 0.8
@@ -149,12 +151,19 @@ def _mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _match(prev: ComplexModes, new: ComplexModes) -> tuple[np.ndarray, float]:
-    """Permutation p such that new[p[j]] continues prev branch j, and the lowest matched MAC."""
+    """Permutation p such that new[p[j]] continues prev branch j, and the lowest matched MAC
+    over the branches that are not (nearly) degenerate in ``prev`` (a degenerate pair's vectors
+    are arbitrary, so its MAC says nothing about the step: relative gap below 1e-6)."""
     m = _mac(prev.vectors, new.vectors)
-    scale = max(np.abs(prev.eigenvalues).max(), 1.0)
-    dist = np.abs(prev.eigenvalues[:, None] - new.eigenvalues[None, :]) / scale
+    lam = prev.eigenvalues
+    scale = max(np.abs(lam).max(), 1.0)
+    dist = np.abs(lam[:, None] - new.eigenvalues[None, :]) / scale
     row, col = linear_sum_assignment((1.0 - m) + 0.1 * dist)
-    return col, float(m[row, col].min(initial=1.0))
+    gap = np.abs(lam[:, None] - lam[None, :])
+    np.fill_diagonal(gap, np.inf)
+    distinct = gap.min(axis=1, initial=np.inf) > 1e-6 * np.maximum(np.abs(lam), 1.0)
+    matched = m[row, col]
+    return col, float(matched[distinct].min(initial=1.0))
 
 
 def _advance(prev: ComplexModes, modes_at, speed: float, depth: int = 0) -> ComplexModes:
@@ -204,17 +213,18 @@ def campbell(
 
     prev = None
     lam_all, n_all, dir_all, harm_all, pur_all, lab_all = [], [], [], [], [], []
-    for i, om in enumerate(speeds):
-        cm = modes_at(om) if prev is None else _advance(prev, modes_at, float(om))
-        lam_all.append(cm.eigenvalues)
-        n_all.append(cm.n)
-        dir_all.append(cm.direction)
-        harm_all.append(cm.harmonic)
-        pur_all.append(cm.purity)
-        lab_all.append(cm.labels)
-        prev = cm
-        if progress is not None:
-            progress(i + 1, speeds.size)
+    with one_blas_thread():  # small dense eigenproblems: BLAS threads only contend
+        for i, om in enumerate(speeds):
+            cm = modes_at(om) if prev is None else _advance(prev, modes_at, float(om))
+            lam_all.append(cm.eigenvalues)
+            n_all.append(cm.n)
+            dir_all.append(cm.direction)
+            harm_all.append(cm.harmonic)
+            pur_all.append(cm.purity)
+            lab_all.append(cm.labels)
+            prev = cm
+            if progress is not None:
+                progress(i + 1, speeds.size)
     lam = np.array(lam_all)
     n_arr = np.array(n_all)
     nb = lam.shape[1]
@@ -309,12 +319,28 @@ class PairTrack:
         return None
 
 
+PAIR_GRID = 32
+"""The speed path of :func:`track_pair` has nodes at multiples of ω₀ / PAIR_GRID (ω₀: the pair's
+mean frequency at rest, rad/s), and the load path PAIR_GRID // 4 equal steps: fixed nodes, so
+that the answer at a speed does not depend on the speeds asked for before (the cache)."""
+
+
+@dataclass
+class _Point:
+    """One accepted continuation point: the pair's orthonormal span and its two modes."""
+
+    t: float
+    space: np.ndarray
+    lam: np.ndarray
+    vec: np.ndarray
+    index: np.ndarray
+
+
 @dataclass
 class _Path:
-    """Accepted continuation points of one pair (Ω, orthonormal pair subspace), ascending |Ω|."""
+    """Cached continuation of one pair: the rest point after the load path, then speed nodes."""
 
-    speeds: list
-    spaces: list
+    nodes: list
     load_steps: int
     min_mac: float
     speed_steps: int = 0
@@ -324,11 +350,10 @@ _PATHS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _pair_modes(basis, om, scale, damping, extra, centrifugal):
-    """Eigenvalues (Im ≥ 0 half, ascending) and unit displacement vectors of one step."""
+    """Eigenvalues (Im ≥ 0 half, ascending, as :meth:`RotatingModel.modes`) and unit
+    displacement vectors of one continuation step."""
     road = None if extra is None else scale * extra
-    rot = rotating_model(
-        basis, om, damping=damping, extra_stiffness=road, centrifugal=centrifugal
-    )
+    rot = rotating_model(basis, om, damping=damping, extra_stiffness=road, centrifugal=centrifugal)
     lam, v = rot._eig()
     m = basis.nmodes
     order = np.lexsort((-lam.real, -lam.imag))[:m]
@@ -342,52 +367,35 @@ def _subspace_share(space: np.ndarray, vec: np.ndarray) -> np.ndarray:
     return np.sum(np.abs(space.conj().T @ vec) ** 2, axis=0)
 
 
-def _orth(vec: np.ndarray) -> np.ndarray:
-    q, _ = np.linalg.qr(vec)
-    return q
-
-
-def _continue(space, step_modes, start: float, end: float, what: str, n: int):
-    """Follow the pair subspace from parameter ``start`` to ``end`` with adaptive steps.
-
-    ``step_modes(t)`` gives (λ, V) at parameter t. A step is accepted when the two best-matching
-    modes keep ≥ PAIR_MAC of their norm in the previous subspace and every other mode keeps less
-    than 1 − PAIR_MAC; otherwise it is halved, down to PAIR_MIN_STEP of the span. Returns the
-    accepted (t, Q, λ, V, chosen) points (the last one at ``end``) and the smallest MAC.
-    """
-    span = end - start
-    h = span / 8.0
-    t = start
-    points, worst = [], 1.0
-    while (end - t) * np.sign(span) > 0:
-        t_new = t + h if abs(end - t) > abs(h) * 1.0000001 else end
-        lam, vec = step_modes(t_new)
-        share = _subspace_share(space, vec)
-        order = np.argsort(share)[::-1]
-        ok = share[order[1]] >= PAIR_MAC and (share.size < 3 or share[order[2]] < 1 - PAIR_MAC)
-        if not ok:
-            if abs(h) <= PAIR_MIN_STEP * abs(span):
-                third = float(share[order[2]]) if share.size > 2 else 0.0
-                why = (
-                    "a third mode lies in the pair's span (modes coalesce: a critical speed, "
-                    "unstable beyond)"
-                    if third >= PAIR_MAC
-                    else f"the continuation MAC is {share[order[1]]:.2f} and {third:.2f} for the "
-                    f"2nd and 3rd best modes (needs ≥ {PAIR_MAC} and < {1 - PAIR_MAC:.1f})"
-                )
-                raise TrackingError(
-                    f"n = {n} pair not tracked: at {what} = {t_new:.4g}, {why}, "
-                    f"even at a step of {abs(h):.3g}"
-                )
-            h *= 0.5
-            continue
+def _step(point: _Point, step_modes, t: float, span: float, what: str, n: int, stats: dict):
+    """The pair at parameter ``t`` continued from ``point``: one step, bisected (recursively)
+    while the choice of the two modes is ambiguous (see :data:`PAIR_MAC`), down to
+    :data:`PAIR_MIN_STEP` of ``span``."""
+    lam, vec = step_modes(t)
+    share = _subspace_share(point.space, vec)
+    order = np.argsort(share)[::-1]
+    second = float(share[order[1]])
+    third = float(share[order[2]]) if share.size > 2 else 0.0
+    if second >= PAIR_MAC and third < 1 - PAIR_MAC:
         chosen = np.sort(order[:2])
-        worst = min(worst, float(share[chosen].min()))
-        space = _orth(vec[:, chosen])
-        points.append((t_new, space, lam, vec, chosen))
-        t = t_new
-        h = np.sign(span) * min(abs(h) * 2.0, abs(span) / 4.0)
-    return points, worst
+        stats["steps"] += 1
+        stats["mac"] = min(stats["mac"], float(share[chosen].min()))
+        q, _ = np.linalg.qr(vec[:, chosen])
+        return _Point(t=t, space=q, lam=lam[chosen], vec=vec[:, chosen], index=chosen)
+    if abs(t - point.t) <= PAIR_MIN_STEP * abs(span):
+        why = (
+            "a third mode lies in the pair's span (modes coalesce: a critical speed, unstable "
+            "beyond)"
+            if third >= PAIR_MAC
+            else f"the continuation MAC is {second:.2f} and {third:.2f} for the 2nd and 3rd "
+            f"best modes (needs ≥ {PAIR_MAC} and < {1 - PAIR_MAC:.1f})"
+        )
+        raise TrackingError(
+            f"n = {n} pair not tracked: at {what} = {t:.4g}, {why}, even at a step of "
+            f"{abs(t - point.t):.3g}"
+        )
+    mid = _step(point, step_modes, 0.5 * (point.t + t), span, what, n, stats)
+    return _step(mid, step_modes, t, span, what, n, stats)
 
 
 def _net_travel(basis: ModalBasis, vec: np.ndarray, speed: float) -> np.ndarray:
@@ -420,9 +428,11 @@ def track_pair(
        damping, road and centrifugal options) from Ω = 0 to ``speed``.
 
     Each step solves the full reduced eigenproblem and keeps the two modes with the largest share
-    ||Qᴴv||² of their (unit) vector in the previous pair's span Q; the step is halved where that
-    choice is ambiguous (see :data:`PAIR_MAC`). Accepted points are cached per basis and options,
-    so a later call continues from the nearest cached speed below.
+    ||Qᴴv||² of their (unit) vector in the previous pair's span Q; the step is bisected where that
+    choice is ambiguous (see :data:`PAIR_MAC`). The path runs through fixed nodes (the load in
+    :data:`PAIR_GRID` // 4 steps, the speed at multiples of ω₀ / :data:`PAIR_GRID`), cached per
+    basis and options: a later call continues from the node just below its speed, and the answer
+    does not depend on the speeds asked for before.
 
     Parameters
     ----------
@@ -461,61 +471,69 @@ def track_pair(
         bool(centrifugal),
     )
     store = _PATHS.setdefault(basis, {})
+    stats = {"steps": 0, "mac": 1.0}
     with one_blas_thread():
         path = store.get(key)
         if path is None:
+            lam0 = -0.5 * damping.modal_coefficients(basis.omega[start]) + 1j * basis.omega[start]
             space = np.zeros((basis.nmodes, 2), dtype=complex)
             space[start, [0, 1]] = 1.0
-            points, worst = [], 1.0
+            point = _Point(t=0.0, space=space, lam=lam0, vec=space.copy(), index=start)
             if road is not None:
-                points, worst = _continue(
-                    space,
-                    lambda s: _pair_modes(basis, 0.0, s, damping, road, centrifugal),
-                    0.0,
-                    1.0,
-                    "road-spring scale",
-                    n,
-                )
-                space = points[-1][1]
-            path = _Path(speeds=[0.0], spaces=[space], load_steps=len(points), min_mac=worst)
+                nload = PAIR_GRID // 4
+                for i in range(1, nload + 1):
+                    point = _step(
+                        point,
+                        lambda s: _pair_modes(basis, 0.0, s, damping, road, centrifugal),
+                        i / nload,
+                        1.0,
+                        "road-spring scale",
+                        n,
+                        stats,
+                    )
+            point = dataclasses.replace(point, t=0.0)
+            path = _Path(nodes=[point], load_steps=stats["steps"], min_mac=stats["mac"])
             store[key] = path
-        j = int(np.searchsorted(np.abs(path.speeds), abs(speed), side="right")) - 1
-        om0, space = path.speeds[j], path.spaces[j]
-        worst = path.min_mac
-        if om0 != speed:
-            points, w = _continue(
-                space,
-                lambda om: _pair_modes(basis, om, 1.0, damping, road, centrifugal),
-                om0,
-                float(speed),
-                "Ω (rad/s)",
-                n,
-            )
-            worst = min(worst, w)
-            path.min_mac = worst
-            path.speed_steps += len(points)
-            for om, q, *_ in points:
-                i = int(np.searchsorted(np.abs(path.speeds), abs(om)))
-                if i < len(path.speeds) and path.speeds[i] == om:
-                    continue
-                path.speeds.insert(i, om)
-                path.spaces.insert(i, q)
-            space = points[-1][1]
-        cm = rotating_model(
-            basis, speed, damping=damping, extra_stiffness=road, centrifugal=centrifugal
-        ).modes()
-    share = _subspace_share(space, cm.vectors)
-    idx = np.sort(np.argsort(share)[::-1][:2])
-    travel = _net_travel(basis, cm.vectors[:, idx], speed)
+            stats = {"steps": 0, "mac": 1.0}
+        grid = float(np.mean(basis.omega[start])) / PAIR_GRID
+        target = abs(float(speed))
+        sign = -1.0 if speed < 0 else 1.0
+
+        def at_speed(om):
+            return _pair_modes(basis, om, 1.0, damping, road, centrifugal)
+
+        point = path.nodes[min(int(target // grid), len(path.nodes) - 1)]
+        while len(path.nodes) * grid <= target:  # extend the cached nodes up to the target
+            om = sign * len(path.nodes) * grid
+            point = _step(point, at_speed, om, grid, "Ω (rad/s)", n, stats)
+            path.nodes.append(point)
+        if abs(point.t) != target:
+            point = _step(point, at_speed, float(speed), grid, "Ω (rad/s)", n, stats)
+        path.speed_steps += stats["steps"]
+        path.min_mac = min(path.min_mac, stats["mac"])
+    idx = point.index
+    lab = _labels_from_coefficients(_basis_projector(basis), point.vec, speed=speed)
+    cm = ComplexModes(
+        speed=float(speed),
+        eigenvalues=point.lam,
+        vectors=point.vec,
+        n=lab.n,
+        direction=lab.direction,
+        forward_share=lab.forward_share,
+        harmonic=lab.harmonic,
+        purity=lab.purity,
+    )
+    idx = np.arange(2)
+    travel = _net_travel(basis, cm.vectors, speed)
     if speed != 0 and travel[0] > travel[1]:
         idx, travel = idx[::-1], travel[::-1]
     return PairTrack(
         n=int(n),
         speed=float(speed),
-        index=idx,
+        index=point.index[idx],
         modes=cm.take(idx),
         travel=travel,
         load_steps=path.load_steps,
         speed_steps=path.speed_steps,
-        min_mac=worst,
+        min_mac=path.min_mac,
     )

@@ -39,10 +39,15 @@ __all__ = [
     "wave_label",
 ]
 
-PURITY_THRESHOLD = 0.5
+PURITY_THRESHOLD = 0.6
 """A complex mode whose dominant wave part carries less than this share of its tread energy is
-labelled "mixed" (:func:`travelling_wave_labels`): no single signed harmonic (or standing wave)
-then describes more than half of the mode."""
+labelled "mixed" (:func:`travelling_wave_labels`).
+
+Above 1/2, one part carries most of the mode. It is not 1/2 itself because a signed harmonic has
+a radial and a tangential coefficient: two modes can each hold more than half of their energy in
+the same harmonic (on the loaded tyre-ring, 3000 N, 0..150 km/h, two modes below 300 Hz shared
+one signed harmonic at purities up to 0.56 each; ``tests/test_mode_labels.py``). Unloaded, every
+mode has purity 1 to round-off."""
 
 COUPLING_TOL = 1e-9
 """Reduced-matrix entries below this scaled size count as no coupling (:func:`coupling_blocks`).
