@@ -590,6 +590,9 @@ def cmd_dispersion(args) -> int:
                 {
                     "n": int(modes.n[j]),
                     "direction": modes.direction[j],
+                    "harmonic": int(modes.harmonic[j]),
+                    "purity": float(modes.purity[j]),
+                    "label": modes.labels[j],
                     "frequency_hz": float(modes.frequencies_hz[j]),
                     "damping_ratio": float(modes.damping_ratio[j]),
                 }
@@ -611,10 +614,8 @@ def cmd_dispersion(args) -> int:
         kb = res.kim_bolton[:, j]
         kb = kb[np.isfinite(kb)]
         kb_txt = f"{kb.min():11.2f}" if kb.size else f"{'-':>11}"
-        want = "forward" if k > 0 else "backward" if k < 0 else None
-        sel = (modes.n == abs(k)) & (
-            np.array([d == want or d == "standing" for d in modes.direction]) if want else True
-        )
+        standing = np.array([d == "standing" for d in modes.direction])
+        sel = (modes.harmonic == k) | ((modes.n == abs(k)) & standing)  # signed: +k forward
         mf = modes.frequencies_hz[sel]
         mf_txt = f"{mf.min():12.2f}" if mf.size else f"{'-':>12}"
         print(f"{k:4d} {res.wavenumber[j]:10.3f} {ridge:13.2f} {mf_txt} {kb_txt}")

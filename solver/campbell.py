@@ -313,8 +313,9 @@ class PairTrack:
                 continue
             return (
                 f"n = {self.n} pair not tracked: followed from rest, its {role} member "
-                f"({m.frequencies_hz[j]:.2f} Hz) is now a {h:+d} {m.direction[j]} wave "
-                f"(purity {100 * m.purity[j]:.0f} %): the road couples it with other waves"
+                f"({m.frequencies_hz[j]:.2f} Hz) is now mostly {h:+d} {m.direction[j]} "
+                f"({100 * m.purity[j]:.0f} % of its energy), not {want:+d}: the road couples "
+                f"the n = {self.n} waves with others"
             )
         return None
 

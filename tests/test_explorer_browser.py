@@ -33,16 +33,20 @@ pytestmark = pytest.mark.skipif(
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"]
 
 
-def split_text(fast) -> str:
-    from explorer.engine import split_summary
+HEADLINE = re.compile(r"n = 2 split: [0-9.]+ / [0-9.]+ Hz|n = 2 pair not tracked: [^\n]*")
 
-    s = split_summary(fast, 2)
-    return f"n = 2 split: {s['backward_hz']:.2f} / {s['forward_hz']:.2f} Hz"
+
+def split_text(fast) -> str:
+    """The n = 2 headline the server computes: the split, or why the pair is not tracked."""
+    from explorer.engine import split_summary, split_text
+
+    m = HEADLINE.search(split_text(split_summary(fast, 2)))
+    return m.group(0)
 
 
 def page_split(page) -> str | None:
-    m = re.search(r"n = 2 split: [0-9.]+ / [0-9.]+ Hz", page.inner_text("body"))
-    return m.group(0) if m else None
+    m = HEADLINE.search(page.inner_text("body"))
+    return m.group(0).strip() if m else None
 
 
 def test_explore_command_serves_the_page():

@@ -160,7 +160,8 @@ def test_loaded_pair_is_continuous_and_its_split_grows_while_tracked(loaded):
     split = f[tracked, 1] - f[tracked, 0]
     assert np.all(split > 0) and np.all(np.diff(split) > 0), split  # measured 7.00 .. 10.65 Hz
     assert all("n = 2 pair not tracked" in p for p in problems if p is not None)
-    assert "-3 backward wave" in problems[int(np.flatnonzero(KMH == 60.0)[0])]
+    assert "forward member" in problems[int(np.flatnonzero(KMH == 60.0)[0])]
+    assert "is now mostly -3 backward" in problems[int(np.flatnonzero(KMH == 60.0)[0])]
 
 
 @pytest.mark.parametrize("speed", [2.0, 5.0, 10.0])
