@@ -454,6 +454,11 @@ def track_pair(
     """
     if not np.isfinite(speed):
         raise ValueError(f"speed = {speed!r} rad/s must be finite")
+    if basis.includes_road:
+        raise TrackingError(
+            f"n = {n} pair not tracked: the basis has the road springs inside its eigenproblem "
+            "(with_road), so the unloaded pair at rest is not available on it"
+        )
     start = np.flatnonzero(basis.n == n)[:2]
     if start.size < 2:
         raise TrackingError(
@@ -476,7 +481,9 @@ def track_pair(
     with one_blas_thread():
         path = store.get(key)
         if path is None:
-            lam0 = -0.5 * damping.modal_coefficients(basis.omega[start]) + 1j * basis.omega[start]
+            d = damping.modal_coefficients(basis.omega)[start]
+            w = basis.omega[start]
+            lam0 = -0.5 * d + 1j * np.sqrt(np.maximum(w**2 - 0.25 * d**2, 0.0))
             space = np.zeros((basis.nmodes, 2), dtype=complex)
             space[start, [0, 1]] = 1.0
             point = _Point(t=0.0, space=space, lam=lam0, vec=space.copy(), index=start)

@@ -19,6 +19,7 @@ from numpy.testing import assert_allclose
 
 from solver import build_model, compute_modes, load_preset
 from solver.campbell import TrackingError, track_pair
+from solver.damping import Damping
 from solver.pipeline import modal_basis
 from solver.rotating import PURITY_THRESHOLD, rotating_model, travelling_wave_labels
 from solver.speed import tread_radius
@@ -214,6 +215,18 @@ def test_split_summary_headline(unloaded, loaded):
     assert s["index"] == (b, f)
     assert_allclose(s["split_hz"], cm.frequencies_hz[f] - cm.frequencies_hz[b], rtol=1e-12)
     assert split_text(s).startswith(f"n = 2 split: {cm.frequencies_hz[b]:.2f} / ")
+    # damped, at rest: the pair is the basis's n = 2 pair with its damped eigenvalues
+    # (cross-method: the rotating model's own modes)
+    damped = rotating_model(basis, 0.0, damping=Damping.modal(0.02))
+    pair = track_pair(basis, 0.0, damping=damped.damping)
+    ref = damped.modes().eigenvalues[pair.index]
+    assert_allclose(pair.modes.eigenvalues, ref, rtol=1e-12)
+    # analytic: a modally damped mode rings at ω √(1 − ζ²)
+    assert_allclose(
+        pair.modes.frequencies_hz,
+        basis.frequencies_hz[basis.n == 2][:2] * np.sqrt(1 - 0.02**2),
+        rtol=1e-12,
+    )
     lb, road, lr = loaded
     rot = rotating_model(lb, 100 / 3.6 / lr, extra_stiffness=road)
     s = split_summary(SimpleNamespace(rot=rot), 2)
