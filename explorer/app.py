@@ -101,9 +101,10 @@ class Panel:
         """Show that the panel has no data (e.g. after an error)."""
 
 
-def _fmt_harmonic(h: int, label: str) -> str:
-    """Signed harmonic of a mode row: +n forward, −n backward, n standing."""
-    return f"{h:d}" if label == "standing" or h == 0 else f"{h:+d}".replace("-", "−")
+def _fmt_harmonic(h: int, direction: str) -> str:
+    """Signed harmonic of a mode row: +n forward, −n backward, n standing (by the dominant
+    part's direction, also for a mode labelled "mixed")."""
+    return f"{h:d}" if direction == "standing" or h == 0 else f"{h:+d}".replace("-", "−")
 
 
 class ModesPanel(Panel):

@@ -217,10 +217,10 @@ def _add_common(p: argparse.ArgumentParser, *, damping_default: float) -> None:
 # --------------------------------------------------------------------------- campbell
 
 
-def _signed(harmonic, label: str) -> str:
-    """+n / -n for travelling waves, n for standing ones."""
+def _signed(harmonic, direction: str) -> str:
+    """+n / -n for a travelling dominant part, n for a standing one."""
     h = int(harmonic)
-    return f"{h:d}" if label == "standing" or h == 0 else f"{h:+d}"
+    return f"{h:d}" if direction == "standing" or h == 0 else f"{h:+d}"
 
 
 def _n2_pair(basis, speed: float, damping, centrifugal: bool) -> dict:
@@ -318,7 +318,7 @@ def cmd_campbell(args) -> int:
         stable = "yes" if res.stable[:, b].all() else "NO"
         print(
             f"{b + 1:6d} {int(res.n[b]):3d} {res.direction[b]:>9} "
-            f"{_signed(res.harmonic[-1, b], res.labels[-1][b]):>8} {res.labels[-1][b]:>11} "
+            f"{_signed(res.harmonic[-1, b], res.directions[-1][b]):>8} {res.labels[-1][b]:>11} "
             f"{100 * res.purity[-1, b]:5.0f}% {f[0, b]:13.3f} Hz {f[-1, b]:13.3f} Hz  {stable}"
         )
     if pair["tracked"]:

@@ -89,6 +89,9 @@ class CampbellResult:
         :data:`solver.rotating.PURITY_THRESHOLD`.
     labels : tuple of tuple of str, (ns, nb)
         "forward" / "backward" / "standing" / "mixed" per speed and branch.
+    directions : tuple of tuple of str, (ns, nb)
+        Kind of the dominant part ("forward" / "backward" / "standing") per speed and branch,
+        also where the label is "mixed".
     """
 
     speeds: np.ndarray
@@ -99,6 +102,7 @@ class CampbellResult:
     harmonic: np.ndarray
     purity: np.ndarray
     labels: tuple
+    directions: tuple
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -128,6 +132,7 @@ class CampbellResult:
                     "harmonic": [int(h) for h in self.harmonic[:, b]],
                     "purity": [float(p) for p in self.purity[:, b]],
                     "label": [row[b] for row in self.labels],
+                    "wave_direction": [row[b] for row in self.directions],
                 }
                 for b in range(self.eigenvalues.shape[1])
             ],
@@ -245,6 +250,7 @@ def campbell(
         harmonic=np.array(harm_all),
         purity=np.array(pur_all),
         labels=tuple(lab_all),
+        directions=tuple(dir_all),
     )
 
 

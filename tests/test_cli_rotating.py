@@ -58,8 +58,10 @@ def test_campbell_json_schema_and_physics():
             "harmonic",
             "purity",
             "label",
+            "wave_direction",
         }
         assert len(b["harmonic"]) == len(b["purity"]) == len(b["label"]) == 6
+        assert len(b["wave_direction"]) == 6
         assert b["direction"] in {"forward", "backward", "standing"}
         assert len(b["frequencies_hz"]) == len(b["damping_ratio"]) == len(b["stable"]) == 6
         assert all(b["stable"])  # undamped (default ζ = 0): neutrally stable below critical
