@@ -33,7 +33,7 @@ import viser
 from solver.presets import list_presets, load_preset
 
 from . import plots
-from .engine import Engine, FastResult, mode_rows, split_summary, split_text
+from .engine import Engine, FastResult, follow_mode, mode_rows, split_summary, split_text
 from .recording import LiveLogger, record_mode, rrd_bytes, start_live
 from .scene import ViserTyreView, band_of_faces
 from .state import Check, Params, RequestSlot, Superseded, ViewState, Worker
@@ -865,12 +865,15 @@ class ExplorerApp:
             self.cavity.value = round(b.cavity_radius, 4)
 
     def _track_mode(self, prev: FastResult | None, fast: FastResult) -> int:
-        """Keep the selected mode across results: same n and travel direction, nearest f."""
+        """Keep the selected mode across results: on the same basis the mode of largest MAC
+        (:func:`follow_mode`); on another basis the same n and travel direction, nearest f."""
         m = fast.modes
         if prev is None:
             n2 = [j for j in range(m.n.size) if m.n[j] == 2]
             return n2[0] if n2 else 0
         old = min(self.view.mode_index, prev.modes.n.size - 1)
+        if prev.bundle is fast.bundle:  # same basis: follow the shape, not the label
+            return follow_mode(prev.modes, m, old)
         n_old, d_old = int(prev.modes.n[old]), prev.modes.direction[old]
         f_old = float(prev.modes.frequencies_hz[old])
         same = [j for j in range(m.n.size) if m.n[j] == n_old and m.direction[j] == d_old]

@@ -49,6 +49,7 @@ __all__ = [
     "BasisBundle",
     "Engine",
     "FastResult",
+    "follow_mode",
     "mode_rows",
     "split_summary",
     "split_text",
@@ -171,6 +172,16 @@ def mode_rows(modes: ComplexModes) -> list[dict]:
             }
         )
     return rows
+
+
+def follow_mode(prev: ComplexModes, new: ComplexModes, index: int) -> int:
+    """The mode of ``new`` that continues mode ``index`` of ``prev`` (same basis): the largest
+    MAC of their modal vectors, |z_oldᴴ z_new|² / (|z_old|² |z_new|²). Labels are no guide under
+    load (several modes may share one), the shape is."""
+    z = prev.vectors[:, index]
+    w = new.vectors
+    mac = np.abs(z.conj() @ w) ** 2 / (np.vdot(z, z).real * np.einsum("ij,ij->j", w.conj(), w).real)
+    return int(np.argmax(mac))
 
 
 def split_summary(fast: FastResult, n: int = 2) -> dict:

@@ -251,3 +251,20 @@ def test_campbell_cli_reports_purity_and_the_pair():
     assert sum(1 for h, lab, _ in labels if h == 2 and lab == "forward") <= 1
     assert out["n2_pair"]["tracked"] is False
     assert out["n2_pair"]["reason"].startswith("n = 2 pair not tracked")
+
+
+@pytest.mark.parametrize("kmh", [(30.0, 32.0), (100.0, 101.0)])
+def test_the_explorer_follows_the_selected_mode_by_shape(loaded, kmh):
+    """Cross-method: the GUI's selected-mode follower (largest MAC to the shown mode) stays on
+    the branches the continuation tracks across a slider step, also at 100 km/h where both
+    are "mixed" −3 / −4 and labels cannot tell."""
+    from explorer.engine import follow_mode
+
+    basis, road, radius = loaded
+    a, b = (v / 3.6 / radius for v in kmh)
+    before = rotating_model(basis, a, extra_stiffness=road).modes()
+    after = rotating_model(basis, b, extra_stiffness=road).modes()
+    pa = track_pair(basis, a, extra_stiffness=road)
+    pb = track_pair(basis, b, extra_stiffness=road)
+    for k in range(2):
+        assert follow_mode(before, after, int(pa.index[k])) == int(pb.index[k])
