@@ -268,3 +268,23 @@ def test_the_explorer_follows_the_selected_mode_by_shape(loaded, kmh):
     pb = track_pair(basis, b, extra_stiffness=road)
     for k in range(2):
         assert follow_mode(before, after, int(pa.index[k])) == int(pb.index[k])
+
+
+def test_campbell_substeps_follow_the_continued_pair(loaded, monkeypatch):
+    """Cross-method: on a coarse 15 km/h grid the Campbell branches that start at the pair
+    at rest are the pair ``track_pair`` continues, thanks to the sub-steps where a match is
+    ambiguous; without them (MAX_SUBSTEPS = 0) a branch jumps (measured 2.7 Hz off)."""
+    import solver.campbell as sc
+
+    basis, road, radius = loaded
+    om = np.arange(0.0, 151.0, 15.0) / 3.6 / radius
+    ref = np.array([track_pair(basis, w, extra_stiffness=road).frequencies_hz for w in om])
+    start = track_pair(basis, 0.0, extra_stiffness=road).index
+
+    def branch_error() -> float:
+        got = sc.campbell(basis, om, extra_stiffness=road).frequencies_hz[:, start]
+        return float(np.abs(np.sort(got, axis=1) - np.sort(ref, axis=1)).max())
+
+    assert branch_error() < 1e-9  # the same eigenvalues, the same branch
+    monkeypatch.setattr(sc, "MAX_SUBSTEPS", 0)
+    assert branch_error() > 1.0
