@@ -280,9 +280,10 @@ class PairTrack:
     travel : ndarray, shape (2,)
         Net travel share (Σ_{k>0} Eₖ − Σ_{k<0} Eₖ) / Σ Eₖ of each (+1: all forward).
     load_steps, speed_steps : int
-        Accepted continuation steps in load (Ω = 0) and in speed.
+        Accepted continuation steps in load (Ω = 0) and in speed, counted over the cached path
+        of this basis and options (which may reach beyond ``speed``).
     min_mac : float
-        Smallest continuation MAC of an accepted step (≥ :data:`PAIR_MAC`).
+        Smallest continuation MAC of an accepted step on that path (≥ :data:`PAIR_MAC`).
     """
 
     n: int
@@ -525,7 +526,6 @@ def track_pair(
             point = _step(point, at_speed, float(speed), grid, "Ω (rad/s)", n, stats)
         path.speed_steps += stats["steps"]
         path.min_mac = min(path.min_mac, stats["mac"])
-    idx = point.index
     lab = _labels_from_coefficients(_basis_projector(basis), point.vec, speed=speed)
     cm = ComplexModes(
         speed=float(speed),
