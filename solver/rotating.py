@@ -46,7 +46,8 @@ labelled "mixed" (:func:`travelling_wave_labels`).
 Above 1/2, one part carries most of the mode. It is not 1/2 itself because a signed harmonic has
 a radial and a tangential coefficient: two modes can each hold more than half of their energy in
 the same harmonic (on the loaded tyre-ring, 3000 N, 0..150 km/h, two modes below 300 Hz shared
-one signed harmonic at purities up to 0.56 each; ``tests/test_mode_labels.py``). Unloaded, every
+one signed harmonic at purities up to 0.56 each with 60 modes, 0.51 with 40;
+``tests/test_mode_labels.py``). Unloaded, every
 mode has purity 1 (to 1e-5: the tread line's resolution of the highest harmonics)."""
 
 COUPLING_TOL = 1e-9
