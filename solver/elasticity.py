@@ -1,6 +1,7 @@
 """Solid elasticity: St Venant–Kirchhoff in total Lagrangian form, plane stress (2D) or 3D.
 
-Green–Lagrange strain ``E = (FᵀF − I)/2`` with ``F = I + ∇₀u``, second Piola–Kirchhoff stress
+Green–Lagrange strain ``E = (FᵀF − I)/2 = (H + Hᵀ + HᵀH)/2`` with ``H = ∇₀u``, ``F = I + H``
+(evaluated in the second form, free of cancellation at small strain), second Piola–Kirchhoff stress
 ``S = λ tr(E) I + 2 μ E`` (plane stress: λ* = 2λμ/(λ + 2μ)), internal force and consistent tangent
 
     f_int = ∫ Bᵀ S dV₀,      K_T = ∫ Bᵀ D B dV₀ + ∫ ∇₀Nᵀ S ∇₀N dV₀ ⊗ I,
@@ -143,7 +144,9 @@ def _svk_elements(
         ue = u_nodes[quad.nodes]  # (nel, nen, dim)
         H = np.einsum("eqaj,eai->eqij", quad.dN, ue)
     F = H + eye
-    Egl = 0.5 * (np.einsum("eqki,eqkj->eqij", F, F) - eye)
+    # E = (H + Hᵀ + HᵀH)/2, not (FᵀF − I)/2: the latter cancels to an absolute round-off of ε,
+    # a relative error ε/|E| that stalls Newton at low strain (inflation below ~5 kPa)
+    Egl = 0.5 * (H + np.swapaxes(H, 2, 3) + np.einsum("eqki,eqkj->eqij", H, H))
     pairs = _VOIGT[dim]
     strain = np.stack([Egl[:, :, p, q] * (1.0 if p == q else 2.0) for (p, q) in pairs], axis=-1)
     stress = strain @ D  # D symmetric
