@@ -9,7 +9,6 @@ traceback.
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import sys
 import time
@@ -20,6 +19,7 @@ from solver.presets import PresetError, list_presets, load_preset
 
 from .argtypes import count, number
 from .cli_explore import add_explore_command
+from .cli_json import print_json
 from .cli_loaded import add_load_arguments, add_loaded_commands
 from .cli_rotating import add_rotating_commands
 from .cli_transient import add_transient_command
@@ -55,7 +55,7 @@ def cmd_presets(args) -> int:
         p = load_preset(name)
         rows.append({"name": name, "kind": p.kind, "description": p.description})
     if args.json:
-        print(json.dumps({"presets": rows}))
+        print_json({"presets": rows})
     else:
         for r in rows:
             print(f"{r['name']:<14} {r['kind']:<6} {r['description']}")
@@ -81,7 +81,7 @@ def cmd_modes(args) -> int:
     print(f"done in {dt:.2f} s ({src})", file=sys.stderr)
     out = basis.to_dict()
     if args.json:
-        print(json.dumps(out))
+        print_json(out)
         return 0
     if basis.load:
         road = ", road springs included" if basis.includes_road else ""

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 
 import numpy as np
 
 from .argtypes import number
+from .cli_json import print_json
 
 
 def _float(name: str, *, positive: bool = False):
@@ -80,7 +80,7 @@ def cmd_static(args) -> int:
     if model.dim == 3:
         out["contact_length_m"] = c.patch_length
     if args.json:
-        print(json.dumps(out))
+        print_json(out)
         return 0
     print(f"model {preset.name}: pressure {eq.pressure:g} Pa")
     print(f"  road rise (deflection)   {c.deflection * 1e3:10.3f} mm")
@@ -143,7 +143,7 @@ def cmd_load_sweep(args) -> int:
         "with_road": bool(args.with_road),
     }
     if args.json:
-        print(json.dumps(out))
+        print_json(out)
         return 0
     head = " ".join(f"{F:>9g}N" for F in args.loads)
     print(

@@ -3,8 +3,13 @@
 Each command builds the modal basis of a preset (:func:`solver.pipeline.modal_basis`, cached on
 disk), removes its rigid-body modes and evaluates the rotating reduced model at the requested
 speed(s). Speeds are in rad/s (Ω about the axle, positive counter-clockwise about +z) unless
-``--kmh`` says they are vehicle speeds in km/h, converted with the tread radius R (the mean radius
-of the tread nodes): Ω = v / 3.6 / R. Angles are in degrees about the axle from +x, counter-
+``--kmh`` says they are vehicle speeds in km/h, converted with the effective rolling radius
+R_e = R − δ/3 (R the tread radius, δ the static deflection; :mod:`solver.speed`, the same
+conversion as ``simulate`` and the explorer): Ω = v / 3.6 / R_e. The JSON of every command
+reports both Ω (rad/s) and v (km/h). The centrifugal prestress Ω²ΦᵀK_σΦ is on by default;
+``--no-centrifugal`` gives the thesis's model. ``frf`` refuses a speed at which the model is
+unstable (:mod:`solver.stability`) unless ``--allow-unstable``; ``campbell`` sweeps through
+such speeds and names the first one. Angles are in degrees about the axle from +x, counter-
 clockwise; the contact patch is at -90.
 
 As for every subcommand: a readable table by default, exactly one JSON object on stdout with
@@ -16,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import math
 import sys
 import time
@@ -24,8 +28,9 @@ import time
 import numpy as np
 
 from .argtypes import count, number
+from .cli_json import print_json
 
-__all__ = ["add_rotating_commands", "parse_speeds", "tread_radius"]
+__all__ = ["add_rotating_commands", "parse_speeds"]
 
 MAX_FREQUENCIES = 200_000
 """Upper limit on the number of frequencies of one FRF / dispersion run."""
@@ -109,10 +114,21 @@ def _check_png(path: str | None) -> None:
 # --------------------------------------------------------------------------- shared steps
 
 
-def tread_radius(basis) -> float:
-    """R: mean distance of the tread nodes from the axle (m)."""
-    c = basis.coords[basis.tread_nodes]
-    return float(np.mean(np.hypot(c[:, 0], c[:, 1])))
+def _radii(basis) -> tuple[float, float]:
+    """(R, R_e): tread radius and effective rolling radius R − δ/3 of the basis (m)."""
+    from solver.speed import rolling_radius_of, tread_radius
+
+    return tread_radius(basis.coords, basis.tread_nodes), rolling_radius_of(basis)
+
+
+def _speed_fields(omega: float, rolling: float) -> dict:
+    """``speed_rad_s`` and ``speed_kmh`` (v = 3.6 Ω R_e) of one speed."""
+    from solver.speed import kmh_from_omega
+
+    return {
+        "speed_rad_s": float(omega),
+        "speed_kmh": float(kmh_from_omega(float(omega), radius_m=rolling)),
+    }
 
 
 def _preset(args):
@@ -150,8 +166,11 @@ def _damping(zeta: float):
     return Damping.modal(zeta) if zeta else None
 
 
-def _speed_rad_s(args, radius: float) -> float:
-    om = args.speed / 3.6 / radius if args.kmh else args.speed
+def _speed_rad_s(args, rolling: float) -> float:
+    """Ω (rad/s) of ``--speed``: as given, or with ``--kmh`` v / 3.6 / R_e."""
+    from solver.speed import omega_from_kmh
+
+    om = omega_from_kmh(args.speed, radius_m=rolling) if args.kmh else args.speed
     if not math.isfinite(om):
         raise ValueError(f"--speed {args.speed!r} must be finite")
     return float(om)
@@ -209,6 +228,13 @@ def _add_common(p: argparse.ArgumentParser, *, damping_default: float) -> None:
         help="override the mesh density around the tyre",
     )
     p.add_argument("--no-cache", action="store_true", help="recompute, do not use the disk cache")
+    p.add_argument(
+        "--centrifugal",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="the centrifugal prestress stiffness Ω²ΦᵀK_σΦ at each speed (default on; "
+        "--no-centrifugal: the thesis's model, under which a free ring diverges at low speed)",
+    )
     from .cli_loaded import add_load_arguments
 
     add_load_arguments(p, required=False)  # a loaded basis: the road springs join the model
@@ -222,9 +248,11 @@ def cmd_campbell(args) -> int:
 
     speeds = parse_speeds(args.speeds)
     _check_png(args.plot)
+    from solver.speed import kmh_from_omega, omega_from_kmh
+
     preset, basis = _basis(args)
-    radius = tread_radius(basis)
-    omega = speeds / 3.6 / radius if args.kmh else speeds
+    radius, rolling = _radii(basis)
+    omega = omega_from_kmh(speeds, radius_m=rolling) if args.kmh else speeds
     t0 = time.perf_counter()
     print(
         f"Campbell diagram: {basis.nmodes} modes, {omega.size} speeds "
@@ -246,23 +274,33 @@ def cmd_campbell(args) -> int:
         fig = campbell_figure(
             res,
             standing=(basis.n, basis.frequencies_hz),
-            radius=radius,
+            radius=rolling,
             title=f"{preset.name}, {basis.nmodes} modes, ζ = {args.damping:g}",
         )
         _save_figure(fig, args.plot)
+    crit = res.critical_speed
+    crit_kmh = None if crit is None else float(kmh_from_omega(crit, radius_m=rolling))
     out = res.to_dict()
     if args.json:
-        out = {"model": preset.name, "tread_radius_m": radius, **out}
-        if args.kmh:
-            out["speeds_kmh"] = [float(v) for v in speeds]
-        print(json.dumps(out))
+        out = {
+            "model": preset.name,
+            "tread_radius_m": radius,
+            "rolling_radius_m": rolling,
+            "centrifugal": bool(args.centrifugal),
+            **out,
+            "speeds_kmh": [float(v) for v in kmh_from_omega(omega, radius_m=rolling)],
+            "first_unstable_speed_rad_s": crit,
+            "first_unstable_speed_kmh": crit_kmh,
+        }
+        print_json(out)
         return 0
     f = res.frequencies_hz
     unit = "km/h" if args.kmh else "rad/s"
     first, last = (speeds[0], speeds[-1])
     print(
         f"model {preset.name}: {basis.nmodes} elastic modes, tread radius {radius * 1e3:.2f} mm, "
-        f"damping ζ = {args.damping:g}"
+        f"rolling radius {rolling * 1e3:.2f} mm, damping ζ = {args.damping:g}, centrifugal "
+        f"prestress {'on' if args.centrifugal else 'off'}"
     )
     print(f"speeds {first:g} .. {last:g} {unit} ({omega[0]:.4g} .. {omega[-1]:.4g} rad/s)")
     head_a = f"f @ {first:g} {unit}"
@@ -274,12 +312,10 @@ def cmd_campbell(args) -> int:
             f"{b + 1:6d} {int(res.n[b]):3d} {res.direction[b]:>9} "
             f"{f[0, b]:13.3f} Hz {f[-1, b]:13.3f} Hz  {stable}"
         )
-    crit = res.critical_speed
     if crit is None:
         print("stable at every speed")
     else:
-        kmh = crit * radius * 3.6
-        print(f"first unstable speed: {crit:.4g} rad/s ({kmh:.4g} km/h)")
+        print(f"first unstable speed: {crit:.4g} rad/s ({crit_kmh:.4g} km/h)")
     return 0
 
 
@@ -370,19 +406,23 @@ def cmd_frf(args) -> int:
     resp_loc = None if args.hub else _location(args.response, "--response")
 
     preset, basis = _basis(args)
-    radius = tread_radius(basis)
-    speed = _speed_rad_s(args, radius)
+    _, rolling = _radii(basis)
+    speed = _speed_rad_s(args, rolling)
     drive = _resolve(basis, drive_loc, "--drive")
     drive["direction"] = args.direction
     f_in = _probe(basis, drive["node"], args.direction, "--direction")
     rot = rotating_model(
-        basis, speed, damping=_damping(args.damping), extra_stiffness=basis.road_stiffness()
+        basis,
+        speed,
+        damping=_damping(args.damping),
+        extra_stiffness=basis.road_stiffness(),
+        centrifugal=args.centrifugal,
     )
     omega = 2 * np.pi * freqs
     t0 = time.perf_counter()
     _prime(rot)
     if args.hub:
-        res = hub_frf(rot, omega, inputs=f_in)
+        res = hub_frf(rot, omega, inputs=f_in, allow_unstable=args.allow_unstable)
         outputs = ["x", "y", "z"][: basis.dim]
         response = {"hub": True, "components": outputs}
         what = f"hub force per unit {args.direction} force at node {drive['node']}"
@@ -391,7 +431,9 @@ def cmd_frf(args) -> int:
         response = _resolve(basis, resp_loc, "--response")
         response["direction"] = args.response_direction or args.direction
         f_out = _probe(basis, response["node"], response["direction"], "--response-direction")
-        res = frf(rot, omega, outputs=f_out, inputs=f_in, kind=kind)
+        res = frf(
+            rot, omega, outputs=f_out, inputs=f_in, kind=kind, allow_unstable=args.allow_unstable
+        )
         outputs = [response["direction"]]
         what = (
             f"{kind}: {response['direction']} at node {response['node']} "
@@ -435,16 +477,24 @@ def cmd_frf(args) -> int:
     if args.json:
         out = {
             "model": preset.name,
+            "rolling_radius_m": rolling,
+            **_speed_fields(speed, rolling),
             **res.to_dict(),
             "units": _UNITS.get(res.kind, ""),
             "drive": drive,
             "response": response,
             "outputs": outputs,
         }
-        print(json.dumps(out))
+        print_json(out)
         return 0
     unit = _UNITS.get(res.kind, "")
-    print(f"model {preset.name}: {basis.nmodes} elastic modes, Ω = {speed:.4g} rad/s")
+    kmh = _speed_fields(speed, rolling)["speed_kmh"]
+    print(
+        f"model {preset.name}: {basis.nmodes} elastic modes, Ω = {speed:.4g} rad/s "
+        f"({kmh:.4g} km/h), centrifugal prestress {'on' if args.centrifugal else 'off'}"
+    )
+    if res.stability is not None and not res.stability.stable:
+        print(f"UNSTABLE (--allow-unstable): {res.stability.message()}")
     print(what)
     for o, name in enumerate(outputs):
         mag = np.abs(h[o])
@@ -474,8 +524,8 @@ def cmd_dispersion(args) -> int:
     if args.npz is not None and not args.npz.lower().endswith(".npz"):
         raise ValueError(f"--npz {args.npz!r}: the file name must end in .npz")
     preset, basis = _basis(args)
-    radius = tread_radius(basis)
-    speed = _speed_rad_s(args, radius)
+    radius, rolling = _radii(basis)
+    speed = _speed_rad_s(args, rolling)
     nbeta = basis.tread_beta.size
     max_order = args.max_order
     if max_order is None:  # the orders with a standing-tyre mode in (or near) the band, + 3
@@ -486,7 +536,11 @@ def cmd_dispersion(args) -> int:
             f"--max-order {max_order}: the tread line has {nbeta} nodes, so at most {nbeta // 2}"
         )
     rot = rotating_model(
-        basis, speed, damping=_damping(args.damping), extra_stiffness=basis.road_stiffness()
+        basis,
+        speed,
+        damping=_damping(args.damping),
+        extra_stiffness=basis.road_stiffness(),
+        centrifugal=args.centrifugal,
     )
     t0 = time.perf_counter()
     _prime(rot)
@@ -524,8 +578,10 @@ def cmd_dispersion(args) -> int:
     if args.json:
         out = {
             "model": preset.name,
-            "speed_rad_s": res.speed,
+            **_speed_fields(res.speed, rolling),
+            "centrifugal": bool(args.centrifugal),
             "tread_radius_m": radius,
+            "rolling_radius_m": rolling,
             "n": [int(k) for k in res.n],
             "wavenumber_rad_m": [float(k) for k in res.wavenumber],
             "frequencies_hz": [float(f) for f in res.frequencies_hz],
@@ -541,7 +597,7 @@ def cmd_dispersion(args) -> int:
                 for j in range(modes.n.size)
             ],
         }
-        print(json.dumps(out))
+        print_json(out)
         return 0
     print(
         f"model {preset.name}: {basis.nmodes} elastic modes, Ω = {speed:.4g} rad/s, "
@@ -587,12 +643,8 @@ def add_rotating_commands(sub) -> None:
     p.add_argument(
         "--kmh",
         action="store_true",
-        help="the speeds are vehicle speeds in km/h (Ω = v / 3.6 / R, R the tread radius)",
-    )
-    p.add_argument(
-        "--centrifugal",
-        action="store_true",
-        help="add the centrifugal prestress stiffness Ω²ΦᵀK_σΦ at each speed",
+        help="the speeds are vehicle speeds in km/h (Ω = v / 3.6 / R_e, R_e = R − δ/3 the "
+        "effective rolling radius)",
     )
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--plot", metavar="FILE.png", help="write the Campbell diagram as a PNG")
@@ -608,6 +660,12 @@ def add_rotating_commands(sub) -> None:
     _add_common(p, damping_default=0.02)
     p.add_argument("--speed", type=_number("--speed"), required=True, help="Ω in rad/s (or --kmh)")
     p.add_argument("--kmh", action="store_true", help="--speed is a vehicle speed in km/h")
+    p.add_argument(
+        "--allow-unstable",
+        action="store_true",
+        help="compute the FRF even where the rolling model is unstable (then the JSON says "
+        '"unstable": true with the growth rate); refused by default',
+    )
     p.add_argument("--drive", required=True, metavar="ANGLE_DEG|node:N", help="force location")
     p.add_argument("--response", metavar="ANGLE_DEG|node:N", help="response location")
     dirs = ("radial", "tangential", "axial")

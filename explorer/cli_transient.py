@@ -1,15 +1,21 @@
-"""``tyremodal simulate``: the rolling, loaded tyre on a road, in the time domain."""
+"""``tyremodal simulate``: the rolling, loaded tyre on a road, in the time domain.
+
+``--kmh`` converts with the effective rolling radius R_e = R − δ/3 (:mod:`solver.speed`, as
+``campbell`` and ``frf``); the JSON reports Ω (rad/s) and v (km/h). An unstable speed is refused
+(:mod:`solver.stability`) unless ``--allow-unstable``; a non-finite result is an error.
+"""
 
 from __future__ import annotations
 
+import argparse
 import csv
-import json
 import sys
 import time
 
 import numpy as np
 
 from .argtypes import number
+from .cli_json import check_finite, print_json
 
 
 class _Progress:
@@ -52,12 +58,12 @@ def cmd_simulate(args) -> int:
     from solver.pipeline import modal_basis
     from solver.road import parse_road
     from solver.rotating import rotating_model
-    from solver.transient import rolling_radius, simulate
+    from solver.speed import omega_from_kmh, rolling_radius_of
+    from solver.transient import simulate
 
     from .cli import _load_model
 
     preset = _load_model(args)
-    speed = args.speed / 3.6 if args.kmh else args.speed
     print(f"modal basis of {preset.name} ({args.modes} modes) ...", file=sys.stderr)
     basis = modal_basis(
         preset,
@@ -66,13 +72,27 @@ def cmd_simulate(args) -> int:
         load=args.load,
         use_cache=not args.no_cache,
     ).elastic()
-    if args.kmh:  # km/h -> m/s -> rad/s with the rolling radius
-        speed = speed / rolling_radius(basis)
+    speed = (
+        omega_from_kmh(args.speed, radius_m=rolling_radius_of(basis)) if args.kmh else args.speed
+    )
     road = parse_road(args.road, speed_rad_s=speed)
-    rot = rotating_model(basis, speed, damping=Damping.modal(args.damping))
+    rot = rotating_model(
+        basis, speed, damping=Damping.modal(args.damping), centrifugal=args.centrifugal
+    )
     bar = _Progress(f"simulating {args.duration:g} s")
-    res = simulate(rot, duration=args.duration, dt=args.dt, road=road, progress=bar)
-    bar.close()
+    try:
+        res = simulate(
+            rot,
+            duration=args.duration,
+            dt=args.dt,
+            road=road,
+            progress=bar,
+            allow_unstable=args.allow_unstable,
+        )
+    finally:
+        bar.close()
+    out = res.summary()
+    check_finite(out, what="simulation")  # before any output is written
     print(
         f"done: {res.steps} steps in {res.wall_time:.2f} s "
         f"(real-time factor {args.duration / res.wall_time:.2f}); belt speed "
@@ -98,13 +118,21 @@ def cmd_simulate(args) -> int:
         from .recording import record_transient
 
         record_transient(res, basis, path=args.rrd)
-    out = res.summary()
     if args.json:
-        print(json.dumps(out))
+        print_json(out)
         return 0
-    print(f"model {preset.name}: Ω = {speed:.3f} rad/s, road {res.road}, load {basis.load:.0f} N")
+    print(
+        f"model {preset.name}: Ω = {speed:.3f} rad/s ({out['speed_kmh']:.4g} km/h), road "
+        f"{res.road}, load {basis.load:.0f} N, centrifugal prestress "
+        f"{'on' if args.centrifugal else 'off'}"
+    )
+    if out.get("unstable"):
+        print(f"UNSTABLE (--allow-unstable): {res.stability.message()}")
     for k, v in out.items():
-        print(f"  {k:<22} {v:.6g}")
+        if isinstance(v, bool) or v is None:
+            print(f"  {k:<26} {v}")
+        else:
+            print(f"  {k:<26} {v:.6g}")
     return 0
 
 
@@ -119,7 +147,24 @@ def add_transient_command(sub) -> None:
     p = sub.add_parser("simulate", help="transient of the rolling tyre on a road")
     p.add_argument("model", help="preset name or path to a .toml preset")
     p.add_argument("--speed", type=float, required=True, help="rotation speed Ω in rad/s")
-    p.add_argument("--kmh", action="store_true", help="--speed is a vehicle speed in km/h")
+    p.add_argument(
+        "--kmh",
+        action="store_true",
+        help="--speed is a vehicle speed in km/h (Ω = v / 3.6 / R_e, R_e = R − δ/3)",
+    )
+    p.add_argument(
+        "--centrifugal",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="the centrifugal prestress Ω²ΦᵀK_σΦ (default on; --no-centrifugal: the thesis's "
+        "model)",
+    )
+    p.add_argument(
+        "--allow-unstable",
+        action="store_true",
+        help="run even where the rolling model is unstable (the JSON then says "
+        '"unstable": true with the growth rate); refused by default',
+    )
     add_load_arguments(p, required=True)
     p.add_argument(
         "--road",

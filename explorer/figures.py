@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from solver.speed import kmh_from_omega, omega_from_kmh
+
 __all__ = ["campbell_figure", "dispersion_figure", "frf_figure"]
 
 DIRECTION_STYLE = {
@@ -90,7 +92,8 @@ def campbell_figure(
         ``(basis.n, basis.frequencies_hz)``. Default: the branches' values at Ω = 0 when the
         speed grid contains 0 (otherwise no reference lines).
     radius : float, optional
-        Tread radius R (m); adds a top axis with the vehicle speed v = 3.6 Ω R (km/h).
+        Effective rolling radius R_e (m, :func:`solver.speed.rolling_radius_of`); adds a top
+        axis with the vehicle speed v = 3.6 Ω R_e (km/h).
     title : str, optional
     fmax : float, optional
         Upper frequency limit (Hz); default the largest branch frequency.
@@ -194,13 +197,17 @@ def campbell_figure(
     if crit is not None:
         head += f"\nunstable from Ω = {crit:.4g} rad/s"
         if radius:
-            head += f" ({crit * radius * 3.6:.4g} km/h)"
+            head += f" ({kmh_from_omega(crit, radius_m=radius):.4g} km/h)"
     ax.set_title(head, loc="left", fontsize=10)
     if radius:
         sec = ax.secondary_xaxis(
-            "top", functions=(lambda x: x * radius * 3.6, lambda v: v / 3.6 / radius)
+            "top",
+            functions=(
+                lambda x: kmh_from_omega(x, radius_m=radius),
+                lambda v: omega_from_kmh(v, radius_m=radius),
+            ),
         )
-        sec.set_xlabel("vehicle speed v = 3.6 Ω R (km/h)", fontsize=8)
+        sec.set_xlabel("vehicle speed v = 3.6 Ω R_e (km/h)", fontsize=8)
     return fig
 
 

@@ -64,10 +64,13 @@ def text_image(text: str) -> np.ndarray:
 
 def campbell_image(result, speed_kmh: float, radius: float, *, title: str = "") -> np.ndarray:
     """Campbell diagram: branch frequency (Hz) over speed (km/h), coloured by travel direction,
-    unstable points marked, the current speed as a vertical line."""
+    unstable points marked, the current speed as a vertical line. ``radius`` is the effective
+    rolling radius R_e (m) of :func:`solver.speed.rolling_radius_of`: v = 3.6 Ω R_e."""
+    from solver.speed import kmh_from_omega, omega_from_kmh
+
     fig = _figure()
     ax = _ax(fig)
-    v = result.speeds * radius * 3.6
+    v = kmh_from_omega(np.asarray(result.speeds, dtype=float), radius_m=radius)
     f = result.frequencies_hz
     for b in range(f.shape[1]):
         ax.plot(v, f[:, b], color=DIRECTION_COLOURS.get(result.direction[b], "k"), lw=1.1)
@@ -91,10 +94,14 @@ def campbell_image(result, speed_kmh: float, radius: float, *, title: str = "") 
     crit = result.critical_speed
     head = "Campbell diagram" + (f" — {title}" if title else "")
     if crit is not None:
-        head += f"; unstable from {crit * radius * 3.6:.0f} km/h"
+        head += f"; unstable from {kmh_from_omega(crit, radius_m=radius):.0f} km/h"
     ax.set_title(head, loc="left")
     sec = ax.secondary_xaxis(
-        "top", functions=(lambda x: x / 3.6 / radius, lambda w: w * radius * 3.6)
+        "top",
+        functions=(
+            lambda x: omega_from_kmh(x, radius_m=radius),
+            lambda w: kmh_from_omega(w, radius_m=radius),
+        ),
     )
     sec.set_xlabel("Ω (rad/s)", fontsize=8)
     return render(fig)

@@ -108,7 +108,7 @@ def campbell(
     *,
     damping: Damping | None = None,
     extra_stiffness: np.ndarray | None = None,
-    centrifugal: bool = False,
+    centrifugal: bool = True,
     progress=None,
 ) -> CampbellResult:
     """Complex eigenvalues of the rotating reduced model over ``speeds`` (rad/s), tracked.
@@ -121,7 +121,8 @@ def campbell(
         Speed grid Ω (rad/s), in the order to track along (usually ascending).
     damping : Damping, optional
     centrifugal : bool
-        Include the centrifugal prestress stiffness Ω² ΦᵀK_σΦ at each speed.
+        Include the centrifugal prestress stiffness Ω² ΦᵀK_σΦ at each speed (default True;
+        False: the thesis's model, see :func:`solver.rotating.rotating_model`).
     extra_stiffness : ndarray, optional
         Added reduced stiffness (road springs).
     progress : callable, optional

@@ -24,6 +24,7 @@ import numpy as np
 
 from .modes import ModalBasis, _angle_weights
 from .rotating import RotatingModel
+from .stability import StabilityReport, check_stable
 
 __all__ = [
     "DispersionResult",
@@ -92,20 +93,25 @@ class FRFResult:
     kind : str
     speed : float
         Ω (rad/s).
+    stability : StabilityReport or None
+        Stability of the model at Ω (:mod:`solver.stability`).
     """
 
     omega: np.ndarray
     frf: np.ndarray
     kind: str
     speed: float
+    stability: StabilityReport | None = None
 
     @property
     def frequencies_hz(self) -> np.ndarray:
         return self.omega / (2 * np.pi)
 
     def to_dict(self) -> dict:
-        return {
-            "speed_rad_s": self.speed,
+        out = {"speed_rad_s": self.speed}
+        if self.stability is not None:
+            out.update(self.stability.to_dict())
+        return out | {
             "kind": self.kind,
             "frequencies_hz": self.frequencies_hz.tolist(),
             "real": self.frf.real.tolist(),
@@ -180,6 +186,7 @@ def frf(
     outputs: np.ndarray,
     inputs: np.ndarray,
     kind: str = "receptance",
+    allow_unstable: bool = False,
 ) -> FRFResult:
     """FRFs between physical outputs and inputs of a rotating reduced model.
 
@@ -191,8 +198,12 @@ def frf(
     outputs, inputs : ndarray, shape (nout, ndof) and (nin, ndof)
         Rows are DOF-space vectors (see :func:`probe`); a 1-D vector is one row.
     kind : {"receptance", "mobility", "accelerance"}
+    allow_unstable : bool
+        Compute even when the model is unstable at its speed (an FRF then describes no steady
+        state); by default that raises :class:`solver.stability.UnstableSpeedError`.
     """
     omega = _check_omega(omega)
+    stability = check_stable(rot, allow_unstable=allow_unstable)
     outputs = np.atleast_2d(outputs)
     inputs = np.atleast_2d(inputs)
     phi = rot.basis.shapes
@@ -206,12 +217,18 @@ def frf(
         resolvent = 1.0 / (1j * omega[None, :] - lam[:, None])  # (2m, nf)
         h = np.einsum("ok,ki,kf->oif", left, right, resolvent)
     h *= _kind_factor(kind, omega)[None, None, :]
-    return FRFResult(omega=omega, frf=h, kind=kind, speed=rot.speed)
+    return FRFResult(omega=omega, frf=h, kind=kind, speed=rot.speed, stability=stability)
 
 
-def hub_frf(rot: RotatingModel, omega, *, inputs: np.ndarray) -> FRFResult:
-    """Force of the tyre on the hub (x, y[, z] components, N) per unit input force."""
+def hub_frf(
+    rot: RotatingModel, omega, *, inputs: np.ndarray, allow_unstable: bool = False
+) -> FRFResult:
+    """Force of the tyre on the hub (x, y[, z] components, N) per unit input force.
+
+    ``allow_unstable`` as in :func:`frf`.
+    """
     omega = _check_omega(omega)
+    stability = check_stable(rot, allow_unstable=allow_unstable)
     inputs = np.atleast_2d(inputs)
     b = rot.basis
     if b.hub is None:
@@ -225,7 +242,7 @@ def hub_frf(rot: RotatingModel, omega, *, inputs: np.ndarray) -> FRFResult:
         + np.einsum("dm,mif->dif", m_h, eta) * (iw**2)[None, None, :]
         + np.einsum("dm,mif->dif", 2 * om * b_h, eta) * iw[None, None, :]
     )
-    return FRFResult(omega=omega, frf=h, kind="hub force", speed=om)
+    return FRFResult(omega=omega, frf=h, kind="hub force", speed=om, stability=stability)
 
 
 @dataclass(frozen=True, eq=False)

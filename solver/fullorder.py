@@ -27,6 +27,8 @@ from .convection import convective_matrices, spin_operator
 from .equilibrium import Equilibrium
 from .model import FEModel
 from .road import RoadProfile, flat
+from .speed import rolling_radius as speed_rolling_radius
+from .speed import tread_radius
 from .transient import _solve_contact
 
 __all__ = ["FullOrderResult", "fullorder_transient"]
@@ -106,8 +108,10 @@ def fullorder_transient(
     comp = lu.solve(S.T.toarray())  # K_eff⁻¹ Sᵀ
     D = S @ comp
     if rolling_radius is None:
-        r = np.hypot(model.coords[model.tread_nodes, 0], model.coords[model.tread_nodes, 1])
-        rolling_radius = float(r.mean()) - (contact.deflection if contact else 0.0) / 3
+        rolling_radius = speed_rolling_radius(
+            tread_radius(model.coords, model.tread_nodes),
+            contact.deflection if contact else 0.0,
+        )
     v_belt = om * rolling_radius
     out = np.asarray(output_dofs if output_dofs is not None else dof_c[:1])
     out_pos = np.searchsorted(free, out)

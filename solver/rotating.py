@@ -199,7 +199,11 @@ class RotatingModel:
         Ω (rad/s), positive counter-clockwise about +z.
     damping : Damping
     stiffness, damping_matrix : ndarray, shape (m, m)
-        K̃ = Λ − Ω² W̃_r + Ω D (B_r − E_r) (+ road) and C̃ = D + 2Ω B_r.
+        K̃ = Λ − Ω² W̃_r + Ω D (B_r − E_r) (+ Ω² K̃_σ) (+ road) and C̃ = D + 2Ω B_r.
+    extra_stiffness : ndarray or None
+        The added reduced stiffness (road springs) inside ``stiffness``.
+    centrifugal : bool
+        Whether ``stiffness`` contains the centrifugal prestress Ω² ΦᵀK_σΦ.
     """
 
     basis: ModalBasis
@@ -208,6 +212,7 @@ class RotatingModel:
     stiffness: np.ndarray
     damping_matrix: np.ndarray
     extra_stiffness: np.ndarray | None = None
+    centrifugal: bool = False
     _cache: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -374,7 +379,7 @@ def rotating_model(
     *,
     damping: Damping | None = None,
     extra_stiffness: np.ndarray | None = None,
-    centrifugal: bool = False,
+    centrifugal: bool = True,
 ) -> RotatingModel:
     """Reduced Eulerian model of ``basis`` spinning at ``speed`` (rad/s).
 
@@ -388,7 +393,10 @@ def rotating_model(
     damping : Damping, optional
         Structural damping (default none).
     centrifugal : bool
-        Add the centrifugal prestress stiffness Ω² ΦᵀK_σΦ (off by default, as in DESIGN.md).
+        Add the centrifugal prestress stiffness Ω² ΦᵀK_σΦ (default True): the hoop tension
+        ρAΩ²a² of the spinning tyre, which balances the softening −Ω²W̃ of the rigid rotation.
+        ``False`` is the thesis's model (no prestress), under which a free ring diverges at a
+        low speed (seed-ring: about 45 km/h).
     extra_stiffness : ndarray, shape (m, m), optional
         Added reduced stiffness, e.g. linearised road springs ΦᵀK_roadΦ.
     """
@@ -415,4 +423,5 @@ def rotating_model(
         stiffness=k,
         damping_matrix=c,
         extra_stiffness=extra_stiffness,
+        centrifugal=bool(centrifugal),
     )

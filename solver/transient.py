@@ -34,10 +34,12 @@ import numpy as np
 from .excitation import PointForce
 from .road import RoadProfile, flat, heights
 from .rotating import RotatingModel, rotating_model
+from .speed import kmh_from_omega, rolling_radius_of
+from .stability import StabilityReport, check_stable
 from .steady import steady_rolling_force
 from .threads import one_blas_thread
 
-__all__ = ["TransientResult", "rolling_radius", "simulate", "simulate_ivp", "spectrum"]
+__all__ = ["TransientResult", "simulate", "simulate_ivp", "spectrum"]
 
 
 class Cancelled(RuntimeError):
@@ -74,7 +76,7 @@ class TransientResult:
     belt_speed : float
         v = Ω R (m/s), with R the rolling radius.
     rolling_radius : float
-        R (m).
+        R_e = R − δ/3 (m), :func:`solver.speed.rolling_radius_of`.
     dt : float
         Time step (s).
     steps : int
@@ -82,6 +84,9 @@ class TransientResult:
         s.
     road : str
         Road description.
+    info : dict
+    stability : StabilityReport or None
+        Stability of the stepped linear system at Ω (:mod:`solver.stability`).
     """
 
     time: np.ndarray
@@ -102,11 +107,20 @@ class TransientResult:
     wall_time: float
     road: str
     info: dict = field(default_factory=dict)
+    stability: StabilityReport | None = None
 
     def summary(self) -> dict:
-        """The CLI's ``--json`` summary."""
+        """The CLI's ``--json`` summary: speed as Ω (rad/s) and v = 3.6 Ω R_e (km/h), the
+        stability fields of :meth:`solver.stability.StabilityReport.to_dict`, and the outputs."""
         hub = self.hub_force[1] - self.hub_force[1].mean()
-        return {
+        out = {
+            "speed_rad_s": float(self.speed),
+            "speed_kmh": float(kmh_from_omega(self.speed, radius_m=self.rolling_radius)),
+            "rolling_radius_m": float(self.rolling_radius),
+        }
+        if self.stability is not None:
+            out.update(self.stability.to_dict())
+        return out | {
             "duration_s": float(self.time[-1] - self.time[0]),
             "steps": int(self.steps),
             "modes": int(self.modal.shape[0]),
@@ -133,22 +147,22 @@ def spectrum(signal: np.ndarray, dt: float, *, method: str = "welch", nperseg: i
     raise ValueError(f"spectrum method {method!r} must be 'welch' or 'fft'")
 
 
-def rolling_radius(rot_or_basis) -> float:
-    """Effective rolling radius R_e = R − δ/3 (m) of a rotating model or a basis: R the tread
-    radius, δ the static deflection."""
-    b = getattr(rot_or_basis, "basis", rot_or_basis)
-    r = float(np.mean(np.hypot(b.coords[b.tread_nodes, 0], b.coords[b.tread_nodes, 1])))
-    return r - b.deflection / 3.0
-
-
 def _foh(lam: np.ndarray, dt: float):
-    x = lam * dt
-    e = np.exp(x)
-    small = np.abs(x) < 1e-4
-    g0 = np.where(small, dt * (1 + x / 2 + x**2 / 6), (e - 1) / np.where(small, 1, lam))
-    g1 = np.where(
-        small, dt * (0.5 + x / 6 + x**2 / 24), (e - 1 - x) / np.where(small, 1, lam**2 * dt)
-    )
+    """e^{λΔt}, γ₀, γ₁ of the first-order hold; ValueError naming ``dt`` when they overflow
+    (|λ|Δt far beyond any meaningful step: the exact step is then not representable)."""
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        x = lam * dt
+        e = np.exp(x)
+        small = np.abs(x) < 1e-4
+        g0 = np.where(small, dt * (1 + x / 2 + x**2 / 6), (e - 1) / np.where(small, 1, lam))
+        g1 = np.where(
+            small, dt * (0.5 + x / 6 + x**2 / 24), (e - 1 - x) / np.where(small, 1, lam**2 * dt)
+        )
+    if not (np.all(np.isfinite(e)) and np.all(np.isfinite(g0)) and np.all(np.isfinite(g1))):
+        raise ValueError(
+            f"dt = {dt:g} s: the exact step operators e^(λ dt) overflow for the fastest mode "
+            f"(|λ| = {np.abs(lam).max():.4g} 1/s); use a smaller time step"
+        )
     return e, g0, g1
 
 
@@ -336,6 +350,7 @@ def simulate(
     initial_velocity: np.ndarray | None = None,
     progress: Callable[[float], None] | None = None,
     cancel: Callable[[], bool] | None = None,
+    allow_unstable: bool = False,
 ) -> TransientResult:
     """Transient of the rotating reduced model with road contact and point forces.
 
@@ -369,6 +384,11 @@ def simulate(
         ``progress(fraction)`` about every 2 % of the run.
     cancel : callable, optional
         Returns True to stop; raises :class:`Cancelled`.
+    allow_unstable : bool
+        Run even when the stepped linear system (the model plus the static patch's road
+        springs) is unstable at Ω; by default that raises
+        :class:`solver.stability.UnstableSpeedError` before any stepping (its free response
+        grows as e^{max Re λ t}: a result the model cannot stand behind).
     """
     if rot.extra_stiffness is not None and np.any(rot.extra_stiffness):
         raise ValueError(
@@ -398,7 +418,7 @@ def simulate(
     m = rot.nmodes
     phi = b.shapes
     dim = b.dim
-    radius = rolling_radius(rot)
+    radius = rolling_radius_of(rot)
     v_belt = rot.speed * radius
     cand = _candidates(b, margin, road)
     nodes_c = b.road_nodes[cand] if cand.size else np.zeros(0, dtype=int)
@@ -417,8 +437,15 @@ def simulate(
         lin = rot._cache.get(key)
         if lin is None:
             k_road = phi_c.T @ (k_lin[:, None] * phi_c)
-            lin = rotating_model(b, rot.speed, damping=rot.damping, extra_stiffness=k_road)
+            lin = rotating_model(
+                b,
+                rot.speed,
+                damping=rot.damping,
+                extra_stiffness=k_road,
+                centrifugal=rot.centrifugal,
+            )
             rot._cache[key] = lin
+    stability = check_stable(lin, allow_unstable=allow_unstable)
     key = ("transient-ops", cand.tobytes(), dt)
     ops = rot._cache.get(key)
     if ops is None:
@@ -565,6 +592,7 @@ def simulate(
         wall_time=wall,
         road=road.name if road is not None else "none",
         info={"candidates": int(cand.size), "centre_node": centre, "stepping_seconds": t_loop},
+        stability=stability,
     )
 
 
@@ -619,7 +647,7 @@ def simulate_ivp(
         road = flat()
     if not contact:
         road = None
-    v_belt = rot.speed * rolling_radius(rot)
+    v_belt = rot.speed * rolling_radius_of(rot)
     cand = _candidates(b, margin, road)
     nodes_c = b.road_nodes[cand] if cand.size else np.zeros(0, dtype=int)
     k_c = b.road_bed[cand] if cand.size else np.zeros(0)

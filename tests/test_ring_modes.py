@@ -174,7 +174,7 @@ def test_graded_mesh_keeps_frequencies_and_rotating_split():
             graded.omega[graded.n == n][:2], uniform.omega[uniform.n == n][:2], rtol=2e-3
         )
     speed = 5.0
-    cm = rotating_model(graded, speed).modes()
+    cm = rotating_model(graded, speed, centrifugal=False).modes()
     for n in (2, 3):
         w = graded.omega[graded.n == n].mean()
         s = np.sqrt(w**2 + (2 * n * speed / (n**2 + 1)) ** 2 - speed**2)

@@ -86,7 +86,7 @@ def test_free_ring_fixed_frame_frequencies_bryan(seed_ring, speed):
     """
     _, basis = seed_ring
     el = basis.elastic()
-    cm = rotating_model(el, speed).modes()
+    cm = rotating_model(el, speed, centrifugal=False).modes()
     tol = 0.01  # the brief's 1 %; measured ≤ 1e-4 (ring thickness, extensibility)
     for n in range(2, 6):
         w_n = el.omega[el.n == n][:2].mean()  # FE standing-ring ω_n (rad/s)
@@ -138,7 +138,7 @@ def _rotating_thin_ring(p, n, speed):
 def test_foundation_ring_n1_does_not_split(tyre_ring):
     p, _, _, basis = tyre_ring
     speeds = np.linspace(0.0, 50.0, 6)
-    c = campbell(basis, speeds)
+    c = campbell(basis, speeds, centrifugal=False)
     last = c.eigenvalues[-1].imag
     w1 = np.sort(last[c.n == 1])[:2]
     w2 = np.sort(last[c.n == 2])[:2]
@@ -274,7 +274,10 @@ def test_damping_objective_reduced(seed_ring, damping):
     m, basis = seed_ring
     el = basis.elastic()
     speed = 10.0
-    rd = rotating_model(el, speed, damping=damping).stiffness - rotating_model(el, speed).stiffness
+    rd = (
+        rotating_model(el, speed, damping=damping, centrifugal=False).stiffness
+        - rotating_model(el, speed, centrifugal=False).stiffness
+    )
     M = m.mass
     # steady translation: orthogonal to the elastic basis, nothing to damp
     c = _translation(m)
@@ -312,8 +315,8 @@ def test_foundation_damping_acts_on_hub_offset(tyre_ring):
     # the reduced model's rotating damping on the same offset (cross-method; measured 3e-11)
     damp = Damping.rayleigh(0.0, g2)
     rd = (
-        rotating_model(basis, speed, damping=damp).stiffness
-        - rotating_model(basis, speed).stiffness
+        rotating_model(basis, speed, damping=damp, centrifugal=False).stiffness
+        - rotating_model(basis, speed, centrifugal=False).stiffness
     )
     eta = basis.shapes.T @ (m.mass @ c)
     ref = speed * basis.shapes.T @ expected
@@ -347,7 +350,11 @@ def test_reduced_converges_to_full_order(coarse_tyre_ring, g1, g2):
     errors = []
     for nm in (10, 20, 40, 80):
         basis = basis80.select(np.arange(nm))  # the nm lowest modes
-        red = rotating_model(basis, speed, damping=Damping.rayleigh(g1, g2)).modes().eigenvalues
+        red = (
+            rotating_model(basis, speed, damping=Damping.rayleigh(g1, g2), centrifugal=False)
+            .modes()
+            .eigenvalues
+        )
         err = max(np.min(np.abs(red - z)) / abs(z) for z in ref)
         errors.append(err)
     print(f"\nmax relative eigenvalue error vs modes (10, 20, 40, 80): {np.array(errors)}")
@@ -370,7 +377,7 @@ def test_reduced_converges_to_full_order(coarse_tyre_ring, g1, g2):
 def test_dispersion_ridges_on_rotating_eigenvalues(tyre_ring):
     _, _, _, basis = tyre_ring
     speed = 30.0
-    rot = rotating_model(basis, speed, damping=Damping.modal(0.02))
+    rot = rotating_model(basis, speed, damping=Damping.modal(0.02), centrifugal=False)
     cm = rot.modes()
     df = 0.1  # Hz, frequency resolution
     f = np.arange(90.0, 160.0, df)
@@ -398,7 +405,7 @@ def test_dispersion_ridges_on_rotating_eigenvalues(tyre_ring):
 def test_frf_at_rest_is_modal_sum(tyre_ring):
     _, _, _, basis = tyre_ring
     zeta = 0.02
-    rot = rotating_model(basis, 0.0, damping=Damping.modal(zeta))
+    rot = rotating_model(basis, 0.0, damping=Damping.modal(zeta), centrifugal=False)
     drive = probe(basis, tread_node_at(basis, 0.0), "radial")
     other = probe(basis, tread_node_at(basis, 1.0), "tangential")
     omega = np.linspace(10.0, 3000.0, 2000)
@@ -423,7 +430,7 @@ def test_frf_free_ring_with_rigid_modes_at_rest():
     m = build_model(load_preset("seed-ring").with_options(circumferential_elements=60))
     basis = compute_modes(m, n_modes=40)
     assert basis.rigid_body_modes == 3
-    rot = rotating_model(basis, 0.0)
+    rot = rotating_model(basis, 0.0, centrifugal=False)
     p = probe(basis, tread_node_at(basis, 0.0), "radial")
     omega = np.linspace(5.0, 500.0, 50)
     h = frf(rot, omega, outputs=p, inputs=p).frf[0, 0]
@@ -466,5 +473,5 @@ def test_centrifugal_prestress_is_the_hoop_tension_of_a_spinning_ring():
         assert_allclose(np.sort(w)[2 * (n - 2)], th, rtol=2e-3)
     # with the prestress the free ring's rigid rotation is no longer driven unstable by W
     speeds = np.linspace(0.0, 20.0, 5)
-    assert campbell(basis, speeds).critical_speed is not None
+    assert campbell(basis, speeds, centrifugal=False).critical_speed is not None
     assert campbell(basis, speeds, centrifugal=True).critical_speed is None

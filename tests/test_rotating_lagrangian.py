@@ -81,7 +81,7 @@ def test_eulerian_reduced_matches_body_fixed_full_order(ring60):
     steps = round(WINDOW / DT)
     time_l, u_l = BodyFixedRing(m, SPEED).respond(amplitude=FORCE, omega=OMEGA, dt=DT, steps=steps)
     assert basis.rigid_body_modes == 3
-    rot = rotating_model(basis, SPEED)
+    rot = rotating_model(basis, SPEED, centrifugal=False)
     assert abs(np.arctan2(*basis.coords[node][::-1])) < 1e-12  # a node sits at β = 0
     n_out = round(WINDOW / DT_OUT)
     time_e, u_e = _eulerian_response(rot.stiffness, rot.damping_matrix, basis, node, DT_OUT, n_out)
@@ -130,7 +130,7 @@ def test_damping_on_corotational_rate_matches_body_frame(ring60, g1, g2):
     body = BodyFixedRing(m, SPEED, mass_coefficient=g1, stiffness_coefficient=g2)
     time_l, u_l = body.respond(amplitude=FORCE, omega=OMEGA, dt=DT, steps=steps)
     damping = Damping.rayleigh(g1, g2)
-    rot = rotating_model(basis, SPEED, damping=damping)
+    rot = rotating_model(basis, SPEED, damping=damping, centrifugal=False)
     n_out = round(WINDOW / DT_OUT)
     time_e, u_e = _eulerian_response(rot.stiffness, rot.damping_matrix, basis, node, DT_OUT, n_out)
     radial_l = np.interp(time_e, time_l, u_l[:, 0])
@@ -141,7 +141,7 @@ def test_damping_on_corotational_rate_matches_body_frame(ring60, g1, g2):
     k_cartesian = rot.stiffness + SPEED * d[:, None] * basis.spin
     _, u_c = _eulerian_response(k_cartesian, rot.damping_matrix, basis, node, DT_OUT, n_out)
     err_c = np.max(np.abs(radial_l - u_c[:, 0])) / peak
-    undamped = rotating_model(basis, SPEED)
+    undamped = rotating_model(basis, SPEED, centrifugal=False)
     _, u_0 = _eulerian_response(
         undamped.stiffness, undamped.damping_matrix, basis, node, DT_OUT, n_out
     )

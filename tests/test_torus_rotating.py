@@ -38,7 +38,7 @@ GOLDEN_KAPPA = {(1, 111.0): 0.978, (1, 230.1): 0.347, (2, 254.5): 1.957, (2, 305
 @pytest.mark.slow
 def test_torus_split_factors_at_table_6_1_speeds():
     basis = modal_basis("seed-torus", n_modes=24).elastic()
-    camp = campbell(basis, THESIS_SPEEDS)
+    camp = campbell(basis, THESIS_SPEEDS, centrifugal=False)
     f = camp.frequencies_hz
     f0 = f[0]
     print("\npair (thesis)  n  branch    ours at Ω = 0, 20π, ..., 100π (Hz)      thesis")

@@ -38,7 +38,7 @@ def _energy(rot, res):
 
 
 def test_undamped_free_vibration_conserves_energy(unloaded):
-    rot = rotating_model(unloaded, 30.0)
+    rot = rotating_model(unloaded, 30.0, centrifugal=False)
     rng = np.random.default_rng(3)
     res = simulate(
         rot,
@@ -56,7 +56,7 @@ def test_undamped_free_vibration_conserves_energy(unloaded):
 
 def test_damped_energy_decays_at_modal_rate(unloaded):
     zeta = 0.01
-    rot = rotating_model(unloaded, 0.0, damping=Damping.modal(zeta))
+    rot = rotating_model(unloaded, 0.0, damping=Damping.modal(zeta), centrifugal=False)
     k = 5  # a single mode, excited alone
     x0 = np.zeros(rot.nmodes)
     x0[k] = 1e-4
@@ -72,7 +72,7 @@ def test_damped_energy_decays_at_modal_rate(unloaded):
 
 def test_impulse_spectrum_equals_rotating_frf(unloaded):
     speed, zeta = 30.0, 0.03
-    rot = rotating_model(unloaded, speed, damping=Damping.modal(zeta))
+    rot = rotating_model(unloaded, speed, damping=Damping.modal(zeta), centrifugal=False)
     beta = -np.pi / 2
     node = tread_node_at(unloaded, beta)
     dt, width = 1e-4, 3e-4
@@ -102,7 +102,7 @@ def test_impulse_spectrum_equals_rotating_frf(unloaded):
 
 
 def test_flat_road_settles_to_stationary_rolling(loaded):
-    rot = rotating_model(loaded, 40.0, damping=Damping.modal(0.05))
+    rot = rotating_model(loaded, 40.0, damping=Damping.modal(0.05), centrifugal=False)
     steady = stationary_rolling_contact(rot)
     assert steady.converged
     res = simulate(rot, duration=0.6, dt=1e-4)
@@ -119,7 +119,7 @@ def test_flat_road_settles_to_stationary_rolling(loaded):
 
 
 def test_halving_the_step_changes_a_road_response_little(loaded):
-    rot = rotating_model(loaded, 30.0, damping=Damping.modal(0.02))
+    rot = rotating_model(loaded, 30.0, damping=Damping.modal(0.02), centrifugal=False)
     road = parse_road("sine:amp=0.002,wavelength=0.15")
     a = simulate(rot, duration=0.1, road=road)  # the default step, 1e-4 s
     b = simulate(rot, duration=0.1, dt=a.dt / 2, road=road, save_every=2)
@@ -134,7 +134,7 @@ def test_halving_the_step_changes_a_road_response_little(loaded):
 
 
 def test_thesis_rk45_baseline_agrees_with_exact_stepping(loaded):
-    rot = rotating_model(loaded, 30.0, damping=Damping.modal(0.02))
+    rot = rotating_model(loaded, 30.0, damping=Damping.modal(0.02), centrifugal=False)
     road = iso8608("C", seed=4)
     ex = simulate(rot, duration=0.05, dt=2.5e-5, road=road)
     ivp = simulate_ivp(rot, duration=0.05, road=road, t_eval=ex.time, rtol=1e-8)
@@ -178,7 +178,7 @@ def test_reduced_transient_converges_to_full_order():
                     m, eq, b, 2 * b.road_nodes[b.road_penetration > -0.01] + 1
                 )
             res = simulate(
-                rotating_model(bb, speed, damping=Damping.rayleigh(g1, 0.0)),
+                rotating_model(bb, speed, damping=Damping.rayleigh(g1, 0.0), centrifugal=False),
                 duration=duration,
                 dt=1e-5,
                 road=road,
@@ -215,7 +215,7 @@ def test_material_fixed_force_travels_with_the_tyre(unloaded):
     # a constant force carried round by the tyre: in the tyre's own frame the load is static,
     # so after the start-up its fixed-frame response is a pattern turning at Ω (the radial
     # displacement under the force stays constant)
-    rot = rotating_model(unloaded, speed, damping=Damping.modal(0.2))
+    rot = rotating_model(unloaded, speed, damping=Damping.modal(0.2), centrifugal=False)
     res = simulate(rot, duration=0.6, dt=1e-4, contact=False, forces=[f_mat])
     u = unloaded.shapes @ res.modal  # (ndof, nt)
     under = []

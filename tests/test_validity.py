@@ -30,3 +30,178 @@ def test_inflation_converges_at_low_pressure(name):
     # round-off noise left in the converged states
     slope = per_pa[2:5] / np.array([300.0, 1000.0, 3000.0])
     assert_allclose(slope, slope[-1], rtol=0.01)
+
+
+# --------------------------------------------------------------------------- unstable speeds
+
+
+def _run(*args):
+    import subprocess
+    import sys
+
+    return subprocess.run(
+        [sys.executable, "-m", "explorer.cli", *args], capture_output=True, text=True, timeout=300
+    )
+
+
+@pytest.fixture(scope="module")
+def loaded20():
+    from solver.pipeline import modal_basis
+
+    return modal_basis("tyre-ring", n_modes=20, load=3000.0).elastic()
+
+
+def test_unstable_speed_is_refused_by_simulate_and_frf(loaded20):
+    """Without the centrifugal prestress (the thesis's model) the loaded tyre-ring diverges far
+    below 600 rad/s: simulate and frf refuse, naming the speed, the limit and the growth rate;
+    with allow_unstable they run and say so. The limit brackets the change of sign of max Re λ
+    (cross-method: the eigenvalues at the limit ± 0.1 %)."""
+    from solver.damping import Damping
+    from solver.frf import frf, probe, tread_node_at
+    from solver.rotating import rotating_model
+    from solver.stability import UnstableSpeedError, stability_report
+    from solver.transient import simulate
+
+    damping = Damping.modal(0.02)
+    rot = rotating_model(loaded20, 600.0, damping=damping, centrifugal=False)
+    with pytest.raises(UnstableSpeedError) as err:
+        simulate(rot, duration=0.05)
+    rep = err.value.report
+    assert not rep.stable and rep.growth_rate > 0 and 0 < rep.first_unstable_speed < 600
+    msg = str(err.value)
+    assert "600 rad/s" in msg and f"{rep.first_unstable_speed:.4g} rad/s" in msg
+    assert f"{rep.growth_rate:.4g} 1/s" in msg
+    node = tread_node_at(loaded20, -np.pi / 2)
+    p = probe(loaded20, node, "radial")
+    road = rotating_model(
+        loaded20,
+        600.0,
+        damping=damping,
+        extra_stiffness=loaded20.road_stiffness(),
+        centrifugal=False,
+    )
+    with pytest.raises(UnstableSpeedError):
+        frf(road, [10.0], outputs=p, inputs=p)
+    res = simulate(rot, duration=0.01, allow_unstable=True)
+    s = res.summary()
+    assert s["unstable"] is True and s["growth_rate_1_s"] > 0 and s["centrifugal"] is False
+    assert frf(road, [10.0], outputs=p, inputs=p, allow_unstable=True).stability.stable is False
+    # the limit: stable just below, unstable just above (the transient's own linear system)
+    lin = next(v for k, v in rot._cache.items() if k[0] == "transient-linear")
+    first = stability_report(lin).first_unstable_speed
+    for factor, stable in ((0.999, True), (1.001, False)):
+        m = rotating_model(
+            loaded20,
+            factor * first,
+            damping=damping,
+            extra_stiffness=lin.extra_stiffness,
+            centrifugal=False,
+        )
+        assert stability_report(m).stable is stable
+
+
+def test_unstable_cli_refuses_and_allow_unstable_reports():
+    """The issue's command: tyre-ring at 3000 N, 600 rad/s. With the centrifugal prestress
+    (default) it is stable (measured limit 1389 rad/s with 60 modes, 719 with 20); the thesis's
+    model (--no-centrifugal) is unstable there (from 275 / 213 rad/s) and is refused: exit 2,
+    one line naming the speed limit, no traceback, nothing on stdout."""
+    import json
+
+    args = ("simulate", "tyre-ring", "--load", "3000", "--modes", "20", "--speed", "600")
+    args += ("--duration", "0.05", "--json")
+    ok = _run(*args)
+    assert ok.returncode == 0, ok.stderr
+    out = json.loads(ok.stdout)
+    assert out["unstable"] is False and out["centrifugal"] is True
+    assert out["growth_rate_1_s"] < 0 and out["first_unstable_speed_rad_s"] is None
+    bad = _run(*args, "--no-centrifugal")
+    assert bad.returncode == 2 and bad.stdout == "" and "Traceback" not in bad.stderr
+    line = bad.stderr.strip().splitlines()[-1]
+    assert "speed 600 rad/s is unstable" in line and "unstable from" in line and "1/s" in line
+    forced = _run(*args, "--no-centrifugal", "--allow-unstable")
+    assert forced.returncode == 0, forced.stderr
+    out = json.loads(forced.stdout)
+    assert out["unstable"] is True and out["growth_rate_1_s"] > 0
+    assert 0 < out["first_unstable_speed_rad_s"] < 600 and out["first_unstable_speed_rad_s"] == (
+        pytest.approx(float(line.split("unstable from ")[1].split(" rad/s")[0]), rel=1e-3)
+    )
+    frf = _run(
+        "frf", "tyre-ring", "--load", "3000", "--modes", "20", "--speed", "600",
+        "--no-centrifugal", "--drive", "-90", "--response", "-90",
+        "--fmin", "10", "--fmax", "20", "--df", "5", "--json",
+    )  # fmt: skip
+    assert frf.returncode == 2 and "speed 600 rad/s is unstable" in frf.stderr
+    camp = _run(
+        "campbell", "tyre-ring", "--load", "3000", "--modes", "20", "--no-centrifugal",
+        "--damping", "0.02", "--speeds", "0:600:7", "--json",
+    )  # fmt: skip
+    assert camp.returncode == 0, camp.stderr
+    out = json.loads(camp.stdout)  # campbell sweeps on, and names the first unstable speed
+    assert out["centrifugal"] is False and out["first_unstable_speed_rad_s"] in (300.0, 400.0)
+    assert out["first_unstable_speed_kmh"] == pytest.approx(
+        out["first_unstable_speed_rad_s"] * 3.6 * out["rolling_radius_m"], rel=1e-12
+    )
+
+
+# --------------------------------------------------------------------------- centrifugal default
+
+
+def test_free_seed_ring_is_stable_with_the_centrifugal_default():
+    """The free seed-ring (ζ = 0.02) without the prestress diverges at about 45 km/h (rotating
+    damping above the speed where the n = 2 backward wave stands still; measured 42 km/h on a
+    1 km/h grid); with it (the default) it is stable across 0–150 km/h."""
+    import json
+
+    args = ("campbell", "seed-ring", "--modes", "20", "--damping", "0.02", "--kmh")
+    args += ("--speeds", "0:150:151", "--json")
+    on = json.loads(_run(*args).stdout)
+    assert on["centrifugal"] is True and on["first_unstable_speed_kmh"] is None
+    assert all(all(b["stable"]) for b in on["branches"])
+    off = _run(*args, "--no-centrifugal")
+    assert off.returncode == 0, off.stderr
+    off = json.loads(off.stdout)
+    assert off["centrifugal"] is False
+    assert 38 <= off["first_unstable_speed_kmh"] <= 50
+
+
+# --------------------------------------------------------------------------- one speed, one Ω
+
+
+def test_kmh_is_the_same_omega_for_campbell_frf_and_simulate():
+    """Analytic: Ω = v / 3.6 / (R − δ/3) at 60 km/h on the loaded tyre-ring, for all three."""
+    import json
+
+    from solver.pipeline import modal_basis
+
+    basis = modal_basis("tyre-ring", n_modes=20, load=3000.0)
+    r = float(np.mean(np.hypot(*basis.coords[basis.tread_nodes].T)))
+    omega = 60.0 / 3.6 / (r - basis.deflection / 3.0)
+    common = ("tyre-ring", "--load", "3000", "--modes", "20", "--kmh")
+    camp = json.loads(_run("campbell", *common, "--speeds", "60", "--json").stdout)
+    frf = _run(
+        "frf", *common, "--speed", "60", "--drive", "-90", "--response", "-90",
+        "--fmin", "10", "--fmax", "20", "--df", "5", "--json",
+    )  # fmt: skip
+    frf = json.loads(frf.stdout)
+    sim = _run("simulate", *common, "--speed", "60", "--duration", "0.01", "--json")
+    sim = json.loads(sim.stdout)
+    assert_allclose(camp["speeds_rad_s"], [omega], rtol=1e-12)
+    assert_allclose([frf["speed_rad_s"], sim["speed_rad_s"]], omega, rtol=1e-12)
+    assert_allclose([camp["speeds_kmh"][0], frf["speed_kmh"], sim["speed_kmh"]], 60.0, rtol=1e-12)
+    assert camp["rolling_radius_m"] == pytest.approx(r - basis.deflection / 3.0, rel=1e-12)
+
+
+# --------------------------------------------------------------------------- finite JSON
+
+
+def test_non_finite_results_are_errors_not_json():
+    from explorer.cli_json import NonFiniteResultError, check_finite, print_json
+
+    with pytest.raises(NonFiniteResultError, match=r"branches\[1\]\.f\[2\]"):
+        check_finite({"a": 1.0, "branches": [{"f": [1.0]}, {"f": [1.0, 2.0, float("nan")]}]})
+    with pytest.raises(NonFiniteResultError, match="rms_hub_force_n"):
+        print_json({"rms_hub_force_n": float("inf")})
+    run = _run("simulate", "tyre-ring", "--load", "3000", "--modes", "20", "--speed", "30",
+               "--dt", "1e308", "--json")  # fmt: skip
+    assert run.returncode == 2 and run.stdout == "" and "Traceback" not in run.stderr
+    assert "dt = 1e+308 s" in run.stderr and "RuntimeWarning" not in run.stderr
