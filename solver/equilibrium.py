@@ -26,8 +26,22 @@ from .elasticity import internal_force_and_tangent
 from .mirror import factor_mirror, split_for_solves
 from .model import FEModel
 from .pressure import pressure_force_and_stiffness
+from .validity import (
+    DEFAULT_LIMITS,
+    ValidityError,
+    ValidityLimits,
+    check_validity,
+    deflection_limit,
+    section_height,
+)
 
-__all__ = ["ConvergenceError", "Equilibrium", "solve_inflation", "solve_loaded"]
+__all__ = [
+    "ConvergenceError",
+    "Equilibrium",
+    "ValidityError",
+    "solve_inflation",
+    "solve_loaded",
+]
 
 log = logging.getLogger(__name__)
 
@@ -134,6 +148,7 @@ def solve_inflation(
     steps: int | None = None,
     tol: float = 1e-10,
     max_iter: int = 25,
+    limits: ValidityLimits = DEFAULT_LIMITS,
 ) -> Equilibrium:
     """Inflated equilibrium of a model and its tangent stiffness.
 
@@ -149,6 +164,8 @@ def solve_inflation(
         Convergence when the free-DOF residual norm is below ``tol`` times the external force norm.
     max_iter : int
         Newton iterations allowed per load step.
+    limits : ValidityLimits
+        Range of validity of the state (:mod:`solver.validity`: strain ≤ 5 % by default).
 
     Raises
     ------
@@ -156,6 +173,8 @@ def solve_inflation(
         For a negative pressure.
     ConvergenceError
         When a load step does not converge.
+    ValidityError
+        When the inflated state leaves the range of validity (e.g. a strain beyond 5 %).
     """
     p_target = model.preset.pressure if pressure is None else float(pressure)
     if not np.isfinite(p_target) or p_target < 0:
@@ -215,7 +234,7 @@ def solve_inflation(
     A = model.restrict(K_T + model.foundation)
     asym = abs(A - A.T).max() / max(abs(A).max(), 1e-300)
     K_sym = 0.5 * (K_T + K_T.T) + model.foundation
-    return Equilibrium(
+    state = Equilibrium(
         displacement=u.reshape(-1, model.dim),
         stress=stress,
         tangent=sp.csr_matrix(K_sym),
@@ -226,19 +245,12 @@ def solve_inflation(
         residual_history=tuple(history),
         reaction=r,
     )
+    check_validity(model, state, limits=limits, what=f"inflated state at {p_target:g} Pa")
+    return state
 
 
 TRIAL_TOL = 1e-4
 """Relative residual of the trial step of load control (a predictor point, not a result)."""
-
-
-def _section_height(model: FEModel) -> float:
-    """Largest physical road rise: tread to rim (torus) or half the radius (ring) (m)."""
-    pr = model.preset
-    if model.dim == 3:
-        rim = pr.tube_centre_radius + pr.tube_radius * np.cos(np.pi - pr.rim_half_angle)
-        return pr.outer_radius - rim
-    return 0.5 * pr.radius
 
 
 def _hub_force(model: FEModel, u: np.ndarray, u_ref: np.ndarray, r: np.ndarray) -> np.ndarray:
@@ -264,6 +276,7 @@ def solve_loaded(
     max_iter: int = 40,
     progress=None,
     contact: bool = True,
+    limits: ValidityLimits = DEFAULT_LIMITS,
 ) -> Equilibrium:
     """Loaded equilibrium: inflation, then the road pressed against the tyre, with its tangent.
 
@@ -276,7 +289,8 @@ def solve_loaded(
     Parameters
     ----------
     deflection : float, optional
-        Road rise δ (m), 0 ≤ δ < section height.
+        Road rise δ (m), 0 ≤ δ ≤ ``limits.deflection_fraction`` × section height
+        (:func:`solver.validity.section_height`: 0.06 m for tyre-ring by default).
     load : float, optional
         Vertical hub load F (N) > 0 instead of δ.
     pressure : float, optional
@@ -293,6 +307,9 @@ def solve_loaded(
         ``progress(step, steps, iteration, residual)``.
     contact : bool
         False: no road at all (only with ``deflection=0``), for the centrifugal prestress alone.
+    limits : ValidityLimits
+        Range of validity of the result (:mod:`solver.validity`): deflection ≤ 0.4 × section
+        height, contact length ≤ 0.2 × circumference, Green–Lagrange strain ≤ 5 % by default.
 
     Raises
     ------
@@ -301,6 +318,9 @@ def solve_loaded(
         unsupported free ring.
     ConvergenceError
         Newton did not converge (last residual and a hint in the message).
+    ValidityError
+        The equilibrium (or, under load control, the deflection Newton is heading for) is
+        outside the range of validity; the message names the limit.
     """
     if steps is None:
         for n in (1, 2, 4, 8):
@@ -317,6 +337,7 @@ def solve_loaded(
                     max_iter=max_iter,
                     progress=progress,
                     contact=contact,
+                    limits=limits,
                 )
             except ConvergenceError as exc:
                 if n == 8:
@@ -328,11 +349,13 @@ def solve_loaded(
         raise ValueError("give exactly one of deflection (m) or load (N)")
     if not contact and (load is not None or deflection):
         raise ValueError("without the road (contact=False) the deflection must be 0 and no load")
-    height_max = _section_height(model)
-    if deflection is not None and not (0.0 <= deflection < height_max):
+    height_max = section_height(model)
+    d_max = deflection_limit(model, limits)
+    if deflection is not None and not (0.0 <= deflection <= d_max):
         raise ValueError(
-            f"deflection = {deflection!r} m is out of range [0, {height_max:.4g}) "
-            "(the section height of this model)"
+            f"deflection = {deflection!r} m is out of range [0, {d_max:.4g}] "
+            f"({limits.deflection_fraction:g} × the section height {height_max:.4g} m of this "
+            "model, solver.validity)"
         )
     if load is not None and not (np.isfinite(load) and load > 0):
         raise ValueError(f"load = {load!r} N must be > 0")
@@ -343,7 +366,7 @@ def solve_loaded(
             f"model {model.name!r} has neither a rim nor a foundation: a road load needs a hub "
             "(use a preset with a foundation, e.g. tyre-ring)"
         )
-    inflated = solve_inflation(model, pressure=pressure)
+    inflated = solve_inflation(model, pressure=pressure, limits=limits)
     p = inflated.pressure
     u_inf = inflated.displacement.ravel().copy()
     road = road or road_for(model)
@@ -438,6 +461,13 @@ def solve_loaded(
                     d_delta = float(np.clip(d_delta, -limit, limit))
                     du = du0 + ac * d_delta
                 delta += d_delta
+                if delta > height_max:  # the road would pass the rim: no valid state ahead
+                    raise ValidityError(
+                        f"load = {load:.4g} N needs a deflection beyond the section height "
+                        f"{height_max:.4g} m (valid: δ ≤ {d_max:.4g} m, "
+                        f"{limits.deflection_fraction:g} × the section height, solver.validity); "
+                        "use a smaller load"
+                    )
             else:
                 du = du0
             u[free] += du
@@ -469,7 +499,7 @@ def solve_loaded(
     )
     A = model.restrict(K_T + model.foundation)
     asym = abs(A - A.T).max() / max(abs(A).max(), 1e-300)
-    return Equilibrium(
+    state = Equilibrium(
         displacement=u.reshape(-1, model.dim),
         stress=stress,
         tangent=sp.csr_matrix(0.5 * (K_T + K_T.T) + model.foundation),
@@ -484,3 +514,5 @@ def solve_loaded(
         speed=float(speed),
         reference_displacement=u_inf.reshape(-1, model.dim),
     )
+    check_validity(model, state, limits=limits, what="loaded equilibrium")
+    return state

@@ -205,3 +205,73 @@ def test_non_finite_results_are_errors_not_json():
                "--dt", "1e308", "--json")  # fmt: skip
     assert run.returncode == 2 and run.stdout == "" and "Traceback" not in run.stderr
     assert "dt = 1e+308 s" in run.stderr and "RuntimeWarning" not in run.stderr
+
+
+# --------------------------------------------------------------------------- validity limits
+
+
+@pytest.fixture(scope="module")
+def tyre_ring():
+    return build_model(load_preset("tyre-ring"))
+
+
+def test_deflection_limit_of_the_loaded_state(tyre_ring):
+    """Load control that heads beyond the section height stops (1e5 N reached δ = 0.19 m on a
+    0.3 m ring before); deflection control beyond 0.4 × H is refused before solving; a state
+    beyond the limit at a moderate overshoot is refused after it (H = R/2 = 0.15 m: 0.06 m)."""
+    from solver.equilibrium import ValidityError, solve_loaded
+    from solver.validity import ValidityLimits, deflection_limit, section_height
+
+    assert section_height(tyre_ring) == pytest.approx(0.15, rel=1e-12)  # analytic: R / 2
+    assert deflection_limit(tyre_ring) == pytest.approx(0.06, rel=1e-12)
+    for load in (1e5, 1e6):
+        with pytest.raises(ValidityError, match="section height"):
+            solve_loaded(tyre_ring, load=load)
+    with pytest.raises(ValueError, match=r"out of range \[0, 0\.06\]"):
+        solve_loaded(tyre_ring, deflection=0.07)
+    # 40 kN: δ = 0.095 m (measured) is past 0.4 H but short of H: refused after the solve,
+    # the message names the deflection limit (and the patch, 0.42 m > 0.2 × 2πR = 0.38 m)
+    with pytest.raises(ValidityError, match=r"deflection 0\.09\d* m exceeds 0\.4 × the section"):
+        solve_loaded(tyre_ring, load=4e4)
+    # the same state is valid under looser limits: the refusal is the limit, not the solve
+    loose = ValidityLimits(deflection_fraction=0.9, patch_fraction=0.5)
+    state = solve_loaded(tyre_ring, load=4e4, limits=loose)
+    assert 0.06 < state.contact.deflection < 0.15
+
+
+def test_contact_patch_limit(tyre_ring):
+    """The patch limit alone (deflection limit lifted): 40 kN gives a 0.42 m patch, more than
+    0.2 × 2πR (R the tread radius, 0.302 m: 0.380 m)."""
+    from solver.equilibrium import ValidityError, solve_loaded
+    from solver.validity import ValidityLimits
+
+    only_patch = ValidityLimits(deflection_fraction=0.99)
+    with pytest.raises(ValidityError, match="contact length") as err:
+        solve_loaded(tyre_ring, load=4e4, limits=only_patch)
+    assert "exceeds 0.99" not in str(err.value)  # the deflection limit holds
+
+
+def test_strain_limit_and_valid_states_pass(tyre_ring):
+    """Analytic: inflating the tyre-ring, hoop strain ≈ p b a / EA = 0.7 % at the preset's 2e5 Pa
+    (measured 0.70 % max principal); at 2 MPa it is 7 %, beyond the 5 % of the small-strain
+    material, and refused. A normal load (3000 N) is valid on every count."""
+    from solver.equilibrium import ValidityError, solve_loaded
+    from solver.validity import max_principal_strain, validity_report
+
+    p = load_preset("tyre-ring")
+    state = solve_inflation(tyre_ring)
+    hoop = p.pressure * p.width * p.radius / p.axial_stiffness
+    assert max_principal_strain(tyre_ring, state.displacement) == pytest.approx(hoop, rel=0.05)
+    with pytest.raises(ValidityError, match=r"Green–Lagrange strain 0\.0[67]"):
+        solve_inflation(tyre_ring, pressure=2e6)
+    rep = validity_report(tyre_ring, solve_loaded(tyre_ring, load=3000.0))
+    assert rep.valid and rep.deflection < 0.25 * rep.deflection_limit
+
+
+def test_static_cli_refuses_invalid_states():
+    for args in (("--load", "1e6"), ("--load", "1e5"), ("--deflection", "0.1")):
+        run = _run("static", "tyre-ring", *args, "--json")
+        assert run.returncode == 2 and run.stdout == "" and "Traceback" not in run.stderr
+        assert "section height" in run.stderr.strip().splitlines()[-1]
+    run = _run("modes", "tyre-ring", "--pressure", "2e6", "--no-cache")
+    assert run.returncode == 2 and "strain" in run.stderr and "Traceback" not in run.stderr
