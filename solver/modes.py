@@ -88,9 +88,10 @@ class ModalBasis:
         Bed spring of each candidate node whether in contact or not (N/m).
     road_area : ndarray, optional
         Tributary length (ring, m) or area (torus, m²) of each candidate node.
-    rolling_load : ndarray, shape (3, nmodes), optional
-        Projections [ΦᵀW̃u_d, ΦᵀBu_d, ΦᵀM(e_z×)u_d] of the road's static deformation u_d (loaded
-        minus inflated state): the steady convective load on a rolling loaded tyre (see
+    rolling_load : ndarray, shape (4, nmodes), optional
+        Projections [ΦᵀW̃u_d, ΦᵀBu_d, ΦᵀM(e_z×)u_d, ΦᵀK_σu_d] of the road's static deformation
+        u_d (loaded minus inflated state), K_σ the centrifugal prestress stiffness per unit Ω²:
+        the steady convective load on a rolling loaded tyre (see
         :func:`solver.steady.steady_rolling_force`).
     deflection, load : float
         Road rise δ (m) and contact force F (N) of the state (0 when unloaded).
@@ -378,7 +379,20 @@ def centrifugal_stiffness(
     *,
     static_solve: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> np.ndarray:
-    """Φᵀ K_σ Φ of the centrifugal prestress per unit Ω² (kg), for the optional stiffening.
+    """Φᵀ K_σ Φ of the centrifugal prestress per unit Ω² (kg) (:func:`centrifugal_geometric`
+    projected).
+    """
+    r = phi.T @ (centrifugal_geometric(model, state, static_solve=static_solve) @ phi)
+    return 0.5 * (r + r.T)
+
+
+def centrifugal_geometric(
+    model: FEModel,
+    state: Equilibrium,
+    *,
+    static_solve: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> sp.csr_matrix:
+    """K_σ: geometric stiffness of the centrifugal prestress per unit Ω² (kg), full DOFs.
 
     The steady centrifugal load of the reference, Ω² M X_⊥ (X_⊥: in-plane position), is applied
     to the tangent of the state (a linear solve; an unclamped ring's self-equilibrated load is
@@ -410,9 +424,7 @@ def centrifugal_stiffness(
     _, _, stress, _ = internal_force_and_tangent(
         model.quad, model.material, scale * u.reshape(-1, model.dim), tangent=False
     )
-    kg = model.pattern.assemble(geometric_matrices(model.quad, model.material, stress / scale))
-    r = phi.T @ (kg @ phi)
-    return 0.5 * (r + r.T)
+    return model.pattern.assemble(geometric_matrices(model.quad, model.material, stress / scale))
 
 
 def project_rotating_operators(
@@ -442,11 +454,13 @@ def project_rotating_operators(
         zero = np.zeros((model.dim, phi.shape[1]))
         rows = [S @ (model.foundation @ phi), zero, zero, zero]
     out["hub"] = np.stack(rows)
-    out["centrifugal"] = centrifugal_stiffness(model, state, phi, static_solve=static_solve)
+    kg = centrifugal_geometric(model, state, static_solve=static_solve)
+    cent = phi.T @ (kg @ phi)
+    out["centrifugal"] = 0.5 * (cent + cent.T)
     if state.reference_displacement is not None:
         ud = (state.displacement - state.reference_displacement).ravel()
         out["rolling_load"] = np.stack(
-            [phi.T @ (Wt @ ud), phi.T @ (B @ ud), phi.T @ (M @ (E @ ud))]
+            [phi.T @ (Wt @ ud), phi.T @ (B @ ud), phi.T @ (M @ (E @ ud)), phi.T @ (kg @ ud)]
         )
     return out
 

@@ -4,17 +4,18 @@ A basis about the static loaded state measures motion η from that state. When t
 the static road deformation u_d (loaded minus inflated state) is itself carried round: the
 linearised Eulerian equations for the total displacement u_d + u,
 
-    M ü + (C + G) u̇ + (K − W + Ω C_β)(u_d + u) = f_c(u_d + u),   K u_d = f_c(u_d),
+    M ü + (C + G) u̇ + (K + Ω²K_σ − W + Ω C_β)(u_d + u) = f_c(u_d + u),   K u_d = f_c(u_d),
 
-leave on the right-hand side of the equation for u the constant load ``(W − Ω C_β) u_d``. In
-modal form, with D = ΦᵀCΦ:
+leave on the right-hand side of the equation for u the constant load
+``(W − Ω²K_σ − Ω C_β) u_d`` (K_σ the centrifugal prestress stiffness per unit Ω², when the
+rotating model includes it). In modal form, with D = ΦᵀCΦ:
 
-    F_s = Ω² ΦᵀW̃u_d − Ω D (ΦᵀBu_d − ΦᵀM(e_z×)u_d).
+    F_s = Ω² (ΦᵀW̃u_d − ΦᵀK_σu_d) − Ω D (ΦᵀBu_d − ΦᵀM(e_z×)u_d).
 
 It is what makes the stationary rolling state differ from the static one (a rolling tyre's
 patch shifts and its contact pressure becomes asymmetric with damping). The inflated state is
-axisymmetric and carries no such load beyond the centrifugal effect, which is left out with the
-centrifugal prestress (DESIGN.md).
+axisymmetric and carries no such load beyond the steady centrifugal expansion, which is left
+out (DESIGN.md).
 """
 
 from __future__ import annotations
@@ -34,7 +35,13 @@ def steady_rolling_force(rot: RotatingModel) -> np.ndarray:
     b = rot.basis
     if b.rolling_load is None or rot.speed == 0.0:
         return np.zeros(rot.nmodes)
-    w, bb, e = b.rolling_load
+    w, bb, e = b.rolling_load[:3]
     d = rot.damping.modal_coefficients(b.omega)
     om = rot.speed
+    if rot.centrifugal:
+        if b.rolling_load.shape[0] < 4:
+            raise ValueError(
+                "the basis has no prestress row in rolling_load (an older layout): recompute it"
+            )
+        w = w - b.rolling_load[3]
     return om**2 * w - om * d * (bb - e)

@@ -118,6 +118,30 @@ def test_flat_road_settles_to_stationary_rolling(loaded):
     assert abs(steady.total_force - 3000.0) > 5.0
 
 
+def test_prestressed_flat_road_settles_to_stationary_rolling(loaded):
+    """The default model (centrifugal prestress on): the steady rolling load then carries
+    −Ω²ΦᵀK_σu_d as well, in the transient and in the stationary solution alike."""
+    rot = rotating_model(loaded, 40.0, damping=Damping.modal(0.05))
+    assert rot.centrifugal
+    steady = stationary_rolling_contact(rot)
+    assert steady.converged
+    res = simulate(rot, duration=0.6, dt=1e-4)
+    # cross-method: transient end state vs the modal stationary rolling solution; measured
+    # 1.3e-6 of the largest modal coordinate, 7e-10 of the largest contact force
+    assert_allclose(
+        res.modal[:, -1],
+        steady.displacement_modal,
+        atol=1e-5 * np.abs(steady.displacement_modal).max(),
+    )
+    idx = np.searchsorted(loaded.road_nodes, res.contact_nodes)
+    assert_allclose(res.contact_force[:, -1], steady.force[idx], atol=1e-6 * steady.force.max())
+    # the prestress row of the rolling load matters: golden 3020 N with it, 2965 N without
+    plain = stationary_rolling_contact(
+        rotating_model(loaded, 40.0, damping=Damping.modal(0.05), centrifugal=False)
+    )
+    assert steady.total_force - plain.total_force == pytest.approx(55.3, abs=2.0)
+
+
 def test_halving_the_step_changes_a_road_response_little(loaded):
     rot = rotating_model(loaded, 30.0, damping=Damping.modal(0.02), centrifugal=False)
     road = parse_road("sine:amp=0.002,wavelength=0.15")
