@@ -64,8 +64,11 @@ def cmd_static(args) -> int:
     t0 = time.perf_counter()
     print(f"solving the loaded state of {preset.name} ...", file=sys.stderr)
     model = build_model(preset)
-    eq = solve_loaded(model, deflection=args.deflection, load=args.load, progress=_progress)
-    print(f"\ndone in {time.perf_counter() - t0:.2f} s", file=sys.stderr)
+    try:
+        eq = solve_loaded(model, deflection=args.deflection, load=args.load, progress=_progress)
+    finally:
+        print(file=sys.stderr)  # end the progress line (also before an error message)
+    print(f"done in {time.perf_counter() - t0:.2f} s", file=sys.stderr)
     c = eq.contact
     out = {
         "deflection_m": c.deflection,
