@@ -320,12 +320,13 @@ class RotatingModel:
         Ω (rad/s), positive counter-clockwise about +z.
     damping : Damping
     stiffness, damping_matrix : ndarray, shape (m, m)
-        K̃ = Λ − Ω² W̃_r + Ω D (B_r − E_r) (+ road) and C̃ = D + 2Ω B_r.
+        K̃ = Λ − Ω² W̃_r + Ω D (B_r − E_r) (+ Ω² K̃_σ) (+ road) and C̃ = D + 2Ω B_r.
     extra_stiffness : ndarray or None
-        The added reduced stiffness it was built with (road springs).
+        The added reduced stiffness (road springs) inside ``stiffness``.
     centrifugal : bool
-        Whether K̃ holds the centrifugal prestress Ω² ΦᵀK_σΦ (so that the model can be
-        rebuilt at other speeds with the same options, e.g. by :func:`solver.campbell.track_pair`).
+        Whether ``stiffness`` contains the centrifugal prestress Ω² ΦᵀK_σΦ (so that the
+        model can be rebuilt at other speeds with the same options, e.g. by
+        :func:`solver.campbell.track_pair`).
     """
 
     basis: ModalBasis
@@ -508,7 +509,7 @@ def rotating_model(
     *,
     damping: Damping | None = None,
     extra_stiffness: np.ndarray | None = None,
-    centrifugal: bool = False,
+    centrifugal: bool = True,
 ) -> RotatingModel:
     """Reduced Eulerian model of ``basis`` spinning at ``speed`` (rad/s).
 
@@ -522,7 +523,10 @@ def rotating_model(
     damping : Damping, optional
         Structural damping (default none).
     centrifugal : bool
-        Add the centrifugal prestress stiffness Ω² ΦᵀK_σΦ (off by default, as in DESIGN.md).
+        Add the centrifugal prestress stiffness Ω² ΦᵀK_σΦ (default True): the hoop tension
+        ρAΩ²a² of the spinning tyre, which balances the softening −Ω²W̃ of the rigid rotation.
+        ``False`` is the thesis's model (no prestress), under which a free ring diverges at a
+        low speed (seed-ring: about 45 km/h).
     extra_stiffness : ndarray, shape (m, m), optional
         Added reduced stiffness, e.g. linearised road springs ΦᵀK_roadΦ.
     """
