@@ -30,6 +30,7 @@ import math
 
 from solver.memory import ModelTooLargeError, check_fits, mesh_counts
 from solver.presets import PresetError, RingPreset, TorusPreset, load_preset
+from solver.validity import deflection_limit, section_height
 
 __all__ = [
     "MAX_DURATION_S",
@@ -40,6 +41,7 @@ __all__ = [
     "UsageError",
     "check_args",
     "free_dofs",
+    "largest_deflection",
     "largest_road_rise",
     "load_limit",
     "speed_limit",
@@ -95,12 +97,16 @@ def speed_limit(p: RingPreset | TorusPreset) -> float:
 
 
 def largest_road_rise(p: RingPreset | TorusPreset) -> float:
-    """δ_max (m): half the radius (ring) or the tread-to-rim height (torus), as in
-    :func:`solver.equilibrium.solve_loaded`."""
-    if isinstance(p, RingPreset):
-        return 0.5 * p.radius
-    rim = p.tube_centre_radius + p.tube_radius * math.cos(math.pi - p.rim_half_angle)
-    return p.outer_radius - rim
+    """The largest physical road rise (m): the section height H of
+    :func:`solver.validity.section_height` (half the radius for a ring, tread to rim for the
+    torus); road profiles stay within ±H."""
+    return section_height(p)
+
+
+def largest_deflection(p: RingPreset | TorusPreset) -> float:
+    """δ_max (m): the largest valid deflection, :func:`solver.validity.deflection_limit`
+    (0.4 × section height), the same limit the solver checks after each loaded solve."""
+    return deflection_limit(p)
 
 
 def load_limit(p: RingPreset | TorusPreset) -> float:
@@ -115,7 +121,7 @@ def load_limit(p: RingPreset | TorusPreset) -> float:
     ``L_around = 2 sqrt(2 R δ − δ²)`` and ``L_across = 2 sqrt(2 r_t δ − δ²)``
     (2 r_t once δ ≥ r_t).
     """
-    d = largest_road_rise(p)
+    d = largest_deflection(p)
     r = _tread_radius(p)
     k = p.road_stiffness
     if isinstance(p, RingPreset):
@@ -187,7 +193,7 @@ def _check_size(args, preset) -> None:
 
 
 def _check_loading(args, preset) -> None:
-    dmax = largest_road_rise(preset)
+    dmax = largest_deflection(preset)
     fmax = load_limit(preset)
     d = getattr(args, "deflection", None)
     f = getattr(args, "load", None)
@@ -202,19 +208,21 @@ def _check_loading(args, preset) -> None:
         raise UsageError("--with-road needs a loaded state: give --load or --deflection")
     if d is not None and not 0.0 <= d < dmax:
         raise UsageError(
-            f"--deflection {d:g} is out of range [0, {dmax:.4g}) m for {preset.name} (the largest "
-            "road rise)"
+            f"--deflection {d:g} is out of range [0, {dmax:.4g}) m for {preset.name} (0.4 × its "
+            "section height: the model's validity)"
         )
     if f is not None and not 0.0 < f <= fmax:
         raise UsageError(
             f"--load {f:g} is out of range (0, {fmax:.4g}] N for {preset.name} (the most its road "
-            f"bed and foundation pass to the hub at the largest road rise, {dmax:.4g} m)"
+            f"bed and foundation pass to the hub at the largest valid deflection, 0.4 × section "
+            f"height = {dmax:.4g} m)"
         )
     for v in getattr(args, "loads", None) or ():
         if not 0.0 <= v <= fmax:
             raise UsageError(
                 f"--loads {v:g} is out of range [0, {fmax:.4g}] N for {preset.name} (the most its "
-                f"road bed and foundation pass to the hub at the largest road rise, {dmax:.4g} m)"
+                f"road bed and foundation pass to the hub at the largest valid deflection, 0.4 × "
+                f"section height = {dmax:.4g} m)"
             )
 
 

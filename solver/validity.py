@@ -104,17 +104,20 @@ class ValidityReport:
         return not self.violations
 
 
-def section_height(model: FEModel) -> float:
-    """Section height H (m): tread to rim clamp (torus), R/2 for the ring presets."""
-    pr = model.preset
-    if model.dim == 3:
+def section_height(model) -> float:
+    """Section height H (m): tread to rim clamp (torus), R/2 for the ring presets.
+
+    ``model`` is an :class:`FEModel` or its preset (the CLI checks ranges before building)."""
+    pr = getattr(model, "preset", model)
+    if pr.kind == "torus":
         rim = pr.tube_centre_radius + pr.tube_radius * np.cos(np.pi - pr.rim_half_angle)
         return float(pr.outer_radius - rim)
     return 0.5 * float(pr.radius)
 
 
-def deflection_limit(model: FEModel, limits: ValidityLimits = DEFAULT_LIMITS) -> float:
-    """Largest valid deflection δ (m): ``limits.deflection_fraction`` × section height."""
+def deflection_limit(model, limits: ValidityLimits = DEFAULT_LIMITS) -> float:
+    """Largest valid deflection δ (m): ``limits.deflection_fraction`` × section height
+    (``model``: an :class:`FEModel` or its preset)."""
     return limits.deflection_fraction * section_height(model)
 
 

@@ -19,6 +19,7 @@ from explorer.cli import build_parser, main
 from explorer.cli_checks import (
     check_args,
     free_dofs,
+    largest_deflection,
     largest_road_rise,
     load_limit,
     speed_limit,
@@ -215,7 +216,7 @@ def test_good_input_passes_the_checks(argv, tmp_path, no_computation):
 
 
 def test_physical_limits_of_the_presets():
-    from solver.equilibrium import _section_height
+    from solver.validity import deflection_limit, section_height
 
     ring = load_preset("tyre-ring")
     # analytic: c_L = sqrt(EA/ρA) = sqrt(1.3e6/3) m/s over the tread radius a + h/2
@@ -225,19 +226,20 @@ def test_physical_limits_of_the_presets():
         if p.kind == "torus":
             p = p.with_options(section_elements=4)
         fe = solver.model.build_model(p)
-        # cross-method: the same δ_max as the solver's own range check
-        assert largest_road_rise(p) == pytest.approx(_section_height(fe), rel=1e-12)
+        # cross-method: the same limits as the solver's own checks (solver.validity)
+        assert largest_road_rise(p) == pytest.approx(section_height(fe), rel=1e-12)
+        assert largest_deflection(p) == pytest.approx(deflection_limit(fe), rel=1e-12)
         assert free_dofs(p) == fe.free_dofs.size  # analytic count = the built model's
-    # analytic: rigid circle R = 0.3 m pressed R/2 into k = 1e7 N/m²:
-    # F = k R² (2 sin 60° − 2π/6)
+    # analytic: rigid circle R pressed δ_max = 0.4 × section height (R/2) = 0.06 m into
+    # k = 1e7 N/m²: F = k R (2 R sin θ0 − 2 (R − δ) θ0), cos θ0 = 1 − δ/R
     r = 0.3 + ring.thickness / 2
-    d = 0.15
+    d = 0.4 * 0.15
     import math
 
     th = math.acos(1 - d / r)
     bed = 1e7 * r * (2 * r * math.sin(th) - 2 * (r - d) * th)
-    # analytic: the foundation passes at most 2π a max(k_r, k_t) δ = 2π 0.3 1.2e6 0.15 N
-    foundation = 2 * math.pi * 0.3 * 1.2e6 * 0.15
+    # analytic: the foundation passes at most 2π a max(k_r, k_t) δ = 2π 0.3 1.2e6 0.06 N
+    foundation = 2 * math.pi * 0.3 * 1.2e6 * d
     assert load_limit(ring) == pytest.approx(min(bed, foundation), rel=1e-12)
     assert load_limit(ring) > 4500.0  # the README's load sweep stays in range
     assert load_limit(load_preset("seed-ring")) == 0.0  # a free ring carries no road load

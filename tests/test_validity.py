@@ -204,7 +204,9 @@ def test_non_finite_results_are_errors_not_json():
     run = _run("simulate", "tyre-ring", "--load", "3000", "--modes", "20", "--speed", "30",
                "--dt", "1e308", "--json")  # fmt: skip
     assert run.returncode == 2 and run.stdout == "" and "Traceback" not in run.stderr
-    assert "dt = 1e+308 s" in run.stderr and "RuntimeWarning" not in run.stderr
+    # refused by the CLI's range check (or, past it, by the solver's overflow check): either way
+    # one line naming dt, and no non-finite number reaches stdout
+    assert "dt" in run.stderr and "1e+308" in run.stderr and "RuntimeWarning" not in run.stderr
 
 
 # --------------------------------------------------------------------------- validity limits
