@@ -30,13 +30,27 @@ from collections.abc import Iterator
 import numpy as np
 import viser
 
-from solver.presets import list_presets, load_preset
+from solver.presets import load_preset
+from solver.speed import kmh_from_omega
 
 from . import plots
-from .engine import Engine, FastResult, mode_rows, split_summary
+from .engine import Engine, FastResult, instability_text, mode_rows, split_summary
 from .recording import LiveLogger, record_mode, rrd_bytes, start_live
 from .scene import ViserTyreView, band_of_faces
-from .state import Check, Params, RequestSlot, Superseded, ViewState, Worker
+from .state import (
+    FRF_KINDS,
+    PARAM_FIELDS,
+    VIEW_FIELDS,
+    Check,
+    InputError,
+    Params,
+    RequestSlot,
+    Superseded,
+    ViewState,
+    Worker,
+    validate,
+)
+from .userfiles import Catalogue, UserDir, UserFileError
 
 __all__ = ["SETTLE_SECONDS", "AnimationLoop", "ExplorerApp", "Panel", "Renderer"]
 
@@ -45,7 +59,12 @@ log = logging.getLogger(__name__)
 SETTLE_SECONDS = 0.12
 """The slower panels are computed once no newer request has come for this long (s)."""
 
-FRF_KINDS = ("mobility", "receptance", "accelerance")
+SYNC_QUIET_SECONDS = 0.3
+"""Once no input has come for this long (s), the server's values are pushed to every client."""
+
+PARAM_FIELD = {f.name: f for f in PARAM_FIELDS}
+VIEW_FIELD = {f.name: f for f in VIEW_FIELDS}
+
 COLOUR_MODES = {"instantaneous |u(t)|": "instantaneous", "amplitude |shape|": "amplitude"}
 
 
@@ -145,7 +164,8 @@ class ModesPanel(Panel):
                 cells = [f"**{c}**" if not c.startswith("**") else c for c in cells]
                 cells[0] = "▶ " + cells[0]
             lines.append("| " + " | ".join(cells) + " |")
-        self.head.content = head
+        why = instability_text(fast)
+        self.head.content = head + (f"  \n{why}" if why else "")
         self.table.content = "\n".join(lines)
 
     def clear(self, app, message):
@@ -173,14 +193,15 @@ class CampbellPanel(_ImagePanel):
 
     def show(self, app, fast, data):
         self.image.image = plots.campbell_image(
-            data, fast.params.speed_kmh, fast.bundle.radius, title=fast.bundle.preset.name
+            data, fast.params.speed_kmh, fast.bundle.rolling_radius, title=fast.bundle.preset.name
         )
         crit = data.critical_speed
         self.note.content = (
             "Branches tracked by MAC over 0–"
             f"{fast.params.max_speed_kmh:.0f} km/h; green line: current speed. "
             + (
-                f"**⚠ unstable from {crit * fast.bundle.radius * 3.6:.0f} km/h.**"
+                f"**⚠ unstable from "
+                f"{kmh_from_omega(crit, radius_m=fast.bundle.rolling_radius):.0f} km/h.**"
                 if crit is not None
                 else "Stable over the whole range."
             )
@@ -296,7 +317,8 @@ class AnimationLoop(threading.Thread):
                 scene.colours, view.amplitude_pct / 100.0 * b.radius * 1e3, view.colour_by
             )
         if view.playing:
-            self.phase = (self.phase + 2 * np.pi * view.rate_hz * dt) % (2 * np.pi)
+            phase = (self.phase + 2 * np.pi * view.rate_hz * dt) % (2 * np.pi)
+            self.phase = phase if np.isfinite(phase) else 0.0  # never stuck at NaN
             self.time += dt
         elif not changed:
             return
@@ -410,6 +432,9 @@ class ExplorerApp:
         Initial number of modes.
     fps : float
         Animation frame rate (30-60).
+    user_dir : path, optional
+        A directory of the server's whose ``.toml`` presets and ``.csv`` roads clients may
+        choose by name (``--user-dir``); clients never name a path.
     start : bool
         Start the worker and the animation loop (tests may start them later).
     """
@@ -425,11 +450,16 @@ class ExplorerApp:
         n_modes: int = 40,
         fps: float = 30.0,
         speed_kmh: float = 60.0,
+        user_dir=None,
         start: bool = True,
     ) -> None:
+        self.catalogue = Catalogue(user_dir=UserDir(user_dir) if user_dir is not None else None)
+        if str(model).endswith(".toml"):
+            model = self.catalogue.add_server_preset(model)  # the operator's file, read once
+        self.catalogue.preset(model)  # a model the catalogue does not know ends here
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.light = light
-        self.engine = Engine()
+        self.engine = Engine(catalogue=self.catalogue)
         self.slot = RequestSlot()
         self.cancel_event = threading.Event()
         self.view = ViewState()
@@ -442,7 +472,11 @@ class ExplorerApp:
         self._submit_lock = threading.Lock()
         self._mute = threading.local()
         self._mode_labels: dict[str, int] = {}
-        self._custom_models: list[str] = []
+        self.refused = 0  # GUI values refused (out of range, not finite, unknown)
+        self.syncs = 0  # pushes of the server's values to every client
+        self._sync_cond = threading.Condition()
+        self._sync_due: float | None = None
+        self._stopping = False
         self.panels: list[Panel] = []
         self.scene_owner: Panel | None = None  # a panel drawing the tyre; the animation waits
         self.live: LiveLogger | None = None
@@ -472,6 +506,9 @@ class ExplorerApp:
         )
         self.animation = AnimationLoop(self, fps=fps)
         self.renderer = Renderer(self)
+        self.syncer = threading.Thread(
+            target=self._sync_loop, name="tyremodal-explorer-sync", daemon=True
+        )
         if start:
             self.start()
 
@@ -486,9 +523,13 @@ class ExplorerApp:
         self.worker.start()
         self.animation.start()
         self.renderer.start()
+        self.syncer.start()
         self.submit(self.params)
 
     def stop(self) -> None:
+        with self._sync_cond:
+            self._stopping = True
+            self._sync_cond.notify_all()
         self.animation.stop()
         self.worker.stop()
         self.renderer.close()
@@ -518,11 +559,126 @@ class ExplorerApp:
         return gen
 
     def set_params(self, **changes) -> int:
-        """Record new physics inputs and queue them (what every GUI callback does)."""
+        """Record new physics inputs and queue them (what every GUI callback does).
+
+        Every value is checked against :data:`~explorer.state.PARAM_FIELDS` (and the model
+        against the catalogue) first; a refused request changes nothing.
+
+        Raises
+        ------
+        InputError
+            A value outside its control's range (the message names the control and range).
+        """
+        changes = dict(changes)
+        model = changes.pop("model", None)
+        checked = validate(changes, PARAM_FIELDS)
+        if model is not None:
+            checked["model"] = self._check_model(model)
         with self._params_lock:
-            self.params = self.params.replace(**changes)
+            self.params = self.params.replace(**checked)
             p = self.params
+        self._schedule_sync()
         return self.submit(p)
+
+    def _check_model(self, model) -> str:
+        names = self.catalogue.model_names()
+        if not isinstance(model, str) or model not in names:
+            raise InputError(
+                "model", f"Preset = {model!r} refused: must be one of the listed models"
+            )
+        return model
+
+    def set_view(self, **changes) -> None:
+        """Record new animation inputs, checked against :data:`~explorer.state.VIEW_FIELDS`."""
+        self.view.update(**validate(changes, VIEW_FIELDS))
+        self._schedule_sync()
+
+    def user_input(self, handle, apply, value) -> bool:
+        """Apply one client's value; refuse it (nothing changes) when it is out of range.
+
+        A refused value resets every client's control to the server's value and shows one
+        message naming the control and its range. Returns whether it was accepted.
+        """
+        try:
+            apply(value)
+        except (InputError, UserFileError) as exc:
+            self.refused += 1
+            self._show_error(str(exc))
+            self.sync_clients()
+            return False
+        return True
+
+    # ------------------------------------------------------------------ every client converges
+    def _schedule_sync(self) -> None:
+        with self._sync_cond:
+            self._sync_due = time.monotonic() + SYNC_QUIET_SECONDS
+            self._sync_cond.notify_all()
+
+    def _sync_loop(self) -> None:
+        """Push the server's values once input has been quiet for SYNC_QUIET_SECONDS."""
+        while True:
+            with self._sync_cond:
+                while not self._stopping and (
+                    self._sync_due is None or time.monotonic() < self._sync_due
+                ):
+                    wait = None if self._sync_due is None else self._sync_due - time.monotonic()
+                    self._sync_cond.wait(wait if wait is None else max(wait, 0.0))
+                if self._stopping:
+                    return
+                self._sync_due = None
+            try:
+                self.sync_clients()
+            except Exception:  # a failed push must not end the loop (the next one retries)
+                log.exception("pushing the server's values to the clients failed")
+
+    def control_values(self) -> list[tuple]:
+        """(control, value) pairs every client should show: the server's accepted state."""
+        with self._params_lock:
+            p = self.params
+        v = self.view.snapshot()
+        colour = next(k for k, c in COLOUR_MODES.items() if c == v.colour_by)
+        out = [
+            (self.model_dd, p.model),
+            (self.speed, float(p.speed_kmh)),
+            (self.load, float(p.load_n)),
+            (self.damping, float(p.damping_pct)),
+            (self.n_modes, int(p.n_modes)),
+            (self.block, float(p.block_length_m)),
+            (self.frf_kind, p.frf_kind),
+            (self.centrifugal_box, bool(p.centrifugal)),
+            (self.amplitude, float(v.amplitude_pct)),
+            (self.rate, float(v.rate_hz)),
+            (self.cycles, int(v.cycles)),
+            (self.light_box, bool(self.light)),
+            (self.colour_dd, colour),
+        ]
+        res = self.result
+        if res is not None:
+            if p.pressure_kpa is not None:
+                out.append((self.pressure, float(p.pressure_kpa)))
+            elif res.bundle.inflatable:
+                out.append((self.pressure, res.bundle.preset.pressure / 1e3))
+            cav = p.cavity_radius_m if p.cavity_radius_m is not None else res.bundle.cavity_radius
+            out.append((self.cavity, round(float(cav), 4)))
+            label = next((k for k, i in self._mode_labels.items() if i == v.mode_index), None)
+            if label is not None:
+                out.append((self.mode_dd, label))
+        return out
+
+    def sync_clients(self) -> None:
+        """Set every control of every client to the server's value (muted: no new request).
+
+        viser sends a value only when the server's copy changes; a client whose last echo
+        crossed another client's input would keep showing a stale value, so the value is sent
+        again even when the server's copy holds it already.
+        """
+        values = self.control_values()
+        with self._muted():
+            for handle, value in values:
+                with contextlib.suppress(ValueError, TypeError):
+                    handle.value = value
+                _resend(handle)
+        self.syncs += 1
 
     @contextlib.contextmanager
     def _muted(self) -> Iterator[None]:
@@ -571,35 +727,50 @@ class ExplorerApp:
         )
         gui.set_panel_label("tyre-modal explorer")
         self.status = gui.add_markdown("*starting…*")
-        presets = list_presets()
         model = self.params.model
-        options = presets if model in presets else [*presets, model]
-        if model not in presets:
-            self._custom_models.append(model)
+        F = PARAM_FIELD
         with gui.add_folder("Model"):
-            self.model_dd = gui.add_dropdown("Preset", options, initial_value=model)
-            self.toml_text = gui.add_text("TOML path", "", hint="a preset file (.toml)")
-            self.toml_button = gui.add_button("Load TOML", icon=viser.Icon.FILE_UPLOAD)
+            self.model_dd = gui.add_dropdown(
+                "Preset", self.catalogue.model_names(), initial_value=model
+            )
+            self.upload_preset = gui.add_upload_button(
+                "Upload preset (.toml)",
+                icon=viser.Icon.FILE_UPLOAD,
+                mime_type=".toml",
+                hint="a preset file from your computer, parsed on the server in memory "
+                "(at most 1 MB); it joins the Preset list",
+            )
             self.model_note = gui.add_markdown("")
             self.progress = gui.add_progress_bar(0.0, animated=True, visible=False)
             self.cancel_button = gui.add_button(
                 "Cancel computation", color="red", icon=viser.Icon.X, visible=False
             )
         with gui.add_folder("Operating point"):
-            self.speed = gui.add_slider(
-                "Speed (km/h)", 0.0, 200.0, 1.0, float(self.params.speed_kmh)
-            )
+
+            def slider(name, step, initial):
+                f = F[name]
+                return gui.add_slider(f.label, f.lo, f.hi, step, initial)
+
+            self.speed = slider("speed_kmh", 1.0, float(self.params.speed_kmh))
             self.speed_note = gui.add_markdown("")
-            self.load = gui.add_slider("Load (N)", 0.0, 6000.0, 100.0, 0.0)
+            self.load = slider("load_n", 100.0, 0.0)
             self.load_note = gui.add_markdown("")
-            self.pressure = gui.add_slider("Pressure (kPa)", 0.0, 400.0, 5.0, 200.0)
-            self.damping = gui.add_slider("Damping ζ (%)", 0.0, 10.0, 0.1, 2.0)
-            self.n_modes = gui.add_slider("Modes", 12, 120, 2, int(self.params.n_modes))
+            self.pressure = slider("pressure_kpa", 5.0, 200.0)
+            self.damping = slider("damping_pct", 0.1, 2.0)
+            self.n_modes = slider("n_modes", 2, int(self.params.n_modes))
+            self.centrifugal_box = gui.add_checkbox(
+                F["centrifugal"].label,
+                bool(self.params.centrifugal),
+                hint="the hoop stress of a spinning tyre (centrifugal prestress stiffness); "
+                "off = the thesis's spin-softening model, which makes the free ring unstable "
+                "near 45 km/h",
+            )
         with gui.add_folder("Animation"):
             self.mode_dd = gui.add_dropdown("Mode", ["—"], initial_value="—")
             self.play_button = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
-            self.amplitude = gui.add_slider("Amplitude (% of R)", 0.0, 15.0, 0.5, 4.0)
-            self.rate = gui.add_slider("Rate (cycles/s)", 0.1, 2.0, 0.05, 0.5)
+            va, vr = VIEW_FIELD["amplitude_pct"], VIEW_FIELD["rate_hz"]
+            self.amplitude = gui.add_slider(va.label, va.lo, va.hi, 0.5, 4.0)
+            self.rate = gui.add_slider(vr.label, vr.lo, vr.hi, 0.05, 0.5)
             self.colour_dd = gui.add_dropdown(
                 "Colour by", list(COLOUR_MODES), initial_value=next(iter(COLOUR_MODES))
             )
@@ -608,18 +779,22 @@ class ExplorerApp:
                 "Light rendering", self.light, hint="no shadows, no environment map"
             )
         with gui.add_folder("FRF markers", expand_by_default=False):
-            self.block = gui.add_number("Block length λ (m)", 0.03, min=0.002, max=0.5, step=0.001)
+            fb, fc = F["block_length_m"], F["cavity_radius_m"]
+            self.block = gui.add_number(fb.label, 0.03, min=fb.lo, max=fb.hi, step=0.001)
             self.cavity = gui.add_number(
-                "Cavity mean radius (m)",
+                fc.label,
                 0.24,
-                min=0.01,
-                max=5.0,
+                min=fc.lo,
+                max=fc.hi,
                 step=0.005,
                 hint="l_cav = 2π r; a ring preset has no cavity: 0.8 R by default",
             )
-            self.frf_kind = gui.add_dropdown("FRF kind", FRF_KINDS, initial_value="mobility")
+            self.frf_kind = gui.add_dropdown(
+                F["frf_kind"].label, FRF_KINDS, initial_value="mobility"
+            )
         with gui.add_folder("Recording (rerun)", expand_by_default=False):
-            self.cycles = gui.add_slider("Cycles", 1, 10, 1, 3)
+            fy = VIEW_FIELD["cycles"]
+            self.cycles = gui.add_slider(fy.label, fy.lo, fy.hi, 1, 3)
             self.download = gui.add_button("Download .rrd", icon=viser.Icon.DOWNLOAD)
             self.rerun_note = gui.add_markdown(
                 self.rerun_message
@@ -646,38 +821,38 @@ class ExplorerApp:
             def cb(event):
                 if self._is_muted():
                     return
-                fn(handle.value)
+                self.user_input(handle, fn, handle.value)
 
             handle.on_update(cb)
+
+        def number(v):
+            """A GUI number as float (a bool or a string is refused by the field check)."""
+            return float(v) if isinstance(v, int | float) and not isinstance(v, bool) else v
 
         on(
             self.model_dd,
             lambda v: self.set_params(model=v, pressure_kpa=None, cavity_radius_m=None),
         )
-        on(self.speed, lambda v: self.set_params(speed_kmh=float(v)))
-        on(self.load, lambda v: self.set_params(load_n=float(v)))
-        on(self.pressure, lambda v: self.set_params(pressure_kpa=float(v)))
-        on(self.damping, lambda v: self.set_params(damping_pct=float(v)))
-        on(self.n_modes, lambda v: self.set_params(n_modes=int(v)))
-        on(self.block, lambda v: self.set_params(block_length_m=float(v)))
-        on(self.cavity, lambda v: self.set_params(cavity_radius_m=float(v)))
-        on(self.frf_kind, lambda v: self.set_params(frf_kind=str(v)))
-        on(self.mode_dd, lambda v: self.view.update(mode_index=self._mode_labels.get(v, 0)))
-        on(self.amplitude, lambda v: self.view.update(amplitude_pct=float(v)))
-        on(self.rate, lambda v: self.view.update(rate_hz=float(v)))
-        on(self.light_box, self.set_light)
-        on(
-            self.colour_dd,
-            lambda v: self.view.update(colour_by=COLOUR_MODES.get(v, "instantaneous")),
-        )
+        on(self.speed, lambda v: self.set_params(speed_kmh=number(v)))
+        on(self.load, lambda v: self.set_params(load_n=number(v)))
+        on(self.pressure, lambda v: self.set_params(pressure_kpa=number(v)))
+        on(self.damping, lambda v: self.set_params(damping_pct=number(v)))
+        on(self.n_modes, lambda v: self.set_params(n_modes=v))
+        on(self.centrifugal_box, lambda v: self.set_params(centrifugal=v))
+        on(self.block, lambda v: self.set_params(block_length_m=number(v)))
+        on(self.cavity, lambda v: self.set_params(cavity_radius_m=number(v)))
+        on(self.frf_kind, lambda v: self.set_params(frf_kind=v))
+        on(self.mode_dd, self._select_mode)
+        on(self.amplitude, lambda v: self.set_view(amplitude_pct=number(v)))
+        on(self.rate, lambda v: self.set_view(rate_hz=number(v)))
+        on(self.cycles, lambda v: self.set_view(cycles=v))
+        on(self.light_box, self._set_light_checked)
+        on(self.colour_dd, self._select_colour)
 
-        @self.toml_button.on_click
+        @self.upload_preset.on_upload
         def _(event):
-            path = self.toml_text.value.strip()
-            if not path:
-                self._show_error("enter the path of a .toml preset first")
-                return
-            self.set_params(model=path, pressure_kpa=None, cavity_radius_m=None)
+            f = self.upload_preset.value
+            self.user_input(self.upload_preset, self.add_preset_upload, (f.name, f.content))
 
         @self.play_button.on_click
         def _(event):
@@ -786,8 +961,8 @@ class ExplorerApp:
             self.mode_dd.options = names
             self.mode_dd.value = names[index]
         self.speed_note.content = (
-            f"Ω = v/R = **{fast.speed:.2f} rad/s** (R = {b.radius * 1e3:.1f} mm, "
-            f"v = {fast.speed_ms:.2f} m/s)"
+            f"Ω = v/R_e = **{fast.speed:.2f} rad/s** (R_e = R − δ/3 = "
+            f"{b.rolling_radius * 1e3:.1f} mm, v = {fast.speed_ms:.2f} m/s)"
         )
         if p.load_n > 0:
             npatch = (
@@ -802,6 +977,7 @@ class ExplorerApp:
             self.load_note.content = "unloaded (inflated only): no road contact"
         self.status.content = self._status_text(fast)
         self.model_note.content = self._model_text(fast)
+        self._schedule_sync()  # once input rests, every client shows these accepted values
 
     def _status_text(self, fast: FastResult) -> str:
         b = fast.bundle
@@ -845,16 +1021,14 @@ class ExplorerApp:
         """Controls that depend on the model (called muted, when the basis changes)."""
         b = fast.bundle
         pr = b.preset
-        model = fast.params.model
-        if model not in self.model_dd.options:
-            self._custom_models.append(model)
-            self.model_dd.options = [*self.model_dd.options, model]
-        self.model_dd.value = model
-        self.pressure.visible = b.has_pressure
-        if b.has_pressure:
-            kpa = pr.pressure / 1e3
-            self.pressure.max = max(400.0, 2 * kpa)
-            self.pressure.value = kpa
+        names = self.catalogue.model_names()
+        if list(self.model_dd.options) != names:
+            self.model_dd.options = names
+        self.model_dd.value = fast.params.model
+        # the model's own preset decides: a pressure set to 0 keeps its control
+        self.pressure.visible = b.inflatable
+        if b.inflatable:
+            self.pressure.value = pr.pressure / 1e3
         free_ring = pr.kind == "ring" and not (
             pr.foundation_radial > 0 or pr.foundation_tangential > 0
         )
@@ -885,31 +1059,62 @@ class ExplorerApp:
         self.model_note.content = f"**⚠ Error:** {message}"
 
     def _on_error(self, params: Params, exc: BaseException) -> None:
+        """A request the solver refused (e.g. a loaded state it cannot stand behind): show the
+        message and keep the result on screen, with every input back at its values."""
         self._end_progress()
         text = str(exc) or type(exc).__name__
-        self._revert_to_shown(None)
+        self._revert_to_shown(None, failed=params)
         self._show_error(text)
 
-    def _revert_to_shown(self, note: str | None) -> None:
-        """Return the basis-defining inputs to those of the result on screen."""
+    def _revert_to_shown(self, note: str | None, *, failed: Params | None = None) -> None:
+        """Return every physics input to the result on screen (the whole request is undone).
+
+        With ``failed`` given, only if no newer input has been accepted since that request
+        (the newer one is computed next and reverted in turn if it fails too).
+        """
         shown = self.result
         if shown is None:
             if note:
                 self.model_note.content = note
             return
-        sp = shown.params
         with self._params_lock:
-            self.params = self.params.replace(
-                model=sp.model, n_modes=sp.n_modes, load_n=sp.load_n, pressure_kpa=sp.pressure_kpa
-            )
-        with self._muted():
-            self.model_dd.value = sp.model
-            self.n_modes.value = int(sp.n_modes)
-            self.load.value = float(sp.load_n)
-            if shown.bundle.has_pressure:
-                self.pressure.value = shown.bundle.preset.pressure / 1e3
+            if failed is None or self.params == failed:
+                self.params = shown.params
+        self.sync_clients()
         if note:
             self.model_note.content = note
+
+    # ------------------------------------------------------------------ user input
+    def _select_mode(self, label) -> None:
+        if label not in self._mode_labels:
+            raise InputError("mode_index", f"Mode = {label!r} refused: choose a listed mode")
+        self.set_view(mode_index=self._mode_labels[label])
+
+    def _select_colour(self, label) -> None:
+        if label not in COLOUR_MODES:
+            raise InputError(
+                "colour_by", f"Colour by = {label!r} refused: one of {', '.join(COLOUR_MODES)}"
+            )
+        self.set_view(colour_by=COLOUR_MODES[label])
+
+    def _set_light_checked(self, value) -> None:
+        if not isinstance(value, bool):
+            raise InputError("light", f"Light rendering = {value!r} refused: on or off")
+        self.set_light(value)
+        self._schedule_sync()
+
+    def add_preset_upload(self, upload: tuple[str, bytes]) -> str:
+        """An uploaded preset (file name, bytes): parsed in memory, added to the Preset list
+        and chosen. Raises UserFileError / PresetError (shown; nothing changes)."""
+        name, content = upload
+        try:
+            key = self.catalogue.add_preset_upload(name, content)
+        except ValueError as exc:  # PresetError, UserFileError: the file's own problem
+            raise UserFileError(str(exc)) from None
+        with self._muted():
+            self.model_dd.options = self.catalogue.model_names()
+        self.set_params(model=key, pressure_kpa=None, cavity_radius_m=None)
+        return key
 
     # ------------------------------------------------------------------ recording
     def recording_bytes(self) -> bytes | None:
@@ -925,11 +1130,29 @@ class ExplorerApp:
                 fast,
                 index,
                 amplitude_fraction=max(view.amplitude_pct, 0.5) / 100.0,
-                cycles=float(self.cycles.value),
+                cycles=float(view.cycles),
             )
         )
 
 
-def check_model(model: str) -> None:
-    """Raise PresetError early for a CLI model that does not load."""
-    load_preset(model)
+def _resend(handle) -> None:
+    """Send a control's current server value to every client again (viser's own setter
+    sends only a change; this repairs a client that shows a stale value)."""
+    from viser._messages import GuiUpdateMessage
+
+    impl = handle._impl
+    if impl.is_button:
+        return
+    impl.gui_api._websock_interface.queue_message(
+        GuiUpdateMessage(impl.uuid, {"value": impl.value})
+    )
+
+
+def check_model(model: str, *, user_dir=None) -> None:
+    """Raise PresetError / UserFileError early for a CLI model that does not load: a shipped
+    preset, ``dir: NAME`` of the user directory, or a ``.toml`` file named by the operator."""
+    cat = Catalogue(user_dir=UserDir(user_dir) if user_dir is not None else None)
+    if str(model).endswith(".toml"):
+        load_preset(model)
+    else:
+        cat.preset(model)

@@ -3,14 +3,22 @@
 from __future__ import annotations
 
 import argparse
+import ipaddress
+import socket
 import sys
 import time
+from pathlib import Path
 
 
 def cmd_explore(args) -> int:
     from .app import ExplorerApp, check_model
 
-    check_model(args.model)  # a bad model ends here with the CLI's one-line error
+    # bad input ends here, before anything is served, with the CLI's one-line error (status 2)
+    args.host = check_host(args.host)
+    args.port = check_port(args.port)
+    if args.user_dir is not None and not Path(args.user_dir).is_dir():
+        raise ValueError(f"--user-dir {args.user_dir!r} is not a directory")
+    check_model(args.model, user_dir=args.user_dir)
     app = ExplorerApp(
         args.model,
         host=args.host,
@@ -19,6 +27,7 @@ def cmd_explore(args) -> int:
         rerun=args.rerun,
         n_modes=args.modes,
         fps=args.fps,
+        user_dir=args.user_dir,
     )
     print(f"tyre-modal explorer on {args.model}: {app.url}  (Ctrl-C to stop)", flush=True)
     if app.rerun_message:
@@ -43,6 +52,37 @@ def _fps(text: str) -> float:
     return v
 
 
+def check_port(text) -> int:
+    """--port: an integer in 1..65535, or 0 (any free port); ValueError otherwise."""
+    try:
+        v = int(str(text).strip())
+    except ValueError:
+        raise ValueError(f"--port must be an integer in 1..65535 (or 0), got {text!r}") from None
+    if not 0 <= v <= 65535:
+        raise ValueError(f"--port = {v} must be in 1..65535 (or 0: any free port)")
+    return v
+
+
+def check_host(text: str) -> str:
+    """--host: an IPv4/IPv6 address, or a name that resolves; ValueError otherwise."""
+    try:
+        ipaddress.ip_address(text)
+        return text
+    except ValueError:
+        pass
+    parts = text.split(".")
+    if not text or all(p.isdigit() for p in parts) or ":" in text:
+        # dotted numbers or colons that are not an address (256.1.1.1): never sent to DNS
+        raise ValueError(f"--host {text!r} is not a valid IP address")
+    try:
+        socket.getaddrinfo(text, None, type=socket.SOCK_STREAM)
+    except (socket.gaierror, UnicodeError) as exc:
+        raise ValueError(
+            f"--host {text!r} is neither an IP address nor a resolvable name ({exc})"
+        ) from None
+    return text
+
+
 def add_explore_command(sub) -> None:
     """Register ``explore``."""
     from .cli import _positive_int
@@ -52,10 +92,22 @@ def add_explore_command(sub) -> None:
         "model",
         nargs="?",
         default="tyre-ring",
-        help="preset name or path to a .toml preset (default tyre-ring)",
+        help="a shipped preset (default tyre-ring), a .toml file, or 'dir: NAME' for a .toml "
+        "of --user-dir",
     )
-    p.add_argument("--host", default="127.0.0.1", help="address to serve on (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=8080, help="port (default 8080)")
+    p.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="address to serve on: an IP address or a resolvable name (default 127.0.0.1)",
+    )
+    p.add_argument("--port", default=8080, help="port 1..65535, 0 = any free port (default 8080)")
+    p.add_argument(
+        "--user-dir",
+        default=None,
+        metavar="DIR",
+        help="a directory whose .toml presets and .csv roads clients may choose by name "
+        "(files strictly inside DIR; clients never name a server path)",
+    )
     p.add_argument(
         "--rerun",
         choices=("off", "spawn", "serve"),

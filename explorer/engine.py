@@ -38,11 +38,12 @@ from solver.mesh import ring_mesh, torus_mesh
 from solver.model import build_model
 from solver.modes import ModalBasis
 from solver.pipeline import modal_basis
-from solver.presets import load_preset
 from solver.rotating import ComplexModes, RotatingModel, rotating_model
+from solver.speed import omega_from_kmh, rolling_radius_of
 
 from .scene import ContactGeometry, TyreSurface, surface_for
 from .state import Check, Params, Superseded
+from .userfiles import Catalogue
 
 __all__ = [
     "SPEED_OF_SOUND",
@@ -90,7 +91,12 @@ class BasisBundle:
         False when the static shape is a visual approximation (torus: contact flattening only).
     contact : ContactGeometry
     radius : float
-        Mean tread radius R (m): Ω = v / R.
+        Mean tread radius R (m) (the display's length scale).
+    rolling_radius : float
+        Effective rolling radius R_e = R − δ/3 (m): Ω = v / R_e (``solver.speed``).
+    inflatable : bool
+        The model's own preset is inflated (p > 0): the pressure control applies, also when
+        it is set to 0.
     surface_shapes : ndarray, (ns, 3, m)
         Mode shapes at the surface nodes.
     cavity_radius : float
@@ -108,6 +114,8 @@ class BasisBundle:
     static_exact: bool
     contact: ContactGeometry
     radius: float
+    rolling_radius: float
+    inflatable: bool
     surface_shapes: np.ndarray
     cavity_radius: float
     info: dict = field(default_factory=dict)
@@ -202,7 +210,14 @@ def _basis_child(spec: dict) -> None:  # pragma: no cover - runs in the child pr
 class Engine:
     """Solver calls with small in-memory caches (bases, meshes, static shapes, Campbell)."""
 
-    def __init__(self, *, max_bases: int = 6, subprocess_kinds: tuple[str, ...] = ("torus",)):
+    def __init__(
+        self,
+        *,
+        max_bases: int = 6,
+        subprocess_kinds: tuple[str, ...] = ("torus",),
+        catalogue: Catalogue | None = None,
+    ):
+        self.catalogue = catalogue if catalogue is not None else Catalogue()
         self._bases: OrderedDict[tuple, BasisBundle] = OrderedDict()
         self._max_bases = max_bases
         self._campbell: OrderedDict[tuple, CampbellResult] = OrderedDict()
@@ -213,10 +228,13 @@ class Engine:
         self.child: subprocess.Popen | None = None  # the last basis child process
 
     # ---------------------------------------------------------------- presets and bases
-    @staticmethod
-    def preset(params: Params):
+    def base_preset(self, params: Params):
+        """The catalogue's preset of a request (no override; raises PresetError/ValueError)."""
+        return self.catalogue.preset(params.model)
+
+    def preset(self, params: Params):
         """The preset of a request, pressure override applied (raises PresetError/ValueError)."""
-        preset = load_preset(params.model)
+        preset = self.base_preset(params)
         if params.pressure_kpa is not None and preset.pressure > 0:
             preset = preset.with_options(pressure=float(params.pressure_kpa) * 1e3)
         return preset
@@ -228,6 +246,7 @@ class Engine:
                 self._bases.move_to_end(key)
                 return self._bases[key]
         t0 = time.perf_counter()
+        base = self.base_preset(params)
         preset = self.preset(params)
         load = float(params.load_n) if params.load_n > 0 else None
         if (
@@ -281,6 +300,8 @@ class Engine:
             static_exact=exact,
             contact=contact,
             radius=radius,
+            rolling_radius=rolling_radius_of(basis),
+            inflatable=bool(base.pressure > 0),
             surface_shapes=shapes,
             cavity_radius=cavity,
             info={
@@ -429,12 +450,13 @@ class Engine:
         """Complex modes at the requested speed (the bundle is computed first if needed)."""
         bundle = self.bundle(params, check, progress)
         t0 = time.perf_counter()
-        speed = float(params.speed_kmh) / 3.6 / bundle.radius
+        speed = omega_from_kmh(float(params.speed_kmh), radius_m=bundle.rolling_radius)
         rot = rotating_model(
             bundle.basis,
             speed,
             damping=self.damping(params),
             extra_stiffness=bundle.road_stiffness,
+            centrifugal=bool(params.centrifugal),
         )
         modes = rot.modes()
         self.fast_count += 1
@@ -451,15 +473,23 @@ class Engine:
     # ---------------------------------------------------------------- plots' data
     def campbell(self, fast: FastResult, check: Check, n_speeds: int = 41) -> CampbellResult:
         p = fast.params
-        key = (fast.bundle.key, float(p.damping_pct), float(p.max_speed_kmh), n_speeds)
+        key = (
+            fast.bundle.key,
+            float(p.damping_pct),
+            float(p.max_speed_kmh),
+            n_speeds,
+            bool(p.centrifugal),
+        )
         if key in self._campbell:
             return self._campbell[key]
-        speeds = np.linspace(0.0, p.max_speed_kmh / 3.6 / fast.bundle.radius, n_speeds)
+        top = omega_from_kmh(float(p.max_speed_kmh), radius_m=fast.bundle.rolling_radius)
+        speeds = np.linspace(0.0, top, n_speeds)
         res = campbell(
             fast.bundle.basis,
             speeds,
             damping=self.damping(p),
             extra_stiffness=fast.bundle.road_stiffness,
+            centrifugal=bool(p.centrifugal),
             progress=lambda i, n: check(),
         )
         self._campbell[key] = res
@@ -501,3 +531,36 @@ class Engine:
             "cavity_radius_m": float(r_cav),
             "block_length_m": lam,
         }
+
+
+def instability_text(fast: FastResult) -> str | None:
+    """Why the rotating model is unstable at this speed, in words (None when it is stable).
+
+    A mode with Re λ > 0 grows as exp(Re λ · t); the text names the fastest-growing mode (its
+    frequency, n, direction), its growth rate and doubling time ln 2 / Re λ, and the cause.
+    """
+    lam = np.asarray(fast.modes.eigenvalues)
+    grow = np.flatnonzero(lam.real > 0)
+    if grow.size == 0:
+        return None
+    m = fast.modes
+    j = int(grow[np.argmax(lam.real[grow])])
+    rate = float(lam.real[j])
+    p = fast.params
+    text = (
+        f"**⚠ Unstable at {p.speed_kmh:.0f} km/h:** {grow.size} mode(s) grow instead of "
+        f"decaying; the fastest, #{j + 1} ({m.frequencies_hz[j]:.2f} Hz, n = {int(m.n[j])}, "
+        f"{m.direction[j]}), grows at Re λ = {rate:.3g} 1/s (amplitude doubles every "
+        f"{np.log(2) / rate:.3g} s). "
+    )
+    if not p.centrifugal:
+        text += (
+            "Without the centrifugal prestress the spin softening −Ω²W outgrows the stiffness "
+            "(the thesis's model): switch *Centrifugal prestress* on, or lower the speed."
+        )
+    else:
+        text += (
+            "Even with the centrifugal prestress the gyroscopic and convective terms of this "
+            "model overcome its stiffness at this speed: lower the speed."
+        )
+    return text

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import math
 import threading
 import time
 from collections.abc import Callable
@@ -19,13 +20,164 @@ from dataclasses import dataclass
 log = logging.getLogger(__name__)
 
 __all__ = [
+    "PARAM_FIELDS",
+    "TRANSIENT_FIELDS",
+    "VIEW_FIELDS",
     "Check",
+    "Field",
+    "InputError",
     "Params",
     "RequestSlot",
     "Superseded",
     "ViewState",
     "Worker",
+    "validate",
 ]
+
+FRF_KINDS = ("mobility", "receptance", "accelerance")
+COLOUR_KINDS = ("instantaneous", "amplitude")
+
+
+class InputError(ValueError):
+    """A GUI value outside its control's range; the message names the control and the range.
+
+    Attributes
+    ----------
+    field : str
+        The :class:`Params` / :class:`ViewState` attribute that was refused.
+    """
+
+    def __init__(self, field: str, message: str) -> None:
+        super().__init__(message)
+        self.field = field
+
+
+@dataclass(frozen=True)
+class Field:
+    """One GUI input: the attribute it sets, the control's label and the admissible values.
+
+    The GUI widgets are built from these ranges and every value that arrives over the websocket
+    is checked against them (:func:`validate`) before it reaches the state.
+
+    Attributes
+    ----------
+    name : str
+        Attribute of :class:`Params` or :class:`ViewState`.
+    label : str
+        The control's label in the GUI (named in the refusal message).
+    lo, hi : float or None
+        Closed range [lo, hi] of a number (GUI units); None for a choice or a flag.
+    unit : str
+        Unit shown in the message.
+    integer : bool
+        The value must be a whole number.
+    optional : bool
+        None is admissible (the model's default).
+    choices : tuple of str, optional
+        The admissible strings of a choice (the model's list is checked by the app).
+    flag : bool
+        A boolean.
+    """
+
+    name: str
+    label: str
+    lo: float | None = None
+    hi: float | None = None
+    unit: str = ""
+    integer: bool = False
+    optional: bool = False
+    choices: tuple[str, ...] | None = None
+    flag: bool = False
+
+    def range_text(self) -> str:
+        if self.flag:
+            return "on or off"
+        if self.choices is not None:
+            return "one of " + ", ".join(self.choices)
+        kind = "a whole number" if self.integer else "a finite number"
+        unit = f" {self.unit}" if self.unit else ""
+        return f"{kind} in [{self.lo:g}, {self.hi:g}]{unit}"
+
+    def check(self, value):
+        """The value if admissible (ints made int); raises :class:`InputError` otherwise."""
+        if value is None and self.optional:
+            return None
+        bad = InputError(
+            self.name, f"{self.label} = {value!r} refused: must be {self.range_text()}"
+        )
+        if self.flag:
+            if not isinstance(value, bool):
+                raise bad
+            return value
+        if self.choices is not None:
+            if not isinstance(value, str) or value not in self.choices:
+                raise bad
+            return value
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise bad
+        v = float(value)
+        if not math.isfinite(v) or not (self.lo <= v <= self.hi):
+            raise bad
+        if self.integer:
+            if v != round(v):
+                raise bad
+            return round(v)
+        return v
+
+
+PARAM_FIELDS: tuple[Field, ...] = (
+    Field("speed_kmh", "Speed (km/h)", 0.0, 200.0, "km/h"),
+    Field("load_n", "Load (N)", 0.0, 6000.0, "N"),
+    Field("pressure_kpa", "Pressure (kPa)", 0.0, 600.0, "kPa", optional=True),
+    Field("damping_pct", "Damping ζ (%)", 0.0, 10.0, "%"),
+    Field("n_modes", "Modes", 12, 120, integer=True),
+    Field("block_length_m", "Block length λ (m)", 0.002, 0.5, "m"),
+    Field("cavity_radius_m", "Cavity mean radius (m)", 0.01, 5.0, "m", optional=True),
+    Field("frf_kind", "FRF kind", choices=FRF_KINDS),
+    Field("max_speed_kmh", "Campbell top speed (km/h)", 10.0, 400.0, "km/h"),
+    Field("centrifugal", "Centrifugal prestress", flag=True),
+)
+"""Every physics input of the GUI with its admissible range (the model is checked by the app
+against its catalogue of shipped, uploaded and user-directory presets)."""
+
+VIEW_FIELDS: tuple[Field, ...] = (
+    Field("amplitude_pct", "Amplitude (% of R)", 0.0, 15.0, "%"),
+    Field("rate_hz", "Rate (cycles/s)", 0.1, 2.0, "cycles/s"),
+    Field("mode_index", "Mode", 0, 10_000, integer=True),
+    Field("colour_by", "Colour by", choices=COLOUR_KINDS),
+    Field("playing", "Play", flag=True),
+    Field("cycles", "Cycles", 1, 10, integer=True),
+)
+"""The animation's inputs and their admissible ranges."""
+
+TRANSIENT_FIELDS: tuple[Field, ...] = (
+    Field("sine_amp", "Amplitude (mm)", 0.0, 50.0, "mm"),
+    Field("sine_wl", "Wavelength (m)", 0.005, 20.0, "m"),
+    Field("cleat_h", "Cleat height (mm)", 0.0, 50.0, "mm"),
+    Field("cleat_l", "Cleat length (mm)", 1.0, 500.0, "mm"),
+    Field("iso_seed", "Seed", 0, 1_000_000, integer=True),
+    Field("duration", "Duration (s)", 0.001, 10.0, "s"),
+    Field("dt_ms", "Time step (ms)", 0.001, 2.0, "ms"),
+    Field("rate", "Rate (× real time)", 0.01, 1.0),
+    Field("exaggeration", "Exaggeration ×", 1.0, 10_000.0),
+    Field("time_ms", "Time (ms)", 0.0, 1e7, "ms"),
+)
+"""The transient panel's numeric inputs and their admissible ranges (the road and ISO class
+choices are checked against their lists by the panel)."""
+
+
+def validate(changes: dict, fields: tuple[Field, ...]) -> dict:
+    """Check every value of ``changes`` against its :class:`Field`; the checked values.
+
+    Raises
+    ------
+    InputError
+        For the first value outside its control's range (nothing is applied then).
+    KeyError
+        For a name that is not a field (a programming error, not user input).
+    """
+    table = {f.name: f for f in fields}
+    return {k: table[k].check(v) for k, v in changes.items()}
 
 
 @dataclass(frozen=True)
@@ -37,7 +189,8 @@ class Params:
     model : str
         Preset name or path to a ``.toml`` preset.
     speed_kmh : float
-        Rolling speed v (km/h); Ω = v / R with R the mean tread radius.
+        Rolling speed v (km/h); Ω = v / R_e with R_e = R − δ/3 the effective rolling radius
+        (``solver.speed``).
     load_n : float
         Vertical hub load F (N); 0 is the inflated, unloaded tyre.
     pressure_kpa : float or None
@@ -54,6 +207,9 @@ class Params:
         "receptance", "mobility" or "accelerance".
     max_speed_kmh : float
         Top of the Campbell diagram's speed grid (km/h).
+    centrifugal : bool
+        Add the centrifugal prestress stiffness Ω² ΦᵀK_σΦ of the spinning tyre to the rotating
+        model (off: the thesis's spin-softening model, unstable for a free ring near 45 km/h).
     """
 
     model: str = "tyre-ring"
@@ -66,6 +222,7 @@ class Params:
     cavity_radius_m: float | None = None
     frf_kind: str = "mobility"
     max_speed_kmh: float = 200.0
+    centrifugal: bool = True
 
     def replace(self, **changes) -> Params:
         return dataclasses.replace(self, **changes)
@@ -270,6 +427,8 @@ class ViewState:
         Animation cycles per wall-clock second (the animation is slowed to be seen).
     colour_by : str
         "instantaneous" (|u(t)|) or "amplitude" (|shape|, the envelope).
+    cycles : int
+        Cycles of the selected mode in a downloaded recording.
     """
 
     mode_index: int = 0
@@ -277,6 +436,7 @@ class ViewState:
     playing: bool = True
     rate_hz: float = 0.5
     colour_by: str = "instantaneous"
+    cycles: int = 3
     version: int = 0
     lock: threading.Lock = dataclasses.field(default_factory=threading.Lock, repr=False)
 

@@ -42,13 +42,15 @@ import viser
 
 from solver.road import ISO8608_CLASSES, RoadProfile, parse_road
 from solver.rotating import rotating_model
+from solver.speed import kmh_from_omega
 from solver.transient import Cancelled, TransientResult, simulate
 
 from . import plots
 from .app import Panel
 from .recording import new_recording, record_transient, rrd_bytes, transient_blueprint
 from .scene import ContactGeometry, band_of_faces
-from .state import Superseded
+from .state import TRANSIENT_FIELDS, InputError, Superseded, validate
+from .userfiles import UserFileError
 
 if TYPE_CHECKING:  # pragma: no cover
     from .app import ExplorerApp
@@ -68,8 +70,19 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-ROAD_KINDS = ("flat", "sine", "cleat", "ISO 8608 random", "thesis example", "custom spec")
-"""The road choices of the GUI (each becomes a ``solver.road.parse_road`` spec)."""
+ROAD_KINDS = (
+    "flat",
+    "sine",
+    "cleat",
+    "ISO 8608 random",
+    "thesis example",
+    "custom spec",
+    "CSV file",
+)
+"""The road choices of the GUI (each but "CSV file" becomes a ``solver.road.parse_road`` spec;
+a CSV file is one the client uploaded or one of the server's ``--user-dir``, by name)."""
+
+NO_FILE = "—"
 
 MAX_STEPS = 500_000
 """Largest number of time steps of one run (``simulate`` polls Cancel every 2 % of the run)."""
@@ -108,7 +121,15 @@ def road_spec(kind: str, **v) -> str:
     if kind == "thesis example":
         return "thesis"
     if kind == "custom spec":
-        return str(v["spec"]).strip()
+        spec = str(v["spec"]).strip()
+        if spec.partition(":")[0].strip().lower() == "csv":
+            raise ValueError(
+                "Road spec: csv:PATH names a file on the server and is not accepted here; "
+                "upload the CSV (Road = CSV file, Upload road CSV) instead"
+            )
+        return spec
+    if kind == "CSV file":
+        return f"csv:{v['file']}"
     raise ValueError(f"road choice {kind!r} must be one of {', '.join(ROAD_KINDS)}")
 
 
@@ -127,6 +148,7 @@ class RunRequest:
     road: str
     duration: float
     dt: float
+    profile: RoadProfile | None = None  # a CSV file's profile, parsed when Run was pressed
 
 
 @dataclass(eq=False)
@@ -351,6 +373,19 @@ class TransientPanel(Panel):
                 hint="flat | sine:amp=M,wavelength=M | cleat:height=M,length=M | "
                 "iso8608:class=C,seed=1 | csv:PATH | thesis (SI units)",
             )
+            self.road_file = gui.add_dropdown(
+                "Road file",
+                self._road_names(app),
+                initial_value=NO_FILE,
+                hint="an uploaded road CSV, or a CSV of the server's --user-dir",
+            )
+            self.road_upload = gui.add_upload_button(
+                "Upload road CSV",
+                icon=viser.Icon.FILE_UPLOAD,
+                mime_type=".csv",
+                hint="rows of x (m), h (m), x increasing; parsed on the server in memory "
+                "(at most 1 MB)",
+            )
             self.duration = gui.add_number(
                 "Duration (s)", 0.2, min=0.001, max=10.0, step=0.01, hint="simulated time"
             )
@@ -412,34 +447,84 @@ class TransientPanel(Panel):
         self._sync_road_inputs()
         self._wire(app)
 
+    def _numbers(self) -> dict:
+        """The numeric inputs, by :data:`~explorer.state.TRANSIENT_FIELDS` name."""
+        return {
+            "sine_amp": self.sine_amp,
+            "sine_wl": self.sine_wl,
+            "cleat_h": self.cleat_h,
+            "cleat_l": self.cleat_l,
+            "iso_seed": self.iso_seed,
+            "duration": self.duration,
+            "dt_ms": self.dt_ms,
+            "rate": self.rate,
+            "exaggeration": self.exaggeration,
+        }
+
+    def _road_names(self, app: ExplorerApp) -> list[str]:
+        return [NO_FILE, *app.catalogue.road_names()]
+
     def _wire(self, app: ExplorerApp) -> None:
+        # the accepted values (what a run uses); a refused value leaves them unchanged
+        self.values = {k: h.value for k, h in self._numbers().items()}
+        self.values.update(road=self.road_dd.value, iso_class=self.iso_class.value)
+        self.values["road_file"] = NO_FILE
+
         def user(handle, fn):
             def cb(event):
                 if app._is_muted():
                     return
                 try:
                     fn(handle.value)
+                except (InputError, UserFileError) as exc:
+                    self._refuse(str(exc))
                 except Exception:  # a GUI callback must never take the server down
                     log.exception("transient panel callback failed")
 
             handle.on_update(cb)
 
-        user(self.road_dd, lambda v: self._sync_road_inputs())
-        for h in (
-            self.sine_amp,
-            self.sine_wl,
-            self.cleat_h,
-            self.cleat_l,
-            self.iso_class,
-            self.iso_seed,
-            self.custom,
-        ):
-            user(h, lambda v: self._sync_road_inputs())
-        user(self.time_slider, self._on_scrub)
+        def accept(name, then=None):
+            def fn(value):
+                self.values.update(validate({name: value}, TRANSIENT_FIELDS))
+                if then is not None:
+                    then(self.values[name])
+
+            return fn
+
+        def choice(name, options):
+            def fn(value):
+                if not isinstance(value, str) or value not in options():
+                    raise InputError(name, f"{name} = {value!r} refused: choose a listed entry")
+                self.values[name] = value
+                self._sync_road_inputs()
+
+            return fn
+
+        user(self.road_dd, choice("road", lambda: ROAD_KINDS))
+        user(self.iso_class, choice("iso_class", lambda: tuple(ISO8608_CLASSES)))
+        user(self.road_file, choice("road_file", lambda: self._road_names(app)))
+        for name in ("sine_amp", "sine_wl", "cleat_h", "cleat_l", "iso_seed"):
+            user(self._numbers()[name], accept(name, lambda v: self._sync_road_inputs()))
+        user(self.duration, accept("duration"))
+        user(self.dt_ms, accept("dt_ms"))
+        user(self.rate, accept("rate"))
+        user(self.custom, lambda v: self._sync_road_inputs())
+        user(
+            self.time_slider,
+            lambda v: self._on_scrub(validate({"time_ms": v}, TRANSIENT_FIELDS)["time_ms"]),
+        )
         user(self.show3d, lambda v: self.take_view() if v else self.release_view())
-        user(self.exaggeration, lambda v: self._redraw())
+        user(self.exaggeration, accept("exaggeration", lambda v: self._redraw()))
         # choosing a mode or playing the mode animation returns the 3D view to the modes
         user(app.mode_dd, lambda v: self.release_view())
+
+        @self.road_upload.on_upload
+        def _(event):
+            f = self.road_upload.value
+            try:
+                self.add_road_upload(f.name, f.content)
+            except ValueError as exc:  # UserFileError, a malformed CSV: the file's problem
+                self._refuse(str(exc))
 
         @self.run_button.on_click
         def _(event):
@@ -472,8 +557,10 @@ class TransientPanel(Panel):
             target.send_file_download(name, data)
 
     def _sync_road_inputs(self) -> None:
-        kind = self.road_dd.value
+        kind = self.values["road"] if hasattr(self, "values") else self.road_dd.value
         for h, kinds in (
+            (self.road_file, ("CSV file",)),
+            (self.road_upload, ("CSV file",)),
             (self.sine_amp, ("sine",)),
             (self.sine_wl, ("sine",)),
             (self.cleat_h, ("cleat",)),
@@ -483,9 +570,11 @@ class TransientPanel(Panel):
             (self.custom, ("custom spec",)),
         ):
             h.visible = kind in kinds
+        if not hasattr(self, "values"):
+            return
         try:
             spec = self.road_spec()
-        except Exception as exc:
+        except ValueError as exc:
             self.spec_note.content = f"**⚠** {exc}"
             return
         extra = (
@@ -496,16 +585,56 @@ class TransientPanel(Panel):
         self.spec_note.content = f"road spec `{spec}`{extra}"
 
     def road_spec(self) -> str:
+        """The road spec of the accepted inputs (a CSV file: ``csv:<catalogue name>``)."""
+        v = self.values
         return road_spec(
-            self.road_dd.value,
-            amplitude_mm=float(self.sine_amp.value),
-            wavelength_m=float(self.sine_wl.value),
-            height_mm=float(self.cleat_h.value),
-            length_mm=float(self.cleat_l.value),
-            road_class=self.iso_class.value,
-            seed=int(self.iso_seed.value),
+            v["road"],
+            amplitude_mm=float(v["sine_amp"]),
+            wavelength_m=float(v["sine_wl"]),
+            height_mm=float(v["cleat_h"]),
+            length_mm=float(v["cleat_l"]),
+            road_class=v["iso_class"],
+            seed=int(v["iso_seed"]),
             spec=self.custom.value,
+            file=v["road_file"],
         )
+
+    def road_profile(self) -> RoadProfile | None:
+        """The chosen CSV file's profile (Road = CSV file), None for the other roads."""
+        if self.values["road"] != "CSV file":
+            return None
+        if self.values["road_file"] == NO_FILE:
+            raise UserFileError("Road = CSV file: upload a road CSV or choose a Road file first")
+        return self.app.catalogue.road(self.values["road_file"])
+
+    def add_road_upload(self, filename: str, content: bytes) -> str:
+        """An uploaded road CSV: parsed in memory, listed under Road file and chosen."""
+        name = self.app.catalogue.add_road_upload(filename, content)
+        with self.app._muted():
+            self.road_file.options = self._road_names(self.app)
+            self.road_file.value = name
+            self.road_dd.value = "CSV file"
+        self.values.update(road_file=name, road="CSV file")
+        self._sync_road_inputs()
+        return name
+
+    def _refuse(self, message: str) -> None:
+        """A refused input: every client's controls back to the accepted values, and why."""
+        self.app.refused += 1
+        self.sync_controls()
+        self.spec_note.content = f"**⚠** {message}"
+
+    def sync_controls(self) -> None:
+        """Set the panel's controls of every client to the accepted values (muted)."""
+        from .app import _resend
+
+        handles = {**self._numbers(), "road": self.road_dd, "iso_class": self.iso_class}
+        handles["road_file"] = self.road_file
+        with self.app._muted():
+            for name, h in handles.items():
+                with contextlib.suppress(ValueError, TypeError):
+                    h.value = self.values[name]
+                _resend(h)
 
     # ------------------------------------------------------------------ requests
     def request_run(self) -> int | None:
@@ -519,10 +648,11 @@ class TransientPanel(Panel):
             req = RunRequest(
                 number=next(_RUN_NUMBERS),
                 road=spec,
-                duration=float(self.duration.value),
-                dt=float(self.dt_ms.value) * 1e-3,
+                duration=float(self.values["duration"]),
+                dt=float(self.values["dt_ms"]) * 1e-3,
+                profile=self.road_profile(),
             )
-        except Exception as exc:
+        except ValueError as exc:  # a bad road spec or file: shown, nothing queued
             self._fail(str(exc))
             return None
         with self._req_lock:
@@ -595,10 +725,16 @@ class TransientPanel(Panel):
 
     def _model(self, app: ExplorerApp, fast: FastResult):
         """The rotating model without road springs (cached: its linear system is reused)."""
-        key = (id(fast.bundle), float(fast.speed), float(fast.params.damping_pct))
+        p = fast.params
+        key = (id(fast.bundle), float(fast.speed), float(p.damping_pct), bool(p.centrifugal))
         if self._rot_cache is not None and self._rot_cache[0] == key:
             return self._rot_cache[1]
-        rot = rotating_model(fast.bundle.basis, fast.speed, damping=app.engine.damping(fast.params))
+        rot = rotating_model(
+            fast.bundle.basis,
+            fast.speed,
+            damping=app.engine.damping(p),
+            centrifugal=bool(p.centrifugal),
+        )
         self._rot_cache = (key, rot, fast.bundle)  # keep the bundle alive with its key
         return rot
 
@@ -609,7 +745,21 @@ class TransientPanel(Panel):
                 "the tyre is unloaded (load 0 N): the road acts through the contact patch. "
                 "Set Load (N) > 0 under Operating point and press Run again"
             )
-        road = parse_road(req.road, speed_rad_s=fast.speed)
+        lam = np.asarray(fast.modes.eigenvalues)
+        if np.any(lam.real > 0):
+            j = int(np.argmax(lam.real))
+            kmh = kmh_from_omega(fast.speed, radius_m=b.rolling_radius)
+            raise ValueError(
+                f"refused at {kmh:.0f} km/h: the rotating model has "
+                f"{int((lam.real > 0).sum())} unstable mode(s) there (the fastest, "
+                f"{fast.modes.frequencies_hz[j]:.1f} Hz, n = {int(fast.modes.n[j])}, grows at "
+                f"Re λ = {lam.real[j]:.3g} 1/s), so a transient would only grow without bound; "
+                "lower the speed"
+                + ("" if fast.params.centrifugal else " or switch Centrifugal prestress on")
+            )
+        road = (
+            req.profile if req.profile is not None else parse_road(req.road, speed_rad_s=fast.speed)
+        )
         if not (math.isfinite(req.duration) and req.duration > 0):
             raise ValueError(f"duration = {req.duration!r} s must be > 0")
         if not (math.isfinite(req.dt) and req.dt > 0):
@@ -829,6 +979,7 @@ class TransientPanel(Panel):
                 self.time_slider.disabled = False
                 self.play_button.disabled = False
                 self.exaggeration.value = run.exaggeration
+                self.values["exaggeration"] = float(run.exaggeration)
                 self.show3d.disabled = False
                 self.download.disabled = False
                 self.plot.visible = True
@@ -946,7 +1097,7 @@ class TransientPanel(Panel):
             return
         view = app.tyre_view
         b = run.fast.bundle
-        scale = float(self.exaggeration.value)
+        scale = float(self.values["exaggeration"])
         key = (id(run), index, scale)
         if not force and key == self._drawn_key and view.frames == self._owner_frames:
             return
@@ -1057,7 +1208,7 @@ class TransientPanel(Panel):
             try:
                 run = self.shown
                 if run is not None and self._playing:
-                    self._play_t += float(self.rate.value) * (t0 - last)
+                    self._play_t += float(self.values["rate"]) * (t0 - last)
                     end = float(run.result.time[-1])
                     if self._play_t > end:
                         self._play_t = 0.0 if end <= 0 else self._play_t % end

@@ -34,6 +34,7 @@ __all__ = [
     "assets_dir",
     "list_presets",
     "load_preset",
+    "preset_from_text",
 ]
 
 
@@ -447,18 +448,39 @@ def load_preset(name_or_path: str | os.PathLike) -> Preset:
         With the file, the field and the allowed range when anything is wrong.
     """
     path = resolve_preset_path(name_or_path)
-    where = str(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise PresetError(f"{path}: cannot be read: {exc}") from None
+    return preset_from_text(text, source=str(path))
+
+
+def preset_from_text(text: str, *, source: str) -> Preset:
+    """Parse and validate a preset held in memory (e.g. a file uploaded to the explorer).
+
+    Parameters
+    ----------
+    text : str
+        The TOML text.
+    source : str
+        What error messages call it and what the preset records as its ``source`` (no file is
+        read).
+
+    Raises
+    ------
+    PresetError
+        With the source, the field and the allowed range when anything is wrong.
+    """
+    where = source
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise PresetError(f"{where}: not valid TOML: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise PresetError(f"{where}: cannot be read: {exc}") from None
     kind = data.get("model", {}).get("kind") if isinstance(data.get("model"), dict) else None
     if kind == "ring":
         flat = _check_schema(data, _RING_SCHEMA, where)
-        return _ring_from_flat(flat, where, str(path))
+        return _ring_from_flat(flat, where, source)
     if kind == "torus":
         flat = _check_schema(data, _TORUS_SCHEMA, where)
-        return _torus_from_flat(flat, where, str(path))
+        return _torus_from_flat(flat, where, source)
     raise PresetError(f'{where}: field model.kind = {kind!r} must be "ring" or "torus"')

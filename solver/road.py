@@ -15,6 +15,7 @@ sine).
 from __future__ import annotations
 
 import csv
+import io
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -29,6 +30,7 @@ __all__ = [
     "iso8608",
     "parse_road",
     "profile_from_csv",
+    "profile_from_csv_text",
     "sine",
     "thesis_y_con",
 ]
@@ -194,28 +196,46 @@ def profile_from_csv(path: str | Path) -> RoadProfile:
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"road CSV {path}: no such file")
-    rows = []
     with path.open(newline="", encoding="utf-8") as fh:
-        for lineno, row in enumerate(csv.reader(fh), start=1):
-            if not row or row[0].strip().startswith("#"):
-                continue
-            try:
-                rows.append((float(row[0]), float(row[1])))
-            except (ValueError, IndexError):
-                if lineno == 1:
-                    continue  # header
-                raise ValueError(
-                    f"road CSV {path}, line {lineno}: expected two numbers (x m, h m), got {row}"
-                ) from None
+        text = fh.read()
+    return profile_from_csv_text(text, name=path.name, where=str(path))
+
+
+def profile_from_csv_text(text: str, *, name: str, where: str | None = None) -> RoadProfile:
+    """A user profile from CSV text held in memory: rows of (x in m, h in m), x strictly
+    increasing, a header row allowed, ``#`` lines skipped.
+
+    Parameters
+    ----------
+    text : str
+        The CSV text (e.g. a file uploaded to the explorer; no file is read).
+    name : str
+        The profile's name is ``csv:<name>``.
+    where : str, optional
+        What error messages call the source (default ``name``).
+    """
+    where = where or name
+    rows = []
+    for lineno, row in enumerate(csv.reader(io.StringIO(text, newline="")), start=1):
+        if not row or row[0].strip().startswith("#"):
+            continue
+        try:
+            rows.append((float(row[0]), float(row[1])))
+        except (ValueError, IndexError):
+            if lineno == 1:
+                continue  # header
+            raise ValueError(
+                f"road CSV {where}, line {lineno}: expected two numbers (x m, h m), got {row}"
+            ) from None
     if len(rows) < 2:
-        raise ValueError(f"road CSV {path}: needs at least two (x, h) rows")
+        raise ValueError(f"road CSV {where}: needs at least two (x, h) rows")
     a = np.array(rows)
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"road CSV {path}: values must be finite")
+        raise ValueError(f"road CSV {where}: values must be finite")
     if not np.all(np.diff(a[:, 0]) > 0):
         bad = int(np.argmin(np.diff(a[:, 0]) > 0)) + 2
-        raise ValueError(f"road CSV {path}: x must increase strictly (row {bad})")
-    return RoadProfile(name=f"csv:{path.name}", xi=a[:, 0], h=a[:, 1])
+        raise ValueError(f"road CSV {where}: x must increase strictly (row {bad})")
+    return RoadProfile(name=f"csv:{name}", xi=a[:, 0], h=a[:, 1])
 
 
 def thesis_y_con(speed_rad_s: float) -> RoadProfile:

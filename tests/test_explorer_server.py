@@ -49,10 +49,11 @@ def test_first_result_is_the_solver_result(app):
     b = res.bundle
     assert b.preset.name == "tyre-ring"
     assert b.basis.nmodes == N_MODES  # the ring on a foundation has no rigid-body modes
-    # R = mean tread radius, Ω = v / R
+    # unloaded: R_e = R, the mean tread radius, and Ω = v / R (analytic)
     r = np.mean(np.hypot(*b.basis.coords[b.basis.tread_nodes].T))
     assert res.speed == pytest.approx(res.params.speed_kmh / 3.6 / r, rel=1e-12)
-    ref = rotating_model(b.basis, res.speed, damping=Damping.modal(0.02)).modes()
+    assert res.params.centrifugal  # the GUI's default: the centrifugal prestress is on
+    ref = rotating_model(b.basis, res.speed, damping=Damping.modal(0.02), centrifugal=True).modes()
     np.testing.assert_allclose(res.modes.eigenvalues, ref.eigenvalues, rtol=1e-10)
     assert "n = 2 split" in app.status.content
     assert app.tyre_view.frames > 0  # the animation loop is sending frames
@@ -65,7 +66,9 @@ def test_slider_values_reach_the_state(app):
     res = app.result
     assert res.params.speed_kmh == 80.0 and res.params.damping_pct == 3.0
     assert app.params == res.params
-    ref = rotating_model(res.bundle.basis, res.speed, damping=Damping.modal(0.03)).modes()
+    ref = rotating_model(
+        res.bundle.basis, res.speed, damping=Damping.modal(0.03), centrifugal=True
+    ).modes()
     np.testing.assert_allclose(res.modes.frequencies_hz, ref.frequencies_hz, rtol=1e-10)
     assert f"{res.speed:.2f} rad/s" in app.speed_note.content
     table = app.panels[0].table.content
@@ -153,7 +156,9 @@ def test_concurrent_clients_stay_consistent(app):
     assert res.params.speed_kmh == 49.0 and res.params.damping_pct == pytest.approx(4.0)
     assert app.speed.value == 49.0 and app.damping.value == pytest.approx(4.0)
     assert app.view.amplitude_pct == 6.0
-    ref = rotating_model(res.bundle.basis, res.speed, damping=Damping.modal(0.04)).modes()
+    ref = rotating_model(
+        res.bundle.basis, res.speed, damping=Damping.modal(0.04), centrifugal=True
+    ).modes()
     np.testing.assert_allclose(res.modes.eigenvalues, ref.eigenvalues, rtol=1e-10)
     app.damping.value = 2.0
     app.speed.value = 60.0
@@ -161,22 +166,18 @@ def test_concurrent_clients_stay_consistent(app):
     settle(app)
 
 
-def test_bad_toml_path_is_shown_and_the_server_lives(app, tmp_path):
+def test_bad_upload_is_shown_and_the_server_lives(app):
     settle(app)
     shown = app.result
-    app.toml_text.value = str(tmp_path / "missing.toml")
-    app.toml_button.value = True  # a click
+    bad = b'[model]\nname = "x"\nkind = "ring"\n[geometry]\nradius_m = -1.0\n'
+    assert not app.user_input(app.upload_preset, app.add_preset_upload, ("bad.toml", bad))
     settle(app)
-    assert app.error is not None and "no such preset file" in app.error
+    assert app.error is not None and "geometry.radius_m" in app.error
     assert "Error" in app.model_note.content
     assert app.result is shown and app.params.model == "tyre-ring"
     assert app.model_dd.value == "tyre-ring"
-    bad = tmp_path / "bad.toml"
-    bad.write_text('[model]\nname = "x"\nkind = "ring"\n[geometry]\nradius_m = -1.0\n')
-    app.toml_text.value = str(bad)
-    app.toml_button.value = True
-    settle(app)
-    assert "geometry.radius_m" in app.error
+    assert not app.user_input(app.upload_preset, app.add_preset_upload, ("x.toml", b"[[["))
+    assert "not valid TOML" in app.error
     # still serving: the next slider change is computed
     app.speed.value = 70.0
     settle(app)
@@ -191,11 +192,20 @@ def test_loaded_tyre_uses_the_road_springs(app):
     res = app.result
     b = res.bundle
     assert b.basis.load == pytest.approx(2000.0, rel=1e-6)
+    # Ω = v / R_e with R_e = R − δ/3 (solver.speed; analytic from the basis's own δ)
+    r = np.mean(np.hypot(*b.basis.coords[b.basis.tread_nodes].T))
+    r_e = r - b.basis.deflection / 3
+    assert b.basis.deflection > 1e-3
+    assert res.speed == pytest.approx(res.params.speed_kmh / 3.6 / r_e, rel=1e-12)
     k_road = b.basis.road_stiffness()
     assert np.abs(k_road).max() > 0
     np.testing.assert_array_equal(res.rot.extra_stiffness, k_road)
     ref = rotating_model(
-        b.basis, res.speed, damping=Damping.modal(0.02), extra_stiffness=k_road
+        b.basis,
+        res.speed,
+        damping=Damping.modal(0.02),
+        extra_stiffness=k_road,
+        centrifugal=True,
     ).modes()
     np.testing.assert_allclose(res.modes.eigenvalues, ref.eigenvalues, rtol=1e-10)
     assert f"{b.basis.deflection * 1e3:.2f} mm" in app.load_note.content
@@ -303,6 +313,7 @@ def test_check_lets_a_basis_finish_for_the_same_key():
 
 def test_explore_command_is_registered():
     from explorer.cli import build_parser
+    from explorer.cli_explore import check_port
 
     args = build_parser().parse_args(["explore"])
     assert args.model == "tyre-ring" and args.port == 8080 and args.host == "127.0.0.1"
@@ -310,7 +321,12 @@ def test_explore_command_is_registered():
     args = build_parser().parse_args(
         ["explore", "seed-torus", "--port", "9000", "--rerun", "serve", "--light"]
     )
-    assert (args.model, args.port, args.rerun, args.light) == ("seed-torus", 9000, "serve", True)
+    assert (args.model, check_port(args.port), args.rerun, args.light) == (
+        "seed-torus",
+        9000,
+        "serve",
+        True,
+    )
 
 
 def test_basis_in_a_child_process_and_cancel():

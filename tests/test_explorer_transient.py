@@ -107,7 +107,9 @@ def test_a_run_reaches_the_state(app, panel, sine_run):
     assert res.total_contact_force.mean() == pytest.approx(LOAD, rel=0.03)
     # cross-method: the same solver calls made directly (rotating model without road springs)
     fast = app.result
-    rot = rotating_model(fast.bundle.basis, fast.speed, damping=Damping.modal(0.02))
+    rot = rotating_model(
+        fast.bundle.basis, fast.speed, damping=Damping.modal(0.02), centrifugal=True
+    )
     assert rot.extra_stiffness is None
     ref = simulate(
         rot,
