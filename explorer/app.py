@@ -605,6 +605,7 @@ class ExplorerApp:
             self.refused += 1
             self._show_error(str(exc))
             self.sync_clients()
+            self._schedule_sync()  # and once more when the input rests (crossing echoes)
             return False
         return True
 

@@ -21,3 +21,106 @@ def wait_for(pred, timeout: float = 30.0, step: float = 0.005) -> bool:
             return True
         time.sleep(step)
     return False
+
+
+class WsClient:
+    """A minimal viser websocket client: what a browser page sends and what it then shows.
+
+    ``values[uuid]`` is the value the page's control shows: the last value it sent itself, or
+    the last one the server sent it (creation messages and ``GuiUpdateMessage``), like the
+    viser web client. ``send`` writes a control's value exactly as a page does (any value,
+    NaN included: the server must not trust it).
+    """
+
+    def __init__(self, url: str, *, latency: float = 0.0) -> None:
+        import queue
+        import threading
+
+        import viser
+        from websockets.sync.client import connect
+
+        self.ws = connect(
+            url.replace("http://", "ws://"),
+            subprotocols=[f"viser-v{viser.__version__}"],
+            max_size=None,
+        )
+        self.values: dict = {}
+        self.received = 0
+        self.latency = float(latency)  # s before a received frame reaches the page (a slow link)
+        self._lock = threading.Lock()
+        self._frames: queue.Queue = queue.Queue()
+        self._thread = threading.Thread(target=self._recv_loop, daemon=True)
+        self._thread.start()
+        self._applier = threading.Thread(target=self._apply_loop, daemon=True)
+        self._applier.start()
+        # viser counts a connection as a client from its first camera message, as a page sends
+        from viser._messages import ViewerCameraMessage
+
+        self._send(
+            ViewerCameraMessage(
+                wxyz=(1.0, 0.0, 0.0, 0.0),
+                position=(0.5, 0.3, 0.8),
+                fov=1.0,
+                near=0.01,
+                far=100.0,
+                image_height=600,
+                image_width=800,
+                look_at=(0.0, 0.0, 0.0),
+                up_direction=(0.0, 1.0, 0.0),
+            )
+        )
+
+    def _send(self, msg) -> None:
+        import msgspec
+
+        self.ws.send(msgspec.msgpack.encode(msg.as_serializable_dict()))
+
+    def _recv_loop(self) -> None:
+        from websockets.exceptions import ConnectionClosed
+
+        while True:
+            try:
+                data = self.ws.recv()
+            except (ConnectionClosed, OSError):
+                self._frames.put(None)
+                return
+            self._frames.put((time.monotonic() + self.latency, data))
+
+    def _apply_loop(self) -> None:
+        import msgspec
+        import zstandard
+
+        dz = zstandard.ZstdDecompressor()
+        while True:
+            item = self._frames.get()
+            if item is None:
+                return
+            due, data = item
+            time.sleep(max(0.0, due - time.monotonic()))
+            n = int.from_bytes(data[:8], "little")
+            nc = int.from_bytes(data[8:16], "little")
+            inner = msgspec.msgpack.decode(dz.decompress(data[16 : 16 + nc], max_output_size=n))
+            with self._lock:
+                for m in inner["messages"]:
+                    t = m.get("type", "")
+                    if t == "GuiUpdateMessage" and "value" in m["updates"]:
+                        self.values[m["uuid"]] = m["updates"]["value"]
+                    elif t.startswith("Gui") and "value" in m and "uuid" in m:
+                        self.values[m["uuid"]] = m["value"]
+                self.received += 1
+
+    def shows(self, handle):
+        with self._lock:
+            return self.values.get(handle._impl.uuid)
+
+    def send(self, handle, value) -> None:
+        """Set a control to ``value`` as the page does (it shows what it sent)."""
+        from viser._messages import GuiUpdateMessage
+
+        uuid = handle._impl.uuid
+        with self._lock:
+            self.values[uuid] = value
+        self._send(GuiUpdateMessage(uuid, {"value": value}))
+
+    def close(self) -> None:
+        self.ws.close()
