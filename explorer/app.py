@@ -432,6 +432,9 @@ class ExplorerApp:
         Initial number of modes.
     fps : float
         Animation frame rate (30-60).
+    memory_limit_bytes : int, optional
+        Largest estimated peak memory of a model (``solver.memory.check_fits``; default: its
+        share of the physical memory); a bigger one is refused before it is built.
     user_dir : path, optional
         A directory of the server's whose ``.toml`` presets and ``.csv`` roads clients may
         choose by name (``--user-dir``); clients never name a path.
@@ -451,6 +454,7 @@ class ExplorerApp:
         fps: float = 30.0,
         speed_kmh: float = 60.0,
         user_dir=None,
+        memory_limit_bytes: int | None = None,
         start: bool = True,
     ) -> None:
         self.catalogue = Catalogue(user_dir=UserDir(user_dir) if user_dir is not None else None)
@@ -459,7 +463,7 @@ class ExplorerApp:
         self.catalogue.preset(model)  # a model the catalogue does not know ends here
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.light = light
-        self.engine = Engine(catalogue=self.catalogue)
+        self.engine = Engine(catalogue=self.catalogue, memory_limit_bytes=memory_limit_bytes)
         self.slot = RequestSlot()
         self.cancel_event = threading.Event()
         self.view = ViewState()

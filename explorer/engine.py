@@ -34,6 +34,7 @@ from solver.campbell import CampbellResult, campbell
 from solver.damping import Damping
 from solver.equilibrium import solve_inflation, solve_loaded
 from solver.frf import DispersionResult, FRFResult, dispersion, frf, probe, tread_node_at
+from solver.memory import check_fits
 from solver.mesh import ring_mesh, torus_mesh
 from solver.model import build_model
 from solver.modes import ModalBasis
@@ -216,8 +217,10 @@ class Engine:
         max_bases: int = 6,
         subprocess_kinds: tuple[str, ...] = ("torus",),
         catalogue: Catalogue | None = None,
+        memory_limit_bytes: int | None = None,
     ):
         self.catalogue = catalogue if catalogue is not None else Catalogue()
+        self.memory_limit_bytes = memory_limit_bytes  # None: solver.memory's default share
         self._bases: OrderedDict[tuple, BasisBundle] = OrderedDict()
         self._max_bases = max_bases
         self._campbell: OrderedDict[tuple, CampbellResult] = OrderedDict()
@@ -248,6 +251,8 @@ class Engine:
         t0 = time.perf_counter()
         base = self.base_preset(params)
         preset = self.preset(params)
+        # refuse, before any allocation, a model whose estimated peak memory does not fit
+        check_fits(preset, n_modes=int(params.n_modes), limit_bytes=self.memory_limit_bytes)
         load = float(params.load_n) if params.load_n > 0 else None
         if (
             load is not None

@@ -12,6 +12,7 @@ import builtins
 import math
 import os
 import pathlib
+import re
 import subprocess
 import sys
 import threading
@@ -300,6 +301,36 @@ def test_an_uploaded_preset_is_chosen_and_computed(app):
     app.model_dd.value = "tyre-ring"
     settle(app)
     assert app.result.params.model == "tyre-ring"
+
+
+def test_a_huge_model_is_refused_before_it_is_built(app, monkeypatch):
+    """An uploaded torus with the finest mesh the preset ranges allow (~24 GiB by
+    ``solver.memory``'s estimate): refused with the memory it would need, nothing allocated."""
+    import explorer.engine
+
+    def must_not_build(*a, **k):  # pragma: no cover - the assertion is that it is not called
+        raise AssertionError("the explorer started building a model that does not fit")
+
+    for name in ("modal_basis", "build_model", "ring_mesh", "torus_mesh"):
+        monkeypatch.setattr(explorer.engine, name, must_not_build)
+    settle(app)
+    shown = app.result
+    text = (ROOT / "assets" / "models" / "seed-torus.toml").read_text()
+    for key, value in (
+        ("circumferential_elements", 2000),
+        ("section_elements", 400),
+        ("wall_elements", 8),
+    ):
+        text, n = re.subn(rf"(?m)^{key}\s*=\s*\d+", f"{key} = {value}", text)
+        assert n == 1, key
+    t0 = time.perf_counter()
+    assert app.user_input(app.upload_preset, app.add_preset_upload, ("huge.toml", text.encode()))
+    settle(app)
+    assert time.perf_counter() - t0 < 5.0
+    assert app.error is not None and "would need about" in app.error and "GiB" in app.error
+    assert "mesh.circumferential_elements = 2000" in app.error
+    assert app.result is shown and app.params == shown.params
+    assert app.model_dd.value == shown.params.model
 
 
 def test_user_dir_cannot_escape(tmp_path):
