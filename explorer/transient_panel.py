@@ -740,11 +740,6 @@ class TransientPanel(Panel):
 
     def _simulate(self, app, fast: FastResult, check: Check, req: RunRequest) -> TransientRun:
         b = fast.bundle
-        if not (b.basis.load > 0):
-            raise ValueError(
-                "the tyre is unloaded (load 0 N): the road acts through the contact patch. "
-                "Set Load (N) > 0 under Operating point and press Run again"
-            )
         lam = np.asarray(fast.modes.eigenvalues)
         if np.any(lam.real > 0):
             j = int(np.argmax(lam.real))
@@ -756,6 +751,11 @@ class TransientPanel(Panel):
                 f"Re λ = {lam.real[j]:.3g} 1/s), so a transient would only grow without bound; "
                 "lower the speed"
                 + ("" if fast.params.centrifugal else " or switch Centrifugal prestress on")
+            )
+        if not (b.basis.load > 0):
+            raise ValueError(
+                "the tyre is unloaded (load 0 N): the road acts through the contact patch. "
+                "Set Load (N) > 0 under Operating point and press Run again"
             )
         road = (
             req.profile if req.profile is not None else parse_road(req.road, speed_rad_s=fast.speed)

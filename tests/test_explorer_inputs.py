@@ -234,6 +234,35 @@ def test_pressure_control_stays_at_zero(app):
     assert app.result.params.pressure_kpa == 200.0 and app.pressure.visible
 
 
+def test_instability_is_explained_and_the_transient_refused(app):
+    """The free seed-ring without centrifugal prestress at 60 km/h: spin softening wins
+    (cross-method: Re λ of the engine's complex modes > 0); with it, the ring is stable."""
+    settle(app)
+    panel = next(p for p in app.panels if isinstance(p, TransientPanel))
+    app.model_dd.value = "seed-ring"
+    app.centrifugal_box.value = False
+    app.speed.value = 60.0
+    settle(app)
+    res = app.result
+    assert res.bundle.preset.name == "seed-ring" and not res.params.centrifugal
+    assert res.modes.eigenvalues.real.max() > 0
+    head = app.panels[0].head.content
+    assert "Unstable at 60 km/h" in head and "spin softening" in head and "Re λ" in head
+    assert "Centrifugal prestress" in head
+    done = panel.completed
+    assert panel.request_run() is not None
+    settle(app)
+    assert panel.completed == done
+    assert "refused at 60 km/h" in panel.error and "unstable mode" in panel.error
+    app.centrifugal_box.value = True
+    settle(app)
+    assert app.result.modes.eigenvalues.real.max() < 0
+    assert "Unstable" not in app.panels[0].head.content
+    app.model_dd.value = "tyre-ring"
+    settle(app)
+    assert app.result.bundle.preset.name == "tyre-ring"
+
+
 # ------------------------------------------------------------------ no server paths
 
 
