@@ -121,7 +121,8 @@ def test_explorer_in_chromium():
                 "Modes",
                 "Mode",
                 "Amplitude (% of R)",
-                "Load TOML",
+                "Upload preset (.toml)",
+                "Centrifugal prestress",
             ):
                 assert page.get_by_text(label, exact=True).count() >= 1, label
             page.get_by_role("tab", name="Modes").wait_for(timeout=10_000)
