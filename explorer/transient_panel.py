@@ -129,6 +129,8 @@ def road_spec(kind: str, **v) -> str:
             )
         return spec
     if kind == "CSV file":
+        if v.get("file", NO_FILE) == NO_FILE:
+            raise ValueError("Road = CSV file: upload a road CSV or choose a Road file")
         return f"csv:{v['file']}"
     raise ValueError(f"road choice {kind!r} must be one of {', '.join(ROAD_KINDS)}")
 

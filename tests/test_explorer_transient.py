@@ -269,6 +269,32 @@ def test_bad_road_spec_and_unloaded_tyre_show_errors(app, panel):
     assert run.nframes == 201 and panel.error is None
 
 
+def test_an_uploaded_road_csv_is_run(app, panel):
+    """A road CSV from the client: parsed in memory, chosen by name, run (cross-method: the same
+    profile through ``simulate`` directly)."""
+    from solver.road import profile_from_csv_text
+
+    text = "x_m,h_m\n" + "".join(
+        f"{x:.4f},{0.002 if 0.3 <= x <= 0.35 else 0.0}\n" for x in np.arange(0.0, 4.0, 0.005)
+    )
+    panel.road_dd.value = "CSV file"
+    assert panel.request_run() is None and "upload a road CSV" in panel.error
+    name = panel.add_road_upload("bump.csv", text.encode())
+    assert name == "upload: bump.csv" and panel.road_file.value == name
+    assert name in panel.road_file.options
+    panel.duration.value = 0.02
+    panel.dt_ms.value = 0.1
+    run = run_to_end(app, panel)
+    assert run.result.road == "csv:bump.csv" and panel.error is None
+    fast = app.result
+    rot = rotating_model(
+        fast.bundle.basis, fast.speed, damping=Damping.modal(0.02), centrifugal=True
+    )
+    ref = simulate(rot, duration=0.02, dt=1e-4, road=profile_from_csv_text(text, name="bump.csv"))
+    np.testing.assert_allclose(run.result.contact_force, ref.contact_force, rtol=1e-9, atol=1e-9)
+    panel.road_dd.value = "sine"
+
+
 @pytest.mark.skipif(not CHROMIUM.exists(), reason="needs Debian's chromium at /usr/bin/chromium")
 def test_run_button_in_chromium(app, panel):
     sync_api = pytest.importorskip("playwright.sync_api")
