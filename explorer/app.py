@@ -50,7 +50,14 @@ from .state import (
     Worker,
     validate,
 )
-from .userfiles import Catalogue, UserDir, UserFileError
+from .userfiles import (
+    DIR_PREFIX,
+    SERVER_PREFIX,
+    UPLOAD_PREFIX,
+    Catalogue,
+    UserDir,
+    UserFileError,
+)
 
 __all__ = ["SETTLE_SECONDS", "AnimationLoop", "ExplorerApp", "Panel", "Renderer"]
 
@@ -458,7 +465,7 @@ class ExplorerApp:
         start: bool = True,
     ) -> None:
         self.catalogue = Catalogue(user_dir=UserDir(user_dir) if user_dir is not None else None)
-        if str(model).endswith(".toml"):
+        if _is_operator_file(model):
             model = self.catalogue.add_server_preset(model)  # the operator's file, read once
         self.catalogue.preset(model)  # a model the catalogue does not know ends here
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
@@ -1153,11 +1160,18 @@ def _resend(handle) -> None:
     )
 
 
+def _is_operator_file(model: str) -> bool:
+    """A ``.toml`` path given on the server's command line (not a catalogue name)."""
+    return str(model).endswith(".toml") and not str(model).startswith(
+        (DIR_PREFIX, UPLOAD_PREFIX, SERVER_PREFIX)
+    )
+
+
 def check_model(model: str, *, user_dir=None) -> None:
     """Raise PresetError / UserFileError early for a CLI model that does not load: a shipped
     preset, ``dir: NAME`` of the user directory, or a ``.toml`` file named by the operator."""
     cat = Catalogue(user_dir=UserDir(user_dir) if user_dir is not None else None)
-    if str(model).endswith(".toml"):
+    if _is_operator_file(model):
         load_preset(model)
     else:
         cat.preset(model)
