@@ -52,6 +52,7 @@ from .state import (
 )
 from .userfiles import (
     DIR_PREFIX,
+    MAX_UPLOAD_BYTES,
     SERVER_PREFIX,
     UPLOAD_PREFIX,
     Catalogue,
@@ -500,6 +501,7 @@ class ExplorerApp:
                 self.rerun_message = f"rerun {rerun} failed: {exc}"
                 log.warning(self.rerun_message)
         self._configure_scene()
+        self._limit_uploads(MAX_UPLOAD_BYTES)
         self._build_gui()
         self.tyre_view = ViserTyreView(self.server, light=light)
         from .transient_panel import TransientPanel  # it subclasses Panel, defined here
@@ -704,6 +706,35 @@ class ExplorerApp:
 
     def _is_muted(self) -> bool:
         return getattr(self._mute, "on", False)
+
+    def _limit_uploads(self, limit: int) -> None:
+        """Drop an upload as soon as its declared or received size exceeds ``limit`` bytes.
+
+        viser buffers every part of an upload in memory until the last one arrives; the upload
+        callbacks check the size too, but that comes too late to protect the server's memory.
+        (viser has no public hook for this: the handlers sit beside its own.)
+        """
+        from viser import _messages as msgs
+
+        gui = self.server.gui
+        states = gui._current_file_upload_states
+
+        def refuse(uuid: str, size: int) -> None:
+            if states.pop(uuid, None) is not None:
+                self.refused += 1
+                self._show_error(f"upload refused: {size:,} bytes, the limit is {limit:,} bytes")
+
+        def on_start(client_id, message) -> None:
+            if message.size_bytes > limit:
+                refuse(message.transfer_uuid, int(message.size_bytes))
+
+        def on_part(client_id, message) -> None:
+            state = states.get(message.transfer_uuid)
+            if state is not None and state["transferred_bytes"] > limit:
+                refuse(message.transfer_uuid, int(state["transferred_bytes"]))
+
+        gui._websock_interface.register_handler(msgs.FileTransferStartUpload, on_start)
+        gui._websock_interface.register_handler(msgs.FileTransferPart, on_part)
 
     # ------------------------------------------------------------------ scene and GUI
     def _configure_scene(self) -> None:

@@ -122,5 +122,29 @@ class WsClient:
             self.values[uuid] = value
         self._send(GuiUpdateMessage(uuid, {"value": value}))
 
+    def upload(self, handle, name: str, content: bytes, *, declared: int | None = None) -> None:
+        """Upload a file through an upload button as a page does (``declared``: the size the
+        page claims, default the true one)."""
+        import uuid as uuid_
+
+        from viser._messages import FileTransferPart, FileTransferStartUpload
+
+        part = 500_000
+        parts = [content[i : i + part] for i in range(0, len(content), part)]
+        transfer = str(uuid_.uuid4())
+        src = handle._impl.uuid
+        self._send(
+            FileTransferStartUpload(
+                source_component_uuid=src,
+                transfer_uuid=transfer,
+                filename=name,
+                mime_type="text/plain",
+                part_count=len(parts),
+                size_bytes=len(content) if declared is None else int(declared),
+            )
+        )
+        for i, c in enumerate(parts):
+            self._send(FileTransferPart(src, transfer, i, c))
+
     def close(self) -> None:
         self.ws.close()

@@ -320,6 +320,34 @@ def test_uploads_parse_in_memory_with_a_size_limit(monkeypatch):
         cat.add_road_upload("bad.csv", b"0,0\n1,0\nfoo,bar\n")
 
 
+def test_uploads_over_the_websocket(app):
+    """A page uploads a preset; a too-big upload is dropped while it arrives, also when the
+    page lies about its size (viser would otherwise buffer every part in memory)."""
+    settle(app)
+    page = WsClient(app.url)
+    try:
+        assert wait_for(lambda: len(app.server.get_clients()) >= 1, 10)
+        states = app.server.gui._current_file_upload_states
+        refused = app.refused
+        page.upload(app.upload_preset, "big.toml", b"#" * 3_000_000)
+        assert wait_for(lambda: app.refused == refused + 1, 10)
+        assert "upload refused: 3,000,000 bytes" in app.error and not states
+        page.upload(app.upload_preset, "liar.toml", b"#" * 2_000_000, declared=100)
+        assert wait_for(lambda: app.refused == refused + 2, 10)
+        assert "upload refused" in app.error and not states
+        settle(app)
+        assert app.params.model == "tyre-ring"
+        text = RING_TOML.replace(b'name = "tyre-ring"', b'name = "ws-ring"')
+        page.upload(app.upload_preset, "ws-ring.toml", text)
+        assert wait_for(lambda: app.params.model == "upload: ws-ring.toml", 10)
+        settle(app)
+        assert app.result.bundle.preset.name == "ws-ring" and app.error is None
+    finally:
+        page.close()
+    app.model_dd.value = "tyre-ring"
+    settle(app)
+
+
 def test_an_uploaded_preset_is_chosen_and_computed(app):
     settle(app)
     text = RING_TOML.replace(b'name = "tyre-ring"', b'name = "my-ring"')
