@@ -429,7 +429,8 @@ class ExplorerApp:
     Parameters
     ----------
     model : str
-        Preset name or TOML path to start on.
+        Model to start on: a shipped preset, ``dir: NAME`` of ``user_dir``, or a ``.toml`` path
+        named by whoever starts the server (read once; clients only ever choose by name).
     host, port : str, int
         Where viser serves the page.
     light : bool

@@ -187,7 +187,9 @@ class Params:
     Attributes
     ----------
     model : str
-        Preset name or path to a ``.toml`` preset.
+        Catalogue name of the model (:class:`explorer.userfiles.Catalogue`): a shipped preset
+        (``tyre-ring``), an upload (``upload: NAME``), a ``--user-dir`` file (``dir: NAME``) or
+        the operator's command-line file (``file: NAME``); never a path from a client.
     speed_kmh : float
         Rolling speed v (km/h); Ω = v / R_e with R_e = R − δ/3 the effective rolling radius
         (``solver.speed``).

@@ -373,7 +373,7 @@ class TransientPanel(Panel):
                 "Road spec",
                 "sine:amp=0.001,wavelength=0.1",
                 hint="flat | sine:amp=M,wavelength=M | cleat:height=M,length=M | "
-                "iso8608:class=C,seed=1 | csv:PATH | thesis (SI units)",
+                "iso8608:class=C,seed=1 | thesis (SI units); a CSV road: Road = CSV file",
             )
             self.road_file = gui.add_dropdown(
                 "Road file",
