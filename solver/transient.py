@@ -25,6 +25,7 @@ evaluated explicitly inside the right-hand side, and ``atol`` scaled to the resp
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -37,7 +38,16 @@ from .rotating import RotatingModel, rotating_model
 from .steady import steady_rolling_force
 from .threads import one_blas_thread
 
-__all__ = ["TransientResult", "rolling_radius", "simulate", "simulate_ivp", "spectrum"]
+__all__ = [
+    "ModalHistory",
+    "TransientOperators",
+    "TransientResult",
+    "rolling_radius",
+    "simulate",
+    "simulate_ivp",
+    "spectrum",
+    "transient_operators",
+]
 
 
 class Cancelled(RuntimeError):
@@ -53,9 +63,11 @@ class TransientResult:
     time : ndarray, (nt,)
         s.
     modal : ndarray, (nmodes, nt)
-        Modal coordinates η (√kg·m).
+        Modal coordinates η (√kg·m); a property, built on first access from ``history``.
     modal_velocity : ndarray, (nmodes, nt)
-        η̇.
+        η̇ (likewise).
+    history : ModalHistory
+        The saved stepped state, from which η and η̇ are built in one product when asked for.
     displacement : ndarray, (nout, dim, nt)
         Dynamic displacement of the requested nodes from the static state (m).
     output_nodes : ndarray of int
@@ -85,8 +97,7 @@ class TransientResult:
     """
 
     time: np.ndarray
-    modal: np.ndarray
-    modal_velocity: np.ndarray
+    history: ModalHistory = field(repr=False)
     displacement: np.ndarray
     output_nodes: np.ndarray
     contact_nodes: np.ndarray
@@ -103,13 +114,23 @@ class TransientResult:
     road: str
     info: dict = field(default_factory=dict)
 
+    @property
+    def modal(self) -> np.ndarray:
+        """η (nmodes, nt), built from the saved state on first access."""
+        return self.history.state()[: self.history.nmodes]
+
+    @property
+    def modal_velocity(self) -> np.ndarray:
+        """η̇ (nmodes, nt), built with :attr:`modal`."""
+        return self.history.state()[self.history.nmodes :]
+
     def summary(self) -> dict:
         """The CLI's ``--json`` summary."""
         hub = self.hub_force[1] - self.hub_force[1].mean()
         return {
             "duration_s": float(self.time[-1] - self.time[0]),
             "steps": int(self.steps),
-            "modes": int(self.modal.shape[0]),
+            "modes": int(self.history.nmodes),
             "max_contact_force_n": float(self.total_contact_force.max()),
             "mean_contact_force_n": float(self.total_contact_force.mean()),
             "rms_hub_force_n": float(np.sqrt(np.mean(hub**2))),
@@ -272,53 +293,230 @@ class _ContactSolver:
         return r, g, active, pr
 
 
-def _stepping_operators(rot: RotatingModel, lin: RotatingModel, phi_c: np.ndarray, dt: float):
-    """The discrete-time operators of :func:`simulate` for one model, candidate set and step
-    (cached on the model by the caller)."""
-    m = rot.nmodes
+@dataclass(frozen=True, eq=False)
+class TransientOperators:
+    """What :func:`simulate` needs that depends on neither the road nor the duration: the
+    discrete-time operators of one rotating model, candidate set and time step, and the output
+    projections. Built by :func:`transient_operators`, once per model, set and step.
+
+    With λ the eigenvalues of the linear system (the static patch's road springs included) and
+    z = V⁻¹x its complex modal state (one of each conjugate pair), a step is
+    z*_{k+1} = E ⊙ z*_k + b₀ ⊙ q_k + γ₁ ⊙ q_{k+1} + β ⊙ P_c r_k (see :func:`simulate`).
+
+    Attributes
+    ----------
+    dt : float
+        Time step Δt (s).
+    candidates : ndarray of int
+        Indices into ``basis.road_nodes`` of the contact candidates (nc of them).
+    nodes, stiffness, gap0, static_on, x, on_line, segment : ndarray, (nc,)
+        Their nodes, road spring k_j (N/m), static gap (m, > 0 in contact), static contact flag,
+        x coordinate (m), whether on the tread centre line, and tributary length (m).
+    phi_c : ndarray, (nc, m)
+        Vertical rows of the mode shapes at the candidates.
+    E, gamma1, b0, beta : ndarray, (nz,) complex
+        e^{λΔt}, γ₁, γ₀ − γ₁ and β = e^{λΔt}γ₁ + γ₀ − γ₁.
+    V1, V2 : ndarray, (m, nz) complex
+        [η; η̇] = Re([V1; V2] z) (doubled for the conjugate pairs).
+    Vinv : ndarray, (nz, 2m) complex
+        z = V⁻¹ x.
+    W2 : ndarray, (nz, m) complex
+        Modal force of a generalised force: q = W2 F.
+    Pc : ndarray, (nz, nc) complex
+        W2 Φ_cᵀ.
+    ac_ri, pbt_ri : ndarray, (nc, 2nz)
+        The gap rows (Re(A_c z) = ac_ri @ z_ri) and (β ⊙ P_c)ᵀ on the interleaved (re, im)
+        view of z.
+    lin : ndarray of int
+        The candidates in the static patch (their springs are in the linear system).
+    pct_lin_ri : ndarray, (nlin, 2nz)
+        P_cᵀ of those on the interleaved view: the road moves the linear springs' ends.
+    D : ndarray, (nc, nc)
+        One-step compliance Re(A_c γ₁ P_c) (m/N).
+    q_static : ndarray, (nz,) complex
+        Modal force of the steady rolling load.
+    f_roll : ndarray, (m,)
+        The steady rolling load (generalised, N·m/√kg).
+    v_ri : ndarray, (2m, 2nz)
+        [η; η̇] of z* on its interleaved view.
+    v_g1p : ndarray, (2m, nc)
+        [η; η̇] of a contact residual r through z = z* + γ₁ P_c r.
+    hub_z, hub_r, hub_f : ndarray, (dim, 2nz), (dim, nc), (dim, nc)
+        Hub force = hub_z z*_ri + hub_r r + hub_f f_c + hub_0 (rows of the basis's hub).
+    hub_0 : ndarray, (dim,)
+    """
+
+    dt: float
+    candidates: np.ndarray
+    nodes: np.ndarray
+    stiffness: np.ndarray
+    gap0: np.ndarray
+    static_on: np.ndarray
+    x: np.ndarray
+    on_line: np.ndarray
+    segment: np.ndarray
+    phi_c: np.ndarray
+    E: np.ndarray
+    gamma1: np.ndarray
+    b0: np.ndarray
+    beta: np.ndarray
+    V1: np.ndarray
+    V2: np.ndarray
+    Vinv: np.ndarray
+    W2: np.ndarray
+    Pc: np.ndarray
+    ac_ri: np.ndarray
+    lin: np.ndarray
+    pct_lin_ri: np.ndarray
+    pbt_ri: np.ndarray
+    D: np.ndarray
+    q_static: np.ndarray
+    f_roll: np.ndarray
+    v_ri: np.ndarray
+    v_g1p: np.ndarray
+    hub_z: np.ndarray
+    hub_r: np.ndarray
+    hub_f: np.ndarray
+    hub_0: np.ndarray
+
+    @property
+    def nz(self) -> int:
+        return self.E.size
+
+
+def _interleaved(a: np.ndarray) -> np.ndarray:
+    """Real matrix R with Re(a @ z) = R @ z.view(float) (columns re, im, re, im, …)."""
+    out = np.empty((a.shape[0], 2 * a.shape[1]))
+    out[:, 0::2] = a.real
+    out[:, 1::2] = -a.imag
+    return out
+
+
+def transient_operators(rot: RotatingModel, *, candidates: np.ndarray, dt: float):
+    """The :class:`TransientOperators` of a model, candidate set and step, built once.
+
+    Memoised on the model (``rot._cache``, so they live exactly as long as the model): a second
+    simulation at the same speed, candidate set and step does no set-up at all. The first call
+    diagonalises the linear system: the reduced model plus the static patch's road springs
+    Φ_cᵀ K_A Φ_c (a second rotating model, also kept on ``rot``).
+
+    Parameters
+    ----------
+    rot : RotatingModel
+    candidates : ndarray of int
+        Indices into ``rot.basis.road_nodes`` (from the static gap and ``margin``).
+    dt : float
+        Time step (s).
+    """
+    cand = np.asarray(candidates, dtype=int)
+    key = ("transient-ops", cand.tobytes(), float(dt))
+    ops = rot._cache.get(key)
+    if ops is None:
+        ops = _build_operators(rot, cand, float(dt))
+        rot._cache[key] = ops
+    return ops
+
+
+def _build_operators(rot: RotatingModel, cand: np.ndarray, dt: float) -> TransientOperators:
+    b = rot.basis
+    m, dim = rot.nmodes, b.dim
+    nodes_c = b.road_nodes[cand] if cand.size else np.zeros(0, dtype=int)
+    k_c = b.road_bed[cand] if cand.size else np.zeros(0)
+    gap0 = b.road_penetration[cand] if cand.size else np.zeros(0)
+    static_on = gap0 > 0
+    phi_c = b.shapes[dim * nodes_c + 1] if cand.size else np.zeros((0, m))
+    k_lin = k_c * static_on
     with one_blas_thread():
+        # the static patch's road springs go into the linear system, integrated exactly; only
+        # the nodes that leave or join the patch are left to the per-step contact solve
+        lin = rot
+        if np.any(static_on):
+            key = ("transient-linear", cand.tobytes())
+            lin = rot._cache.get(key)
+            if lin is None:
+                k_road = phi_c.T @ (k_lin[:, None] * phi_c)
+                lin = rotating_model(b, rot.speed, damping=rot.damping, extra_stiffness=k_road)
+                rot._cache[key] = lin
         lam, V, Vinv = lin.diagonalise()
-    # a real system's modes come in conjugate pairs: step one of each and double its real part
-    # (exact, half the work); with real eigenvalues (overdamped modes) keep them all
-    upper = np.flatnonzero(lam.imag > 0)
-    lower = np.flatnonzero(lam.imag < 0)
-    paired = upper.size == lower.size and upper.size * 2 == lam.size
-    keep = upper if paired else np.arange(lam.size)
-    twice = 2.0 if paired else 1.0
-    lam = lam[keep]
-    V1 = twice * V[:m, keep]
-    V2 = twice * V[m:, keep]
-    W2 = Vinv[keep, m:]
-    E, g0, g1 = _foh(lam, dt)
-    f_roll = steady_rolling_force(rot)
-    Pc = W2 @ phi_c.T  # (nz, nc)
-    Ac = phi_c @ V1  # (nc, nz)
-    v12 = np.vstack([V1, V2])
-    v_ri = np.empty((2 * m, 2 * lam.size))  # Re(v12 z) = v_ri @ (interleaved re, im of z)
-    v_ri[:, 0::2] = v12.real
-    v_ri[:, 1::2] = -v12.imag
-    ac_ri = np.empty((phi_c.shape[0], 2 * lam.size))
-    ac_ri[:, 0::2] = Ac.real
-    ac_ri[:, 1::2] = -Ac.imag
-    return {
-        "v_ri": v_ri,
-        "v_g1p": np.real(v12 @ (g1[:, None] * Pc)),
-        "ac_ri": ac_ri,
-        "nz": lam.size,
-        "E": E,
-        "g0": g0,
-        "g1": g1,
-        "V1": V1,
-        "V2": V2,
-        "W2": W2,
-        "Vinv": Vinv[keep],
-        "Pc": Pc,
-        "Ac": Ac,
-        "D": np.real(Ac @ (g1[:, None] * Pc)),
-        "f_roll": f_roll,
-        "q_static": W2 @ f_roll,  # the rolling static deformation
-        "pct_ri": np.ascontiguousarray(Pc.T).view(float),  # (nc, 2nz): re, im, re, im, …
-    }
+        # a real system's modes come in conjugate pairs: step one of each and double its real
+        # part (exact, half the work); with real eigenvalues (overdamped modes) keep them all
+        upper = np.flatnonzero(lam.imag > 0)
+        lower = np.flatnonzero(lam.imag < 0)
+        paired = upper.size == lower.size and upper.size * 2 == lam.size
+        keep = upper if paired else np.arange(lam.size)
+        twice = 2.0 if paired else 1.0
+        lam = lam[keep]
+        V1 = twice * V[:m, keep]
+        V2 = twice * V[m:, keep]
+        W2 = Vinv[keep, m:]
+        E, g0, g1 = _foh(lam, dt)
+        f_roll = steady_rolling_force(rot)
+        Pc = W2 @ phi_c.T  # (nz, nc)
+        Ac = phi_c @ V1  # (nc, nz)
+        v12 = np.vstack([V1, V2])
+        v_ri = _interleaved(v12)
+        v_g1p = np.real(v12 @ (g1[:, None] * Pc))
+        beta = E * g1 + (g0 - g1)
+        hub_z, hub_r, hub_f, hub_0 = _hub_rows(
+            rot, v_ri, v_g1p, phi_c, k_c * np.maximum(gap0, 0.0), f_roll
+        )
+    return TransientOperators(
+        dt=dt,
+        candidates=cand,
+        nodes=nodes_c,
+        stiffness=k_c,
+        gap0=gap0,
+        static_on=static_on,
+        x=b.coords[nodes_c, 0] if cand.size else np.zeros(0),
+        on_line=np.isin(nodes_c, b.tread_nodes),
+        segment=b.road_area[cand] if cand.size and b.road_area is not None else np.zeros(cand.size),
+        phi_c=phi_c,
+        E=E,
+        gamma1=g1,
+        b0=g0 - g1,
+        beta=beta,
+        V1=V1,
+        V2=V2,
+        Vinv=Vinv[keep],
+        W2=W2,
+        Pc=Pc,
+        ac_ri=_interleaved(Ac),
+        lin=np.flatnonzero(static_on),
+        pct_lin_ri=np.ascontiguousarray(Pc.T[static_on]).view(float),
+        pbt_ri=np.ascontiguousarray((beta[:, None] * Pc).T).view(float),
+        D=np.real(Ac @ (g1[:, None] * Pc)),
+        q_static=W2 @ f_roll,  # the rolling static deformation
+        f_roll=f_roll,
+        v_ri=v_ri,
+        v_g1p=v_g1p,
+        hub_z=hub_z,
+        hub_r=hub_r,
+        hub_f=hub_f,
+        hub_0=hub_0,
+    )
+
+
+def _hub_rows(rot, v_ri, v_g1p, phi_c, f_static, f_roll):
+    """Hub force as rows on the saved state: k_eff η + c_eff η̇ + m_h η̈-forcing + static load,
+
+        η̈ = −K̃η − C̃η̇ + f_roll + Φ_cᵀ(f_c − f_c0)
+
+    (point forces are left out of the hub's inertia term), with [η; η̇] = v_ri z*_ri + v_g1p r.
+    Returns (hub_z, hub_r, hub_f, hub_0)."""
+    b = rot.basis
+    dim, nc = b.dim, phi_c.shape[0]
+    static = np.zeros(dim)
+    static[1] = b.load
+    if b.hub is None:
+        return np.zeros((dim, v_ri.shape[1])), np.zeros((dim, nc)), np.zeros((dim, nc)), static
+    k_h, m_h, b_h, w_h = b.hub
+    om = rot.speed
+    # m_h η̈ without forming η̈ (dim rows instead of nmodes)
+    k_eff = k_h - om**2 * w_h - m_h @ rot.stiffness
+    c_eff = 2 * om * b_h - m_h @ rot.damping_matrix
+    h = np.hstack([k_eff, c_eff])
+    hub_f = m_h @ phi_c.T
+    return h @ v_ri, h @ v_g1p, hub_f, static + m_h @ f_roll - hub_f @ f_static
 
 
 def simulate(
@@ -401,42 +599,18 @@ def simulate(
     radius = rolling_radius(rot)
     v_belt = rot.speed * radius
     cand = _candidates(b, margin, road)
-    nodes_c = b.road_nodes[cand] if cand.size else np.zeros(0, dtype=int)
-    k_c = b.road_bed[cand] if cand.size else np.zeros(0)
-    gap0 = b.road_penetration[cand] if cand.size else np.zeros(0)
-    static_on = gap0 > 0
-    f_static = k_c * np.maximum(gap0, 0.0)
-    x_c = b.coords[nodes_c, 0] if cand.size else np.zeros(0)
-    phi_c = phi[dim * nodes_c + 1] if cand.size else np.zeros((0, m))
+    ops = transient_operators(rot, candidates=cand, dt=dt)
+    nz, nc = ops.nz, cand.size
+    k_c, gap0, static_on, x_c = ops.stiffness, ops.gap0, ops.static_on, ops.x
     k_lin = k_c * static_on
-    # the static patch's road springs go into the linear system, integrated exactly; only the
-    # nodes that leave or join the patch are left to the per-step contact solve
-    lin = rot
-    if np.any(static_on):  # cached on the model: repeated runs at this speed reuse it
-        key = ("transient-linear", cand.tobytes())
-        lin = rot._cache.get(key)
-        if lin is None:
-            k_road = phi_c.T @ (k_lin[:, None] * phi_c)
-            lin = rotating_model(b, rot.speed, damping=rot.damping, extra_stiffness=k_road)
-            rot._cache[key] = lin
-    key = ("transient-ops", cand.tobytes(), dt)
-    ops = rot._cache.get(key)
-    if ops is None:
-        ops = _stepping_operators(rot, lin, phi_c, dt)
-        rot._cache[key] = ops
-    nz, E, g0, g1 = ops["nz"], ops["E"], ops["g0"], ops["g1"]
-    W2, Vinv = ops["W2"], ops["Vinv"]
-    Pc, Ac, D, q_static, pct_ri = ops["Pc"], ops["Ac"], ops["D"], ops["q_static"], ops["pct_ri"]
-    f_roll = ops["f_roll"]
-    on_line = np.isin(nodes_c, b.tread_nodes)
-    seg = b.road_area[cand] if cand.size and b.road_area is not None else np.zeros(cand.size)
+    W2, q_static, lin, pct_lin = ops.W2, ops.q_static, ops.lin, ops.pct_lin_ri
+    k_road = k_c[lin]
 
     centre = int(
         b.tread_nodes[np.argmin(np.abs(np.angle(np.exp(1j * (b.tread_beta + np.pi / 2)))))]
     )
     outs = np.unique(np.concatenate([[centre], np.asarray(output_nodes, dtype=int)]))
     out_dofs = (dim * outs[:, None] + np.arange(dim)).ravel()
-    phi_o = phi[out_dofs]
 
     space = [f for f in forces if f.fixed_to == "space"]
     moving = [f for f in forces if f.fixed_to == "material"]
@@ -445,13 +619,14 @@ def simulate(
     def forcing(ts):
         """All that does not depend on the response, for many steps at once: the gaps under
         the road, and the generalised force (rolling load, road on the linear springs, forces)."""
-        if cand.size and road is not None:
+        if nc and road is not None:
             r_ch = heights(road, x_c, ts, v_belt)
             gap_ch = gap0[None, :] + r_ch
-            # a real product on the interleaved (re, im) view of P_cᵀ: no complex upcast
-            q_ch = q_static[None, :] + ((k_lin[None, :] * r_ch) @ pct_ri).view(complex)
+            # the road under the static patch's springs, as a real product on the interleaved
+            # (re, im) view of P_cᵀ: no complex upcast
+            q_ch = q_static[None, :] + ((k_road[None, :] * r_ch[:, lin]) @ pct_lin).view(complex)
         else:
-            gap_ch = np.broadcast_to(gap0, (ts.size, cand.size))
+            gap_ch = np.broadcast_to(gap0, (ts.size, nc))
             q_ch = np.broadcast_to(q_static, (ts.size, nz)).copy()
         for f, p in zip(space, p_space, strict=True):
             q_ch = q_ch + np.array([f.signal(t) for t in ts])[:, None] * p[None, :]
@@ -469,90 +644,97 @@ def simulate(
                 np.zeros(m) if initial_velocity is None else np.asarray(initial_velocity, float),
             ]
         )
-        z = Vinv @ x0
+        z = ops.Vinv @ x0
     nsave = nsteps // save_every + 1
     zs_out = np.empty((nsave, nz), dtype=complex)  # a row per saved step: contiguous writes
-    g_out = np.empty((nsave, cand.size))
-    solver = _ContactSolver(k_c, D, static_on, Pc)
+    g_out = np.empty((nsave, nc))
 
     # start: the road as it is at t = 0 (explicit, no step taken yet)
     gap_start, q_start = forcing(np.zeros(1))
-    g = gap_start[0] - np.real(Ac @ z) if cand.size else np.zeros(0)
+    g = gap_start[0] - ops.ac_ri @ z.view(float) if nc else np.zeros(0)
     r = k_c * (np.maximum(g, 0.0) - static_on * g)  # the springs not in the linear system
-    q = q_start[0] + (Pc @ r if cand.size else 0.0)
     g_out[0] = g
-    b0 = g0 - g1
     # The state stepped is z* = z - γ₁ P r (z before this step's contact residual r): then
     #   z*_{k+1} = e^{λΔt} z*_k + u_k + β P r_k,  u_k = (γ₀-γ₁) q^e_k + γ₁ q^e_{k+1},
     #   β = e^{λΔt} γ₁ + γ₀ - γ₁,
     # with q^e the response-independent force, computed for a whole chunk at once; and the
     # contact's free gap g* = gap - Re(A_c z*). z itself is rebuilt for the saved steps only.
-    beta = E * g1 + b0
-    solver.stepper(beta)
     zs = z.copy()
-    pb = None  # β P r of the previous step
-    if cand.size and np.any(r):
-        zs = z - g1 * (Pc @ r)
-        pb = beta * (Pc @ r)
-        q = q - Pc @ r
+    pb = np.zeros(nz, dtype=complex)  # β P r of the previous step
+    q = q_start[0]
+    if nc and np.any(r):
+        zs = z - ops.gamma1 * (ops.Pc @ r)
+        pb = ops.beta * (ops.Pc @ r)
     zs_out[0] = zs  # z* of the start (z = z* + γ₁ P r is rebuilt below)
-    ac_ri = ops["ac_ri"]  # Re(A_c z*) as one real product on the interleaved view of z*
-    zs_real = zs.view(float)  # (zs is updated in place from here on)
-    has_contact = cand.size > 0
-    step = solver.step
+    kernel = _kernel()
+    if kernel is None:
+        kernel = _numpy_kernel(ops)
+    zs_ri, pb_ri, zs_out_ri = zs.view(float), pb.view(float), zs_out.view(float)
+    e_ri, b0_ri, g1_ri = ops.E.view(float), ops.b0.view(float), ops.gamma1.view(float)
+    s_f = static_on.astype(float)
+    # outputs as rows on z*, projected by the loop at the saved steps: the displacement of the
+    # output nodes and the hub force; η and η̇ of all modes only when asked for (lazily)
+    v_o = np.hstack([phi[out_dofs], np.zeros((out_dofs.size, m))])
+    proj = np.ascontiguousarray(np.vstack([v_o @ ops.v_ri, ops.hub_z]))
+    y_out = np.empty((nsave, proj.shape[0]))
+    y_out[0] = proj @ zs_out_ri[0]
     report = max(min(nsteps // 50, 1000), 1)  # progress and cancel checks
-    chunk = 256  # steps per block of response-independent terms (cache-sized)
+    chunk = max(report, 128)  # steps per block of response-independent terms (cache-sized)
+    q_ch = np.empty((chunk + 1, nz), dtype=complex)
     t_loop = time.perf_counter()
-    with one_blas_thread():  # small dense steps: BLAS threads only thrash
+    with one_blas_thread():  # small dense products: BLAS threads only wait on a busy core
         for c0 in range(1, nsteps + 1, chunk):
             c1 = min(c0 + chunk, nsteps + 1)
-            gap_ch, q_ch = forcing(np.arange(c0, c1) * dt)
-            q_prev = np.vstack([q[None, :], q_ch[:-1]])
-            u_ch = b0[None, :] * q_prev + g1[None, :] * q_ch
-            for i, k in enumerate(range(c0, c1)):
-                zs *= E
-                zs += u_ch[i]
-                if pb is not None:
-                    zs += pb
-                if has_contact:
-                    gstar = ac_ri @ zs_real
-                    np.subtract(gap_ch[i], gstar, out=gstar)
-                    g, a, ga, op = step(gstar)
-                    pb = None if a is None else op[3] @ ga
-                if k % save_every == 0:
-                    j = k // save_every
-                    zs_out[j] = zs
-                    if cand.size:
-                        g_out[j] = g
-                if k % report == 0:
-                    if progress is not None:
-                        progress(k / nsteps)
-                    if cancel is not None and cancel():
-                        raise Cancelled(f"simulation cancelled at t = {k * dt:.4g} s")
-            q = q_ch[-1]
-    t_loop = time.perf_counter() - t_loop
-    t_out = np.arange(nsave) * (save_every * dt)
-    fc_out = (k_c[None, :] * np.maximum(g_out, 0.0)).T
-    # the residual of the springs outside the linear system, r = k (max(g, 0) - s g)
-    r_out = fc_out.T - (k_c * static_on)[None, :] * g_out
-    # [η; η̇] = Re([V1; V2] z) with z = z* + γ₁ P r, as real products on the interleaved
-    # (re, im) view of the saved z*
-    # (large products: BLAS threads pay here)
-    x_out = zs_out.view(float) @ ops["v_ri"].T
-    if cand.size:
-        x_out += r_out @ ops["v_g1p"].T
-    eta_out, etad_out = x_out[:, :m].T, x_out[:, m:].T
-    patch_out = ((fc_out > 0) & on_line[:, None]).T @ seg if cand.size else np.zeros(nsave)
+            gap_ch, q_new = forcing(np.arange(c0, c1) * dt)
+            n = c1 - c0
+            q_ch[0] = q
+            q_ch[1 : n + 1] = q_new
+            kernel(
+                c0,
+                zs_ri,
+                pb_ri,
+                e_ri,
+                b0_ri,
+                g1_ri,
+                q_ch[: n + 1].view(float),
+                np.ascontiguousarray(gap_ch),
+                ops.ac_ri,
+                k_c,
+                s_f,
+                ops.D,
+                ops.pbt_ri,
+                save_every,
+                proj,
+                zs_out_ri,
+                g_out,
+                y_out,
+            )
+            q = q_ch[n].copy()
+            if progress is not None:
+                progress((c1 - 1) / nsteps)
+            if cancel is not None and cancel():
+                raise Cancelled(f"simulation cancelled at t = {(c1 - 1) * dt:.4g} s")
+        t_loop = time.perf_counter() - t_loop
+        t_out = np.arange(nsave) * (save_every * dt)
+        fc_out = (k_c[None, :] * np.maximum(g_out, 0.0)).T
+        # the residual of the springs outside the linear system, r = k (max(g, 0) - s g)
+        r_out = fc_out.T - k_lin[None, :] * g_out
+        patch_out = ((fc_out > 0) & ops.on_line[:, None]).T @ ops.segment if nc else np.zeros(nsave)
+        # z = z* + γ₁ P r: the contact residual's part of the outputs
+        ndo = out_dofs.size
+        disp = y_out[:, :ndo].T
+        hub = y_out[:, ndo:].T + ops.hub_0[:, None]
+        if nc:
+            disp = disp + (v_o @ ops.v_g1p) @ r_out.T
+            hub = hub + ops.hub_r @ r_out.T + ops.hub_f @ fc_out
+        disp = np.ascontiguousarray(disp).reshape(outs.size, dim, nsave)
     wall = time.perf_counter() - t0
-    disp = (phi_o @ eta_out).reshape(outs.size, dim, nsave)
-    hub = _hub_history(rot, eta_out, etad_out, t_out, fc_out, phi_c, f_static, f_roll)
     return TransientResult(
         time=t_out,
-        modal=eta_out,
-        modal_velocity=etad_out,
+        history=ModalHistory(zs_out_ri, r_out, ops.v_ri, ops.v_g1p),
         displacement=disp,
         output_nodes=outs,
-        contact_nodes=nodes_c,
+        contact_nodes=ops.nodes,
         contact_force=fc_out,
         total_contact_force=fc_out.sum(axis=0),
         patch_length=patch_out,
@@ -564,27 +746,85 @@ def simulate(
         steps=nsteps,
         wall_time=wall,
         road=road.name if road is not None else "none",
-        info={"candidates": int(cand.size), "centre_node": centre, "stepping_seconds": t_loop},
+        info={
+            "candidates": int(nc),
+            "centre_node": centre,
+            "stepping_seconds": t_loop,
+            "kernel": "numba" if _kernel() is not None else "numpy",
+        },
     )
 
 
-def _hub_history(rot, eta, etad, t, fc, phi_c, f_static, f_roll):
-    """Hub force: the basis's hub rows on η, η̇, η̈ plus the static load."""
-    b = rot.basis
-    dim = b.dim
-    static = np.zeros(dim)
-    static[1] = b.load
-    if b.hub is None:
-        return np.repeat(static[:, None], t.size, axis=1)
-    # η̈ = −K̃η − C̃η̇ + Φ_cᵀ(f_c − f_c0) (point forces are left out of the hub's inertia term)
-    forcing = f_roll[:, None] + (phi_c.T @ (fc - f_static[:, None]) if fc.size else 0.0)
-    k_h, m_h, b_h, w_h = b.hub
-    om = rot.speed
-    # m_h η̈ without forming η̈ (dim rows instead of nmodes)
-    k_eff = k_h - om**2 * w_h - m_h @ rot.stiffness
-    c_eff = 2 * om * b_h - m_h @ rot.damping_matrix
-    dyn = k_eff @ eta + c_eff @ etad + m_h @ forcing
-    return dyn + static[:, None]
+def _kernel():
+    """The compiled step loop (:func:`solver.transient_kernel.step_chunk`), or None when numba
+    is not installed or ``TYREMODAL_NUMBA=0`` asks for the numpy loop."""
+    if os.environ.get("TYREMODAL_NUMBA", "1") == "0":
+        return None
+    try:
+        from .transient_kernel import step_chunk
+    except ImportError:
+        return None
+    return step_chunk
+
+
+def _numpy_kernel(ops: TransientOperators):
+    """The step loop in numpy, with :func:`solver.transient_kernel.step_chunk`'s arguments:
+    used without numba. Each active set's contact operator is computed once per call and
+    cached (the set changes only when a node enters or leaves the patch)."""
+    solver = _ContactSolver(ops.stiffness, ops.D, ops.static_on, ops.Pc)
+    solver.stepper(ops.beta)
+    E, b0, g1 = ops.E, ops.b0, ops.gamma1
+    ac_ri, step = ops.ac_ri, solver.step
+    nc = ops.stiffness.size
+
+    def run(k0, zs_ri, pb_ri, e, b0_, g1_, q_ri, gap, ac, k, s, D, pbt, save_every, proj, *out):
+        zs_out, g_out, y_out = out
+        zs, pb = zs_ri.view(complex), pb_ri.view(complex)
+        q = q_ri.view(complex)
+        u = b0[None, :] * q[:-1] + g1[None, :] * q[1:]
+        g = None
+        for i in range(u.shape[0]):
+            zs *= E
+            zs += u[i]
+            zs += pb
+            if nc:
+                gstar = ac_ri @ zs_ri
+                np.subtract(gap[i], gstar, out=gstar)
+                g, a, ga, op = step(gstar)
+                if a is None:
+                    pb[:] = 0.0
+                else:
+                    pb[:] = op[3] @ ga
+            kk = k0 + i
+            if kk % save_every == 0:
+                j = kk // save_every
+                zs_out[j] = zs_ri
+                y_out[j] = proj @ zs_ri
+                if nc:
+                    g_out[j] = g
+
+    return run
+
+
+class ModalHistory:
+    """η and η̇ of all modes at the saved steps, built on first use from the saved stepped
+    state: [η; η̇] = v_ri z*_ri + v_g1p r (one product, BLAS at one thread)."""
+
+    def __init__(self, zs_ri, r, v_ri, v_g1p):
+        self._parts = (zs_ri, r, v_ri, v_g1p)
+        self._x: np.ndarray | None = None
+        self.nmodes = v_ri.shape[0] // 2
+
+    def state(self) -> np.ndarray:
+        """(2m, nsave): [η; η̇]."""
+        if self._x is None:
+            zs_ri, r, v_ri, v_g1p = self._parts
+            with one_blas_thread():
+                x = zs_ri @ v_ri.T
+                if r.shape[1]:
+                    x += r @ v_g1p.T
+            self._x = np.ascontiguousarray(x.T)
+        return self._x
 
 
 def simulate_ivp(

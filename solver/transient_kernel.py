@@ -1,0 +1,204 @@
+"""The compiled step loop of :func:`solver.transient.simulate` (numba).
+
+One call advances the stepped state z* over a chunk of steps,
+
+    z*_{k+1} = e^{λΔt} ⊙ z*_k + (γ₀ − γ₁) ⊙ q_k + γ₁ ⊙ q_{k+1} + β ⊙ P r_k,
+
+with the contact of each step solved consistently with that step: the free gap
+g* = gap_k − Re(A_c z*), the active set A = {g > 0} and the residual of the springs outside the
+linear system, r = k (max(g, 0) − s g), from (I + K_d D) r_a = K_d g*_a on the nodes a off their
+static state (K_d = diag(k (1_A − s))), iterated until A is consistent with g = g* − D r. It is the
+same algorithm as the numpy loop in :mod:`solver.transient` (which caches one operator per active
+set instead of solving the small system per step); both give the same result to round-off.
+
+Complex vectors are passed as their interleaved (re, im) float views: z*, q and the outputs are
+``complex128`` arrays seen as ``float64`` of twice the length, so nothing is copied.
+
+Compiled on first use with ``cache=True``: the machine code is stored beside this file (or in
+``NUMBA_CACHE_DIR``), so only the first call on a machine pays the compilation (seconds); later
+processes load it (tens of ms, see ``benchmarks/transient.py``). Importing this module imports
+numba (a few hundred ms), which :mod:`solver.transient` does only when a simulation runs.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+__all__ = ["step_chunk"]
+
+
+@numba.njit(cache=True, fastmath=True, nogil=True)
+def _contact(gstar, k, s, D, active, a_idx, kd, amat, ra, g):
+    """Active-set contact of one step (see the module docstring). Writes g; returns na, the
+    number of nodes off their static state (their indices in a_idx[:na], residual in ra[:na]).
+    """
+    nc = gstar.size
+    for i in range(nc):
+        active[i] = gstar[i] > 0.0
+    na = 0
+    for _ in range(50):
+        na = 0
+        for i in range(nc):
+            d = k[i] * ((1.0 if active[i] else 0.0) - s[i])
+            if d != 0.0:
+                a_idx[na] = i
+                kd[na] = d
+                na += 1
+        if na == 0:  # the static patch: r = 0
+            for i in range(nc):
+                g[i] = gstar[i]
+            return 0
+        # (I + K_d D_aa) r_a = K_d g*_a by Gaussian elimination with partial pivoting
+        for p in range(na):
+            ip = a_idx[p]
+            for c in range(na):
+                amat[p, c] = kd[p] * D[ip, a_idx[c]]
+            amat[p, p] += 1.0
+            ra[p] = kd[p] * gstar[ip]
+        for c in range(na):
+            piv = c
+            big = abs(amat[c, c])
+            for p in range(c + 1, na):
+                if abs(amat[p, c]) > big:
+                    big = abs(amat[p, c])
+                    piv = p
+            if piv != c:
+                for j in range(na):
+                    tmp = amat[c, j]
+                    amat[c, j] = amat[piv, j]
+                    amat[piv, j] = tmp
+                tmp = ra[c]
+                ra[c] = ra[piv]
+                ra[piv] = tmp
+            for p in range(c + 1, na):
+                f = amat[p, c] / amat[c, c]
+                for j in range(c, na):
+                    amat[p, j] -= f * amat[c, j]
+                ra[p] -= f * ra[c]
+        for c in range(na - 1, -1, -1):
+            acc = ra[c]
+            for j in range(c + 1, na):
+                acc -= amat[c, j] * ra[j]
+            ra[c] = acc / amat[c, c]
+        # g = g* − D_{:,a} r_a; done when the active set is the one g gives
+        same = True
+        for i in range(nc):
+            acc = gstar[i]
+            for p in range(na):
+                acc -= D[i, a_idx[p]] * ra[p]
+            g[i] = acc
+            on = acc > 0.0
+            if on != active[i]:
+                same = False
+                active[i] = on
+        if same:
+            break
+    return na
+
+
+@numba.njit(cache=True, fastmath=True, nogil=True)
+def step_chunk(
+    k0,
+    zs,
+    pb,
+    e,
+    b0,
+    g1,
+    q,
+    gap,
+    ac,
+    k,
+    s,
+    D,
+    pbt,
+    save_every,
+    proj,
+    zs_out,
+    g_out,
+    y_out,
+):
+    """Advance z* over the steps k0 … k0 + n − 1 (n = ``gap.shape[0]``, or ``q.shape[0] − 1``).
+
+    Parameters (complex arrays as interleaved (re, im) float64 views)
+    ----------
+    k0 : int
+        Index of the first step of the chunk.
+    zs : (2nz,)
+        z*, updated in place.
+    pb : (2nz,)
+        β ⊙ P r of the previous step, updated in place.
+    e, b0, g1 : (2nz,)
+        e^{λΔt}, γ₀ − γ₁, γ₁.
+    q : (n + 1, 2nz)
+        Response-independent modal force q^e at the steps k0 − 1 … k0 + n − 1.
+    gap : (n, nc)
+        Gap under the road (m) at the steps of the chunk (nc = 0: no contact).
+    ac : (nc, 2nz)
+        Re(A_c z) = ac @ z as a real product on the interleaved view.
+    k, s : (nc,)
+        Road spring stiffness (N/m) and 1.0 where the spring is in the linear system.
+    D : (nc, nc)
+        One-step compliance of the candidate nodes (m/N).
+    pbt : (nc, 2nz)
+        Rows (β ⊙ P)ᵀ: the next step's modal force of a unit residual at each node.
+    save_every : int
+        Save z*, g and y = proj @ z* at the steps k with k % save_every == 0, in rows
+        k // save_every.
+    proj : (p, 2nz)
+        Output rows on z* (displacements, hub force: while z* is in cache).
+    zs_out : (nsave, 2nz)
+    g_out : (nsave, nc)
+    y_out : (nsave, p)
+    """
+    n = q.shape[0] - 1
+    nz2 = zs.size
+    nc = k.size
+    gstar = np.empty(nc)
+    g = np.empty(nc)
+    active = np.empty(nc, dtype=np.bool_)
+    a_idx = np.empty(nc, dtype=np.int64)
+    kd = np.empty(nc)
+    ra = np.empty(nc)
+    amat = np.empty((nc, nc))
+    for i in range(n):
+        qp = q[i]
+        qn = q[i + 1]
+        for j in range(0, nz2, 2):
+            zr = zs[j]
+            zi = zs[j + 1]
+            er = e[j]
+            ei = e[j + 1]
+            ur = (b0[j] * qp[j] - b0[j + 1] * qp[j + 1]) + (g1[j] * qn[j] - g1[j + 1] * qn[j + 1])
+            ui = (b0[j] * qp[j + 1] + b0[j + 1] * qp[j]) + (g1[j] * qn[j + 1] + g1[j + 1] * qn[j])
+            zs[j] = (er * zr - ei * zi) + ur + pb[j]
+            zs[j + 1] = (er * zi + ei * zr) + ui + pb[j + 1]
+        if nc:
+            gi = gap[i]
+            for c in range(nc):
+                acc = 0.0
+                row = ac[c]
+                for j in range(nz2):
+                    acc += row[j] * zs[j]
+                gstar[c] = gi[c] - acc
+            na = _contact(gstar, k, s, D, active, a_idx, kd, amat, ra, g)
+            for j in range(nz2):
+                pb[j] = 0.0
+            for p in range(na):
+                row = pbt[a_idx[p]]
+                rp = ra[p]
+                for j in range(nz2):
+                    pb[j] += rp * row[j]
+        step = k0 + i
+        if step % save_every == 0:
+            r = step // save_every
+            for j in range(nz2):
+                zs_out[r, j] = zs[j]
+            for c in range(nc):
+                g_out[r, c] = g[c]
+            for c in range(proj.shape[0]):
+                acc = 0.0
+                row = proj[c]
+                for j in range(nz2):
+                    acc += row[j] * zs[j]
+                y_out[r, c] = acc

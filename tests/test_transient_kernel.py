@@ -1,0 +1,102 @@
+"""The transient's fast path: the compiled step loop against the numpy loop, the operators built
+once per model, the lazily built modal history."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from solver.damping import Damping
+from solver.excitation import PointForce, half_sine_impulse
+from solver.pipeline import modal_basis
+from solver.road import iso8608, parse_road
+from solver.rotating import rotating_model
+from solver.transient import simulate, transient_operators
+
+FIELDS = ("modal", "modal_velocity", "displacement", "contact_force", "hub_force", "patch_length")
+
+
+@pytest.fixture(scope="module")
+def rot():
+    basis = modal_basis("tyre-ring", n_modes=60, load=3000.0).elastic()
+    return rotating_model(basis, 30.0, damping=Damping.modal(0.02))
+
+
+def _run(rot, road, **kw):
+    return simulate(rot, duration=0.05, road=road, output_nodes=[5, 40], **kw)
+
+
+def _same(a, b, tol=1e-12):
+    for name in FIELDS:
+        x, y = getattr(a, name), getattr(b, name)
+        scale = max(float(np.abs(y).max()), 1e-300)
+        # cross-method: the same algorithm compiled and in numpy; measured ≤ 6e-15
+        assert_allclose(x, y, rtol=0, atol=tol * scale, err_msg=name)
+
+
+@pytest.mark.parametrize(
+    "road", ["sine:amp=0.004,wavelength=0.15", "iso8608:class=D,seed=2"], ids=["sine", "iso"]
+)
+def test_compiled_loop_equals_numpy_loop(rot, road, monkeypatch):
+    pytest.importorskip("numba")
+    road = parse_road(road)
+    imp = half_sine_impulse(200.0, 5e-4)
+    forces = [PointForce(beta=0.3, direction="radial", signal=imp)]
+    x0 = 1e-5 * np.random.default_rng(1).standard_normal(rot.nmodes)
+    fast = _run(rot, road, forces=forces, initial_modal=x0)
+    monkeypatch.setenv("TYREMODAL_NUMBA", "0")
+    slow = _run(rot, road, forces=forces, initial_modal=x0)
+    assert fast.info["kernel"] == "numba" and slow.info["kernel"] == "numpy"
+    # the run exercises the per-step contact: static-patch nodes leave it and others join
+    ops = transient_operators(rot, candidates=_cand(rot, slow), dt=slow.dt)
+    f = slow.contact_force
+    assert np.any(f[ops.static_on] == 0.0) and np.any(f[~ops.static_on] > 0.0)
+    _same(fast, slow)
+
+
+def _cand(rot, res):
+    return np.searchsorted(rot.basis.road_nodes, res.contact_nodes)
+
+
+def test_without_numba_the_numpy_loop_runs(rot, monkeypatch):
+    road = iso8608("C", seed=3)
+    ref = _run(rot, road)
+    monkeypatch.setitem(sys.modules, "solver.transient_kernel", None)  # import fails
+    res = _run(rot, road)
+    assert res.info["kernel"] == "numpy"
+    _same(res, ref)
+
+
+def test_operators_are_built_once_per_model_and_step(rot):
+    road = iso8608("C", seed=1)
+    a = _run(rot, road)
+    cand = _cand(rot, a)
+    ops = transient_operators(rot, candidates=cand, dt=a.dt)
+    assert transient_operators(rot, candidates=cand, dt=a.dt) is ops
+    _run(rot, road)
+    assert transient_operators(rot, candidates=cand, dt=a.dt) is ops
+    other = transient_operators(rot, candidates=cand, dt=a.dt / 2)
+    assert other is not ops
+    # analytic: e^{λΔt} at half the step is the square root of the one at the full step
+    assert_allclose(other.E**2, ops.E, rtol=1e-12)
+    # a new model (another speed) has its own operators
+    rot2 = rotating_model(rot.basis, 20.0, damping=Damping.modal(0.02))
+    assert transient_operators(rot2, candidates=cand, dt=a.dt) is not ops
+
+
+def test_modal_history_is_built_on_first_access(rot):
+    res = _run(rot, parse_road("sine:amp=0.002,wavelength=0.2"))
+    assert res.history._x is None  # nothing built by the run itself
+    ops = transient_operators(rot, candidates=_cand(rot, res), dt=res.dt)
+    eta = res.modal
+    assert res.history._x is not None and res.modal is not None
+    # cross-method: the displacement (projected in the loop) from η built lazily
+    b = rot.basis
+    row = b.dim * res.output_nodes[0] + 1
+    u = res.displacement[0, 1]
+    assert_allclose(u, b.shapes[row] @ eta, rtol=0, atol=1e-12 * np.abs(u).max())
+    # and the summary does not need η
+    assert res.summary()["modes"] == rot.nmodes == ops.V1.shape[0]
