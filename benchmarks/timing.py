@@ -1,8 +1,13 @@
-"""Timing helper shared by the benchmark scripts."""
+"""Timing helpers shared by the benchmark scripts."""
 
 from __future__ import annotations
 
+import contextlib
+import os
+import subprocess
+import sys
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -16,3 +21,50 @@ def best_of(fn, repeats: int) -> tuple[float, object]:
         out = fn()
         best = min(best, time.perf_counter() - t0)
     return best, out
+
+
+@dataclass(frozen=True)
+class Timing:
+    """Best wall and best CPU time (``time.process_time``: this process, all its threads) of
+    several calls (s), and the 1-minute load average after them."""
+
+    wall: float
+    cpu: float
+    load: float
+
+    def __str__(self) -> str:
+        return f"{self.wall:.4f} s wall / {self.cpu:.4f} s CPU"
+
+
+def timed(fn, repeats: int) -> tuple[Timing, object]:
+    """(Timing of the best of ``repeats`` calls, last result). Wall and CPU minima are taken
+    separately: on a shared machine each is the least disturbed of its kind."""
+    wall, cpu, out = np.inf, np.inf, None
+    for _ in range(repeats):
+        c0, t0 = time.process_time(), time.perf_counter()
+        out = fn()
+        wall = min(wall, time.perf_counter() - t0)
+        cpu = min(cpu, time.process_time() - c0)
+    return Timing(wall, cpu, os.getloadavg()[0]), out
+
+
+def load_average() -> str:
+    """The 1, 5 and 15 minute load averages, printed."""
+    return "load average {:.2f} {:.2f} {:.2f}".format(*os.getloadavg())
+
+
+@contextlib.contextmanager
+def busy_neighbour(seconds: float):
+    """A bounded busy neighbour: a subprocess spinning on one core for at most ``seconds`` s
+    (it stops by itself), killed when the block ends."""
+    code = (
+        "import time\nt = time.perf_counter()\n"
+        f"while time.perf_counter() - t < {float(seconds)!r}: pass\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", code])
+    try:
+        time.sleep(0.2)  # let it start spinning
+        yield proc
+    finally:
+        proc.kill()
+        proc.wait()

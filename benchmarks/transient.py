@@ -1,27 +1,41 @@
 """Transient benchmark: rolling on an ISO 8608 class C road with 200 modes.
 
-Usage: ``python benchmarks/transient.py [--duration 1.0] [--quick] [--skip-torus]``
+Usage: ``python benchmarks/transient.py [--duration 1.0] [--quick] [--skip-torus]
+[--skip-fullorder] [--busy-rounds 2]``
 
-Measured side by side in one run (the machine is shared and noisy, so the ratios matter):
+Measured side by side in one run (the machine is shared and noisy, so the ratios matter; every
+time is the best of several calls, as wall time beside CPU time, ``time.process_time``, with the
+load average):
 
-* ours: exact first-order-hold stepping in complex modal coordinates, per-step contact;
+* ours: exact first-order-hold stepping in complex modal coordinates, per-step contact, the step
+  loop compiled (numba); its fixed cost per call and its cost per step, from 0.1 s and 1 s runs;
 * (a) the thesis's approach: the same reduced equations through ``solve_ivp`` RK45 (ode45), with
   the tolerance tightened until its error (against ours at a quarter of the step) is no larger
-  than ours: equal accuracy;
-* (b) the full-order Eulerian FE integration (Newmark, sparse LU) of the 2D ring.
+  than ours: equal accuracy, at 0.1 s and at 1 s simulated; then the same comparison again with
+  a busy neighbour (a subprocess spinning on the other core, bounded in time, killed at the end);
+* (b) the full-order Eulerian FE integration (Newmark, sparse LU) of the 2D ring;
+* the seed-torus at 4500 N (its loaded basis comes from the project's disk cache once built);
+* the first-call costs of the compiled loop (numba import, compilation, loading the cache).
 
-Targets (issue): ≥ 20× faster than (a) at equal accuracy, ≥ 100× faster than (b), real-time
-factor ≥ 1 for the torus. RK45 and the full order run on a shorter window when their cost would
-dominate the run (``--baseline-duration``); the ratio compares equal simulated durations.
+Targets (issue 17, CPU time): tyre-ring 1 s with 200 modes in ≤ 50 ms; seed-torus 1 s in
+≤ 0.2 s; (a) ≥ 20× RK45 at equal accuracy at 0.1 s and 1 s, the ratio with a busy neighbour
+within 1.5× of the quiet one; (b) ≥ 100×.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
+import solver
 from solver import build_model, load_preset
 from solver.damping import Damping
 from solver.equilibrium import solve_loaded
@@ -30,7 +44,10 @@ from solver.pipeline import modal_basis
 from solver.road import iso8608
 from solver.rotating import rotating_model
 from solver.transient import simulate, simulate_ivp
-from timing import best_of
+from timing import busy_neighbour, load_average, timed
+
+ROOT = Path(__file__).resolve().parents[1]
+RTOLS = (1e-2, 5e-3, 3e-3, 2e-3, 1e-3, 3e-4, 1e-4, 1e-5, 1e-6, 1e-7)
 
 
 def _err(a, ref):
@@ -42,10 +59,50 @@ def _force_err(f, ref):
     return float(np.abs(f - ref).max() / np.abs(ref - ref.mean()).max())
 
 
-def _best(fn, repeat):
-    """(result, best wall time of ``repeat`` calls)."""
-    wall, out = best_of(fn, repeat)
-    return out, wall
+def ours_costs(rot, road, durations, repeats):
+    """Best times of ``simulate`` for each duration, and the fixed cost per call and cost per
+    step from the shortest and longest: t(n) = t_fixed + n t_step (wall and CPU)."""
+    rows = {}
+    for T in durations:
+        t, res = timed(lambda T=T: simulate(rot, duration=T, road=road), repeats)
+        rows[T] = (t, res)
+    (t_a, r_a), (t_b, r_b) = rows[min(durations)], rows[max(durations)]
+    dn = r_b.steps - r_a.steps
+    step_w, step_c = (t_b.wall - t_a.wall) / dn, (t_b.cpu - t_a.cpu) / dn
+    fixed_w, fixed_c = t_a.wall - r_a.steps * step_w, t_a.cpu - r_a.steps * step_c
+    return rows, (fixed_w, fixed_c), (step_w, step_c)
+
+
+def print_ours(label, rows, fixed, step):
+    for T, (t, res) in sorted(rows.items()):
+        print(
+            f"{label} {T:5g} s: {t}  ({res.steps} steps; loop {res.info['stepping_seconds']:.4f} s"
+            f" wall), real-time factor {T / t.cpu:.1f} (CPU)  [{res.info['kernel']} loop]"
+        )
+    print(
+        f"{label} fixed cost per call {1e3 * fixed[0]:.2f} ms wall / {1e3 * fixed[1]:.2f} ms CPU;"
+        f" per step {1e6 * step[0]:.2f} µs wall / {1e6 * step[1]:.2f} µs CPU"
+    )
+
+
+def rk45_at_accuracy(rot, road, fine, e_target, rtols, repeats):
+    """The loosest RK45 tolerance (from ``rtols``) whose modal error against ``fine`` is no
+    larger than ``e_target``: (rtol, Timing, error, evaluations, reached)."""
+    row = None
+    for rtol in rtols:
+
+        def rk45(rtol=rtol):
+            T = float(fine.time[-1])
+            return simulate_ivp(rot, duration=T, road=road, t_eval=fine.time, rtol=rtol)
+
+        t, sol = timed(rk45, repeats)
+        e = _err(sol.y[: rot.nmodes], fine.modal) if sol.success else np.inf
+        print(f"  RK45 rtol {rtol:.0e}: {t}, error {e:.2e}, {sol.nfev} evaluations")
+        row = (rtol, t, e, sol.nfev, e <= e_target)
+        if e <= e_target:
+            return row
+    print("  RK45 did not reach our accuracy in the tolerance range: the ratio is a lower bound")
+    return row
 
 
 def bench_ring(args):
@@ -54,41 +111,73 @@ def bench_ring(args):
     basis = modal_basis(name, n_modes=args.modes, load=load).elastic()
     rot = rotating_model(basis, speed, damping=Damping.modal(0.02))
     road = iso8608("C", seed=1)
-    rot.diagonalise()
-    simulate(rot, duration=1e-3, road=road)  # the model's one-off set-up (road springs, eig)
-    ours, t_ours = _best(lambda: simulate(rot, duration=args.duration, road=road), 3)
+    c0, t0 = time.process_time(), time.perf_counter()
+    simulate(rot, duration=1e-3, road=road)  # the model's one-off set-up: road springs, eig
     print(
-        f"ours           : {t_ours:8.3f} s for {args.duration:g} s "
-        f"({ours.steps} steps, dt {ours.dt:.2e} s; stepping {ours.info['stepping_seconds']:.3f} s"
-        f"), real-time factor {args.duration / t_ours:.2f}"
+        f"first call on this model (operators: eig of the {2 * rot.nmodes}-state system with "
+        f"the static patch's springs): {time.perf_counter() - t0:.3f} s wall / "
+        f"{time.process_time() - c0:.3f} s CPU"
     )
-    tb = min(args.baseline_duration, args.duration)
-    short, t_ours_short = _best(lambda: simulate(rot, duration=tb, road=road), 5)
-    fine = simulate(
-        rot, duration=tb, road=road, dt=short.dt / 4, save_every=4 * round(1e-4 / short.dt)
-    )
-    e_ours = _err(short.modal, fine.modal)
-    print(f"ours error vs dt/4 reference over {tb:g} s: {e_ours:.2e} (modal coordinates)")
-    best = None
-    for rtol in (1e-2, 5e-3, 3e-3, 2e-3, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
-
-        def rk45(rtol=rtol):
-            return simulate_ivp(rot, duration=tb, road=road, t_eval=fine.time, rtol=rtol)
-
-        sol, wall = _best(rk45, 2)
-        e = _err(sol.y[: rot.nmodes], fine.modal) if sol.success else np.inf
-        print(f"  RK45 rtol {rtol:.0e}: {wall:8.3f} s, error {e:.2e}, {sol.nfev} evaluations")
-        if e <= e_ours:
-            best = (rtol, wall, e)
-            break
-    if best is None:
-        print("  RK45 did not reach our accuracy in the tolerance range: ratio is a lower bound")
-        best = (rtol, wall, e)
+    T, tb = args.duration, min(args.baseline_duration, args.duration)
+    durations = sorted({tb, T})
+    rows, fixed, step = ours_costs(rot, road, durations, args.repeats)
+    print_ours("ours", rows, fixed, step)
+    t_long = rows[T][0]
     print(
-        f"(a) RK45 at equal accuracy (rtol {best[0]:.0e}): {best[1]:.3f} s vs ours "
-        f"{t_ours_short:.3f} s -> {best[1] / t_ours_short:.1f}x faster  (target >= 20x)"
+        f"target: tyre-ring {T:g} s in <= 50 ms CPU -> {1e3 * t_long.cpu:.1f} ms "
+        f"({'met' if t_long.cpu <= 0.05 else 'NOT met'}; {load_average()})"
     )
-    bench_fullorder(args, name, load, speed, road)
+    res = rows[T][1]
+    t_modal, _ = timed(lambda: simulate(rot, duration=T, road=road).history.state(), 2)
+    print(
+        f"η, η̇ of all modes at 10 kHz, built on first access (not in the times above): "
+        f"{max(t_modal.cpu - t_long.cpu, 0.0):.3f} s CPU for {T:g} s ({res.time.size} saved steps)"
+    )
+    # (a) RK45 at equal accuracy, at each duration
+    quiet = {}
+    start = 0
+    for D in durations:
+        short = rows[D][1]
+        fine = simulate(
+            rot, duration=D, road=road, dt=short.dt / 4, save_every=4 * round(1e-4 / short.dt)
+        )
+        e_ours = _err(short.modal, fine.modal)
+        print(f"(a) over {D:g} s: ours error vs the dt/4 reference {e_ours:.2e} (modal coords)")
+        rtol, t_rk, _, nfev, reached = rk45_at_accuracy(
+            rot, road, fine, e_ours, RTOLS[start:], 2 if D < 0.5 else 1
+        )
+        start = RTOLS.index(rtol)
+        t_o = rows[D][0]
+        quiet[D] = (rtol, t_rk, t_o, fine)
+        print(
+            f"(a) RK45 at equal accuracy over {D:g} s (rtol {rtol:.0e}, {nfev} evaluations): "
+            f"{t_rk} vs ours {t_o} -> {t_rk.cpu / t_o.cpu:.1f}x CPU, "
+            f"{t_rk.wall / t_o.wall:.1f}x wall{'' if reached else ' (lower bound)'}  "
+            f"(target >= 20x; {load_average()})"
+        )
+    # the same with a busy neighbour on the other core
+    for k in range(args.busy_rounds):
+        spin = 30.0 + 15.0 * T
+        with busy_neighbour(spin):
+            b_rows, b_fixed, b_step = ours_costs(rot, road, durations, args.repeats)
+            print_ours(f"busy {k + 1}: ours", b_rows, b_fixed, b_step)
+            for D in durations:
+                rtol, t_rk, t_o, fine = quiet[D]
+                tb_rk, _ = timed(
+                    lambda D=D, rtol=rtol, fine=fine: simulate_ivp(
+                        rot, duration=D, road=road, t_eval=fine.time, rtol=rtol
+                    ),
+                    2 if D < 0.5 else 1,
+                )
+                tb_o = b_rows[D][0]
+                r_q, r_b = t_rk.wall / t_o.wall, tb_rk.wall / tb_o.wall
+                print(
+                    f"busy {k + 1}: (a) over {D:g} s: RK45 {tb_rk} vs ours {tb_o} -> "
+                    f"{tb_rk.cpu / tb_o.cpu:.1f}x CPU, {r_b:.1f}x wall; quiet/busy wall ratio "
+                    f"{r_q / r_b:.2f} (target <= 1.5; {load_average()})"
+                )
+    if not args.skip_fullorder:
+        bench_fullorder(args, name, load, speed, road)
 
 
 def bench_fullorder(args, name, load, speed, road):
@@ -99,7 +188,7 @@ def bench_fullorder(args, name, load, speed, road):
     (``--fullorder-duration``): ours against dt/8; Newmark (second order) against the Richardson
     extrapolation of dt = 1e-4/16 and 1e-4/32. The metric is the total contact force history,
     relative to its dynamic range. Newmark's step for our accuracy follows from its measured
-    e ∝ dt², and its cost from its measured cost per step.
+    e ∝ dt², and its cost from its measured cost per step (CPU).
     """
     m = build_model(load_preset(name))
     eq = solve_loaded(m, load=load)
@@ -107,7 +196,7 @@ def bench_fullorder(args, name, load, speed, road):
     rot = rotating_model(basis, speed)
     tw = args.fullorder_duration
     simulate(rot, duration=1e-3, road=road)
-    ours, t_ours = _best(lambda: simulate(rot, duration=tw, road=road), 5)
+    t_w, ours = timed(lambda: simulate(rot, duration=tw, road=road), args.repeats)
     ref = simulate(rot, duration=tw, road=road, dt=ours.dt / 8, save_every=8)
     e_ours = _force_err(ours.total_contact_force, ref.total_contact_force)
 
@@ -119,34 +208,28 @@ def bench_fullorder(args, name, load, speed, road):
     f_ref = (4 * h2.total_contact_force[::32] - h1.total_contact_force[::16]) / 3
     rows = []
     for div in (1, 2, 4, 8):
-        fo = newmark(base / div)
+        t, fo = timed(lambda div=div: newmark(base / div), 1)
         e = _force_err(fo.total_contact_force[::div], f_ref)
-        rows.append((base / div, e, fo.wall_time / (fo.time.size - 1)))
+        rows.append((base / div, e, t.cpu / (fo.time.size - 1)))
         print(
-            f"  Newmark dt {base / div:.2e} s: error {e:.2e}, {fo.wall_time:.3f} s "
-            f"({1e6 * rows[-1][2]:.0f} µs/step)"
+            f"  Newmark dt {base / div:.2e} s: error {e:.2e}, {t} ({1e6 * rows[-1][2]:.0f} µs/step)"
         )
     print(
-        f"ours dt {base:.2e} s: error {e_ours:.2e}, {t_ours:.3f} s "
-        f"({1e6 * t_ours / ours.steps:.0f} µs/step); "
-        f"ours vs the full order (truncation + step): "
-        f"{_force_err(ours.total_contact_force, f_ref):.2e}"
+        f"ours dt {base:.2e} s over {tw:g} s: error {e_ours:.2e}, {t_w}; ours vs the full order "
+        f"(truncation + step): {_force_err(ours.total_contact_force, f_ref):.2e}"
     )
-    # Newmark's step for e_ours, from its finest measured step with e ∝ dt^p (p fitted on the
-    # last two steps); costs per simulated `--duration`: ours measured, Newmark's from its
-    # measured cost per step
     (d1, e1, _), (d2, e2, c2) = rows[-2], rows[-1]
     order = np.log(e1 / e2) / np.log(d1 / d2)
     dt_eq = d2 * (e_ours / e2) ** (1 / order)
     T = args.duration
-    _, t_ours_T = _best(lambda: simulate(rot, duration=T, road=road), 3)
+    t_T, _ = timed(lambda: simulate(rot, duration=T, road=road), args.repeats)
     cost_eq = T / dt_eq * c2
     t_same = rows[0][2] * T / base
     print(
         f"(b) full-order Newmark ({m.free_dofs.size} DOF), measured order {order:.2f}, for "
-        f"{T:g} s: at our step {t_same:.2f} s vs ours {t_ours_T:.3f} s -> "
-        f"{t_same / t_ours_T:.0f}x; at equal accuracy (dt {dt_eq:.1e} s) {cost_eq:.1f} s -> "
-        f"{cost_eq / t_ours_T:.0f}x faster  (target >= 100x)"
+        f"{T:g} s (CPU): at our step {t_same:.2f} s vs ours {t_T.cpu:.3f} s -> "
+        f"{t_same / t_T.cpu:.0f}x; at equal accuracy (dt {dt_eq:.1e} s) {cost_eq:.1f} s -> "
+        f"{cost_eq / t_T.cpu:.0f}x faster  (target >= 100x; {load_average()})"
     )
 
 
@@ -161,14 +244,64 @@ def bench_torus(args):
     )
     rot = rotating_model(basis, speed, damping=Damping.modal(0.02))
     road = iso8608("C", seed=1)
-    rot.diagonalise()
-    ours = simulate(rot, duration=args.duration, road=road)
-    rtf = args.duration / ours.wall_time
+    c0, t0 = time.process_time(), time.perf_counter()
+    simulate(rot, duration=1e-3, road=road)
     print(
-        f"ours           : {ours.wall_time:8.3f} s for {args.duration:g} s "
-        f"({ours.steps} steps, {ours.info['candidates']} contact candidates), real-time factor "
-        f"{rtf:.2f}  (target >= 1)"
+        f"first call on this model: {time.perf_counter() - t0:.3f} s wall / "
+        f"{time.process_time() - c0:.3f} s CPU"
     )
+    T = args.duration
+    durations = sorted({min(args.baseline_duration, T), T})
+    rows, fixed, step = ours_costs(rot, road, durations, args.repeats)
+    print_ours("ours", rows, fixed, step)
+    t, res = rows[T]
+    print(
+        f"target: seed-torus {T:g} s ({res.info['candidates']} contact candidates) in <= 0.2 s "
+        f"CPU -> {t.cpu:.3f} s ({'met' if t.cpu <= 0.2 else 'NOT met'}; {load_average()})"
+    )
+
+
+_JIT_PROBE = """
+import json, time
+def now():
+    return time.perf_counter(), time.process_time()
+t0 = now()
+import numba
+t1 = now()
+import numpy as np
+from solver.transient_kernel import step_chunk
+t2 = now()
+z = np.zeros(4)
+step_chunk(1, z, z.copy(), z + 1, z, z, np.zeros((2, 4)), np.zeros((1, 1)), np.zeros((1, 4)),
+           np.ones(1), np.ones(1), np.zeros((1, 1)), np.zeros((1, 4)), 1, np.zeros((1, 4)),
+           np.zeros((2, 4)), np.zeros((2, 1)), np.zeros((2, 1)))
+t3 = now()
+d = lambda a, b: [b[0] - a[0], b[1] - a[1]]
+print(json.dumps({"import": d(t0, t1), "solver": d(t1, t2), "first_call": d(t2, t3)}))
+"""
+
+
+def bench_jit():
+    """First-call costs of the compiled loop, each in a fresh process: numba's import, and the
+    first call with an empty cache (compilation) and with the cache written by it (loading)."""
+    print("\n== the compiled step loop: first-call costs (fresh processes)")
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(ROOT))
+        for label in ("empty cache (compiles)", "cache written (loads)"):
+            out = subprocess.run(
+                [sys.executable, "-c", _JIT_PROBE],
+                env=env,
+                capture_output=True,
+                text=True,
+                check=True,
+                cwd=ROOT,
+            )
+            d = json.loads(out.stdout.strip().splitlines()[-1])
+            (iw, ic), (fw, fc) = d["import"], d["first_call"]
+            print(
+                f"{label:24s}: import numba {iw:.2f} s wall / {ic:.2f} s CPU; first call "
+                f"(after importing solver) {fw:.2f} s wall / {fc:.2f} s CPU"
+            )
 
 
 def main() -> None:
@@ -177,12 +310,19 @@ def main() -> None:
     ap.add_argument("--baseline-duration", type=float, default=0.1)
     ap.add_argument("--fullorder-duration", type=float, default=0.05)
     ap.add_argument("--modes", type=int, default=200)
+    ap.add_argument("--repeats", type=int, default=5, help="calls per timing (best counts)")
+    ap.add_argument("--busy-rounds", type=int, default=2, help="quiet/busy comparisons")
     ap.add_argument("--quick", action="store_true", help="short runs, 60 modes, ring only")
     ap.add_argument("--skip-torus", action="store_true")
+    ap.add_argument("--skip-fullorder", action="store_true")
+    ap.add_argument("--skip-jit", action="store_true")
     args = ap.parse_args()
     if args.quick:
         args.duration, args.baseline_duration, args.fullorder_duration = 0.1, 0.03, 0.02
-        args.modes, args.skip_torus = 60, True
+        args.modes, args.skip_torus, args.busy_rounds = 60, True, 1
+    print(f"solver from {Path(solver.__file__).parent}; {os.cpu_count()} CPUs; {load_average()}")
+    if not args.skip_jit:
+        bench_jit()
     bench_ring(args)
     if not args.skip_torus:
         bench_torus(args)

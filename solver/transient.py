@@ -26,6 +26,7 @@ evaluated explicitly inside the right-hand side, and ``atol`` scaled to the resp
 from __future__ import annotations
 
 import os
+import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -484,7 +485,7 @@ def _build_operators(rot: RotatingModel, cand: np.ndarray, dt: float) -> Transie
         lin=np.flatnonzero(static_on),
         pct_lin_ri=np.ascontiguousarray(Pc.T[static_on]).view(float),
         pbt_ri=np.ascontiguousarray((beta[:, None] * Pc).T).view(float),
-        D=np.real(Ac @ (g1[:, None] * Pc)),
+        D=np.ascontiguousarray(np.real(Ac @ (g1[:, None] * Pc))),
         q_static=W2 @ f_roll,  # the rolling static deformation
         f_roll=f_roll,
         v_ri=v_ri,
@@ -593,6 +594,7 @@ def simulate(
     if save_every < 1:
         raise ValueError(f"save_every = {save_every} must be >= 1")
     t0 = time.perf_counter()
+    kernel = _kernel(nsteps)  # the compiled loop, or None for the numpy loop
     m = rot.nmodes
     phi = b.shapes
     dim = b.dim
@@ -616,25 +618,27 @@ def simulate(
     moving = [f for f in forces if f.fixed_to == "material"]
     p_space = [W2 @ (phi.T @ f.distribution(b, 0.0, rot.speed)) for f in space]
 
-    def forcing(ts):
-        """All that does not depend on the response, for many steps at once: the gaps under
-        the road, and the generalised force (rolling load, road on the linear springs, forces)."""
+    def forcing(ts, q_ch):
+        """All that does not depend on the response, for many steps at once: returns the gaps
+        under the road, and writes the generalised force (rolling load, road on the linear
+        springs, forces) into ``q_ch`` (len(ts), nz)."""
         if nc and road is not None:
             r_ch = heights(road, x_c, ts, v_belt)
-            gap_ch = gap0[None, :] + r_ch
+            gap_ch = np.ascontiguousarray(gap0[None, :] + r_ch)
             # the road under the static patch's springs, as a real product on the interleaved
             # (re, im) view of P_cᵀ: no complex upcast
-            q_ch = q_static[None, :] + ((k_road[None, :] * r_ch[:, lin]) @ pct_lin).view(complex)
+            np.matmul(k_road[None, :] * r_ch[:, lin], pct_lin, out=q_ch.view(float))
+            q_ch += q_static[None, :]
         else:
-            gap_ch = np.broadcast_to(gap0, (ts.size, nc))
-            q_ch = np.broadcast_to(q_static, (ts.size, nz)).copy()
+            gap_ch = np.ascontiguousarray(np.broadcast_to(gap0, (ts.size, nc)))
+            q_ch[:] = q_static[None, :]
         for f, p in zip(space, p_space, strict=True):
-            q_ch = q_ch + np.array([f.signal(t) for t in ts])[:, None] * p[None, :]
+            q_ch += np.array([f.signal(t) for t in ts])[:, None] * p[None, :]
         for f in moving:
-            q_ch = q_ch + np.array(
+            q_ch += np.array(
                 [(W2 @ (phi.T @ f.distribution(b, t, rot.speed))) * f.signal(t) for t in ts]
             )
-        return gap_ch, q_ch
+        return gap_ch
 
     z = np.zeros(nz, dtype=complex)
     if initial_modal is not None or initial_velocity is not None:
@@ -650,7 +654,8 @@ def simulate(
     g_out = np.empty((nsave, nc))
 
     # start: the road as it is at t = 0 (explicit, no step taken yet)
-    gap_start, q_start = forcing(np.zeros(1))
+    q_start = np.empty((1, nz), dtype=complex)
+    gap_start = forcing(np.zeros(1), q_start)
     g = gap_start[0] - ops.ac_ri @ z.view(float) if nc else np.zeros(0)
     r = k_c * (np.maximum(g, 0.0) - static_on * g)  # the springs not in the linear system
     g_out[0] = g
@@ -666,7 +671,7 @@ def simulate(
         zs = z - ops.gamma1 * (ops.Pc @ r)
         pb = ops.beta * (ops.Pc @ r)
     zs_out[0] = zs  # z* of the start (z = z* + γ₁ P r is rebuilt below)
-    kernel = _kernel()
+    compiled = kernel is not None
     if kernel is None:
         kernel = _numpy_kernel(ops)
     zs_ri, pb_ri, zs_out_ri = zs.view(float), pb.view(float), zs_out.view(float)
@@ -685,10 +690,9 @@ def simulate(
     with one_blas_thread():  # small dense products: BLAS threads only wait on a busy core
         for c0 in range(1, nsteps + 1, chunk):
             c1 = min(c0 + chunk, nsteps + 1)
-            gap_ch, q_new = forcing(np.arange(c0, c1) * dt)
             n = c1 - c0
             q_ch[0] = q
-            q_ch[1 : n + 1] = q_new
+            gap_ch = forcing(np.arange(c0, c1) * dt, q_ch[1 : n + 1])
             kernel(
                 c0,
                 zs_ri,
@@ -697,7 +701,7 @@ def simulate(
                 b0_ri,
                 g1_ri,
                 q_ch[: n + 1].view(float),
-                np.ascontiguousarray(gap_ch),
+                gap_ch,
                 ops.ac_ri,
                 k_c,
                 s_f,
@@ -750,19 +754,32 @@ def simulate(
             "candidates": int(nc),
             "centre_node": centre,
             "stepping_seconds": t_loop,
-            "kernel": "numba" if _kernel() is not None else "numpy",
+            "kernel": "numba" if compiled else "numpy",
         },
     )
 
 
-def _kernel():
-    """The compiled step loop (:func:`solver.transient_kernel.step_chunk`), or None when numba
-    is not installed or ``TYREMODAL_NUMBA=0`` asks for the numpy loop."""
-    if os.environ.get("TYREMODAL_NUMBA", "1") == "0":
+JIT_MIN_STEPS = 20_000
+"""Runs of at least this many steps load the compiled loop in a process that has not loaded
+numba yet: importing numba and loading the cached machine code cost ~0.4 s CPU once per
+process, the numpy loop ~10 µs per step more than the compiled one (benchmarks/transient.py)."""
+
+
+def _kernel(nsteps: int):
+    """The compiled step loop (:func:`solver.transient_kernel.step_chunk`), or None for the
+    numpy loop. ``TYREMODAL_NUMBA`` chooses: ``1`` compiled whenever numba is installed, ``0``
+    numpy, ``auto`` (default) compiled once numba is loaded in this process or for runs of at
+    least :data:`JIT_MIN_STEPS` steps (so that a short command-line run does not pay for it)."""
+    mode = os.environ.get("TYREMODAL_NUMBA", "auto").strip().lower()
+    if mode not in ("0", "1", "auto"):
+        raise ValueError(f"TYREMODAL_NUMBA = {mode!r} must be 0, 1 or auto")
+    if mode == "0":
+        return None
+    if mode == "auto" and "numba" not in sys.modules and nsteps < JIT_MIN_STEPS:
         return None
     try:
         from .transient_kernel import step_chunk
-    except ImportError:
+    except ImportError:  # numba not installed: the numpy loop
         return None
     return step_chunk
 

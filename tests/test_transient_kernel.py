@@ -14,7 +14,7 @@ from solver.excitation import PointForce, half_sine_impulse
 from solver.pipeline import modal_basis
 from solver.road import iso8608, parse_road
 from solver.rotating import rotating_model
-from solver.transient import simulate, transient_operators
+from solver.transient import JIT_MIN_STEPS, simulate, transient_operators
 
 FIELDS = ("modal", "modal_velocity", "displacement", "contact_force", "hub_force", "patch_length")
 
@@ -46,6 +46,7 @@ def test_compiled_loop_equals_numpy_loop(rot, road, monkeypatch):
     imp = half_sine_impulse(200.0, 5e-4)
     forces = [PointForce(beta=0.3, direction="radial", signal=imp)]
     x0 = 1e-5 * np.random.default_rng(1).standard_normal(rot.nmodes)
+    monkeypatch.setenv("TYREMODAL_NUMBA", "1")
     fast = _run(rot, road, forces=forces, initial_modal=x0)
     monkeypatch.setenv("TYREMODAL_NUMBA", "0")
     slow = _run(rot, road, forces=forces, initial_modal=x0)
@@ -63,6 +64,7 @@ def _cand(rot, res):
 
 def test_without_numba_the_numpy_loop_runs(rot, monkeypatch):
     road = iso8608("C", seed=3)
+    monkeypatch.setenv("TYREMODAL_NUMBA", "1")
     ref = _run(rot, road)
     monkeypatch.setitem(sys.modules, "solver.transient_kernel", None)  # import fails
     res = _run(rot, road)
@@ -100,3 +102,21 @@ def test_modal_history_is_built_on_first_access(rot):
     assert_allclose(u, b.shapes[row] @ eta, rtol=0, atol=1e-12 * np.abs(u).max())
     # and the summary does not need η
     assert res.summary()["modes"] == rot.nmodes == ops.V1.shape[0]
+
+
+def test_loop_choice(rot, monkeypatch):
+    """``auto`` loads numba only for runs long enough to pay for it (or once it is loaded)."""
+    pytest.importorskip("numba")
+    import solver.transient_kernel  # noqa: F401  (numba loaded)
+
+    monkeypatch.delenv("TYREMODAL_NUMBA", raising=False)
+    kw = dict(contact=False, initial_modal=np.full(rot.nmodes, 1e-6))
+    assert simulate(rot, duration=0.01, **kw).info["kernel"] == "numba"
+    monkeypatch.delitem(sys.modules, "numba")  # as in a fresh process
+    assert simulate(rot, duration=0.01, **kw).info["kernel"] == "numpy"
+    dt = 1e-3  # JIT_MIN_STEPS steps, quickly
+    long = simulate(rot, duration=JIT_MIN_STEPS * dt, dt=dt, save_every=100, **kw)
+    assert long.info["kernel"] == "numba" and long.steps == JIT_MIN_STEPS
+    monkeypatch.setenv("TYREMODAL_NUMBA", "fast")
+    with pytest.raises(ValueError, match="TYREMODAL_NUMBA = 'fast' must be 0, 1 or auto"):
+        simulate(rot, duration=0.01, **kw)
