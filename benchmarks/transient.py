@@ -122,6 +122,10 @@ def bench_ring(args):
     durations = sorted({tb, T})
     rows, fixed, step = ours_costs(rot, road, durations, args.repeats)
     print_ours("ours", rows, fixed, step)
+    os.environ["TYREMODAL_NUMBA"] = "0"
+    np_rows, np_fixed, np_step = ours_costs(rot, road, durations, 2)
+    os.environ["TYREMODAL_NUMBA"] = "1"
+    print_ours("ours, numpy loop", np_rows, np_fixed, np_step)
     t_long = rows[T][0]
     print(
         f"target: tyre-ring {T:g} s in <= 50 ms CPU -> {1e3 * t_long.cpu:.1f} ms "
@@ -320,6 +324,7 @@ def main() -> None:
     if args.quick:
         args.duration, args.baseline_duration, args.fullorder_duration = 0.1, 0.03, 0.02
         args.modes, args.skip_torus, args.busy_rounds = 60, True, 1
+    os.environ.setdefault("TYREMODAL_NUMBA", "1")  # the compiled loop, also for short runs
     print(f"solver from {Path(solver.__file__).parent}; {os.cpu_count()} CPUs; {load_average()}")
     if not args.skip_jit:
         bench_jit()

@@ -25,6 +25,7 @@ evaluated explicitly inside the right-hand side, and ``atol`` scaled to the resp
 
 from __future__ import annotations
 
+import functools
 import os
 import sys
 import time
@@ -520,6 +521,19 @@ def _hub_rows(rot, v_ri, v_g1p, phi_c, f_static, f_roll):
     return h @ v_ri, h @ v_g1p, hub_f, static + m_h @ f_roll - hub_f @ f_static
 
 
+def _one_blas_thread(fn):
+    """Run ``fn`` with BLAS at one thread: every product of a simulation is small or skinny,
+    and BLAS threads that wait on a busy core (then spin) slowed short runs 5-6x."""
+
+    @functools.wraps(fn)
+    def call(*args, **kwargs):
+        with one_blas_thread():
+            return fn(*args, **kwargs)
+
+    return call
+
+
+@_one_blas_thread
 def simulate(
     rot: RotatingModel,
     *,
@@ -687,51 +701,50 @@ def simulate(
     chunk = max(report, 128)  # steps per block of response-independent terms (cache-sized)
     q_ch = np.empty((chunk + 1, nz), dtype=complex)
     t_loop = time.perf_counter()
-    with one_blas_thread():  # small dense products: BLAS threads only wait on a busy core
-        for c0 in range(1, nsteps + 1, chunk):
-            c1 = min(c0 + chunk, nsteps + 1)
-            n = c1 - c0
-            q_ch[0] = q
-            gap_ch = forcing(np.arange(c0, c1) * dt, q_ch[1 : n + 1])
-            kernel(
-                c0,
-                zs_ri,
-                pb_ri,
-                e_ri,
-                b0_ri,
-                g1_ri,
-                q_ch[: n + 1].view(float),
-                gap_ch,
-                ops.ac_ri,
-                k_c,
-                s_f,
-                ops.D,
-                ops.pbt_ri,
-                save_every,
-                proj,
-                zs_out_ri,
-                g_out,
-                y_out,
-            )
-            q = q_ch[n].copy()
-            if progress is not None:
-                progress((c1 - 1) / nsteps)
-            if cancel is not None and cancel():
-                raise Cancelled(f"simulation cancelled at t = {(c1 - 1) * dt:.4g} s")
-        t_loop = time.perf_counter() - t_loop
-        t_out = np.arange(nsave) * (save_every * dt)
-        fc_out = (k_c[None, :] * np.maximum(g_out, 0.0)).T
-        # the residual of the springs outside the linear system, r = k (max(g, 0) - s g)
-        r_out = fc_out.T - k_lin[None, :] * g_out
-        patch_out = ((fc_out > 0) & ops.on_line[:, None]).T @ ops.segment if nc else np.zeros(nsave)
-        # z = z* + γ₁ P r: the contact residual's part of the outputs
-        ndo = out_dofs.size
-        disp = y_out[:, :ndo].T
-        hub = y_out[:, ndo:].T + ops.hub_0[:, None]
-        if nc:
-            disp = disp + (v_o @ ops.v_g1p) @ r_out.T
-            hub = hub + ops.hub_r @ r_out.T + ops.hub_f @ fc_out
-        disp = np.ascontiguousarray(disp).reshape(outs.size, dim, nsave)
+    for c0 in range(1, nsteps + 1, chunk):
+        c1 = min(c0 + chunk, nsteps + 1)
+        n = c1 - c0
+        q_ch[0] = q
+        gap_ch = forcing(np.arange(c0, c1) * dt, q_ch[1 : n + 1])
+        kernel(
+            c0,
+            zs_ri,
+            pb_ri,
+            e_ri,
+            b0_ri,
+            g1_ri,
+            q_ch[: n + 1].view(float),
+            gap_ch,
+            ops.ac_ri,
+            k_c,
+            s_f,
+            ops.D,
+            ops.pbt_ri,
+            save_every,
+            proj,
+            zs_out_ri,
+            g_out,
+            y_out,
+        )
+        q = q_ch[n].copy()
+        if progress is not None:
+            progress((c1 - 1) / nsteps)
+        if cancel is not None and cancel():
+            raise Cancelled(f"simulation cancelled at t = {(c1 - 1) * dt:.4g} s")
+    t_loop = time.perf_counter() - t_loop
+    t_out = np.arange(nsave) * (save_every * dt)
+    fc_out = (k_c[None, :] * np.maximum(g_out, 0.0)).T
+    # the residual of the springs outside the linear system, r = k (max(g, 0) - s g)
+    r_out = fc_out.T - k_lin[None, :] * g_out
+    patch_out = ((fc_out > 0) & ops.on_line[:, None]).T @ ops.segment if nc else np.zeros(nsave)
+    # z = z* + γ₁ P r: the contact residual's part of the outputs
+    ndo = out_dofs.size
+    disp = y_out[:, :ndo].T
+    hub = y_out[:, ndo:].T + ops.hub_0[:, None]
+    if nc:
+        disp = disp + (v_o @ ops.v_g1p) @ r_out.T
+        hub = hub + ops.hub_r @ r_out.T + ops.hub_f @ fc_out
+    disp = np.ascontiguousarray(disp).reshape(outs.size, dim, nsave)
     wall = time.perf_counter() - t0
     return TransientResult(
         time=t_out,
