@@ -132,9 +132,9 @@ def bench_ring(args):
         f"({'met' if t_long.cpu <= 0.05 else 'NOT met'}; {load_average()})"
     )
     res = rows[T][1]
-    t_modal, _ = timed(lambda: simulate(rot, duration=T, road=road).history.state(), 2)
+    t_modal, _ = timed(lambda: simulate(rot, duration=T, road=road).modal, 2)
     print(
-        f"η, η̇ of all modes at 10 kHz, built on first access (not in the times above): "
+        f"η of all modes at 10 kHz (η̇ likewise), built on first access (not in the times above): "
         f"{max(t_modal.cpu - t_long.cpu, 0.0):.3f} s CPU for {T:g} s ({res.time.size} saved steps)"
     )
     # (a) RK45 at equal accuracy, at each duration

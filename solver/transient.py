@@ -18,6 +18,14 @@ is ``u_c = u_c* + D r`` with the small one-step compliance D, and each step solv
 consistently with that step's response by an active-set iteration (thesis recommendation 4)
 instead of lagging it one step.
 
+What depends on neither the road nor the duration (the discrete-time operators, the output
+projections, the hub rows) is a :class:`TransientOperators`, built once per rotating model,
+candidate set and step (:func:`transient_operators`, memoised on the model). The step loop is
+compiled (:mod:`solver.transient_kernel`, numba) with this module's numpy loop as the fallback
+(same result to round-off); the displacements and the hub force are projected inside the loop,
+and η, η̇ of all modes are built from the saved state only when asked for
+(:class:`ModalHistory`). Every product runs with BLAS at one thread.
+
 Also here: the thesis's own approach as a baseline and cross-check, the same reduced equations
 integrated by ``scipy.integrate.solve_ivp`` (RK45 as Matlab's ode45) with the contact force
 evaluated explicitly inside the right-hand side, and ``atol`` scaled to the response size.
@@ -119,12 +127,12 @@ class TransientResult:
     @property
     def modal(self) -> np.ndarray:
         """η (nmodes, nt), built from the saved state on first access."""
-        return self.history.state()[: self.history.nmodes]
+        return self.history.part(0)
 
     @property
     def modal_velocity(self) -> np.ndarray:
         """η̇ (nmodes, nt), built with :attr:`modal`."""
-        return self.history.state()[self.history.nmodes :]
+        return self.history.part(1)
 
     def summary(self) -> dict:
         """The CLI's ``--json`` summary."""
@@ -579,9 +587,16 @@ def simulate(
     initial_modal, initial_velocity : ndarray, optional
         Initial η, η̇ (default rest at the static state).
     progress : callable, optional
-        ``progress(fraction)`` about every 2 % of the run.
+        ``progress(fraction)`` about every 2 % of the run (after each block of steps, at
+        least 128 of them).
     cancel : callable, optional
-        Returns True to stop; raises :class:`Cancelled`.
+        Returns True to stop; raises :class:`Cancelled` (polled with ``progress``).
+
+    Notes
+    -----
+    The set-up of a model, candidate set and step (:func:`transient_operators`) is paid by the
+    first call only. ``TYREMODAL_NUMBA`` chooses the step loop (``info["kernel"]``): ``auto``
+    (default), ``1`` compiled, ``0`` numpy; see :func:`_kernel`.
     """
     if rot.extra_stiffness is not None and np.any(rot.extra_stiffness):
         raise ValueError(
@@ -837,24 +852,31 @@ def _numpy_kernel(ops: TransientOperators):
 
 
 class ModalHistory:
-    """η and η̇ of all modes at the saved steps, built on first use from the saved stepped
-    state: [η; η̇] = v_ri z*_ri + v_g1p r (one product, BLAS at one thread)."""
+    """η and η̇ of all modes at the saved steps, each built on first use from the saved stepped
+    state, [η; η̇] = v_ri z*_ri + v_g1p r (one product each, BLAS at one thread)."""
 
     def __init__(self, zs_ri, r, v_ri, v_g1p):
         self._parts = (zs_ri, r, v_ri, v_g1p)
-        self._x: np.ndarray | None = None
+        self._built: dict[int, np.ndarray] = {}
         self.nmodes = v_ri.shape[0] // 2
 
-    def state(self) -> np.ndarray:
-        """(2m, nsave): [η; η̇]."""
-        if self._x is None:
+    def part(self, which: int) -> np.ndarray:
+        """η (``which`` = 0) or η̇ (1), shape (nmodes, nsave)."""
+        out = self._built.get(which)
+        if out is None:
             zs_ri, r, v_ri, v_g1p = self._parts
+            rows = slice(which * self.nmodes, (which + 1) * self.nmodes)
             with one_blas_thread():
-                x = zs_ri @ v_ri.T
+                out = v_ri[rows] @ zs_ri.T
                 if r.shape[1]:
-                    x += r @ v_g1p.T
-            self._x = np.ascontiguousarray(x.T)
-        return self._x
+                    out += v_g1p[rows] @ r.T
+            self._built[which] = out
+        return out
+
+    @property
+    def built(self) -> bool:
+        """Whether η or η̇ has been built."""
+        return bool(self._built)
 
 
 def simulate_ivp(

@@ -91,10 +91,10 @@ def test_operators_are_built_once_per_model_and_step(rot):
 
 def test_modal_history_is_built_on_first_access(rot):
     res = _run(rot, parse_road("sine:amp=0.002,wavelength=0.2"))
-    assert res.history._x is None  # nothing built by the run itself
+    assert not res.history.built  # nothing built by the run itself
     ops = transient_operators(rot, candidates=_cand(rot, res), dt=res.dt)
     eta = res.modal
-    assert res.history._x is not None and res.modal is not None
+    assert res.history.built and res.modal is eta  # built once
     # cross-method: the displacement (projected in the loop) from η built lazily
     b = rot.basis
     row = b.dim * res.output_nodes[0] + 1
