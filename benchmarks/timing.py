@@ -26,11 +26,14 @@ def best_of(fn, repeats: int) -> tuple[float, object]:
 @dataclass(frozen=True)
 class Timing:
     """Best wall and best CPU time (``time.process_time``: this process, all its threads) of
-    several calls (s), and the 1-minute load average after them."""
+    several calls (s), the CPU time of the process's other threads during the call with the
+    least of it (``process_time − thread_time``: BLAS or worker threads that ran or spun), and
+    the 1-minute load average after them."""
 
     wall: float
     cpu: float
     load: float
+    other_threads: float = 0.0
 
     def __str__(self) -> str:
         return f"{self.wall:.4f} s wall / {self.cpu:.4f} s CPU"
@@ -39,13 +42,15 @@ class Timing:
 def timed(fn, repeats: int) -> tuple[Timing, object]:
     """(Timing of the best of ``repeats`` calls, last result). Wall and CPU minima are taken
     separately: on a shared machine each is the least disturbed of its kind."""
-    wall, cpu, out = np.inf, np.inf, None
+    wall, cpu, other, out = np.inf, np.inf, np.inf, None
     for _ in range(repeats):
-        c0, t0 = time.process_time(), time.perf_counter()
+        h0, c0, t0 = time.thread_time(), time.process_time(), time.perf_counter()
         out = fn()
         wall = min(wall, time.perf_counter() - t0)
-        cpu = min(cpu, time.process_time() - c0)
-    return Timing(wall, cpu, os.getloadavg()[0]), out
+        c = time.process_time() - c0
+        cpu = min(cpu, c)
+        other = min(other, c - (time.thread_time() - h0))
+    return Timing(wall, cpu, os.getloadavg()[0], max(other, 0.0)), out
 
 
 def load_average() -> str:

@@ -77,7 +77,8 @@ def print_ours(label, rows, fixed, step):
     for T, (t, res) in sorted(rows.items()):
         print(
             f"{label} {T:5g} s: {t}  ({res.steps} steps; loop {res.info['stepping_seconds']:.4f} s"
-            f" wall), real-time factor {T / t.cpu:.1f} (CPU)  [{res.info['kernel']} loop]"
+            f" wall), real-time factor {T / t.cpu:.1f} (CPU), other threads' CPU "
+            f"{1e3 * t.other_threads:.1f} ms  [{res.info['kernel']} loop]"
         )
     print(
         f"{label} fixed cost per call {1e3 * fixed[0]:.2f} ms wall / {1e3 * fixed[1]:.2f} ms CPU;"

@@ -787,10 +787,11 @@ def simulate(
     )
 
 
-JIT_MIN_STEPS = 20_000
+JIT_MIN_STEPS = 40_000
 """Runs of at least this many steps load the compiled loop in a process that has not loaded
-numba yet: importing numba and loading the cached machine code cost ~0.4 s CPU once per
-process, the numpy loop ~10 µs per step more than the compiled one (benchmarks/transient.py)."""
+numba yet: importing numba and loading its cached machine code cost 0.45-0.6 s CPU once per
+process, and the numpy loop costs 12-13 µs per step more than the compiled one (200 modes,
+benchmarks/transient.py): the break-even is near 40 000 steps."""
 
 
 def _kernel(nsteps: int):
