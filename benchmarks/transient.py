@@ -279,7 +279,8 @@ t2 = now()
 z = np.zeros(4)
 step_chunk(1, z, z.copy(), z + 1, z, z, np.zeros((2, 4)), np.zeros((1, 1)), np.zeros((1, 4)),
            np.ones(1), np.ones(1), np.zeros((1, 1)), np.zeros((1, 4)), 1, np.zeros((1, 4)),
-           np.zeros((2, 4)), np.zeros((2, 1)), np.zeros((2, 1)))
+           np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((2, 4)), np.zeros((2, 1)),
+           np.zeros((2, 1)), np.zeros((2, 1)))
 t3 = now()
 d = lambda a, b: [b[0] - a[0], b[1] - a[1]]
 print(json.dumps({"import": d(t0, t1), "solver": d(t1, t2), "first_call": d(t2, t3)}))

@@ -633,7 +633,6 @@ def simulate(
     ops = transient_operators(rot, candidates=cand, dt=dt)
     nz, nc = ops.nz, cand.size
     k_c, gap0, static_on, x_c = ops.stiffness, ops.gap0, ops.static_on, ops.x
-    k_lin = k_c * static_on
     W2, q_static, lin, pct_lin = ops.W2, ops.q_static, ops.lin, ops.pct_lin_ri
     k_road = k_c[lin]
 
@@ -680,14 +679,14 @@ def simulate(
         z = ops.Vinv @ x0
     nsave = nsteps // save_every + 1
     zs_out = np.empty((nsave, nz), dtype=complex)  # a row per saved step: contiguous writes
-    g_out = np.empty((nsave, nc))
+    fc_out = np.empty((nsave, nc))  # contact force (N)
+    r_out = np.empty((nsave, nc))  # residual of the springs outside the linear system (N)
 
     # start: the road as it is at t = 0 (explicit, no step taken yet)
     q_start = np.empty((1, nz), dtype=complex)
     gap_start = forcing(np.zeros(1), q_start)
     g = gap_start[0] - ops.ac_ri @ z.view(float) if nc else np.zeros(0)
     r = k_c * (np.maximum(g, 0.0) - static_on * g)  # the springs not in the linear system
-    g_out[0] = g
     # The state stepped is z* = z - γ₁ P r (z before this step's contact residual r): then
     #   z*_{k+1} = e^{λΔt} z*_k + u_k + β P r_k,  u_k = (γ₀-γ₁) q^e_k + γ₁ q^e_{k+1},
     #   β = e^{λΔt} γ₁ + γ₀ - γ₁,
@@ -710,8 +709,12 @@ def simulate(
     # output nodes and the hub force; η and η̇ of all modes only when asked for (lazily)
     v_o = np.hstack([phi[out_dofs], np.zeros((out_dofs.size, m))])
     proj = np.ascontiguousarray(np.vstack([v_o @ ops.v_ri, ops.hub_z]))
+    proj_r = np.ascontiguousarray(np.vstack([v_o @ ops.v_g1p, ops.hub_r]))
+    proj_f = np.ascontiguousarray(np.vstack([np.zeros((out_dofs.size, nc)), ops.hub_f]))
     y_out = np.empty((nsave, proj.shape[0]))
-    y_out[0] = proj @ zs_out_ri[0]
+    _save_rows(
+        slice(0, 1), g[None, :], k_c, s_f, proj, proj_r, proj_f, zs_out_ri, fc_out, r_out, y_out
+    )
     report = max(min(nsteps // 50, 1000), 1)  # progress and cancel checks
     chunk = max(report, 128)  # steps per block of response-independent terms (cache-sized)
     q_ch = np.empty((chunk + 1, nz), dtype=complex)
@@ -737,8 +740,11 @@ def simulate(
             ops.pbt_ri,
             save_every,
             proj,
+            proj_r,
+            proj_f,
             zs_out_ri,
-            g_out,
+            fc_out,
+            r_out,
             y_out,
         )
         q = q_ch[n].copy()
@@ -748,18 +754,11 @@ def simulate(
             raise Cancelled(f"simulation cancelled at t = {(c1 - 1) * dt:.4g} s")
     t_loop = time.perf_counter() - t_loop
     t_out = np.arange(nsave) * (save_every * dt)
-    fc_out = (k_c[None, :] * np.maximum(g_out, 0.0)).T
-    # the residual of the springs outside the linear system, r = k (max(g, 0) - s g)
-    r_out = fc_out.T - k_lin[None, :] * g_out
-    patch_out = ((fc_out > 0) & ops.on_line[:, None]).T @ ops.segment if nc else np.zeros(nsave)
-    # z = z* + γ₁ P r: the contact residual's part of the outputs
+    patch_out = (fc_out > 0) @ (ops.on_line * ops.segment) if nc else np.zeros(nsave)
     ndo = out_dofs.size
-    disp = y_out[:, :ndo].T
+    disp = np.ascontiguousarray(y_out[:, :ndo].T).reshape(outs.size, dim, nsave)
     hub = y_out[:, ndo:].T + ops.hub_0[:, None]
-    if nc:
-        disp = disp + (v_o @ ops.v_g1p) @ r_out.T
-        hub = hub + ops.hub_r @ r_out.T + ops.hub_f @ fc_out
-    disp = np.ascontiguousarray(disp).reshape(outs.size, dim, nsave)
+    fc_out = fc_out.T  # (nc, nsave)
     wall = time.perf_counter() - t0
     return TransientResult(
         time=t_out,
@@ -823,12 +822,13 @@ def _numpy_kernel(ops: TransientOperators):
     ac_ri, step = ops.ac_ri, solver.step
     nc = ops.stiffness.size
 
-    def run(k0, zs_ri, pb_ri, e, b0_, g1_, q_ri, gap, ac, k, s, D, pbt, save_every, proj, *out):
-        zs_out, g_out, y_out = out
+    def run(k0, zs_ri, pb_ri, e, b0_, g1_, q_ri, gap, ac, k, s, D, pbt, save_every, *out):
+        proj, proj_r, proj_f, zs_out = out[:4]
         zs, pb = zs_ri.view(complex), pb_ri.view(complex)
         q = q_ri.view(complex)
         u = b0[None, :] * q[:-1] + g1[None, :] * q[1:]
-        g = None
+        g = np.zeros(nc)
+        rows, gaps = [], []
         for i in range(u.shape[0]):
             zs *= E
             zs += u[i]
@@ -845,11 +845,24 @@ def _numpy_kernel(ops: TransientOperators):
             if kk % save_every == 0:
                 j = kk // save_every
                 zs_out[j] = zs_ri
-                y_out[j] = proj @ zs_ri
-                if nc:
-                    g_out[j] = g
+                rows.append(j)
+                gaps.append(g)
+        if rows:
+            g_rows = np.array(gaps).reshape(len(rows), nc)
+            _save_rows(np.array(rows), g_rows, k, s, proj, proj_r, proj_f, zs_out, *out[4:])
 
     return run
+
+
+def _save_rows(rows, g, k, s, proj, proj_r, proj_f, zs_out, fc_out, r_out, y_out):
+    """The saved outputs of the steps in ``rows`` from their gaps g (len(rows), nc), as
+    :func:`solver.transient_kernel.step_chunk` computes them: f = k max(g, 0),
+    r = f − k s g, y = proj z* + proj_r r + proj_f f."""
+    f = k[None, :] * np.maximum(g, 0.0)
+    r = f - (k * s)[None, :] * g
+    fc_out[rows] = f
+    r_out[rows] = r
+    y_out[rows] = zs_out[rows] @ proj.T + r @ proj_r.T + f @ proj_f.T
 
 
 class ModalHistory:

@@ -114,8 +114,11 @@ def step_chunk(
     pbt,
     save_every,
     proj,
+    proj_r,
+    proj_f,
     zs_out,
-    g_out,
+    fc_out,
+    r_out,
     y_out,
 ):
     """Advance z* over the steps k0 … k0 + n − 1 (n = ``gap.shape[0]``, or ``q.shape[0] − 1``).
@@ -143,12 +146,13 @@ def step_chunk(
     pbt : (nc, 2nz)
         Rows (β ⊙ P)ᵀ: the next step's modal force of a unit residual at each node.
     save_every : int
-        Save z*, g and y = proj @ z* at the steps k with k % save_every == 0, in rows
-        k // save_every.
-    proj : (p, 2nz)
-        Output rows on z* (displacements, hub force: while z* is in cache).
+        Save at the steps k with k % save_every == 0, in rows k // save_every: z*, the contact
+        force f = k max(g, 0) (N), the residual r = f − k s g (N) and the outputs
+        y = proj z* + proj_r r + proj_f f.
+    proj, proj_r, proj_f : (p, 2nz), (p, nc), (p, nc)
+        Output rows (displacements, hub force), computed while the step's data are in cache.
     zs_out : (nsave, 2nz)
-    g_out : (nsave, nc)
+    fc_out, r_out : (nsave, nc)
     y_out : (nsave, p)
     """
     n = q.shape[0] - 1
@@ -195,10 +199,15 @@ def step_chunk(
             for j in range(nz2):
                 zs_out[r, j] = zs[j]
             for c in range(nc):
-                g_out[r, c] = g[c]
+                gc = g[c]
+                f = k[c] * gc if gc > 0.0 else 0.0
+                fc_out[r, c] = f
+                r_out[r, c] = f - k[c] * s[c] * gc
             for c in range(proj.shape[0]):
                 acc = 0.0
                 row = proj[c]
                 for j in range(nz2):
                     acc += row[j] * zs[j]
+                for j in range(nc):
+                    acc += proj_r[c, j] * r_out[r, j] + proj_f[c, j] * fc_out[r, j]
                 y_out[r, c] = acc
