@@ -120,3 +120,17 @@ def test_loop_choice(rot, monkeypatch):
     monkeypatch.setenv("TYREMODAL_NUMBA", "fast")
     with pytest.raises(ValueError, match="TYREMODAL_NUMBA = 'fast' must be 0, 1 or auto"):
         simulate(rot, duration=0.01, **kw)
+
+
+def test_simulate_runs_with_blas_at_one_thread(rot):
+    """Every product of a run is small or skinny: BLAS threads only wait on a busy core."""
+    from threadpoolctl import threadpool_info
+
+    seen = []
+    res = simulate(
+        rot,
+        duration=0.02,
+        road=iso8608("C", seed=1),
+        progress=lambda f: seen.extend(p["num_threads"] for p in threadpool_info()),
+    )
+    assert res.steps == 200 and seen and set(seen) == {1}
