@@ -165,18 +165,17 @@ def step_chunk(
     kd = np.empty(nc)
     ra = np.empty(nc)
     amat = np.empty((nc, nc))
+    # the complex vectors as complex (the same memory): the update vectorises without gathers
+    zc = zs.view(np.complex128)
+    pc = pb.view(np.complex128)
+    ec = e.view(np.complex128)
+    bc = b0.view(np.complex128)
+    gc1 = g1.view(np.complex128)
+    qc = q.view(np.complex128)
+    nz = zc.size
     for i in range(n):
-        qp = q[i]
-        qn = q[i + 1]
-        for j in range(0, nz2, 2):
-            zr = zs[j]
-            zi = zs[j + 1]
-            er = e[j]
-            ei = e[j + 1]
-            ur = (b0[j] * qp[j] - b0[j + 1] * qp[j + 1]) + (g1[j] * qn[j] - g1[j + 1] * qn[j + 1])
-            ui = (b0[j] * qp[j + 1] + b0[j + 1] * qp[j]) + (g1[j] * qn[j + 1] + g1[j + 1] * qn[j])
-            zs[j] = (er * zr - ei * zi) + ur + pb[j]
-            zs[j + 1] = (er * zi + ei * zr) + ui + pb[j + 1]
+        for j in range(nz):
+            zc[j] = ec[j] * zc[j] + (bc[j] * qc[i, j] + gc1[j] * qc[i + 1, j]) + pc[j]
         if nc:
             gi = gap[i]
             for c in range(nc):
