@@ -5,7 +5,8 @@ Usage: ``python benchmarks/transient.py [--duration 1.0] [--quick] [--skip-torus
 
 Measured side by side in one run (the machine is shared and noisy, so the ratios matter; every
 time is the best of several calls, as wall time beside CPU time, ``time.process_time``, with the
-load average):
+load average, and the CPU time that other threads of the process spent during a call: BLAS
+threads that wait on a busy core and spin show there):
 
 * ours: exact first-order-hold stepping in complex modal coordinates, per-step contact, the step
   loop compiled (numba); its fixed cost per call and its cost per step, from 0.1 s and 1 s runs;
