@@ -6,7 +6,7 @@ rotates the force: ``K_p (ω × x) = -ω × f_p``, an identity any consistent ta
 doubled one breaks).
 
 Peer-code checks (skipped only where ``ccx`` is missing): the same mesh (C3D20 on our Hex27
-node positions, 16 × 40 × 1), material and clamp at rest and inflated to 2e5 Pa. CalculiX
+node positions, 12 × 48 × 1), material and clamp at rest and inflated to 2e5 Pa. CalculiX
 2.20's perturbation step assembles twice the load stiffness on faces whose normal is not along
 a coordinate axis (shown below on a flat plate it frequencies change when the model is rotated);
 with half the pressure defined in its frequency step it agrees with our consistent model, and
@@ -94,8 +94,8 @@ def test_load_stiffness_factor_changes_only_the_tangent(small_inflated):
 
 # ------------------------------------------------------------------ CalculiX (peer code)
 
-MESH = dict(circumferential_elements=16, section_elements=40, wall_elements=1)
-N_COMPARE = 20  # modes (below ~430 Hz on this mesh)
+MESH = dict(circumferential_elements=12, section_elements=48, wall_elements=1)
+N_COMPARE = 11  # modes: n = 0, 1, 2 axial and radial, n = 0 tangential (the issue's table)
 
 
 @pytest.fixture(scope="module")
@@ -104,7 +104,7 @@ def torus_runs():
     ours = {}
     for key, p, c in (("rest", 0.0, 1.0), ("c1", P, 1.0), ("c2", P, 2.0), ("c0", P, 0.0)):
         state = solve_inflation(model, pressure=p, load_stiffness=c)
-        ours[key] = compute_modes(model, state, n_modes=N_COMPARE + 4).frequencies_hz
+        ours[key] = compute_modes(model, state, n_modes=N_COMPARE + 3).frequencies_hz
     ours["u"] = solve_inflation(model, pressure=P).displacement
     ccx = {}
     for key, p, fp in (
@@ -113,7 +113,7 @@ def torus_runs():
         ("half", P, P / 2),
         ("zero", P, 0),
     ):
-        deck, nodes = torus_deck(model, pressure=p, n_modes=N_COMPARE + 4, frequency_pressure=fp)
+        deck, nodes = torus_deck(model, pressure=p, n_modes=N_COMPARE + 3, frequency_pressure=fp)
         ccx[key] = run_ccx(deck, nodes)
     return model, ours, ccx
 
@@ -126,7 +126,7 @@ def _first(f):
 @pytest.mark.slow
 def test_calculix_at_rest(torus_runs):
     _, ours, ccx = torus_runs
-    # peer code: CalculiX 2.20, C3D20 on the same nodes (element difference, measured ≤ 0.45 %)
+    # peer code: CalculiX 2.20, C3D20 on the same nodes (element difference, measured ≤ 0.37 %)
     assert_allclose(_first(ours["rest"]), _first(ccx["rest"].frequencies_hz), rtol=5e-3)
 
 
