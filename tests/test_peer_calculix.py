@@ -1,9 +1,10 @@
 """The inflated seed-torus against CalculiX 2.20, and the pressure load stiffness it hinges on.
 
 Fast checks (no ccx): the pressure's load stiffness is the exact derivative of the follower
-force (central differences) and is objective (a rigid rotation of the current configuration
+force (central differences), is objective (a rigid rotation of the current configuration
 rotates the force: ``K_p (ω × x) = -ω × f_p``, an identity any consistent tangent obeys and a
-doubled one breaks).
+doubled one breaks), and gives a free 3D ring (the torus code path) the pressure shift of
+thin-ring theory with follower load.
 
 Peer-code checks (skipped only where ``ccx`` is missing): the same mesh (C3D20 on our Hex27
 node positions, 12 × 48 × 1), material and clamp at rest and inflated to 2e5 Pa. CalculiX
@@ -16,12 +17,18 @@ docs/validation/calculix-inflation.md has the full comparison on the preset mesh
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
+import scipy.sparse.linalg as spla
 from numpy.testing import assert_allclose
+from ring_theory import ring_frequencies
 from scipy.spatial.transform import Rotation
+from skfem import MeshHex2
 
-from solver.assembly import SparsePattern, element_dofs
+from solver.assembly import SparsePattern, element_dofs, quadrature
+from solver.elasticity import Material, internal_force_and_tangent, mass_matrices
 from solver.equilibrium import solve_inflation
 from solver.interop.calculix import (
     C3D20_LOCAL,
@@ -30,10 +37,11 @@ from solver.interop.calculix import (
     solid_deck,
     torus_deck,
 )
+from solver.mesh import StructuredMesh
 from solver.model import build_model
 from solver.modes import compute_modes
 from solver.presets import load_preset
-from solver.pressure import pressure_force_and_stiffness
+from solver.pressure import PressureSurface, pressure_force_and_stiffness
 
 P = 2e5  # Pa, the inflation of the issue
 needs_ccx = pytest.mark.skipif(ccx_available() is None, reason="CalculiX ccx is not installed")
@@ -92,6 +100,88 @@ def test_load_stiffness_factor_changes_only_the_tangent(small_inflated):
         solve_inflation(model, pressure=P, load_stiffness=3.0)
 
 
+def _annulus(*, radius, h, b, n_c, youngs_modulus, density):
+    """A free 3D ring (radial thickness h, axial width b) of 27-node hexahedra, ν = 0, pressure on
+    its inner cylindrical face: the torus model's lattice with the nodes moved onto the ring."""
+    base = build_model(
+        load_preset("seed-torus").with_options(
+            circumferential_elements=n_c, section_elements=2, wall_elements=1
+        )
+    )
+    grid = base.mesh.grid
+    j, i, k = np.unravel_index(np.argsort(grid.ravel()), grid.shape)  # lattice of node 0, 1, ...
+    beta = base.mesh.beta[j]
+    r = radius - h / 2 + h * k / (grid.shape[2] - 1)
+    coords = np.column_stack(
+        [r * np.cos(beta), r * np.sin(beta), b * (i / (grid.shape[1] - 1) - 0.5)]
+    )
+    skm = MeshHex2(coords.T.copy(), base.mesh.skfem_mesh.t, validate=False)
+    mesh = StructuredMesh(skfem_mesh=skm, coords=coords, grid=grid, beta=base.mesh.beta)
+    quad = quadrature(mesh)
+    mat = Material(youngs_modulus, 0.0, density)
+    nodes = base.pressure_surface.nodes  # the inner (K = 0) face, now the inner cylinder
+    trial = PressureSurface(nodes=nodes, sign=np.ones(len(nodes)))
+    fe, _ = pressure_force_and_stiffness(coords, np.zeros_like(coords), trial, 1.0)
+    outward = coords[nodes] * [1.0, 1.0, 0.0]
+    sign = np.sign(np.einsum("eai,eai->e", fe.reshape(len(nodes), 9, 3), outward))
+    return dataclasses.replace(
+        base,
+        mesh=mesh,
+        quad=quad,
+        material=mat,
+        mass=base.pattern.assemble(mass_matrices(quad, mat)),
+        stiffness=base.pattern.assemble(internal_force_and_tangent(quad, mat, None)[1]),
+        pressure_surface=PressureSurface(nodes=nodes, sign=sign),
+        fixed_dofs=np.zeros(0, dtype=np.int64),
+        free_dofs=np.arange(base.ndof),
+    )
+
+
+def _flexural_n2(model, state):
+    """ω (rad/s) of the lowest in-plane mode with two waves around (the ring's n = 2)."""
+    vals, vecs = spla.eigsh(
+        state.tangent.tocsc(), k=14, M=model.mass.tocsc(), sigma=-10.0, which="LM"
+    )
+    x = model.coords
+    beta = np.arctan2(x[:, 1], x[:, 0])
+    found = []
+    for k in np.argsort(vals):
+        u = vecs[:, k].reshape(-1, 3)
+        ur = (u[:, 0] * x[:, 0] + u[:, 1] * x[:, 1]) / np.hypot(x[:, 0], x[:, 1])
+        waves = [np.hypot(ur @ np.cos(n * beta), ur @ np.sin(n * beta)) for n in range(5)]
+        in_plane = np.sum(u[:, 2] ** 2) < 1e-4 * np.sum(u**2)
+        flexural = np.sum(ur**2) > 0.1 * np.sum(u**2)  # not the rigid rotation about the axle
+        if in_plane and flexural and int(np.argmax(waves)) == 2:
+            found.append(vals[k])
+    assert found and found[0] > 0, "no in-plane n = 2 mode among the 14 lowest"
+    return float(np.sqrt(found[0]))
+
+
+def test_pressurised_3d_ring_against_ring_theory():
+    # the torus code path (Hex27, SVK, follower pressure on a 3D surface) on a free ring
+    a, h, b, e, rho, p = 0.3, 0.01, 0.05, 4.8e8, 1200.0, 5e3
+    model = _annulus(radius=a, h=h, b=b, n_c=96, youngs_modulus=e, density=rho)
+    ring = dict(radius=a, ea=e * b * h, ei=e * b * h**3 / 12, rho_a=rho * b * h)
+    tension = p * b * (a - h / 2)  # hoop force of the pressure on the inner face (statics)
+    rest = _flexural_n2(model, solve_inflation(model, pressure=0.0))
+    # analytic (thin-ring theory, inextensional n = 2: 54.43 rad/s); measured +5e-4
+    assert_allclose(rest, ring_frequencies(2, **ring)[0], rtol=2e-3)
+    shift = {}
+    for c in (1.0, 0.0, 2.0):
+        w = _flexural_n2(model, solve_inflation(model, pressure=p, load_stiffness=c))
+        shift[c] = w**2 - rest**2
+    right = (
+        ring_frequencies(2, **ring, tension=tension)[0] ** 2 - ring_frequencies(2, **ring)[0] ** 2
+    )
+    # analytic: the pressure's shift of ω² with the follower load stiffness, T0 (n²-1)n²/...;
+    # measured +1.7 % = h/2a (the pressure acts on the inner face, the theory on the centre line)
+    assert_allclose(shift[1.0], right, rtol=0.03)
+    # without the load stiffness (measured -26 %, the no-load-stiffness theory's -25 %) or with it
+    # doubled as in CalculiX 2.20 (measured +30 %) the shift is far off
+    assert abs(shift[0.0] / right - 1) > 0.15
+    assert abs(shift[2.0] / right - 1) > 0.15
+
+
 # ------------------------------------------------------------------ CalculiX (peer code)
 
 MESH = dict(circumferential_elements=12, section_elements=48, wall_elements=1)
@@ -126,7 +216,7 @@ def _first(f):
 @pytest.mark.slow
 def test_calculix_at_rest(torus_runs):
     _, ours, ccx = torus_runs
-    # peer code: CalculiX 2.20, C3D20 on the same nodes (element difference, measured ≤ 0.37 %)
+    # peer code: CalculiX 2.20, C3D20 on the same nodes (element difference, measured ≤ 0.364 %)
     assert_allclose(_first(ours["rest"]), _first(ccx["rest"].frequencies_hz), rtol=5e-3)
 
 
@@ -136,7 +226,7 @@ def test_calculix_inflated_state(torus_runs):
     _, ours, ccx = torus_runs
     run = ccx["half"]
     u_ccx, u_ours = run.static_displacement, ours["u"][run.print_nodes]
-    # peer code: CalculiX NLGEOM static step, inner-surface displacements (measured 0.9 % of max)
+    # peer code: CalculiX NLGEOM static step, inner-surface displacements (measured 0.93 % of max)
     assert_allclose(u_ours, u_ccx, rtol=0, atol=0.02 * np.abs(u_ccx).max())
 
 
@@ -146,13 +236,16 @@ def test_calculix_inflated_modes(torus_runs):
     _, ours, ccx = torus_runs
     f = {k: _first(v.frequencies_hz) for k, v in ccx.items()}
     # peer code: CalculiX with half the pressure in its frequency step (= the consistent load
-    # stiffness, see the plate test) against ours, the model we use
+    # stiffness, see the plate test) against ours, the model we use (measured ≤ 0.349 %)
     assert_allclose(_first(ours["c1"]), f["half"], rtol=5e-3)
     # peer code: CalculiX's default set-up (doubled load stiffness) against ours with c = 2
+    # (measured ≤ 0.407 %)
     assert_allclose(_first(ours["c2"]), f["default"], rtol=5e-3)
-    # peer code: the pressure removed from CalculiX's frequency step (stress stiffness only)
+    # peer code: the pressure removed from CalculiX's frequency step (stress stiffness only,
+    # measured ≤ 0.296 %)
     assert_allclose(_first(ours["c0"]), f["zero"], rtol=5e-3)
-    # and the codes do part by more than the tolerance when the set-ups differ (the issue)
+    # and the codes do part by more than the tolerance when the set-ups differ (the issue;
+    # measured 1.98 %)
     assert np.abs(_first(ours["c1"]) / f["default"] - 1).max() > 0.01
 
 
