@@ -32,7 +32,10 @@ from solver.elasticity import Material, internal_force_and_tangent, mass_matrice
 from solver.equilibrium import solve_inflation
 from solver.interop.calculix import (
     C3D20_LOCAL,
+    CalculixError,
+    c3d20_elements,
     ccx_available,
+    parse_dat,
     run_ccx,
     solid_deck,
     torus_deck,
@@ -180,6 +183,90 @@ def test_pressurised_3d_ring_against_ring_theory():
     # doubled as in CalculiX 2.20 (measured +30 %) the shift is far off
     assert abs(shift[0.0] / right - 1) > 0.15
     assert abs(shift[2.0] / right - 1) > 0.15
+
+
+def _serendipity_jacobians(x):
+    """det J of C3D20 elements at their 27 Gauss points, x of shape (nel, 20, 3)."""
+    g = np.sqrt(0.6) * np.array([-1.0, 0.0, 1.0])
+    pts = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    loc = C3D20_LOCAL.astype(float)
+    dets = []
+    for q in pts:
+        grad = np.zeros((20, 3))
+        for a, c in enumerate(loc):
+            f = [1 + q[d] * c[d] if c[d] else 1 - q[d] ** 2 for d in range(3)]
+            df = [c[d] if c[d] else -2 * q[d] for d in range(3)]
+            for d in range(3):
+                prod = np.prod([df[e] if e == d else f[e] for e in range(3)])
+                if np.all(c != 0):  # corner: (1/8) Π(1 + ξ ξ_a) (ξ·ξ_a - 2)
+                    grad[a, d] = (prod * (q @ c - 2) + np.prod(f) * c[d]) / 8
+                else:  # mid-edge: (1/4) (1 - ξ²) Π(1 + ...)
+                    grad[a, d] = prod / 4
+        dets.append(np.linalg.det(np.einsum("ad,eai->eid", grad, x)))
+    return np.array(dets)
+
+
+def test_c3d20_mesh_and_deck(small_inflated):
+    model, _ = small_inflated
+    conn, inner = c3d20_elements(model.mesh)
+    # positive Jacobian everywhere (ccx refuses the deck otherwise)
+    assert _serendipity_jacobians(model.coords[conn]).min() > 0
+    # the loaded faces are the K = 0 faces our pressure surface loads: same nodes
+    face6 = conn[inner][:, [0, 3, 7, 4, 11, 19, 15, 16]]  # C3D20 face ξ = -1
+    assert set(face6.ravel()) == set(
+        model.pressure_surface.nodes[:, [0, 2, 6, 8, 1, 3, 5, 7]].ravel()
+    )
+    deck, _ = torus_deck(model, pressure=P, n_modes=12, frequency_pressure=P / 2)
+    assert deck.count(", P6, 200000") == len(inner) and deck.count(", P6, 100000") == len(inner)
+    assert "*STEP, NLGEOM" in deck and "*STEP, PERTURBATION" in deck
+    # every number field fits ccx's 20 characters
+    lines = deck.splitlines()
+    data = [line for line in lines[lines.index("*NODE") :] if not line.startswith("*")]
+    fields = [f.strip() for line in data for f in line.split(",")]
+    assert max(len(f) for f in fields) <= 20
+    for bad, match in (
+        (dict(pressure=-1.0), r"pressure = -1.0 Pa is out of range \[0, 5e6\]"),
+        (dict(n_modes=0), r"n_modes = 0 is out of range \[1, 500\]"),
+        (dict(frequency_pressure=1e5), "frequency_pressure = 100000.0 Pa needs pressure > 0"),
+    ):
+        with pytest.raises(ValueError, match=match):
+            torus_deck(model, **bad)
+
+
+def test_parse_dat():
+    dat = """
+ displacements (vx,vy,vz) for set OUT and time  0.1000000E+01
+
+         1  1.000000E-04  2.000000E-04 -3.000000E-04
+         3  4.000000E-04  5.000000E-04  6.000000E-04
+
+     E I G E N V A L U E   O U T P U T
+
+ MODE NO    EIGENVALUE                       FREQUENCY
+                                     REAL PART            IMAGINARY PART
+                           (RAD/TIME)      (CYCLES/TIME     (RAD/TIME)
+
+      1   0.3634693E+06   0.6028842E+03   0.9595200E+02   0.0000000E+00
+      2   0.6998959E+06   0.8365978E+03   0.1331487E+03   0.0000000E+00
+
+ displacements (vx,vy,vz) for set OUT and time  0.9595200E+02
+
+         1  1.0E+00  0.0E+00  0.0E+00
+         3  0.0E+00  1.0E+00  0.0E+00
+
+ displacements (vx,vy,vz) for set OUT and time  0.1331487E+03
+
+         1  0.0E+00  0.0E+00  1.0E+00
+         3  0.0E+00  0.0E+00 -1.0E+00
+"""
+    f, static, modes = parse_dat(dat, 2)
+    assert_allclose(f, [95.952, 133.1487], rtol=0)  # the Hz column, as printed
+    assert_allclose(static, [[1e-4, 2e-4, -3e-4], [4e-4, 5e-4, 6e-4]], rtol=0)
+    assert modes.shape == (2, 3, 2) and modes[1, 2, 1] == -1.0
+    with pytest.raises(CalculixError, match="rows, not 3"):
+        parse_dat(dat, 3)
+    with pytest.raises(CalculixError, match=r"eigenvalue -1 \(mode 1\) < 0"):
+        parse_dat(dat.replace("0.3634693E+06", "-0.1000000E+01"), 2)
 
 
 # ------------------------------------------------------------------ CalculiX (peer code)

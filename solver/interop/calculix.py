@@ -323,11 +323,17 @@ def parse_dat(text: str, nprint: int) -> tuple[np.ndarray, np.ndarray | None, np
     Returns
     -------
     frequencies_hz : ndarray
-        The eigenvalue table's "FREQUENCY (CYCLES/TIME)" column of the last frequency step (Hz).
+        The eigenvalue table's "FREQUENCY, REAL PART (CYCLES/TIME)" column of the last
+        frequency step (Hz).
     static : ndarray, shape (nprint, 3) or None
         The displacement block printed before the eigenvalue table (static step), if any.
     modes : ndarray, shape (nprint, 3, nmodes) or None
         The displacement blocks printed after it, one per mode.
+
+    Raises
+    ------
+    CalculixError
+        No eigenvalue table, a negative eigenvalue, or a displacement block of the wrong size.
     """
     head = text.rfind("E I G E N V A L U E   O U T P U T")
     if head < 0:
@@ -339,6 +345,12 @@ def parse_dat(text: str, nprint: int) -> tuple[np.ndarray, np.ndarray | None, np
     for line in body[1:]:
         m = row.match(line)
         if m:
+            eigenvalue = float(m.group(2).replace("D", "E"))
+            if eigenvalue < 0.0:
+                raise CalculixError(
+                    f"CalculiX reports eigenvalue {eigenvalue:.6g} (mode {m.group(1)}) < 0: the "
+                    "state is unstable, it has no real frequency"
+                )
             freqs.append(float(m.group(4).replace("D", "E")))
             started = True
         elif started and line.strip() and not line.strip().startswith("MODE"):
