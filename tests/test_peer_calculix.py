@@ -160,6 +160,7 @@ def _flexural_n2(model, state):
     return float(np.sqrt(found[0]))
 
 
+@pytest.mark.slow  # 8 s CPU, 18-25 s wall on the shared machine
 def test_pressurised_3d_ring_against_ring_theory():
     # the torus code path (Hex27, SVK, follower pressure on a 3D surface) on a free ring
     a, h, b, e, rho, p = 0.3, 0.01, 0.05, 4.8e8, 1200.0, 5e3
