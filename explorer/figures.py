@@ -6,7 +6,7 @@ Each function takes solver results (:class:`solver.campbell.CampbellResult`,
 ``matplotlib.figure.Figure`` on an Agg canvas (no pyplot, no display needed); save it with
 ``fig.savefig("file.png")``. matplotlib is imported inside the functions, so importing this module
 is free. The Kim–Bolton lines f_s ± nΩ/2π (pure transport of the standing tyre's frequencies) are
-drawn as thin dashed references, never as the model (DESIGN.md).
+drawn as thin dashed references, never as the model (docs/design.md).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """tyre-modal solver: FE models of tyres, their modes about loaded states, and rotating models.
 
-The physics only: numpy, scipy and scikit-fem. Data flows one way (DESIGN.md):
+The physics only: numpy, scipy and scikit-fem. Data flows one way (docs/design.md):
 preset -> :func:`build_model` -> :func:`solve_inflation` (static state) -> :func:`compute_modes`
 (:class:`ModalBasis`) -> rotating model and responses.
 """

@@ -1,7 +1,7 @@
 """Convective (Eulerian) operators of a body spinning at Ω about +z, on the reference mesh.
 
 With inertial Cartesian components and the material derivative D/Dt = ∂/∂t + Ω ∂/∂β, where
-``∂β = (e_z × X)·∇`` at fixed (r, z) (DESIGN.md, "Formulation"), the FE matrices are
+``∂β = (e_z × X)·∇`` at fixed (r, z) (docs/design.md, "Formulation"), the FE matrices are
 
     B  = ∫ ρ Nᵀ ∂βN dV ⊗ I          (G = 2Ω B, skew)
     W̃  = ∫ ρ (∂βN)ᵀ (∂βN) dV ⊗ I    (W = Ω² W̃, symmetric)

@@ -2,7 +2,7 @@
 
 Both are diagonal in the mass-normalised basis: ``Φᵀ C Φ = diag(d)`` with ``d = 2 ζ ω`` (modal) or
 ``d = γ1 + γ2 ω²`` (Rayleigh, K the tangent stiffness of the basis's state). Damping acts on the
-objective, co-rotational rate of the displacement (DESIGN.md), which adds the rotating damping
+objective, co-rotational rate of the displacement (docs/design.md), which adds the rotating damping
 ``Ω Φᵀ C (∂β − e_z×) Φ = Ω diag(d) (ΦᵀBΦ − ΦᵀM(e_z×)Φ)`` to the stiffness; since
 φᵢᵀK = ωᵢ² φᵢᵀM exactly, no full-order matrix is needed for it.
 """

@@ -5,7 +5,7 @@ scikit-fem's ``MeshQuad2`` / ``MeshHex2`` so that its bases give shape functions
 Every mesh also keeps a *grid*: the node index of each point of the structured lattice, so that
 layers (tread line, centre line, inner surface, rim) are plain slices.
 
-Axes (DESIGN.md): axle along +z, angle β from +x counter-clockwise, contact patch at β = -π/2.
+Axes (docs/design.md): axle along +z, angle β from +x counter-clockwise, contact patch at β = -π/2.
 The circumferential spacing may be graded, finer about the contact patch:
 ``β(s) = s - a sin(s - β_c)`` with ``β_c = -π/2`` and uniform ``s``; the element length ratio
 between β_c and the opposite side is (1 - a)/(1 + a).

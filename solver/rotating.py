@@ -6,7 +6,7 @@ Projected on a mass-normalised basis Φ about the (loaded) state, with modal coo
 
 where Λ = diag(ω²), B_r = ΦᵀBΦ (skew, G = 2ΩB_r), W̃_r = ΦᵀW̃Φ, E_r = ΦᵀM(e_z×)Φ and
 D = ΦᵀCΦ = diag(d) (:mod:`solver.damping`). Inertia uses the material derivative of the inertial
-Cartesian components; damping the co-rotational rate (DESIGN.md). There are no Ω̂
+Cartesian components; damping the co-rotational rate (docs/design.md). There are no Ω̂
 component-rotation terms: the thesis's eqs. 5.44–5.51 had them, and they are wrong in inertial
 components.
 

@@ -15,7 +15,7 @@ rotating model includes it). In modal form, with D = ΦᵀCΦ:
 It is what makes the stationary rolling state differ from the static one (a rolling tyre's
 patch shifts and its contact pressure becomes asymmetric with damping). The inflated state is
 axisymmetric and carries no such load beyond the steady centrifugal expansion, which is left
-out (DESIGN.md).
+out (docs/design.md).
 """
 
 from __future__ import annotations

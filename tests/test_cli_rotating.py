@@ -70,7 +70,7 @@ def test_campbell_json_schema_and_physics():
     fwd, bwd = _branch(out, 2, "forward"), _branch(out, 2, "backward")
     assert np.all(np.diff(fwd) > 0) and np.all(np.diff(bwd) < 0)  # the n = 2 pair splits
     assert fwd[0] == pytest.approx(bwd[0], rel=1e-9)  # degenerate at rest
-    # DESIGN.md: on the foundation ring the n = 1 hub-translation pair does not split
+    # docs/design.md: on the foundation ring the n = 1 hub-translation pair does not split
     f1, b1 = _branch(out, 1, "forward"), _branch(out, 1, "backward")
     assert_allclose(f1, b1, rtol=1e-3)
     # cross-method: at rest, the branches are the standing tyre's modes (`tyremodal modes`)

@@ -240,7 +240,7 @@ def test_stiffness_damping_objective_full_order():
 
     The co-rotational rate of a steady rigid translation c is -Ω e_z×c, a rigid field: no strain
     rate. That of a steady expansion w0 e_r is Ω w0 (e_θ - e_θ) = 0. The Cartesian material rate
-    Ω∂β(w0 e_r) = Ω w0 e_θ instead carries the shear strain rate -Ωw0/(2r) (DESIGN.md).
+    Ω∂β(w0 e_r) = Ω w0 e_θ instead carries the shear strain rate -Ωw0/(2r) (docs/design.md).
     """
     ratios = []
     for nc in (90, 180):

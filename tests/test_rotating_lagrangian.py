@@ -122,7 +122,7 @@ def test_damping_on_corotational_rate_matches_body_frame(ring60, g1, g2):
     In the body frame the damping acts on q̇, the material rate, with no choice to make. In the
     Eulerian model it must then act on the co-rotational rate u̇ + Ω(∂βu - e_z×u), giving the
     rotating damping Ω D (B_r - E_r) of solver.rotating; acting on the Cartesian material rate
-    u̇ + Ω∂βu instead (Ω D B_r) is the non-objective alternative DESIGN.md rejects.
+    u̇ + Ω∂βu instead (Ω D B_r) is the non-objective alternative docs/design.md rejects.
     γ2 = 1e-3 s gives ζ = 1.9 % at n = 2 and overdamps the stiff modes.
     """
     m, basis, node = ring60
