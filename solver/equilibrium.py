@@ -134,8 +134,13 @@ def solve_inflation(
     steps: int | None = None,
     tol: float = 1e-10,
     max_iter: int = 25,
+    load_stiffness: float = 1.0,
 ) -> Equilibrium:
     """Inflated equilibrium of a model and its tangent stiffness.
+
+    Solves ``f_int(u) = f_p(u)`` (SVK solid, follower pressure on the current inner surface) and
+    returns the symmetric tangent ``K_T = K_mat(u) + K_σ(u) + c K_p(u)`` with the pressure's load
+    stiffness ``K_p = -∂f_p/∂x`` (:mod:`solver.pressure`).
 
     Parameters
     ----------
@@ -149,17 +154,27 @@ def solve_inflation(
         Convergence when the free-DOF residual norm is below ``tol`` times the external force norm.
     max_iter : int
         Newton iterations allowed per load step.
+    load_stiffness : float
+        Factor c on the load stiffness in the *returned* tangent (the Newton iterations always
+        use the consistent one, so the state does not depend on it). 1 (default): the
+        consistent linearisation of the follower pressure, the model we use. 0: prestress
+        (material + stress stiffness) only, what CalculiX gives with the pressure removed from
+        its frequency step. 2: what CalculiX 2.20's perturbation step assembles on faces whose
+        normal is not along a coordinate axis (docs/validation/calculix-inflation.md). For
+        peer-code comparisons only; range [0, 2].
 
     Raises
     ------
     ValueError
-        For a negative pressure.
+        For a negative pressure or ``load_stiffness`` outside [0, 2].
     ConvergenceError
         When a load step does not converge.
     """
     p_target = model.preset.pressure if pressure is None else float(pressure)
     if not np.isfinite(p_target) or p_target < 0:
         raise ValueError(f"pressure = {p_target!r} Pa is out of range [0, 5e6]")
+    if not (np.isfinite(load_stiffness) and 0.0 <= load_stiffness <= 2.0):
+        raise ValueError(f"load_stiffness = {load_stiffness!r} is out of range [0, 2]")
     ndof = model.ndof
     u = np.zeros(ndof)
     free = model.free_dofs
@@ -212,6 +227,9 @@ def solve_inflation(
                 f"(tolerance {tol:g}). Hint: use more load steps (steps=...) or check that the "
                 "pressure is physical for this model."
             )
+    if load_stiffness != 1.0 and model.pressure_surface is not None:
+        _, K_p = _pressure_terms(model, u.reshape(-1, model.dim), p_target)
+        K_T = K_T + (load_stiffness - 1.0) * K_p
     A = model.restrict(K_T + model.foundation)
     asym = abs(A - A.T).max() / max(abs(A).max(), 1e-300)
     K_sym = 0.5 * (K_T + K_T.T) + model.foundation
