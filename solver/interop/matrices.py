@@ -379,8 +379,8 @@ def _axle_frame(axis, centre, dim: int) -> tuple[np.ndarray, np.ndarray]:
     if c.shape != (3,) or not np.all(np.isfinite(c)):
         raise ValueError(f"centre must be 3 finite numbers (m), got {centre!r}")
     z = z / np.linalg.norm(z)
-    helper = np.eye(3)[np.argmin(np.abs(z))]
-    x = np.cross(helper, z)
+    # e_x' is the model's x (else y) made normal to the axle: +z gives the identity
+    x = next(v - (v @ z) * z for v in np.eye(3)[:2] if np.linalg.norm(v - (v @ z) * z) > 0.5)
     x /= np.linalg.norm(x)
     return np.vstack([x, np.cross(z, x), z]), c
 
