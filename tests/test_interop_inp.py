@@ -104,6 +104,24 @@ def _swap_corners(lines):
     return lines
 
 
+def _element_row(lines, i):
+    return [f.strip() for f in (lines[i] + lines[i + 1]).split(",") if f.strip()]
+
+
+def _unshare_edge_node(lines):
+    """Element 2 gets its own copy (node 99999) of a mid-edge node it shares with element 1."""
+    i1 = _first_element(lines)
+    i2 = i1 + 2
+    shared = set(_element_row(lines, i1)[9:21])
+    row = _element_row(lines, i2)
+    k = next(j for j in range(9, 21) if row[j] in shared)
+    node = next(s for s in lines if s.startswith(f"{row[k]}, "))
+    row[k] = "99999"
+    lines[i2], lines[i2 + 1] = ", ".join(row[:16]) + ",", ", ".join(row[16:])
+    lines.insert(_line_of(lines, "*ELEMENT"), "99999, " + node.split(", ", 1)[1])
+    return lines
+
+
 CASES = [
     (
         lambda L: _set(L, _line_of(L, "*ELEMENT"), "*ELEMENT, TYPE=C3D8R, ELSET=EALL"),
@@ -122,6 +140,7 @@ CASES = [
         "line 4: node 1: NaN or inf",
     ),
     (_swap_corners, "line {first}: element 1: its isoparametric map folds"),
+    (_unshare_edge_node, "element 2 does not share its edge node 99999"),
 ]
 
 

@@ -321,26 +321,27 @@ def _skfem_mesh(deck: InpDeck, coords: np.ndarray):
     node_of_dof = -np.ones(ndof, dtype=np.int64)
     node_of_dof[:nv] = corner_pos
     v_of_el = vid[conn[:, :8]]  # Abaqus corner order, vertex ids
+    dofs = {}
     for a in range(8, 27):
         corners = _ENTITY[a]
         if len(corners) == 8:
-            dof = nv + nedges + nfacets + np.arange(conn.shape[0])
+            dofs[a] = nv + nedges + nfacets + np.arange(conn.shape[0])
         else:
             book, base = (edges, nv) if len(corners) == 2 else (facets, nv + nedges)
             keys = np.sort(v_of_el[:, corners], axis=1)
-            dof = base + np.array([book[tuple(k)] for k in keys.tolist()])
-        prev = node_of_dof[dof]
-        clash = (prev >= 0) & (prev != conn[:, a])
+            dofs[a] = base + np.array([book[tuple(k)] for k in keys.tolist()])
+        node_of_dof[dofs[a]] = conn[:, a]
+    for a, dof in dofs.items():  # every element must agree with the node its neighbours gave
+        clash = node_of_dof[dof] != conn[:, a]
         if clash.any():
             e = int(np.flatnonzero(clash)[0])
+            what = "edge" if len(_ENTITY[a]) == 2 else "face"
             raise InteropError(
                 f"{deck.source}, line {deck.element_lines[e]}: element "
-                f"{deck.element_labels[e]} does not share its "
-                f"{'edge' if len(corners) == 2 else 'face'} node {deck.connectivity[e, a]} "
-                f"(local {a + 1}) with its neighbour, which uses "
-                f"node {deck.nodes.labels[prev[e]]}: the mesh is not conforming"
+                f"{deck.element_labels[e]} does not share its {what} node "
+                f"{deck.connectivity[e, a]} (local {a + 1}) with its neighbour, which uses node "
+                f"{deck.nodes.labels[node_of_dof[dof[e]]]}: the mesh is not conforming"
             )
-        node_of_dof[dof] = conn[:, a]
     used = np.zeros(coords.shape[0], bool)
     used[node_of_dof] = True
     m2 = MeshHex2(
