@@ -108,6 +108,12 @@ def cmd_export(args) -> int:
     if args.xdmf is None and args.xdmf_mode != 1:
         raise ValueError("--xdmf-mode only applies to --xdmf FILE")
 
+    if args.xdmf is not None:
+        from .cli_rotating import DEFAULT_MODES, _preset
+
+        asked = args.modes if args.modes is not None else DEFAULT_MODES.get(_preset(args).kind, 40)
+        if args.xdmf_mode > asked:
+            raise ValueError(f"--xdmf-mode {args.xdmf_mode} is out of range [1, {asked}] (--modes)")
     t_cpu, t_wall = time.process_time(), time.perf_counter()
     preset, basis = _basis(args)
     if args.xdmf is not None and args.xdmf_mode > basis.nmodes:

@@ -303,6 +303,10 @@ def no_computation(monkeypatch):
         ),
         (("--uff55", "TMP/a.uff", "--speed", "1e9"), "--speed 1e+09 is out of range"),
         (("--uff55", "TMP/a.uff", "--xdmf-mode", "3"), "--xdmf-mode only applies to --xdmf"),
+        (
+            ("--xdmf", "TMP/a.xdmf", "--modes", "10", "--xdmf-mode", "11"),
+            "--xdmf-mode 11 is out of range [1, 10] (--modes)",
+        ),
     ],
 )
 def test_cli_export_bad_input(no_computation, tmp_path, capsys, extra, message):
