@@ -125,7 +125,7 @@ def _unshare_edge_node(lines):
 CASES = [
     (
         lambda L: _set(L, _line_of(L, "*ELEMENT"), "*ELEMENT, TYPE=C3D8R, ELSET=EALL"),
-        "line {el}: element type C3D8R is not supported (supported: C3D27)",
+        "line {el}: element type C3D8R is not supported (supported: C3D27, CAX8, CAX8R, CAX4",
     ),
     (
         lambda L: _set(L, _first_element(L), L[_first_element(L)].replace("1, ", "1, 99999, ", 1)),

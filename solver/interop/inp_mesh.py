@@ -42,8 +42,9 @@ from .matrices import InteropError, NodeTable, _axle_frame, basis_from_matrices,
 
 __all__ = ["InpDeck", "SolidModel", "read_inp", "solid_basis", "solid_model", "write_inp_hex27"]
 
-NODES_PER_TYPE = {"C3D27": 27}
-"""Element types read (name -> nodes per element)."""
+NODES_PER_TYPE = {"C3D27": 27, "CAX8": 8, "CAX8R": 8, "CAX4": 4, "CAX4R": 4}
+"""Element types read (name -> nodes per element): the 3D solid, and axisymmetric sections
+(:mod:`solver.interop.revolve` turns those into C3D27 solids)."""
 
 # Abaqus C3D27 local node -> (ξ, η, ζ)
 _C3D27 = np.array(
@@ -230,7 +231,7 @@ def read_inp(path: str | Path) -> InpDeck:
             f"{etype} needs {nen}"
         )
     if not elabels:
-        raise InteropError(f"{path}: no elements (*ELEMENT, TYPE=C3D27) found")
+        raise InteropError(f"{path}: no elements (*ELEMENT, TYPE={'|'.join(NODES_PER_TYPE)}) found")
     lab = np.asarray(elabels)
     uniq, counts = np.unique(lab, return_counts=True)
     if (counts > 1).any():
@@ -396,6 +397,11 @@ def solid_model(
     """
     deck = path_or_deck if isinstance(path_or_deck, InpDeck) else read_inp(path_or_deck)
     src = deck.source
+    if deck.element_type != "C3D27":
+        raise InteropError(
+            f"{src}: {deck.element_type} elements are an axisymmetric section: revolve it into "
+            "a solid first (solver.interop.revolve.revolve_section)"
+        )
     if deck.nodes.dim != 3:
         raise InteropError(f"{src}: a solid mesh needs 3 coordinates per node")
     if not materials:
