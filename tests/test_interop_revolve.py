@@ -115,3 +115,41 @@ def test_bad_sections(torus, tmp_path):
         solid_model(path, materials={"TYRE": torus.material}, rim="RIM")
     with pytest.raises(ValueError, match=r"elements 2 is out of range \[3, 2000\]"):
         revolve_section(read_inp(path), elements=2)
+
+
+@pytest.mark.slow
+def test_shipped_passenger_section():
+    """The 205/55 R16 section asset revolves into a clamped solid with axisymmetric modes."""
+    from pathlib import Path
+
+    from solver.elasticity import Material
+
+    path = Path(__file__).parents[1] / "assets" / "sections" / "passenger-205-55r16.inp"
+    section = read_inp(path)
+    r = section.nodes.coords[:, 0]
+    assert_allclose([r.min(), r.max()], [0.2119, 0.3170], atol=1e-4)  # golden: the asset
+    deck = revolve_section(section, elements=12)
+    sm = solid_model(
+        deck,
+        materials={
+            "TREAD": Material(2.0e8, 0.45, 1200.0),
+            "SIDEWALL": Material(3.0e7, 0.45, 1100.0),
+        },
+        rim="BEAD",
+    )
+    assert sm.tread_nodes.size == 24 and sm.materials == ("TREAD", "SIDEWALL")
+    assert_allclose(np.hypot(*sm.coords[sm.tread_nodes, :2].T), 0.3170, atol=1e-4)
+    basis = solid_basis(sm, n_modes=8)
+    f = basis.frequencies_hz
+    assert (f > 1.0).all()  # clamped at the bead: no rigid-body modes
+    # analytic: an axisymmetric solid has its n ≥ 1 modes in degenerate pairs
+    pairs, i = [], 0
+    while i < len(f) - 1:
+        if basis.n[i] == basis.n[i + 1] > 0:
+            pairs.append((i, i + 1))
+            i += 2
+        else:
+            i += 1
+    assert len(pairs) >= 3
+    for i, j in pairs:
+        assert_allclose(f[i], f[j], rtol=1e-8)
