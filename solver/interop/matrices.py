@@ -56,6 +56,7 @@ __all__ = [
     "read_inp_nodes",
     "read_matrix_market",
     "read_node_csv",
+    "tread_line",
     "write_abaqus_mtx",
 ]
 
