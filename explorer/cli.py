@@ -20,8 +20,8 @@ from solver.presets import PresetError, list_presets, load_preset
 from .argtypes import OneLineParser, count, number
 from .cli_checks import MAX_PRESSURE_PA, UsageError, check_args
 from .cli_explore import add_explore_command
-from .cli_json import print_json
 from .cli_export import add_export_command
+from .cli_json import print_json
 from .cli_loaded import add_load_arguments, add_loaded_commands
 from .cli_rotating import add_rotating_commands
 from .cli_transient import add_transient_command

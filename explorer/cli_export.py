@@ -86,8 +86,9 @@ def cmd_export(args) -> int:
     from solver.mesh import ring_mesh, torus_mesh
     from solver.presets import RingPreset
     from solver.rotating import rotating_model
+    from solver.speed import rolling_radius_of
 
-    from .cli_rotating import _basis, _damping, _probe, _resolve, _speed_rad_s, tread_radius
+    from .cli_rotating import _basis, _damping, _probe, _resolve, _speed_rad_s
 
     outputs = [args.uff55, args.vtu_dir, args.xdmf, args.frf_uff58]
     if all(o is None for o in outputs):
@@ -124,7 +125,7 @@ def cmd_export(args) -> int:
     mesh = ring_mesh(preset) if isinstance(preset, RingPreset) else torus_mesh(preset)
     if mesh.coords.shape != basis.coords.shape or not np.allclose(mesh.coords, basis.coords):
         raise ValueError(f"internal: the mesh of {preset.name} does not match its modal basis")
-    speed = None if args.speed is None else _speed_rad_s(args, tread_radius(basis))
+    speed = None if args.speed is None else _speed_rad_s(args, rolling_radius_of(basis))
     rot = None
     if speed is not None or request is not None:
         rot = rotating_model(
