@@ -574,12 +574,21 @@ class Engine:
         return 2 * np.pi * np.linspace(max(fmax / n, 1.0), fmax, n)
 
     def point_frf(self, fast: FastResult, n: int = 900) -> FRFResult:
-        """Radial point FRF at the contact patch (β = -π/2)."""
+        """Radial point FRF at the contact patch (β = -π/2).
+
+        At a speed where the rolling model is unstable the FRF is still computed (the GUI
+        explains the instability in words beside it, :func:`instability_text`, and refuses the
+        transient); ``FRFResult.stability`` carries the growth rate."""
         b = fast.bundle.basis
         node = tread_node_at(b, -np.pi / 2)
         e = probe(b, node, "radial")
         return frf(
-            fast.rot, self.frequency_grid(fast, n), outputs=e, inputs=e, kind=fast.params.frf_kind
+            fast.rot,
+            self.frequency_grid(fast, n),
+            outputs=e,
+            inputs=e,
+            kind=fast.params.frf_kind,
+            allow_unstable=True,
         )
 
     def dispersion(self, fast: FastResult, n: int = 180) -> DispersionResult:

@@ -282,7 +282,9 @@ def test_campbell_substeps_follow_the_continued_pair(loaded, monkeypatch):
     start = track_pair(basis, 0.0, extra_stiffness=road).index
 
     def branch_error() -> float:
-        got = sc.campbell(basis, om, extra_stiffness=road).frequencies_hz[:, start]
+        # track_pair's default is the thesis's model (no prestress): ask campbell for the same
+        got = sc.campbell(basis, om, extra_stiffness=road, centrifugal=False).frequencies_hz
+        got = got[:, start]
         return float(np.abs(np.sort(got, axis=1) - np.sort(ref, axis=1)).max())
 
     assert branch_error() < 1e-9  # the same eigenvalues, the same branch
