@@ -70,11 +70,19 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-STATIC_RESIDUAL_LIMIT = 0.3
-"""Largest trusted relative static residual ‖r‖/‖f_ext‖ of the reduced equilibrium (full DOFs)."""
+STATIC_RESIDUAL_LIMIT = 0.5
+"""Largest trusted relative static residual ‖r‖/‖f_ext‖ of the reduced equilibrium (full DOFs).
 
-EIGEN_RESIDUAL_LIMIT = 0.3
-"""Largest trusted relative eigen-residual ‖K_T φ − ω² M φ‖ / ‖K_T φ‖ of an elastic mode."""
+Calibrated on the tyre-ring and a coarse seed-torus (tests/test_reduced.py, docs/design-reduced.md):
+between the samples 0.06–0.31 with δ within 1.5e-4 and frequencies within 1e-4 of the full
+solve; at twice the largest sample load 1.4 (torus) and 8 (ring)."""
+
+EIGEN_RESIDUAL_LIMIT = 0.9
+"""Largest trusted relative eigen-residual ‖K_T φ − ω² M φ‖ / ‖K_T φ‖ (Euclidean, free DOFs) of an
+elastic mode. The residual of a Ritz vector is dominated by stiff local components near the patch
+that move its frequency only at second order: between the samples it reached 0.52 with that
+mode's frequency within 5e-5 of the full solve; at twice the largest sample load modes reach
+0.98-0.99 (a saturated residual: K_T φ and ω² M φ unrelated) with frequency errors up to 1.7 %."""
 
 LOAD_EXPONENT = 1.3
 """Samples and the static predictor use t = F^(1/1.3) (δ grows about like it: F ∝ δ^1.3)."""
@@ -311,9 +319,7 @@ def _offline(
                 st = solve_loaded(model, load=float(F), pressure=float(p))
             b = compute_modes(model, st, n_modes=n_modes)
             uc = np.zeros(model.ndof)
-            uc[free] = factor_mirror(sp.csc_matrix(model.restrict(st.tangent)), split).solve(
-                f_cent
-            )
+            uc[free] = factor_mirror(sp.csc_matrix(model.restrict(st.tangent)), split).solve(f_cent)
             states.append(st)
             bases.append(b)
             centrifugal_u.append(uc)
@@ -749,4 +755,3 @@ def reduced_basis(
         newton_iterations=int(st["iterations"]),
         seconds=seconds,
     )
-
