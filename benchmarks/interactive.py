@@ -1,0 +1,123 @@
+"""Interactive load changes: the reduced model's online answer against the full loaded solve.
+
+Usage: ``python benchmarks/interactive.py [--quick] [--modes K] [--samples S] [--repeat R]``
+
+Targets (issue 12), printed side by side in one run: seed-torus over 0–4500 N at the preset
+pressure, online ≤ 2 s per new load (moonshot 0.5 s), offline ≤ 120 s once (cached); at three
+loads that are not samples (700, 2300, 3900 N) the lowest 40 elastic frequencies within 0.5 %
+(paired by MAC ≥ 0.98), deflection and contact force within 1 %, patch length within one element;
+the ring ≤ 0.5 s per new load. Every time is the best of ``--repeat`` calls, wall and CPU
+(``time.process_time``), with the load average (the machine is shared).
+
+The offline stage runs in a private cache folder (``TYREMODAL_CACHE`` is set to a temporary
+folder unless ``--keep-cache``) so that its time is measured, then is read back from the cache.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+
+import numpy as np
+
+from solver import compute_modes, load_preset, mac
+from solver.equilibrium import solve_loaded
+from solver.reduced import build_reduced, reduced_basis
+
+TEST_LOADS = (700.0, 2300.0, 3900.0)
+
+
+def _timed(fn):
+    w, c = time.perf_counter(), time.process_time()
+    out = fn()
+    return out, time.perf_counter() - w, time.process_time() - c
+
+
+def run(name: str, *, n_modes: int, samples: int, repeat: int, max_load: float) -> None:
+    pr = load_preset(name)
+    print(
+        f"\n== {name}: offline stage ({samples} samples over 0-{max_load:g} N, "
+        f"{n_modes + 20} modes each)  load avg {os.getloadavg()[0]:.1f}"
+    )
+    rm, w, c = _timed(
+        lambda: build_reduced(pr, max_load=max_load, samples=samples, n_modes=n_modes + 20)
+    )
+    target = "≤ 120 s" if pr.kind == "torus" else ""
+    print(
+        f"offline: {w:7.1f} s wall {c:7.1f} s CPU  (samples {np.round(rm.loads).tolist()} N; "
+        f"cache hit {rm.info['cache_hit']})  target {target}"
+    )
+    _, w2, c2 = _timed(
+        lambda: build_reduced(pr, max_load=max_load, samples=samples, n_modes=n_modes + 20)
+    )
+    print(
+        f"offline again (from the cache, incl. the FE model build): {w2:.1f} s wall {c2:.1f} s CPU"
+    )
+    print(
+        f"{'F (N)':>6} {'online wall':>11} {'CPU':>6} {'full wall':>9} {'CPU':>6} {'ratio':>6} "
+        f"{'max df/f':>9} {'min MAC':>7} {'dδ/δ':>8} {'dF/F':>8} {'dpatch/h':>8} "
+        f"{'static r':>8} {'eig r':>6} trusted  load avg"
+    )
+    h = (
+        2
+        * np.pi
+        * (pr.outer_radius if pr.kind == "torus" else pr.radius)
+        / pr.circumferential_elements
+    )
+    for F in TEST_LOADS:
+        best = (np.inf, np.inf)
+        for _ in range(repeat):
+            ans, w, c = _timed(lambda F=F: reduced_basis(rm, load=F, n_modes=n_modes))
+            best = min(best, (w, c))
+        (state, full), wf, cf = _timed(
+            lambda F=F: (lambda s: (s, compute_modes(rm.model, s, n_modes=n_modes + 10)))(
+                solve_loaded(rm.model, load=F)
+            )
+        )
+        el = ~ans.basis.rigid
+        m = mac(ans.basis.shapes[:, el], full.shapes, rm.model.mass)
+        pair = m.argmax(axis=1)
+        df = np.abs(ans.basis.frequencies_hz[el] / full.frequencies_hz[pair] - 1).max()
+        dd = ans.deflection / state.contact.deflection - 1
+        dF = ans.contact_force / state.contact.total_force - 1
+        dp = (ans.patch_length - state.contact.patch_length) / h
+        print(
+            f"{F:6.0f} {best[0]:10.2f}s {best[1]:5.2f}s {wf:8.1f}s {cf:5.1f}s "
+            f"{wf / best[0]:6.0f} {df:9.2e} {m.max(axis=1).min():7.4f} {dd:8.1e} {dF:8.1e} "
+            f"{dp:8.2f} {ans.static_residual:8.2e} {ans.eigen_residuals[el].max():6.2f} "
+            f"{ans.trusted!s:7}  {os.getloadavg()[0]:.1f}"
+        )
+    # a sweep of new loads, as a user dragging the load slider: online time of each
+    sweep = np.linspace(100.0, max_load, 7)
+    times = []
+    for F in sweep:
+        _, w, c = _timed(lambda F=F: reduced_basis(rm, load=F, n_modes=n_modes))
+        times.append((w, c))
+    t = np.array(times)
+    goal = "≤ 2 s (moonshot 0.5 s)" if pr.kind == "torus" else "≤ 0.5 s"
+    print(
+        f"slider sweep {len(sweep)} new loads: median {np.median(t[:, 0]):.2f} s wall "
+        f"({np.median(t[:, 1]):.2f} s CPU), max {t[:, 0].max():.2f} s   target {goal}   "
+        f"load avg {os.getloadavg()[0]:.1f}"
+    )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="ring only")
+    ap.add_argument("--modes", type=int, default=40, help="modes of the online answer")
+    ap.add_argument("--samples", type=int, default=4, help="sample loads of the offline stage")
+    ap.add_argument("--repeat", type=int, default=3, help="online calls per load (best kept)")
+    ap.add_argument("--keep-cache", action="store_true", help="use $TYREMODAL_CACHE as is")
+    args = ap.parse_args()
+    if not args.keep_cache:
+        os.environ["TYREMODAL_CACHE"] = tempfile.mkdtemp(prefix="tyremodal-bench-")
+    names = ["tyre-ring"] + ([] if args.quick else ["seed-torus"])
+    for name in names:
+        run(name, n_modes=args.modes, samples=args.samples, repeat=args.repeat, max_load=4500.0)
+
+
+if __name__ == "__main__":
+    main()
