@@ -21,6 +21,7 @@ from solver.presets import PresetError, list_presets, load_preset
 from .argtypes import count, number
 from .cli_explore import add_explore_command
 from .cli_loaded import add_load_arguments, add_loaded_commands
+from .cli_reduced import add_reduced_argument
 from .cli_rotating import add_rotating_commands
 from .cli_transient import add_transient_command
 
@@ -67,22 +68,35 @@ def cmd_modes(args) -> int:
 
     preset = _load_model(args)
     t0 = time.perf_counter()
-    print(f"computing {args.modes} modes of {preset.name} ...", file=sys.stderr)
-    basis = modal_basis(
-        preset,
-        n_modes=args.modes,
-        deflection=args.deflection,
-        load=args.load,
-        with_road=args.with_road,
-        use_cache=not args.no_cache,
-    )
+    if args.reduced:
+        from .cli_reduced import reduced_answer
+
+        basis = reduced_answer(args, preset, args.modes).basis
+    else:
+        print(f"computing {args.modes} modes of {preset.name} ...", file=sys.stderr)
+        basis = modal_basis(
+            preset,
+            n_modes=args.modes,
+            deflection=args.deflection,
+            load=args.load,
+            with_road=args.with_road,
+            use_cache=not args.no_cache,
+        )
     dt = time.perf_counter() - t0
     src = "cache" if basis.info.get("cache_hit") else "computed"
     print(f"done in {dt:.2f} s ({src})", file=sys.stderr)
     out = basis.to_dict()
+    if args.reduced:
+        out["reduced"] = basis.info["reduced_indicators"]
+        out["static"] = basis.info["reduced_static"]
     if args.json:
         print(json.dumps(out))
         return 0
+    if args.reduced:
+        print(
+            f"reduced model: trusted, static residual {out['reduced']['static_residual']:.2e}, "
+            f"largest eigen-residual {out['reduced']['eigen_residual_max']:.2e}"
+        )
     if basis.load:
         road = ", road springs included" if basis.includes_road else ""
         print(f"loaded state: {basis.load:.1f} N, deflection {basis.deflection * 1e3:.3f} mm{road}")
@@ -133,6 +147,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--no-cache", action="store_true", help="recompute, do not use the disk cache")
     add_load_arguments(p, required=False)
+    add_reduced_argument(p)
     p.add_argument(
         "--with-road",
         action="store_true",

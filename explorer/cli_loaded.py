@@ -61,6 +61,8 @@ def cmd_static(args) -> int:
     from .cli import _load_model
 
     preset = _load_model(args)
+    if args.reduced:
+        return _static_reduced(args, preset)
     t0 = time.perf_counter()
     print(f"solving the loaded state of {preset.name} ...", file=sys.stderr)
     model = build_model(preset)
@@ -92,6 +94,26 @@ def cmd_static(args) -> int:
     print(f"  max contact pressure     {c.max_pressure / 1e3:10.1f} kPa")
     print(f"  active contact nodes     {int(c.active.sum()):10d}")
     print(f"  Newton iterations        {eq.iterations:10d} (converged)")
+    return 0
+
+
+def _static_reduced(args, preset) -> int:
+    """``static --reduced``: the reduced model's equilibrium with its error indicators."""
+    from .cli_reduced import reduced_answer
+
+    ans = reduced_answer(args, preset, 1)
+    out = {**ans.static_dict(), "reduced": ans.indicators()}
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    c = ans.contact
+    print(f"model {preset.name} (reduced model, trusted): pressure {ans.pressure:g} Pa")
+    print(f"  road rise (deflection)   {c.deflection * 1e3:10.3f} mm")
+    print(f"  contact force            {c.total_force:10.1f} N")
+    print(f"  hub force (x, y)         {ans.hub_force[0]:10.2f} {ans.hub_force[1]:10.2f} N")
+    print(f"  contact length           {c.patch_length * 1e3:10.2f} mm")
+    print(f"  active contact nodes     {int(c.active.sum()):10d}")
+    print(f"  static residual          {ans.static_residual:10.2e} (full operators)")
     return 0
 
 
@@ -165,6 +187,7 @@ def cmd_load_sweep(args) -> int:
 def add_loaded_commands(sub) -> None:
     """Register ``static`` and ``load-sweep``."""
     from .cli import _nonneg_float, _positive_int
+    from .cli_reduced import add_reduced_argument
 
     p = sub.add_parser("static", help="loaded equilibrium: inflation and road contact")
     p.add_argument("model", help="preset name or path to a .toml preset")
@@ -176,6 +199,7 @@ def add_loaded_commands(sub) -> None:
         help="inflation pressure in Pa (default: the preset's)",
     )
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    add_reduced_argument(p)
     p.set_defaults(func=cmd_static)
 
     p = sub.add_parser("load-sweep", help="how each mode's frequency moves with the load")

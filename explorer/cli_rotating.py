@@ -128,6 +128,10 @@ def _basis(args):
     preset = _preset(args)
     n_modes = args.modes if args.modes is not None else DEFAULT_MODES.get(preset.kind, 40)
     t0 = time.perf_counter()
+    if getattr(args, "reduced", False):
+        from .cli_reduced import reduced_answer
+
+        return preset, reduced_answer(args, preset, n_modes).basis.elastic()
     print(f"computing {n_modes} modes of {preset.name} ...", file=sys.stderr)
     basis = modal_basis(
         preset,
@@ -255,6 +259,8 @@ def cmd_campbell(args) -> int:
         out = {"model": preset.name, "tread_radius_m": radius, **out}
         if args.kmh:
             out["speeds_kmh"] = [float(v) for v in speeds]
+        if "reduced_indicators" in basis.info:
+            out["reduced"] = basis.info["reduced_indicators"]
         print(json.dumps(out))
         return 0
     f = res.frequencies_hz
@@ -441,6 +447,8 @@ def cmd_frf(args) -> int:
             "response": response,
             "outputs": outputs,
         }
+        if "reduced_indicators" in basis.info:
+            out["reduced"] = basis.info["reduced_indicators"]
         print(json.dumps(out))
         return 0
     unit = _UNITS.get(res.kind, "")
@@ -571,6 +579,8 @@ def cmd_dispersion(args) -> int:
 
 def add_rotating_commands(sub) -> None:
     """Register ``campbell``, ``frf`` and ``dispersion`` on the ``tyremodal`` subparsers."""
+    from .cli_reduced import add_reduced_argument
+
     p = sub.add_parser(
         "campbell",
         help="complex eigenfrequencies of the rolling tyre over speed (Campbell diagram)",
@@ -578,6 +588,7 @@ def add_rotating_commands(sub) -> None:
         "branches (n, forward/backward); stability from the real parts.",
     )
     _add_common(p, damping_default=0.0)
+    add_reduced_argument(p)
     p.add_argument(
         "--speeds",
         required=True,
@@ -606,6 +617,7 @@ def add_rotating_commands(sub) -> None:
         "nearest tread node, or node:N for any node of the mesh.",
     )
     _add_common(p, damping_default=0.02)
+    add_reduced_argument(p)
     p.add_argument("--speed", type=_number("--speed"), required=True, help="Ω in rad/s (or --kmh)")
     p.add_argument("--kmh", action="store_true", help="--speed is a vehicle speed in km/h")
     p.add_argument("--drive", required=True, metavar="ANGLE_DEG|node:N", help="force location")

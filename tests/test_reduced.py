@@ -7,6 +7,10 @@ stage stays in seconds.
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
@@ -158,3 +162,39 @@ def test_reduced_over_pressure():
     m = mac(ans.basis.shapes, full.shapes, fe.mass)
     assert m.max(axis=1).min() >= 0.98
     assert_allclose(ans.basis.frequencies_hz, full.frequencies_hz[m.argmax(axis=1)], rtol=5e-3)
+
+
+def _cli(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "explorer.cli", *args], capture_output=True, text=True, timeout=600
+    )
+
+
+def test_cli_modes_reduced_json(ring):
+    # the same preset and sample count as the fixture: the CLI reads its offline stage back
+    run = _cli(
+        "modes", "tyre-ring", "--circumferential-elements", "96", "--modes", "40",
+        "--load", "2300", "--reduced", "--json",
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout)
+    ans = reduced_basis(ring, load=2300.0, n_modes=N_MODES)
+    assert out["reduced"]["trusted"] is True
+    assert_allclose(out["reduced"]["static_residual"], ans.static_residual, rtol=1e-9)
+    assert_allclose(out["frequencies_hz"], ans.basis.frequencies_hz, rtol=1e-9)
+    assert_allclose(out["static"]["deflection_m"], ans.deflection, rtol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("modes", "tyre-ring", "--load", "9000", "--reduced"), "outside the reduced model"),
+        (("static", "tyre-ring", "--deflection", "0.01", "--reduced"), "--reduced needs --load"),
+        (("modes", "tyre-ring", "--reduced"), "--reduced needs --load"),
+    ],
+)
+def test_cli_reduced_refuses_bad_options(args, message):
+    run = _cli(*args)
+    assert run.returncode == 2
+    assert message in run.stderr and "Traceback" not in run.stderr
+    assert len(run.stderr.strip().splitlines()) == 1
