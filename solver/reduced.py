@@ -70,19 +70,19 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-STATIC_RESIDUAL_LIMIT = 0.5
+STATIC_RESIDUAL_LIMIT = 0.2
 """Largest trusted relative static residual ‖r‖/‖f_ext‖ of the reduced equilibrium (full DOFs).
 
-Calibrated on the tyre-ring and a coarse seed-torus (tests/test_reduced.py, docs/design-reduced.md):
-between the samples 0.06–0.31 with δ within 1.5e-4 and frequencies within 1e-4 of the full
-solve; at twice the largest sample load 1.4 (torus) and 8 (ring)."""
+Calibrated (tests/test_reduced.py, docs/design-reduced.md): between the samples 0.002–0.07 with
+δ within 2e-5 and frequencies within 4e-5 of the full solve (tyre-ring, seed-torus 16 × 12); at
+twice the largest sample load 0.44 (torus) and 3.1 (ring)."""
 
-EIGEN_RESIDUAL_LIMIT = 0.9
+EIGEN_RESIDUAL_LIMIT = 0.5
 """Largest trusted relative eigen-residual ‖K_T φ − ω² M φ‖ / ‖K_T φ‖ (Euclidean, free DOFs) of an
-elastic mode. The residual of a Ritz vector is dominated by stiff local components near the patch
-that move its frequency only at second order: between the samples it reached 0.52 with that
-mode's frequency within 5e-5 of the full solve; at twice the largest sample load modes reach
-0.98-0.99 (a saturated residual: K_T φ and ω² M φ unrelated) with frequency errors up to 1.7 %."""
+elastic mode. A Ritz vector's residual is dominated by stiff local components near the patch that
+move its frequency only at second order: between the samples it reached 0.19 with frequencies
+within 4e-5 of the full solve; at twice the largest sample load modes reach 0.96 (a saturated
+residual: K_T φ and ω² M φ unrelated)."""
 
 LOAD_EXPONENT = 1.3
 """Samples and the static predictor use t = F^(1/1.3) (δ grows about like it: F ∝ δ^1.3)."""
@@ -93,7 +93,10 @@ _GRAM_CUTOFF = 1e-10
 _DIFFERENCE_FLOOR = 1e-11
 """M-norm below which a difference between sample bases (each M-normalised) is round-off."""
 
-_NEWTON_TOL = 1e-10
+_SNAPSHOT_CUTOFF = 1e-8
+"""Static basis: singular values of the unit snapshots below this fraction are dropped."""
+
+_NEWTON_TOL = 1e-7
 _NEWTON_MAX = 25
 
 
@@ -296,8 +299,33 @@ def _complement(M: sp.spmatrix, base: np.ndarray, others: list[np.ndarray]) -> n
     return X
 
 
+def _contact_corrections(model: FEModel, state: Equilibrium, lu) -> np.ndarray:
+    """Static correction vectors of the patch: K_T⁻¹ e_j for a unit road force at each node in
+    contact at the state (its mirror-even part when ``lu`` is an even-half factor), rows of
+    shape (nact, ndof). They let the Galerkin static state carry the patch's local deformation,
+    which the sampled displacements alone do not span (thesis §5.7: the same vectors make the
+    modal contact scheme exact)."""
+    c = state.contact
+    dofs = c.road.dofs()[c.active]
+    free = model.free_dofs
+    pos = np.searchsorted(free, dofs)
+    ok = (pos < free.size) & (free[np.minimum(pos, free.size - 1)] == dofs)
+    pos = pos[ok]
+    rhs = np.zeros((free.size, pos.size))
+    rhs[pos, np.arange(pos.size)] = 1.0
+    out = np.zeros((pos.size, model.ndof))
+    if pos.size:
+        out[:, free] = np.asarray(lu.solve(rhs)).T
+    return out
+
+
 def _offline(
-    model: FEModel, loads: np.ndarray, pressures: np.ndarray, n_modes: int, progress
+    model: FEModel,
+    loads: np.ndarray,
+    pressures: np.ndarray,
+    n_modes: int,
+    progress,
+    corrections: bool = True,
 ) -> dict:
     """All arrays of the reduced model (see :func:`build_reduced`)."""
     free = model.free_dofs
@@ -305,6 +333,7 @@ def _offline(
     states: list[Equilibrium] = []
     bases: list[ModalBasis] = []
     centrifugal_u: list[np.ndarray] = []
+    corrections_u: list[np.ndarray] = []
     f_cent = _centrifugal_load(model)[free]
     split = split_for_solves(model)
     timings = []
@@ -319,7 +348,11 @@ def _offline(
                 st = solve_loaded(model, load=float(F), pressure=float(p))
             b = compute_modes(model, st, n_modes=n_modes)
             uc = np.zeros(model.ndof)
-            uc[free] = factor_mirror(sp.csc_matrix(model.restrict(st.tangent)), split).solve(f_cent)
+            lu = factor_mirror(sp.csc_matrix(model.restrict(st.tangent)), split)
+            uc[free] = lu.solve(f_cent)
+            if F == loads[-1] and corrections:
+                corrections_u.append(_contact_corrections(model, st, lu))
+            del lu
             states.append(st)
             bases.append(b)
             centrifugal_u.append(uc)
@@ -327,9 +360,11 @@ def _offline(
     disp = np.stack([s.displacement.ravel() for s in states])
     inflated = np.stack([s.reference_displacement.ravel() for s in states[::nl]])
     # static basis: orthonormal span of the sampled displacements (the inflated states included)
-    snap = np.concatenate([disp, inflated]).T
+    snap = np.concatenate([disp, inflated, *corrections_u]).T
+    norms = np.linalg.norm(snap, axis=0)
+    snap = snap[:, norms > 0] / norms[norms > 0]  # unit columns: metres and metres per newton
     U, sv, _ = np.linalg.svd(snap, full_matrices=False)
-    V = U[:, sv > 1e-12 * sv[0]] if sv[0] > 0 else U[:, :0]
+    V = U[:, sv > _SNAPSHOT_CUTOFF * sv[0]] if sv.size else U[:, :0]
     s_tangent = np.stack([V.T @ (s.tangent @ V) for s in states])
     shapes = np.stack([b.shapes for b in bases])  # (ns, ndof, nm)
     B, Wt = convective_matrices(model)
@@ -500,9 +535,12 @@ def _galerkin_static(rm: ReducedModel, load: float, p: float, w_cell: np.ndarray
     Vy = V[road.dofs()]
     history = []
     it = 0
+    last = None  # (a, δ, residual) of the last accepted iterate, for backtracking
+    halvings = 0
     for it in range(_NEWTON_MAX + 1):
         u = V @ a
-        r_int, _, _, f_p = _state(model, u, p, tangent=False)
+        with np.errstate(all="ignore"):
+            r_int, _, _, f_p = _state(model, u, p, tangent=False)
         g = road.penetration(coords, u, y_touch + delta)
         f_c, _ = road.assemble(g, ndof)
         f_f = model.foundation @ (u - u_inf)
@@ -514,7 +552,19 @@ def _galerkin_static(rm: ReducedModel, load: float, p: float, w_cell: np.ndarray
         active = g > 0
         r_d = float(road.force(g).sum() - load) if load > 0 else 0.0
         res = max(np.linalg.norm(rr) / scale, abs(r_d) / load if load > 0 else 0.0)
+        if last is not None and not (np.isfinite(res) and res < 4.0 * last[2]):
+            # the step overshot (far outside the samples the snapshot span is stiff in the
+            # wrong places): halve it, up to eight times, then accept the best iterate
+            if halvings < 8:
+                halvings += 1
+                a = last[0] + 0.5 * (a - last[0])
+                delta = last[1] + 0.5 * (delta - last[1])
+                continue
+            a, delta = last[0].copy(), last[1]
+            break
+        halvings = 0
         history.append(res)
+        last = (a.copy(), delta, res)
         if res < _NEWTON_TOL or it == _NEWTON_MAX:
             break
         k = np.where(active, road.stiffness, 0.0)
@@ -523,12 +573,12 @@ def _galerkin_static(rm: ReducedModel, load: float, p: float, w_cell: np.ndarray
             c = Vy.T @ k
             J = np.block([[A, -c[:, None]], [-c[None, :], np.array([[k.sum()]])]])
             sol = np.linalg.solve(J, -np.concatenate([rr, [r_d]]))
-            a += sol[:-1]
+            a = a + sol[:-1]
             delta += float(np.clip(sol[-1], -0.25 * abs(delta) - 1e-6, 0.25 * abs(delta) + 1e-6))
         elif load > 0:  # not touching: lift the road to the lowest node
             delta += max(-float(g.max()), 0.0) + 1e-6 * float(np.ptp(coords[:, 1]))
         else:
-            a += np.linalg.solve(A, -rr)
+            a = a + np.linalg.solve(A, -rr)
     return {
         "u": V @ a,
         "a": a,
@@ -628,7 +678,7 @@ def reduced_basis(
     r = r_int - f_c + f_f
     scale = max(np.linalg.norm(f_p[free]), np.linalg.norm(f_c[free]), np.linalg.norm(f_f), 1e-300)
     static_residual = float(np.linalg.norm(r[free]) / scale)
-    if st["history"][-1] > 1e-6:
+    if st["history"][-1] > 10 * _NEWTON_TOL:
         reasons.append(
             f"the Galerkin Newton stopped at reduced residual {st['history'][-1]:.2e} "
             f"after {st['iterations']} iterations"
