@@ -198,3 +198,21 @@ def test_cli_reduced_refuses_bad_options(args, message):
     assert run.returncode == 2
     assert message in run.stderr and "Traceback" not in run.stderr
     assert len(run.stderr.strip().splitlines()) == 1
+
+
+def test_simulate_runs_on_the_reduced_basis(ring):
+    # the transient of the reduced basis follows the full basis's (cross-method, both 40 modes):
+    # total contact force on a sine road at 20 rad/s
+    from solver.road import sine
+    from solver.transient import simulate
+
+    ans = reduced_basis(ring, load=2300.0, n_modes=N_MODES)
+    _, full = _full(ring, 2300.0)
+    forces = []
+    for b in (ans.basis, full.select(np.arange(N_MODES))):
+        rot = rotating_model(b.elastic(), 20.0)
+        res = simulate(rot, duration=0.05, road=sine(0.002, 0.3))
+        forces.append(res.total_contact_force)
+    dyn = np.ptp(forces[1])
+    assert dyn > 100.0  # the road really excites the tyre (N)
+    assert_allclose(forces[0], forces[1], rtol=0, atol=1e-2 * dyn)
