@@ -688,10 +688,16 @@ def reduced_basis(
             f"static residual {static_residual:.2e} exceeds {STATIC_RESIDUAL_LIMIT:g} "
             "(the sampled displacements do not span this state)"
         )
-    K = sp.csr_matrix(0.5 * (K_T + K_T.T) + model.foundation)
     # Rayleigh–Ritz on the corner bases of the cell: Q = [Φ_corner0, W] is M-orthonormal
     Q = np.concatenate([a_["shapes"][cell[0]], a_[f"cell{c}_complement"]], axis=1)
-    KQ = K @ Q
+    # K Q with K the symmetric part of the tangent plus the foundation (as Equilibrium.tangent);
+    # without pressure the tangent is symmetric and forming K_T + K_Tᵀ (8 M non-zeros on the
+    # torus) is skipped
+    KQ = K_T @ Q
+    if p != 0.0:
+        KQ = 0.5 * (KQ + K_T.T @ Q)
+    if model.foundation.nnz:
+        KQ = KQ + model.foundation @ Q
     Kr = Q.T @ KQ
     lam, Y = sla.eigh(0.5 * (Kr + Kr.T), subset_by_index=[0, n_modes - 1])
     shapes = Q @ Y
