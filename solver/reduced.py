@@ -57,6 +57,7 @@ from .modes import (
     node_masses,
 )
 from .presets import RingPreset, TorusPreset, load_preset
+from .threads import one_blas_thread
 
 __all__ = [
     "EIGEN_RESIDUAL_LIMIT",
@@ -96,7 +97,7 @@ _DIFFERENCE_FLOOR = 1e-11
 _SNAPSHOT_CUTOFF = 1e-8
 """Static basis: singular values of the unit snapshots below this fraction are dropped."""
 
-_NEWTON_TOL = 1e-7
+_NEWTON_TOL = 1e-6
 _NEWTON_MAX = 25
 
 
@@ -537,10 +538,13 @@ def _galerkin_static(rm: ReducedModel, load: float, p: float, w_cell: np.ndarray
     it = 0
     last = None  # (a, δ, residual) of the last accepted iterate, for backtracking
     halvings = 0
+    with_tangent = False  # evaluate the tangent too where convergence is expected (it is needed
+    K_T = None  # at the converged state anyway, and comes with the residual at little extra)
     for it in range(_NEWTON_MAX + 1):
         u = V @ a
         with np.errstate(all="ignore"):
-            r_int, _, _, f_p = _state(model, u, p, tangent=False)
+            r_int, K_T, _, f_p = _state(model, u, p, tangent=with_tangent)
+        with_tangent = False
         g = road.penetration(coords, u, y_touch + delta)
         f_c, _ = road.assemble(g, ndof)
         f_f = model.foundation @ (u - u_inf)
@@ -561,12 +565,15 @@ def _galerkin_static(rm: ReducedModel, load: float, p: float, w_cell: np.ndarray
                 delta = last[1] + 0.5 * (delta - last[1])
                 continue
             a, delta = last[0].copy(), last[1]
+            K_T = None  # evaluated at the rejected step
             break
         halvings = 0
         history.append(res)
         last = (a.copy(), delta, res)
         if res < _NEWTON_TOL or it == _NEWTON_MAX:
             break
+        # linear convergence (interpolated Newton matrix): the next residual ≈ res²/res_prev
+        with_tangent = len(history) > 1 and res * res / history[-2] < _NEWTON_TOL
         k = np.where(active, road.stiffness, 0.0)
         A = At + Vy.T @ (k[:, None] * Vy)
         if load > 0 and k.sum() > 0:
@@ -588,6 +595,8 @@ def _galerkin_static(rm: ReducedModel, load: float, p: float, w_cell: np.ndarray
         "road": road,
         "iterations": it,
         "history": history,
+        # residual terms and tangent at the returned state, when the tangent was evaluated there
+        "evaluated": None if K_T is None else (r_int, K_T, f_p),
     }
 
 
@@ -641,6 +650,11 @@ def reduced_basis(
     ValueError
         Negative or non-finite load, a pressure outside the sampled pressures, too many modes.
     """
+    with one_blas_thread():  # small dense products: BLAS threads only thrash on shared cores
+        return _reduced_basis(rm, load=load, pressure=pressure, n_modes=n_modes)
+
+
+def _reduced_basis(rm: ReducedModel, *, load: float, pressure: float | None, n_modes: int):
     t_start = time.perf_counter()
     model = rm.model
     p = float(model.preset.pressure if pressure is None else pressure)
@@ -670,7 +684,10 @@ def reduced_basis(
     u, road = st["u"], st["road"]
     free = model.free_dofs
     # the full residual and tangent at the reduced equilibrium
-    r_int, K_T, _, f_p = _state(model, u, p)
+    if st["evaluated"] is not None:
+        r_int, K_T, f_p = st["evaluated"]
+    else:
+        r_int, K_T, _, f_p = _state(model, u, p)
     height = st["y_touch"] + st["delta"]
     g = road.penetration(model.coords, u, height)
     f_c, _ = road.assemble(g, model.ndof)
