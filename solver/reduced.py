@@ -94,7 +94,7 @@ _GRAM_CUTOFF = 1e-10
 _DIFFERENCE_FLOOR = 1e-11
 """M-norm below which a difference between sample bases (each M-normalised) is round-off."""
 
-_SNAPSHOT_CUTOFF = 1e-8
+_SNAPSHOT_CUTOFF = 1e-12
 """Static basis: singular values of the unit snapshots below this fraction are dropped."""
 
 _NEWTON_TOL = 1e-6
@@ -301,11 +301,11 @@ def _complement(M: sp.spmatrix, base: np.ndarray, others: list[np.ndarray]) -> n
 
 
 def _contact_corrections(model: FEModel, state: Equilibrium, lu) -> np.ndarray:
-    """Static correction vectors of the patch: K_T⁻¹ e_j for a unit road force at each node in
-    contact at the state (its mirror-even part when ``lu`` is an even-half factor), rows of
-    shape (nact, ndof). They let the Galerkin static state carry the patch's local deformation,
-    which the sampled displacements alone do not span (thesis §5.7: the same vectors make the
-    modal contact scheme exact)."""
+    """Static correction vectors of the patch (taken at every loaded sample): K_T⁻¹ e_j for a
+    unit road force at each node in contact at the state (its mirror-even part when ``lu`` is an
+    even-half factor), rows of shape (nact, ndof). They let the Galerkin static state carry the
+    patch's local deformation, which the sampled displacements alone do not span (thesis §5.7:
+    the same vectors make the modal contact scheme exact)."""
     c = state.contact
     dofs = c.road.dofs()[c.active]
     free = model.free_dofs
@@ -351,7 +351,7 @@ def _offline(
             uc = np.zeros(model.ndof)
             lu = factor_mirror(sp.csc_matrix(model.restrict(st.tangent)), split)
             uc[free] = lu.solve(f_cent)
-            if F == loads[-1] and corrections:
+            if F > 0 and corrections:
                 corrections_u.append(_contact_corrections(model, st, lu))
             del lu
             states.append(st)
