@@ -16,7 +16,6 @@ Every path is checked before anything is computed; ``--json`` prints one summary
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import time
@@ -25,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from .argtypes import count, number, output_file
+from .cli_json import print_json
 
 __all__ = ["add_export_command"]
 
@@ -217,7 +217,7 @@ def cmd_export(args) -> int:
         text = f"{len(where)} files in {args.vtu_dir}" if what == "vtu" else where
         print(f"wrote {what}: {text}", file=sys.stderr)
     if args.json:
-        print(json.dumps(summary))
+        print_json(summary)
         return 0
     state = f", load {basis.load:.1f} N" if basis.load else ""
     spd = "" if speed is None else f", Ω = {speed:.4g} rad/s"
