@@ -51,7 +51,7 @@ from .modes import (
     RIGID_BODY_HZ,
     ModalBasis,
     _component_sum,
-    centrifugal_stiffness,
+    centrifugal_geometric,
     compute_modes,
     label_modes,
     node_masses,
@@ -400,14 +400,17 @@ def _offline(
         else:
             out[f"cell{c}_hub"] = ((S @ model.foundation) @ Q)[None]
         out[f"cell{c}_rolling"] = np.stack([Q.T @ (Wt @ V), Q.T @ (B @ V), Q.T @ (M @ (E @ V))])
-        out[f"cell{c}_centrifugal"] = np.stack(
-            [
-                centrifugal_stiffness(
-                    model, states[m], Q, static_solve=lambda rhs, m=m: centrifugal_u[m][free]
-                )
-                for m in cell
-            ]
-        )
+        # K_σ of each sample state, projected: on Q for the prestress stiffness, and on (Q, V)
+        # for the prestress row of the steady rolling load (ΦᵀK_σu_d, see solver.steady)
+        kgs = [
+            centrifugal_geometric(
+                model, states[m], static_solve=lambda rhs, m=m: centrifugal_u[m][free]
+            )
+            for m in cell
+        ]
+        cents = [Q.T @ (kg @ Q) for kg in kgs]
+        out[f"cell{c}_centrifugal"] = np.stack([0.5 * (r + r.T) for r in cents])
+        out[f"cell{c}_centrifugal_static"] = np.stack([Q.T @ (kg @ V) for kg in kgs])
     return out
 
 
@@ -749,7 +752,9 @@ def _reduced_basis(rm: ReducedModel, *, load: float, pressure: float | None, n_m
         zero = np.zeros((model.dim, n_modes))
         hub = np.stack([hub_q[0], zero, zero, zero])
     a_d = st["a"] - a_["static_basis"].T @ st["u_inf"]
-    rolling = (a_[f"cell{c}_rolling"] @ a_d) @ Y  # (3, n)
+    rolling = (a_[f"cell{c}_rolling"] @ a_d) @ Y  # (3, n): W̃, B, ME on u_d
+    k_s = np.tensordot(w_cell, a_[f"cell{c}_centrifugal_static"], axes=1)  # Σ w_m QᵀK_σ,m V
+    rolling = np.vstack([rolling, ((k_s @ a_d) @ Y)[None]])  # (4, n): + K_σ u_d
     # road linearisation and contact summary
     fc = road.force(g)
     width = model.preset.width if model.dim == 2 else 1.0
