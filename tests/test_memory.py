@@ -92,15 +92,21 @@ def test_estimate_within_the_stated_band_of_measured_peaks(name, changes, n_mode
 @pytest.mark.slow
 def test_estimate_against_a_live_measurement():
     """One refined ring measured now, in a fresh process (peak RSS growth of the loaded basis)."""
+    # /proc/self/status: VmRSS now and VmHWM (the peak since this process's exec). ru_maxrss
+    # would start at the parent's size (it survives fork), reading 0 under a large pytest
     code = (
-        "import json, resource\n"
+        "import json\n"
+        "def kb(key):\n"
+        "    for line in open('/proc/self/status'):\n"
+        "        if line.startswith(key):\n"
+        "            return int(line.split()[1])\n"
         "from solver.presets import load_preset\n"
         "from solver.pipeline import modal_basis\n"
         "import solver.model, solver.equilibrium, solver.modes\n"
         "p = load_preset('tyre-ring').with_options(circumferential_elements=1000)\n"
-        "b0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+        "b0 = kb('VmRSS:')\n"
         "modal_basis(p, n_modes=30, load=3000.0, use_cache=False)\n"
-        "b1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+        "b1 = kb('VmHWM:')\n"
         "print(json.dumps((b1 - b0) * 1024))\n"
     )
     out = subprocess.run(
