@@ -13,10 +13,11 @@ so every client sees and edits the same state):
   presentation only, the newest data wins);
 * the animation loop sends the tyre's vertex positions at a paced rate (:class:`AnimationLoop`).
 
-The results panel is a list of :class:`Panel` objects; a new analysis adds a tab with
-``app.add_panel(MyPanel())`` and gets its ``compute`` called on the worker and ``show`` called with
-the result, like the built-in ones (the transient response: :mod:`explorer.transient_panel`). A
-panel that draws the tyre itself sets ``app.scene_owner`` to itself; the animation loop then waits.
+The results panel is a list of :class:`~explorer.panel.Panel` objects; a new analysis adds a
+tab with ``app.add_panel(MyPanel())`` and gets its ``compute`` called on the worker and ``show``
+called with the result, like the built-in ones (the transient response:
+:mod:`explorer.transient_panel`). A panel that draws the tyre itself sets ``app.scene_owner`` to
+itself; the animation loop then waits.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from solver.presets import list_presets, load_preset
 
 from . import plots
 from .engine import Engine, FastResult, follow_mode, mode_rows, split_summary, split_text
+from .panel import Panel
 from .recording import APP_MODE, LiveLogger, mode_blueprint, record_mode, rrd_bytes, start_live
 from .scene import ViserTyreView, band_of_faces
 from .state import Check, Params, RequestSlot, Superseded, ViewState, Worker
@@ -51,54 +53,6 @@ COLOUR_MODES = {"instantaneous |u(t)|": "instantaneous", "amplitude |shape|": "a
 
 # ---------------------------------------------------------------------------------------------
 # panels of the results window
-
-
-class Panel:
-    """One tab of the results window.
-
-    Subclasses set ``title`` and implement ``build`` (GUI elements, called inside the tab),
-    ``compute`` (on the worker thread, solver calls only; call ``check()`` between long steps)
-    and ``show`` (push the data to the GUI). ``fast`` panels run right after the complex modes, in
-    the 150 ms budget; the others once the sliders rest.
-
-    A transient panel looks like this (``solver.transient.simulate`` polls ``cancel``, so a
-    slider moved during a long run stops it at once; the full one, with a Run button, playback
-    and rerun logging, is :class:`explorer.transient_panel.TransientPanel`)::
-
-        class TransientPanel(Panel):
-            title = "Transient"
-
-            def build(self, app):
-                self.image = app.server.gui.add_image(plots.text_image("…"))
-
-            def compute(self, app, fast, check):
-                rot = rotating_model(fast.bundle.basis, fast.speed,
-                                     damping=app.engine.damping(fast.params))  # no road springs
-                return simulate(rot, duration=0.2, cancel=check.stale)
-
-            def show(self, app, fast, res):
-                self.image.image = ...  # a figure of res.hub_force, res.total_contact_force
-
-        app.add_panel(TransientPanel())
-
-    and ``explorer.recording.record_transient`` logs its series to rerun.
-    """
-
-    title = "Panel"
-    icon = None
-    fast = False
-
-    def build(self, app: ExplorerApp) -> None:  # pragma: no cover - interface
-        raise NotImplementedError
-
-    def compute(self, app: ExplorerApp, fast: FastResult, check: Check):
-        return None
-
-    def show(self, app: ExplorerApp, fast: FastResult, data) -> None:  # pragma: no cover
-        raise NotImplementedError
-
-    def clear(self, app: ExplorerApp, message: str) -> None:
-        """Show that the panel has no data (e.g. after an error)."""
 
 
 def _fmt_harmonic(h: int, direction: str) -> str:
@@ -462,7 +416,7 @@ class ExplorerApp:
         self._configure_scene()
         self._build_gui()
         self.tyre_view = ViserTyreView(self.server, light=light)
-        from .transient_panel import TransientPanel  # it subclasses Panel, defined here
+        from .transient_panel import TransientPanel  # viser GUI elements, built on demand
 
         for panel in (
             ModesPanel(),
@@ -530,7 +484,7 @@ class ExplorerApp:
         return self.submit(p)
 
     @contextlib.contextmanager
-    def _muted(self) -> Iterator[None]:
+    def muted(self) -> Iterator[None]:
         """GUI values set by the server in this block do not count as user input."""
         old = getattr(self._mute, "on", False)
         self._mute.on = True
@@ -539,7 +493,8 @@ class ExplorerApp:
         finally:
             self._mute.on = old
 
-    def _is_muted(self) -> bool:
+    def is_muted(self) -> bool:
+        """Whether the calling thread is inside :meth:`muted`."""
         return getattr(self._mute, "on", False)
 
     # ------------------------------------------------------------------ scene and GUI
@@ -649,7 +604,7 @@ class ExplorerApp:
     def _wire_callbacks(self) -> None:
         def on(handle, fn):
             def cb(event):
-                if self._is_muted():
+                if self.is_muted():
                     return
                 fn(handle.value)
 
@@ -761,7 +716,7 @@ class ExplorerApp:
             with self._params_lock:
                 if self.params.load_n == params.load_n:
                     self.params = self.params.replace(load_n=0.0)
-            with self._muted():
+            with self.muted():
                 self.load.value = 0.0
             return params.replace(load_n=0.0)
         return params
@@ -775,7 +730,7 @@ class ExplorerApp:
         self.result = fast
         self.view.update(mode_index=index)
         self.error = None
-        with self._muted():
+        with self.muted():
             if prev is None or prev.bundle is not b:
                 self._sync_model_controls(fast)
             labels = {}
@@ -908,7 +863,7 @@ class ExplorerApp:
             self.params = self.params.replace(
                 model=sp.model, n_modes=sp.n_modes, load_n=sp.load_n, pressure_kpa=sp.pressure_kpa
             )
-        with self._muted():
+        with self.muted():
             self.model_dd.value = sp.model
             self.n_modes.value = int(sp.n_modes)
             self.load.value = float(sp.load_n)

@@ -18,37 +18,15 @@ from collections.abc import Sequence
 from solver.equilibrium import ConvergenceError
 from solver.presets import PresetError, list_presets, load_preset
 
-from .argtypes import OneLineParser, count, number
-from .cli_checks import MAX_PRESSURE_PA, UsageError, check_args
+from .argtypes import OneLineParser, count
+from .cli_checks import UsageError, check_args
+from .cli_common import load_model, positive_int, pressure_arg
 from .cli_explore import add_explore_command
 from .cli_loaded import add_load_arguments, add_loaded_commands
 from .cli_rotating import add_rotating_commands
 from .cli_transient import add_transient_command
 
 log = logging.getLogger("tyremodal")
-
-
-def _positive_int(name: str):
-    return count(name)
-
-
-def _nonneg_float(name: str):
-    return number(name, nonneg=True)
-
-
-def _pressure(name: str = "--pressure"):
-    """Inflation pressure (Pa) in the preset schema's range."""
-    return number(name, nonneg=True, high=MAX_PRESSURE_PA, unit="Pa")
-
-
-def _load_model(args) -> object:
-    preset = load_preset(args.model)
-    changes = {}
-    if getattr(args, "pressure", None) is not None:
-        changes["pressure"] = args.pressure
-    if getattr(args, "circumferential_elements", None) is not None:
-        changes["circumferential_elements"] = args.circumferential_elements
-    return preset.with_options(**changes) if changes else preset
 
 
 def cmd_presets(args) -> int:
@@ -67,7 +45,7 @@ def cmd_presets(args) -> int:
 def cmd_modes(args) -> int:
     from solver.pipeline import modal_basis
 
-    preset = _load_model(args)
+    preset = load_model(args)
     t0 = time.perf_counter()
     print(f"computing {args.modes} modes of {preset.name} ...", file=sys.stderr)
     basis = modal_basis(
@@ -116,13 +94,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("model", help="preset name (e.g. tyre-ring) or path to a .toml preset")
     p.add_argument(
         "--modes",
-        type=_positive_int("--modes"),
+        type=positive_int("--modes"),
         default=30,
         help="number of modes to compute, rigid-body modes included (default 30)",
     )
     p.add_argument(
         "--pressure",
-        type=_pressure(),
+        type=pressure_arg(),
         default=None,
         help="inflation pressure in Pa (default: the preset's)",
     )

@@ -31,6 +31,8 @@ import math
 from solver.memory import ModelTooLargeError, check_fits, mesh_counts
 from solver.presets import PresetError, RingPreset, TorusPreset, load_preset
 
+from .cli_common import MAX_FREQUENCY_HZ, MAX_PRESSURE_PA
+
 __all__ = [
     "MAX_DURATION_S",
     "MAX_FREQUENCY_HZ",
@@ -45,13 +47,6 @@ __all__ = [
     "speed_limit",
     "wave_speed",
 ]
-
-MAX_FREQUENCY_HZ = 20_000.0
-"""Highest FRF / dispersion frequency (Hz): the top of the audible band, where tyre/road noise
-ends; far above the modes any of these meshes resolves."""
-
-MAX_PRESSURE_PA = 5.0e6
-"""Highest inflation pressure (Pa), as in the preset schema (``inflation.pressure_pa``)."""
 
 MAX_DURATION_S = 10.0
 """Longest simulated time (s): 100 revolutions at 60 rad/s; road transients settle in < 1 s."""
@@ -250,9 +245,9 @@ def _check_speed(args, preset) -> None:
 def _check_frequencies(args) -> None:
     if not all(hasattr(args, a) for a in ("fmin", "fmax", "df")):
         return
-    from .cli_rotating import _frequency_grid
+    from .cli_rotating import frequency_grid
 
-    grid = _frequency_grid(args.fmin, args.fmax, args.df)
+    grid = frequency_grid(args.fmin, args.fmax, args.df)
     if grid.size < 2:
         raise UsageError(
             f"--df {args.df:g} is out of range (0, {args.fmax - args.fmin:g}] Hz (--fmax - --fmin, "

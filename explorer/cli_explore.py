@@ -45,7 +45,7 @@ def _fps(text: str) -> float:
 
 def add_explore_command(sub) -> None:
     """Register ``explore``."""
-    from .cli import _positive_int
+    from .cli_common import positive_int
 
     p = sub.add_parser("explore", help="web GUI: the rolling, loaded tyre's modes, live")
     p.add_argument(
@@ -66,7 +66,7 @@ def add_explore_command(sub) -> None:
     p.add_argument("--light", action="store_true", help="light rendering: no shadows, no env map")
     p.add_argument(
         "--modes",
-        type=_positive_int("--modes"),
+        type=positive_int("--modes"),
         default=40,
         help="initial number of modes (default 40)",
     )

@@ -58,9 +58,9 @@ def cmd_static(args) -> int:
     from solver.equilibrium import solve_loaded
     from solver.model import build_model
 
-    from .cli import _load_model
+    from .cli_common import load_model
 
-    preset = _load_model(args)
+    preset = load_model(args)
     t0 = time.perf_counter()
     print(f"solving the loaded state of {preset.name} ...", file=sys.stderr)
     model = build_model(preset)
@@ -99,9 +99,9 @@ def cmd_load_sweep(args) -> int:
     from solver.modes import mac
     from solver.pipeline import modal_basis
 
-    from .cli import _load_model
+    from .cli_common import load_model
 
-    preset = _load_model(args)
+    preset = load_model(args)
     rows = []
     ref = None
     for F in args.loads:
@@ -164,14 +164,14 @@ def cmd_load_sweep(args) -> int:
 
 def add_loaded_commands(sub) -> None:
     """Register ``static`` and ``load-sweep``."""
-    from .cli import _positive_int, _pressure
+    from .cli_common import positive_int, pressure_arg
 
     p = sub.add_parser("static", help="loaded equilibrium: inflation and road contact")
     p.add_argument("model", help="preset name or path to a .toml preset")
     add_load_arguments(p, required=True)
     p.add_argument(
         "--pressure",
-        type=_pressure(),
+        type=pressure_arg(),
         default=None,
         help="inflation pressure in Pa (default: the preset's)",
     )
@@ -186,8 +186,8 @@ def add_loaded_commands(sub) -> None:
         default=[0.0, 300.0, 2000.0, 3300.0, 4500.0],
         help="comma list of hub loads in N (default 0,300,2000,3300,4500)",
     )
-    p.add_argument("--modes", type=_positive_int("--modes"), default=20)
-    p.add_argument("--pressure", type=_pressure(), default=None, help="Pa")
+    p.add_argument("--modes", type=positive_int("--modes"), default=20)
+    p.add_argument("--pressure", type=pressure_arg(), default=None, help="Pa")
     p.add_argument(
         "--with-road",
         action="store_true",

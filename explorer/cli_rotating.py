@@ -24,7 +24,7 @@ import time
 import numpy as np
 
 from .argtypes import count, number, output_file
-from .cli_checks import MAX_FREQUENCY_HZ, MAX_PRESSURE_PA
+from .cli_common import MAX_FREQUENCY_HZ, MAX_PRESSURE_PA
 
 __all__ = ["add_rotating_commands", "parse_speeds", "tread_radius"]
 
@@ -90,7 +90,7 @@ def parse_speeds(text: str) -> np.ndarray:
     return vals
 
 
-def _frequency_grid(fmin: float, fmax: float, df: float) -> np.ndarray:
+def frequency_grid(fmin: float, fmax: float, df: float) -> np.ndarray:
     """fmin, fmin + df, ... ≤ fmax (Hz), validated."""
     if not fmin >= 0:
         raise ValueError(f"--fmin must be >= 0 Hz, got {fmin:g}")
@@ -122,9 +122,9 @@ def tread_radius(basis) -> float:
 
 
 def _preset(args):
-    from .cli import _load_model
+    from .cli_common import load_model
 
-    return _load_model(args)
+    return load_model(args)
 
 
 def _basis(args):
@@ -418,7 +418,7 @@ def cmd_frf(args) -> int:
 
     if not math.isfinite(args.speed):
         raise ValueError(f"--speed {args.speed!r} must be finite")
-    freqs = _frequency_grid(args.fmin, args.fmax, args.df)
+    freqs = frequency_grid(args.fmin, args.fmax, args.df)
     _check_png(args.plot)
     drive_loc = _location(args.drive, "--drive")
     if args.hub:
@@ -530,7 +530,7 @@ def cmd_dispersion(args) -> int:
 
     if not math.isfinite(args.speed):
         raise ValueError(f"--speed {args.speed!r} must be finite")
-    freqs = _frequency_grid(args.fmin, args.fmax, args.df)
+    freqs = frequency_grid(args.fmin, args.fmax, args.df)
     _check_png(args.plot)
     if args.npz is not None and not args.npz.lower().endswith(".npz"):
         raise ValueError(f"--npz {args.npz!r}: the file name must end in .npz")

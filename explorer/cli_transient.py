@@ -55,9 +55,9 @@ def cmd_simulate(args) -> int:
     from solver.rotating import rotating_model
     from solver.transient import rolling_radius, simulate
 
-    from .cli import _load_model
+    from .cli_common import load_model
 
-    preset = _load_model(args)
+    preset = load_model(args)
     speed = args.speed / 3.6 if args.kmh else args.speed
     print(f"modal basis of {preset.name} ({args.modes} modes) ...", file=sys.stderr)
     basis = modal_basis(
@@ -111,7 +111,7 @@ def cmd_simulate(args) -> int:
 
 def add_transient_command(sub) -> None:
     """Register ``simulate``."""
-    from .cli import _positive_int, _pressure
+    from .cli_common import positive_int, pressure_arg
     from .cli_loaded import add_load_arguments
 
     def positive(name):
@@ -142,14 +142,14 @@ def add_transient_command(sub) -> None:
         default=None,
         help="time step in s (default 1e-4; 10 to 1e6 steps per run)",
     )
-    p.add_argument("--modes", type=_positive_int("--modes"), default=100)
+    p.add_argument("--modes", type=positive_int("--modes"), default=100)
     p.add_argument(
         "--damping",
         type=number("--damping", nonneg=True, below=10.0),
         default=0.02,
         help="modal damping ratio ζ (default 0.02)",
     )
-    p.add_argument("--pressure", type=_pressure(), default=None, help="Pa")
+    p.add_argument("--pressure", type=pressure_arg(), default=None, help="Pa")
     p.add_argument(
         "--npz",
         type=output_file("--npz"),

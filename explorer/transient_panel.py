@@ -1,6 +1,6 @@
 """The explorer's Transient panel: the loaded, rolling tyre on a road, in the time domain.
 
-The panel (a tab of the results window, :class:`explorer.app.Panel`) holds the road and run
+The panel (a tab of the results window, :class:`explorer.panel.Panel`) holds the road and run
 inputs and a Run button. A click records a :class:`RunRequest` and submits the current
 :class:`~explorer.state.Params` to the worker, like a slider does; the worker reaches the panel's
 ``compute`` once the sliders rest and runs ``solver.transient.simulate`` on the current operating
@@ -45,7 +45,7 @@ from solver.rotating import rotating_model
 from solver.transient import Cancelled, TransientResult, simulate
 
 from . import plots
-from .app import Panel
+from .panel import Panel, PanelHost
 from .recording import (
     APP_TRANSIENT,
     new_recording,
@@ -57,7 +57,6 @@ from .scene import ContactGeometry, band_of_faces
 from .state import Superseded
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .app import ExplorerApp
     from .engine import FastResult
     from .state import Check, Params
 
@@ -301,7 +300,7 @@ class TransientPanel(Panel):
     fast = False
 
     def __init__(self) -> None:
-        self.app: ExplorerApp | None = None
+        self.app: PanelHost | None = None
         self.run: TransientRun | None = None  # the newest finished run (set on the worker)
         self.shown: TransientRun | None = None  # the run on screen
         self.presented: TransientRun | None = None  # ... once its display is complete
@@ -333,7 +332,7 @@ class TransientPanel(Panel):
         self._last_progress = 0.0
 
     # ------------------------------------------------------------------ GUI
-    def build(self, app: ExplorerApp) -> None:
+    def build(self, app: PanelHost) -> None:
         self.app = app
         gui = app.server.gui
         self.intro = gui.add_markdown(INTRO)
@@ -418,10 +417,10 @@ class TransientPanel(Panel):
         self._sync_road_inputs()
         self._wire(app)
 
-    def _wire(self, app: ExplorerApp) -> None:
+    def _wire(self, app: PanelHost) -> None:
         def user(handle, fn):
             def cb(event):
-                if app._is_muted():
+                if app.is_muted():
                     return
                 try:
                     fn(handle.value)
@@ -564,7 +563,7 @@ class TransientPanel(Panel):
         return self._request
 
     # ------------------------------------------------------------------ worker
-    def compute(self, app: ExplorerApp, fast: FastResult, check: Check):
+    def compute(self, app: PanelHost, fast: FastResult, check: Check):
         """On the worker: run the pending request (if any); returns the newest finished run."""
         with self._req_lock:
             req = self._request
@@ -599,7 +598,7 @@ class TransientPanel(Panel):
         self._present_soon(run)
         return run
 
-    def _model(self, app: ExplorerApp, fast: FastResult):
+    def _model(self, app: PanelHost, fast: FastResult):
         """The rotating model without road springs (cached: its linear system is reused)."""
         key = (id(fast.bundle), float(fast.speed), float(fast.params.damping_pct))
         if self._rot_cache is not None and self._rot_cache[0] == key:
@@ -764,7 +763,7 @@ class TransientPanel(Panel):
         return run.recording.result(timeout=timeout)
 
     # ------------------------------------------------------------------ presentation
-    def show(self, app: ExplorerApp, fast: FastResult, data) -> None:
+    def show(self, app: PanelHost, fast: FastResult, data) -> None:
         """On the renderer: present a newly finished run; note whether the settings changed."""
         if data is not None and data is not self.shown:
             self._present_newest(data)
@@ -830,7 +829,7 @@ class TransientPanel(Panel):
             self.shown_index = 0
             self._play_t = 0.0
             self._drawn_key = None
-            with self.app._muted():
+            with self.app.muted():
                 self.time_slider.min = 0.0
                 self.time_slider.max = max(end_ms, step_ms)
                 self.time_slider.step = step_ms
@@ -868,7 +867,7 @@ class TransientPanel(Panel):
         with self._draw_lock:
             app.scene_owner = self
             self._owner_frames = -1  # set the scene up on the next draw
-            with app._muted():
+            with app.muted():
                 self.show3d.value = True
             self._draw(self.shown_index, force=True)
         if self._player is None or not self._player.is_alive():
@@ -889,7 +888,7 @@ class TransientPanel(Panel):
                     with contextlib.suppress(Exception):
                         h.remove()
             self._patch = self._road_line = None
-            with app._muted():
+            with app.muted():
                 self.show3d.value = False
 
     @property
@@ -925,7 +924,7 @@ class TransientPanel(Panel):
         with self._draw_lock:
             self.shown_index = index
             if not from_slider:
-                with self.app._muted():
+                with self.app.muted():
                     self.time_slider.value = float(run.result.time[index] * 1e3)
             self._draw(index)
             self._update_readout(run, index)
@@ -1075,7 +1074,7 @@ class TransientPanel(Panel):
                     with self._draw_lock:
                         if self.shown is run and self._playing:
                             self.shown_index = index
-                            with app._muted():
+                            with app.muted():
                                 self.time_slider.value = float(run.result.time[index] * 1e3)
                             self._draw(index)
                             self._update_readout(run, index, playing=True)

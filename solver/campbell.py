@@ -30,11 +30,11 @@ from .damping import Damping
 from .modes import ModalBasis, mac
 from .rotating import (
     ComplexModes,
-    _basis_projector,
-    _labels_from_coefficients,
+    basis_projector,
     damping_ratio,
     harmonic_energies,
     is_stable,
+    labels_from_coefficients,
     rotating_model,
 )
 from .threads import one_blas_thread
@@ -408,7 +408,7 @@ def _step(point: _Point, step_modes, t: float, span: float, what: str, n: int, s
 
 def _net_travel(basis: ModalBasis, vec: np.ndarray, speed: float) -> np.ndarray:
     """(Σ_{k>0} Eₖ − Σ_{k<0} Eₖ) / Σ Eₖ, signed so that + is with the rotation."""
-    power = harmonic_energies(_basis_projector(basis), vec)
+    power = harmonic_energies(basis_projector(basis), vec)
     nmax = (power.shape[0] - 1) // 2
     net = (power[nmax + 1 :].sum(axis=0) - power[:nmax].sum(axis=0)) / np.maximum(
         power.sum(axis=0), 1e-300
@@ -526,7 +526,7 @@ def track_pair(
             point = _step(point, at_speed, float(speed), grid, "Ω (rad/s)", n, stats)
         path.speed_steps += stats["steps"]
         path.min_mac = min(path.min_mac, stats["mac"])
-    lab = _labels_from_coefficients(_basis_projector(basis), point.vec, speed=speed)
+    lab = labels_from_coefficients(basis_projector(basis), point.vec, speed=speed)
     cm = ComplexModes(
         speed=float(speed),
         eigenvalues=point.lam,

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .modes import ModalBasis, _angle_weights
+from .modes import ModalBasis, angle_weights
 from .rotating import RotatingModel
 
 __all__ = [
@@ -285,7 +285,7 @@ def dispersion(
     eta = _modal_response(rot, omega, b.shapes.T @ probe(b, drive, "radial")[:, None])
     h = np.einsum("jm,mf->jf", phi_r, eta[:, 0, :])
     rel = b.tread_beta - beta_d
-    w = _angle_weights(b.tread_beta)
+    w = angle_weights(b.tread_beta)
     nmax = max_order if max_order is not None else b.tread_beta.size // 2
     orders = np.arange(-nmax, nmax + 1)
     kernel = np.exp(1j * np.outer(orders, rel)) * w / (2 * np.pi)

@@ -27,7 +27,7 @@ from .convection import convective_matrices, spin_operator
 from .equilibrium import Equilibrium
 from .model import FEModel
 from .road import RoadProfile, flat
-from .transient import _solve_contact
+from .transient import solve_contact
 
 __all__ = ["FullOrderResult", "fullorder_transient"]
 
@@ -135,7 +135,7 @@ def fullorder_transient(
             rhs += f_roll
             ustar = lu.solve(rhs)
             gstar = gap0 + road.height(x_c, t, v_belt) - ustar[pos_c]
-            f_c, active = _solve_contact(k_c, gstar, D, active)
+            f_c, active = solve_contact(k_c, gstar, D, active)
             u_new = ustar + comp @ f_c
             a_new = a0 * (u_new - u) - a2 * v - a3 * a
             v = v + dt * ((1 - gamma) * a + gamma * a_new)

@@ -312,7 +312,7 @@ def mac(a: np.ndarray, b: np.ndarray, m: sp.spmatrix | np.ndarray | None = None)
     return np.abs(cross) ** 2 / np.outer(na, nb)
 
 
-def _cylindrical(coords: np.ndarray, shapes: np.ndarray) -> np.ndarray:
+def cylindrical_components(coords: np.ndarray, shapes: np.ndarray) -> np.ndarray:
     """Cylindrical components (r, θ, z) of nodal vectors, shape (3, nnodes, nmodes)."""
     dim = coords.shape[1]
     u = shapes.reshape(coords.shape[0], dim, -1)
@@ -324,7 +324,7 @@ def _cylindrical(coords: np.ndarray, shapes: np.ndarray) -> np.ndarray:
     return np.stack([ur, ut, uz])
 
 
-def _angle_weights(beta: np.ndarray) -> np.ndarray:
+def angle_weights(beta: np.ndarray) -> np.ndarray:
     """Trapezoidal weights of sorted periodic angles."""
     nxt = np.roll(beta, -1)
     nxt[-1] += 2 * np.pi
@@ -352,11 +352,11 @@ def label_modes(
     n : ndarray of int, shape (nmodes,)
     direction : tuple of str
     """
-    cyl = _cylindrical(coords, shapes)
+    cyl = cylindrical_components(coords, shapes)
     energy = np.einsum("n,cnm->cm", node_mass, np.abs(cyl) ** 2)
     direction = tuple(DIRECTIONS[i] for i in np.argmax(energy, axis=0))
     tread = cyl[:, tread_nodes]  # (3, nbeta, nmodes)
-    w = _angle_weights(tread_beta)
+    w = angle_weights(tread_beta)
     nmax = tread_beta.size // 2
     k = np.arange(nmax + 1)
     basis = np.exp(-1j * np.outer(k, tread_beta)) * w  # (nk, nbeta)

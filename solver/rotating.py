@@ -25,7 +25,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from .damping import Damping
-from .modes import ModalBasis, _angle_weights, _cylindrical
+from .modes import ModalBasis, angle_weights, cylindrical_components
 
 __all__ = [
     "PURITY_THRESHOLD",
@@ -80,7 +80,7 @@ def tread_components(basis: ModalBasis) -> np.ndarray:
     dim = basis.dim
     dofs = (dim * basis.tread_nodes[:, None] + np.arange(dim)).ravel()
     sub = basis.shapes[dofs]
-    return _cylindrical(basis.coords[basis.tread_nodes], sub)
+    return cylindrical_components(basis.coords[basis.tread_nodes], sub)
 
 
 @dataclass(frozen=True, eq=False)
@@ -147,7 +147,7 @@ def travelling_wave_labels(
     -------
     WaveLabels
     """
-    return _labels_from_coefficients(_wave_projector(tread, beta), vectors, speed=speed)
+    return labels_from_coefficients(_wave_projector(tread, beta), vectors, speed=speed)
 
 
 def harmonic_energies(projector: np.ndarray, vectors: np.ndarray) -> np.ndarray:
@@ -168,7 +168,7 @@ def _wave_projector(tread: np.ndarray, beta: np.ndarray) -> np.ndarray:
 
     Columns are ordered (component, k) with k = -nmax..nmax, nmax = nbeta // 2.
     """
-    w = _angle_weights(beta)
+    w = angle_weights(beta)
     nmax = beta.size // 2
     kk = np.arange(-nmax, nmax + 1)
     fourier = np.exp(1j * np.outer(kk, beta)) * w  # (nk, nbeta)
@@ -179,7 +179,7 @@ def _wave_projector(tread: np.ndarray, beta: np.ndarray) -> np.ndarray:
 _PROJECTORS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def _basis_projector(basis: ModalBasis) -> np.ndarray:
+def basis_projector(basis: ModalBasis) -> np.ndarray:
     """:func:`_wave_projector` of a basis, computed once per basis object."""
     p = _PROJECTORS.get(basis)
     if p is None:
@@ -188,7 +188,7 @@ def _basis_projector(basis: ModalBasis) -> np.ndarray:
     return p
 
 
-def _labels_from_coefficients(projector: np.ndarray, vectors: np.ndarray, *, speed: float):
+def labels_from_coefficients(projector: np.ndarray, vectors: np.ndarray, *, speed: float):
     """The body of :func:`travelling_wave_labels` from a :func:`_wave_projector`."""
     power = harmonic_energies(projector, vectors)
     nmax = (power.shape[0] - 1) // 2
@@ -489,7 +489,7 @@ def _select_modes(basis: ModalBasis, speed: float, lam: np.ndarray, vec: np.ndar
     order = order[np.argsort(lam[order].imag, kind="stable")]
     lam, vec = lam[order], vec[:, order]
     vec = vec / np.linalg.norm(vec, axis=0)
-    lab = _labels_from_coefficients(_basis_projector(basis), vec, speed=speed)
+    lab = labels_from_coefficients(basis_projector(basis), vec, speed=speed)
     return ComplexModes(
         speed=speed,
         eigenvalues=lam,

@@ -158,8 +158,15 @@ def _candidates(basis, margin: float, road: RoadProfile | None):
     return np.flatnonzero(basis.road_penetration > -margin)
 
 
-def _solve_contact(k, gstar, D, active):
-    """f = k max(g* − D f, 0) by active-set iteration (small dense problem)."""
+def solve_contact(
+    k: np.ndarray, gstar: np.ndarray, D: np.ndarray, active: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Contact forces f (N) with f = k max(g* − D f, 0), by active-set iteration.
+
+    ``k`` (N/m) the road springs, ``gstar`` (m) the gaps with no contact force, ``D`` (m/N) the
+    dense compliance of the candidate nodes, ``active`` the first guess of the nodes in contact.
+    Returns the forces and the final active set.
+    """
     f, _, active = _ContactSolver(k, D).solve(gstar, active)
     return f, active
 

@@ -1,0 +1,101 @@
+"""The import structure of ``solver`` and ``explorer``: no cycles, no private names imported
+across modules, the physics never importing the GUI, and no module the package does not load.
+
+The graph is read with :mod:`ast` from the source (``tools/importgraph.py``); every import counts,
+also inside functions and under ``if TYPE_CHECKING:``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tools"))
+
+from importgraph import (  # noqa: E402
+    ImportEdge,
+    count_cycles,
+    find_cycle,
+    import_edges,
+    module_files,
+    private_imports,
+)
+
+
+@pytest.fixture(scope="module")
+def edges() -> list[ImportEdge]:
+    return import_edges(ROOT)
+
+
+def test_import_graph_has_no_cycle(edges):
+    cycle = find_cycle(edges)
+    assert cycle is None, "import cycle: " + " -> ".join(cycle)
+    assert count_cycles(edges) == 0
+
+
+def test_no_private_name_is_imported_across_modules(edges):
+    bad = [f"{e.source}:{e.line} imports {e.names or e.target}" for e in private_imports(edges)]
+    assert not bad, "private imports:\n" + "\n".join(bad)
+
+
+def test_solver_never_imports_explorer(edges):
+    bad = [e for e in edges if e.source.startswith("solver") and e.target.startswith("explorer")]
+    assert not bad, bad
+
+
+def test_every_module_is_loaded_by_importing_the_package():
+    """No orphan files: importing each package and walking it reaches every ``.py`` file.
+
+    ``pkgutil.walk_packages`` imports every subpackage, so a module is reached when it is in a
+    package (a folder with ``__init__.py``) below ``solver`` or ``explorer``. ``__main__`` modules
+    are reached but not executed.
+    """
+    on_disk = set(module_files(ROOT))
+    reached = set()
+    for name in ("solver", "explorer"):
+        pkg = importlib.import_module(name)
+        assert Path(pkg.__file__).resolve().parent == ROOT / name  # this checkout's code
+        reached.add(name)
+        for info in pkgutil.walk_packages(pkg.__path__, prefix=f"{name}."):
+            reached.add(info.name)
+            if not info.name.endswith(".__main__"):
+                importlib.import_module(info.name)
+    on_disk = {m for m in on_disk if not m.endswith(".__main__")}
+    reached = {m for m in reached if not m.endswith(".__main__")}
+    assert on_disk - reached == set(), "modules no package import reaches"
+    assert reached - on_disk == set()
+
+
+# ----------------------------------------------------------------- the checks themselves can fail
+
+
+def _write(root: Path, files: dict[str, str]) -> None:
+    for rel, text in files.items():
+        path = root / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text, encoding="utf-8")
+
+
+def test_the_graph_finds_a_function_level_cycle_and_a_private_import(tmp_path):
+    _write(
+        tmp_path,
+        {
+            "solver/__init__.py": "",
+            "solver/a.py": "from .b import f\n",
+            "solver/b.py": "def f():\n    from . import a\n    from .c import _g\n",
+            "solver/c.py": "def _g(): pass\n",
+            "explorer/__init__.py": "",
+            "explorer/x.py": "import solver.c as c\n",
+        },
+    )
+    found = import_edges(tmp_path)
+    cycle = find_cycle(found)
+    assert cycle is not None and set(cycle) == {"solver.a", "solver.b"}
+    assert count_cycles(found) == 1
+    assert [(e.source, e.names) for e in private_imports(found)] == [("solver.b", ("_g",))]
+    assert ("explorer.x", "solver.c") in {(e.source, e.target) for e in found}
