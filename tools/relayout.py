@@ -185,7 +185,8 @@ ATTRIBUTE_RENAMES: dict[str, str] = {"._muted(": ".muted(", "._is_muted(": ".is_
 """Methods of the explorer app that panels call, made public (``explorer/`` only)."""
 
 TEXT_SUFFIXES = {".py", ".md", ".toml", ".txt", ".cfg", ".ini", ".yml", ".yaml", ".sh", ""}
-SELF = {"tools/relayout.py"}
+SELF = {"tools/relayout.py", "tests/test_relayout.py"}
+"""Files never rewritten: the codemod and its test name the old modules on purpose."""
 TREE_START = "solver/     the physics"
 
 
