@@ -684,9 +684,12 @@ def main(argv: list[str] | None = None) -> int:
     before = shape(root)
     for m in the_plan.moves:
         print(f"move {m.source} -> {m.target}")
-    skipped = [m.source for m in MAPPING if not (root / m.source).exists()]
-    if skipped:
-        print("skipped (no such module here): " + ", ".join(skipped))
+    placed = [m for m in MAPPING if not (root / m.source).exists() and (root / m.target).exists()]
+    absent = [m.source for m in MAPPING if not (root / m.source).exists() and m not in placed]
+    if placed:
+        print(f"{len(placed)} modules in place already")
+    if absent:
+        print("skipped (no such module here): " + ", ".join(absent))
     if args.dry_run:
         return 0
     changed = apply(root, the_plan)
