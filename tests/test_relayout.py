@@ -34,6 +34,7 @@ TREE = {
         '    """The road comes from :func:`solver.road.parse_road`."""\n'
         "    return parse_road(presets.FLAT)\n"
     ),
+    "solver/interop/__init__.py": "from ..road import parse_road\n",  # a subpackage stays put
     "explorer/__init__.py": "",
     "explorer/cli.py": (
         "import sys\n\n"
@@ -91,6 +92,7 @@ def test_codemod_moves_rewrites_and_is_idempotent(tmp_path, capsys):
     assert "from .. import presets" in stepping  # from the package above the new folder
     assert ":func:`solver.transient.road_profiles.parse_road`" in stepping  # docstring path
     assert "from .transient.stepping import simulate" in files["solver/__init__.py"]
+    assert files["solver/interop/__init__.py"].startswith("from ..transient.road_profiles import")
     cli = files["explorer/cli/__init__.py"]  # a module that became a package
     assert "from solver.transient.stepping import simulate" in cli
     assert "from .common import load_model" in cli
