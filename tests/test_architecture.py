@@ -7,8 +7,8 @@ also inside functions and under ``if TYPE_CHECKING:``.
 
 from __future__ import annotations
 
-import importlib
-import pkgutil
+import json
+import subprocess
 import sys
 from pathlib import Path
 
@@ -48,27 +48,43 @@ def test_solver_never_imports_explorer(edges):
     assert not bad, bad
 
 
+WALK = """
+import importlib, json, pkgutil, sys
+reached = {}
+for name in ("solver", "explorer"):
+    pkg = importlib.import_module(name)
+    reached[name] = pkg.__file__
+    for info in pkgutil.walk_packages(pkg.__path__, prefix=name + "."):
+        if not info.name.endswith(".__main__"):  # reached, but running it is the CLI
+            reached[info.name] = importlib.import_module(info.name).__file__
+print(json.dumps(reached))
+"""
+
+
+def _reached(root: Path) -> dict[str, str]:
+    """Dotted name -> file of every module a fresh ``import`` + walk of the packages loads."""
+    run = subprocess.run(
+        [sys.executable, "-c", WALK], cwd=root, capture_output=True, text=True, timeout=300
+    )
+    assert run.returncode == 0, run.stderr
+    return json.loads(run.stdout.strip().splitlines()[-1])
+
+
 def test_every_module_is_loaded_by_importing_the_package():
     """No orphan files: importing each package and walking it reaches every ``.py`` file.
 
     ``pkgutil.walk_packages`` imports every subpackage, so a module is reached when it is in a
-    package (a folder with ``__init__.py``) below ``solver`` or ``explorer``. ``__main__`` modules
-    are reached but not executed.
+    package (a folder with ``__init__.py``) below ``solver`` or ``explorer``. It runs in a fresh
+    interpreter: the import is checked from nothing, and this process stays small (a child's
+    peak-RSS count starts at its parent's, which ``test_memory``'s live measurement reads).
     """
-    on_disk = set(module_files(ROOT))
-    reached = set()
-    for name in ("solver", "explorer"):
-        pkg = importlib.import_module(name)
-        assert Path(pkg.__file__).resolve().parent == ROOT / name  # this checkout's code
-        reached.add(name)
-        for info in pkgutil.walk_packages(pkg.__path__, prefix=f"{name}."):
-            reached.add(info.name)
-            if not info.name.endswith(".__main__"):
-                importlib.import_module(info.name)
-    on_disk = {m for m in on_disk if not m.endswith(".__main__")}
-    reached = {m for m in reached if not m.endswith(".__main__")}
-    assert on_disk - reached == set(), "modules no package import reaches"
-    assert reached - on_disk == set()
+    reached = _reached(ROOT)
+    files = module_files(ROOT)
+    on_disk = {m for m in files if not m.endswith(".__main__")}
+    assert on_disk - set(reached) == set(), "modules no package import reaches"
+    assert set(reached) - on_disk == set()
+    for name, file in reached.items():
+        assert Path(file).resolve() == files[name].resolve()  # this checkout's code
 
 
 # ----------------------------------------------------------------- the checks themselves can fail
@@ -99,3 +115,17 @@ def test_the_graph_finds_a_function_level_cycle_and_a_private_import(tmp_path):
     assert count_cycles(found) == 1
     assert [(e.source, e.names) for e in private_imports(found)] == [("solver.b", ("_g",))]
     assert ("explorer.x", "solver.c") in {(e.source, e.target) for e in found}
+
+
+def test_the_walk_misses_a_module_in_a_folder_without_init(tmp_path):
+    _write(
+        tmp_path,
+        {
+            "solver/__init__.py": "",
+            "solver/a.py": "",
+            "solver/stage/orphan.py": "",  # no solver/stage/__init__.py
+            "explorer/__init__.py": "",
+        },
+    )
+    missed = set(module_files(tmp_path)) - set(_reached(tmp_path))
+    assert missed == {"solver.stage.orphan"}
