@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import argparse
 import ast
-import os
 import re
 import shutil
 import subprocess
@@ -495,7 +494,8 @@ def readme_tree(mapping: tuple[Move, ...] = MAPPING, *, present: set[str]) -> st
     lines = []
     for pkg in ("solver", "explorer"):
         lines.append(f"{pkg + '/':<12}{top[pkg]}")
-        for folder in sorted(f for f in groups if f == pkg or f.startswith(pkg + "/")):
+        # folders in the order of the flow (the mapping's order), not alphabetical
+        for folder in [f for f in groups if f == pkg or f.startswith(pkg + "/")]:
             depth = folder.count("/")
             if folder != pkg:
                 doc = PACKAGE_DOCS.get(folder, "")
@@ -700,5 +700,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    os.environ.setdefault("PYTHONDONTWRITEBYTECODE", "1")
     sys.exit(main())
