@@ -85,7 +85,7 @@ def check_host(text: str) -> str:
 
 def add_explore_command(sub) -> None:
     """Register ``explore``."""
-    from .cli import _positive_int
+    from .cli_common import positive_int
 
     p = sub.add_parser("explore", help="web GUI: the rolling, loaded tyre's modes, live")
     p.add_argument(
@@ -118,7 +118,7 @@ def add_explore_command(sub) -> None:
     p.add_argument("--light", action="store_true", help="light rendering: no shadows, no env map")
     p.add_argument(
         "--modes",
-        type=_positive_int("--modes"),
+        type=positive_int("--modes"),
         default=40,
         help="initial number of modes (default 40)",
     )
