@@ -57,7 +57,7 @@ def _output_folder(name: str):
 
 def _frf_request(args):
     """The FRF grid and locations, or None; every inconsistency named before computing."""
-    from .cli_rotating import _frequency_grid, _location
+    from .cli_rotating import frequency_grid, location_arg
 
     grid_opts = {o: getattr(args, o, None) for o in ("fmin", "fmax", "df")}
     given = [f"--{o}" for o, v in grid_opts.items() if v is not None]
@@ -71,13 +71,13 @@ def _frf_request(args):
     missing += [o for o, v in (("--drive", args.drive), ("--response", args.response)) if v is None]
     if missing:
         raise ValueError(f"--frf-uff58 needs {', '.join(missing)}")
-    freqs = _frequency_grid(args.fmin, args.fmax, args.df)
+    freqs = frequency_grid(args.fmin, args.fmax, args.df)
     if freqs.size < 2:
         raise ValueError(
             f"--df {args.df:g} is out of range (0, {args.fmax - args.fmin:g}] Hz (--fmax - --fmin, "
             "for at least two frequencies)"
         )
-    return freqs, _location(args.drive, "--drive"), _location(args.response, "--response")
+    return freqs, location_arg(args.drive, "--drive"), location_arg(args.response, "--response")
 
 
 def cmd_export(args) -> int:
@@ -88,7 +88,13 @@ def cmd_export(args) -> int:
     from solver.rotating import rotating_model
     from solver.speed import rolling_radius_of
 
-    from .cli_rotating import _basis, _damping, _probe, _resolve, _speed_rad_s
+    from .cli_rotating import (
+        command_basis,
+        damping_arg,
+        probe_vector,
+        resolve_location,
+        speed_from_args,
+    )
 
     outputs = [args.uff55, args.vtu_dir, args.xdmf, args.frf_uff58]
     if all(o is None for o in outputs):
@@ -97,11 +103,11 @@ def cmd_export(args) -> int:
         raise ValueError("--kmh needs --speed")
     request = _frf_request(args)
     if request is not None:
-        from .cli_rotating import _preset
+        from .cli_rotating import command_preset
 
         flat = {"axial", "z"}
         used = {args.direction, args.response_direction or args.direction} & flat
-        if used and isinstance(_preset(args), RingPreset):
+        if used and isinstance(command_preset(args), RingPreset):
             raise ValueError(
                 f"--direction/--response-direction {sorted(used)[0]}: the ring model is 2D "
                 "(radial, tangential, x or y)"
@@ -110,13 +116,17 @@ def cmd_export(args) -> int:
         raise ValueError("--xdmf-mode only applies to --xdmf FILE")
 
     if args.xdmf is not None:
-        from .cli_rotating import DEFAULT_MODES, _preset
+        from .cli_rotating import DEFAULT_MODES, command_preset
 
-        asked = args.modes if args.modes is not None else DEFAULT_MODES.get(_preset(args).kind, 40)
+        asked = (
+            args.modes
+            if args.modes is not None
+            else DEFAULT_MODES.get(command_preset(args).kind, 40)
+        )
         if args.xdmf_mode > asked:
             raise ValueError(f"--xdmf-mode {args.xdmf_mode} is out of range [1, {asked}] (--modes)")
     t_cpu, t_wall = time.process_time(), time.perf_counter()
-    preset, basis = _basis(args)
+    preset, basis = command_basis(args)
     if args.xdmf is not None and args.xdmf_mode > basis.nmodes:
         raise ValueError(
             f"--xdmf-mode {args.xdmf_mode} is out of range [1, {basis.nmodes}] (the elastic modes "
@@ -125,13 +135,13 @@ def cmd_export(args) -> int:
     mesh = ring_mesh(preset) if isinstance(preset, RingPreset) else torus_mesh(preset)
     if mesh.coords.shape != basis.coords.shape or not np.allclose(mesh.coords, basis.coords):
         raise ValueError(f"internal: the mesh of {preset.name} does not match its modal basis")
-    speed = None if args.speed is None else _speed_rad_s(args, rolling_radius_of(basis))
+    speed = None if args.speed is None else speed_from_args(args, rolling_radius_of(basis))
     rot = None
     if speed is not None or request is not None:
         rot = rotating_model(
             basis,
             0.0 if speed is None else speed,
-            damping=_damping(args.damping),
+            damping=damping_arg(args.damping),
             extra_stiffness=basis.road_stiffness(),
         )
     if speed is None:  # the real normal modes of the basis
@@ -173,11 +183,11 @@ def cmd_export(args) -> int:
         from solver.frf import frf
 
         grid, drive_loc, resp_loc = request
-        drive = _resolve(basis, drive_loc, "--drive")
-        response = _resolve(basis, resp_loc, "--response")
+        drive = resolve_location(basis, drive_loc, "--drive")
+        response = resolve_location(basis, resp_loc, "--response")
         rdir = args.response_direction or args.direction
-        f_in = _probe(basis, drive["node"], args.direction, "--direction")
-        f_out = _probe(basis, response["node"], rdir, "--response-direction")
+        f_in = probe_vector(basis, drive["node"], args.direction, "--direction")
+        f_out = probe_vector(basis, response["node"], rdir, "--response-direction")
         res = frf(rot, 2 * np.pi * grid, outputs=f_out, inputs=f_in, kind=args.kind)
         write_uff58(
             args.frf_uff58,
@@ -229,7 +239,7 @@ def cmd_export(args) -> int:
 
 def add_export_command(sub) -> None:
     """Register ``tyremodal export``."""
-    from .cli_rotating import _add_common, _hz
+    from .cli_rotating import add_common_options, hz_text
 
     p = sub.add_parser(
         "export",
@@ -239,7 +249,7 @@ def add_export_command(sub) -> None:
         "(default 0). Locations: angles in degrees about the axle (contact patch at -90) or "
         "node:N. UFF node numbers are our node index + 1; units SI.",
     )
-    _add_common(p, damping_default=0.02)
+    add_common_options(p, damping_default=0.02)
     p.add_argument(
         "--speed",
         type=number("--speed"),
@@ -288,8 +298,8 @@ def add_export_command(sub) -> None:
         help="FRF: displacement, velocity or acceleration per force (default receptance)",
     )
     # no defaults: cli_checks validates the grid only where all three are given
-    p.add_argument("--fmin", type=_hz("--fmin"), default=argparse.SUPPRESS, help="FRF, Hz")
-    p.add_argument("--fmax", type=_hz("--fmax"), default=argparse.SUPPRESS, help="FRF, Hz")
-    p.add_argument("--df", type=_hz("--df"), default=argparse.SUPPRESS, help="FRF step, Hz")
+    p.add_argument("--fmin", type=hz_text("--fmin"), default=argparse.SUPPRESS, help="FRF, Hz")
+    p.add_argument("--fmax", type=hz_text("--fmax"), default=argparse.SUPPRESS, help="FRF, Hz")
+    p.add_argument("--df", type=hz_text("--df"), default=argparse.SUPPRESS, help="FRF step, Hz")
     p.add_argument("--json", action="store_true", help="one JSON summary object on stdout")
     p.set_defaults(func=cmd_export)

@@ -50,7 +50,7 @@ _number = number
 _count = count
 
 
-def _hz(name: str):
+def hz_text(name: str):
     """A frequency in [0, MAX_FREQUENCY_HZ] Hz."""
     return number(name, nonneg=True, high=MAX_FREQUENCY_HZ, unit="Hz")
 
@@ -137,17 +137,17 @@ def _speed_fields(omega: float, rolling: float) -> dict:
     }
 
 
-def _preset(args):
+def command_preset(args):
     from .cli_common import load_model
 
     return load_model(args)
 
 
-def _basis(args):
+def command_basis(args):
     """The elastic modal basis of the command's preset, with progress on stderr."""
     from solver.pipeline import modal_basis
 
-    preset = _preset(args)
+    preset = command_preset(args)
     n_modes = args.modes if args.modes is not None else DEFAULT_MODES.get(preset.kind, 40)
     t0 = time.perf_counter()
     if getattr(args, "reduced", False):
@@ -170,13 +170,13 @@ def _basis(args):
     return preset, elastic
 
 
-def _damping(zeta: float):
+def damping_arg(zeta: float):
     from solver.damping import Damping
 
     return Damping.modal(zeta) if zeta else None
 
 
-def _speed_rad_s(args, rolling: float) -> float:
+def speed_from_args(args, rolling: float) -> float:
     """Ω (rad/s) of ``--speed``: as given, or with ``--kmh`` v / 3.6 / R_e."""
     from solver.speed import omega_from_kmh
 
@@ -210,7 +210,7 @@ def _save_figure(fig, path: str) -> None:
     print(f"wrote {path}", file=sys.stderr)
 
 
-def _add_common(p: argparse.ArgumentParser, *, damping_default: float) -> None:
+def add_common_options(p: argparse.ArgumentParser, *, damping_default: float) -> None:
     p.add_argument("model", help="preset name (e.g. tyre-ring) or path to a .toml preset")
     p.add_argument(
         "--modes",
@@ -298,7 +298,7 @@ def cmd_campbell(args) -> int:
     _check_png(args.plot)
     from solver.speed import kmh_from_omega, omega_from_kmh
 
-    preset, basis = _basis(args)
+    preset, basis = command_basis(args)
     radius, rolling = _radii(basis)
     omega = omega_from_kmh(speeds, radius_m=rolling) if args.kmh else speeds
     t0 = time.perf_counter()
@@ -310,7 +310,7 @@ def cmd_campbell(args) -> int:
     res = campbell(
         basis,
         omega,
-        damping=_damping(args.damping),
+        damping=damping_arg(args.damping),
         extra_stiffness=basis.road_stiffness(),
         centrifugal=args.centrifugal,
         progress=_progress_bar(),
@@ -329,7 +329,7 @@ def cmd_campbell(args) -> int:
     crit = res.critical_speed
     crit_kmh = None if crit is None else float(kmh_from_omega(crit, radius_m=rolling))
     out = res.to_dict()
-    pair = _n2_pair(basis, float(omega[-1]), _damping(args.damping), args.centrifugal)
+    pair = _n2_pair(basis, float(omega[-1]), damping_arg(args.damping), args.centrifugal)
     if args.json:
         out = {
             "model": preset.name,
@@ -390,7 +390,7 @@ def cmd_campbell(args) -> int:
 # --------------------------------------------------------------------------- frf
 
 
-def _location(text: str, option: str) -> tuple[str, float]:
+def location_arg(text: str, option: str) -> tuple[str, float]:
     """("angle", degrees) or ("node", index) from ``ANGLE_DEG`` or ``node:N``."""
     t = text.strip()
     if t.lower().startswith("node:"):
@@ -409,7 +409,7 @@ def _location(text: str, option: str) -> tuple[str, float]:
     return "angle", deg
 
 
-def _resolve(basis, loc: tuple[str, float], option: str) -> dict:
+def resolve_location(basis, loc: tuple[str, float], option: str) -> dict:
     from solver.frf import tread_node_at
 
     kind, value = loc
@@ -428,7 +428,7 @@ def _resolve(basis, loc: tuple[str, float], option: str) -> dict:
     }
 
 
-def _probe(basis, node: int, direction: str, option: str) -> np.ndarray:
+def probe_vector(basis, node: int, direction: str, option: str) -> np.ndarray:
     from solver.frf import probe
 
     if direction == "axial" and basis.dim != 3:
@@ -463,7 +463,7 @@ def cmd_frf(args) -> int:
         raise ValueError(f"--speed {args.speed!r} must be finite")
     freqs = frequency_grid(args.fmin, args.fmax, args.df)
     _check_png(args.plot)
-    drive_loc = _location(args.drive, "--drive")
+    drive_loc = location_arg(args.drive, "--drive")
     if args.hub:
         if args.response is not None or args.response_direction is not None:
             raise ValueError("--hub gives the hub force: leave out --response/--response-direction")
@@ -471,18 +471,18 @@ def cmd_frf(args) -> int:
             raise ValueError("--kind does not apply to --hub (the hub FRF is force per force)")
     elif args.response is None:
         raise ValueError("--response is required (an angle in degrees or node:N), or use --hub")
-    resp_loc = None if args.hub else _location(args.response, "--response")
+    resp_loc = None if args.hub else location_arg(args.response, "--response")
 
-    preset, basis = _basis(args)
+    preset, basis = command_basis(args)
     _, rolling = _radii(basis)
-    speed = _speed_rad_s(args, rolling)
-    drive = _resolve(basis, drive_loc, "--drive")
+    speed = speed_from_args(args, rolling)
+    drive = resolve_location(basis, drive_loc, "--drive")
     drive["direction"] = args.direction
-    f_in = _probe(basis, drive["node"], args.direction, "--direction")
+    f_in = probe_vector(basis, drive["node"], args.direction, "--direction")
     rot = rotating_model(
         basis,
         speed,
-        damping=_damping(args.damping),
+        damping=damping_arg(args.damping),
         extra_stiffness=basis.road_stiffness(),
         centrifugal=args.centrifugal,
     )
@@ -496,9 +496,9 @@ def cmd_frf(args) -> int:
         what = f"hub force per unit {args.direction} force at node {drive['node']}"
     else:
         kind = args.kind or "receptance"
-        response = _resolve(basis, resp_loc, "--response")
+        response = resolve_location(basis, resp_loc, "--response")
         response["direction"] = args.response_direction or args.direction
-        f_out = _probe(basis, response["node"], response["direction"], "--response-direction")
+        f_out = probe_vector(basis, response["node"], response["direction"], "--response-direction")
         res = frf(
             rot, omega, outputs=f_out, inputs=f_in, kind=kind, allow_unstable=args.allow_unstable
         )
@@ -593,9 +593,9 @@ def cmd_dispersion(args) -> int:
     _check_png(args.plot)
     if args.npz is not None and not args.npz.lower().endswith(".npz"):
         raise ValueError(f"--npz {args.npz!r}: the file name must end in .npz")
-    preset, basis = _basis(args)
+    preset, basis = command_basis(args)
     radius, rolling = _radii(basis)
-    speed = _speed_rad_s(args, rolling)
+    speed = speed_from_args(args, rolling)
     nbeta = basis.tread_beta.size
     max_order = args.max_order
     if max_order is None:  # the orders with a standing-tyre mode in (or near) the band, + 3
@@ -608,7 +608,7 @@ def cmd_dispersion(args) -> int:
     rot = rotating_model(
         basis,
         speed,
-        damping=_damping(args.damping),
+        damping=damping_arg(args.damping),
         extra_stiffness=basis.road_stiffness(),
         centrifugal=args.centrifugal,
     )
@@ -706,7 +706,7 @@ def add_rotating_commands(sub) -> None:
         description="Eigenvalues of the rotating reduced model over a speed grid, tracked into "
         "branches (n, forward/backward); stability from the real parts.",
     )
-    _add_common(p, damping_default=0.0)
+    add_common_options(p, damping_default=0.0)
     add_reduced_argument(p)
     p.add_argument(
         "--speeds",
@@ -736,7 +736,7 @@ def add_rotating_commands(sub) -> None:
         "the axle (from +x, counter-clockwise; the contact patch is at -90), mapped to the "
         "nearest tread node, or node:N for any node of the mesh.",
     )
-    _add_common(p, damping_default=0.02)
+    add_common_options(p, damping_default=0.02)
     add_reduced_argument(p)
     p.add_argument("--speed", type=_number("--speed"), required=True, help="Ω in rad/s (or --kmh)")
     p.add_argument("--kmh", action="store_true", help="--speed is a vehicle speed in km/h")
@@ -765,9 +765,9 @@ def add_rotating_commands(sub) -> None:
     p.add_argument(
         "--hub", action="store_true", help="force on the hub (x, y[, z]) per unit drive force"
     )
-    p.add_argument("--fmin", type=_hz("--fmin"), required=True, help="lowest frequency, Hz")
-    p.add_argument("--fmax", type=_hz("--fmax"), required=True, help="highest frequency, Hz")
-    p.add_argument("--df", type=_hz("--df"), required=True, help="frequency step, Hz")
+    p.add_argument("--fmin", type=hz_text("--fmin"), required=True, help="lowest frequency, Hz")
+    p.add_argument("--fmax", type=hz_text("--fmax"), required=True, help="highest frequency, Hz")
+    p.add_argument("--df", type=hz_text("--df"), required=True, help="frequency step, Hz")
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="one JSON object on stdout")
     out.add_argument(
@@ -788,12 +788,12 @@ def add_rotating_commands(sub) -> None:
         "Fourier-transformed around the circumference; +n are waves travelling with the "
         "rotation. The Kim–Bolton lines f_s + nΩ/2π are a pure-transport reference.",
     )
-    _add_common(p, damping_default=0.02)
+    add_common_options(p, damping_default=0.02)
     p.add_argument("--speed", type=_number("--speed"), required=True, help="Ω in rad/s (or --kmh)")
     p.add_argument("--kmh", action="store_true", help="--speed is a vehicle speed in km/h")
-    p.add_argument("--fmin", type=_hz("--fmin"), default=0.0, help="Hz (default 0)")
-    p.add_argument("--fmax", type=_hz("--fmax"), default=400.0, help="Hz (default 400)")
-    p.add_argument("--df", type=_hz("--df"), default=1.0, help="Hz (default 1)")
+    p.add_argument("--fmin", type=hz_text("--fmin"), default=0.0, help="Hz (default 0)")
+    p.add_argument("--fmax", type=hz_text("--fmax"), default=400.0, help="Hz (default 400)")
+    p.add_argument("--df", type=hz_text("--df"), default=1.0, help="Hz (default 1)")
     p.add_argument(
         "--drive",
         type=_number("--drive", low=-360.0, high=360.0, unit="degrees"),

@@ -123,7 +123,7 @@ def _needs_rigid_constraint(model: FEModel) -> bool:
     return model.fixed_dofs.size == 0
 
 
-def _state(model: FEModel, u: np.ndarray, p: float, *, tangent: bool = True):
+def pressure_state(model: FEModel, u: np.ndarray, p: float, *, tangent: bool = True):
     """Residual r = f_int − f_p, tangent (None without ``tangent``), stress, pressure force."""
     u_nodes = u.reshape(-1, model.dim)
     fe, ke, stress, _ = internal_force_and_tangent(
@@ -219,7 +219,7 @@ def solve_inflation(
     for step in range(1, nsteps + 1):
         p = p_target * step / nsteps
         for _ in range(max_iter):
-            r, K_T, stress, f_p = _state(model, u, p)
+            r, K_T, stress, f_p = pressure_state(model, u, p)
             scale = max(np.linalg.norm(f_p[free]), 1e-300)
             res = np.linalg.norm(r[free]) / scale
             history.append(res)
@@ -271,7 +271,7 @@ TRIAL_TOL = 1e-4
 """Relative residual of the trial step of load control (a predictor point, not a result)."""
 
 
-def _hub_force(model: FEModel, u: np.ndarray, u_ref: np.ndarray, r: np.ndarray) -> np.ndarray:
+def hub_force(model: FEModel, u: np.ndarray, u_ref: np.ndarray, r: np.ndarray) -> np.ndarray:
     dim = model.dim
     if model.fixed_dofs.size:
         # the rim holds the clamped nodes: force of the tyre on the rim = -reaction on the tyre
@@ -429,7 +429,7 @@ def solve_loaded(
         prev_active = None
         lu, lu_active, res_prev = None, None, np.inf
         for it in range(max_iter):
-            r_int, _, stress, f_p = _state(model, u, p, tangent=False)
+            r_int, _, stress, f_p = pressure_state(model, u, p, tangent=False)
             g = road.penetration(coords, u, y_touch + delta)
             f_c, K_c = road.assemble(g, ndof)
             f_f = model.foundation @ (u - u_inf)
@@ -457,7 +457,7 @@ def solve_loaded(
             prev_active = active
             iterations += 1
             if not reuse:
-                _, K_T, _, _ = _state(model, u, p)
+                _, K_T, _, _ = pressure_state(model, u, p)
                 A = model.restrict(K_T + K_c + model.foundation)
                 A = 0.5 * (A + A.T.tocsr())
                 lu = factor_mirror(A, split)  # the even half when the state is mirror symmetric
@@ -498,7 +498,7 @@ def solve_loaded(
                 "or a smaller load; check the road stiffness."
             )
         done.append((delta, float(road.force(road.penetration(coords, u, y_touch + delta)).sum())))
-    _, K_T, _, _ = _state(model, u, p)  # the tangent at the converged state
+    _, K_T, _, _ = pressure_state(model, u, p)  # the tangent at the converged state
     g = road.penetration(coords, u, y_touch + delta)
     fc = road.force(g)
     x_cur = coords + u.reshape(-1, model.dim)
@@ -528,7 +528,7 @@ def solve_loaded(
         residual_history=tuple(history),
         reaction=r,
         contact=contact,
-        hub_force=_hub_force(model, u, u_inf, r),
+        hub_force=hub_force(model, u, u_inf, r),
         speed=float(speed),
         reference_displacement=u_inf.reshape(-1, model.dim),
     )

@@ -366,7 +366,7 @@ def label_modes(
     return np.argmax(spectrum, axis=0), direction
 
 
-def _component_sum(dim: int, ndof: int, rows: np.ndarray) -> sp.csr_matrix:
+def component_sum(dim: int, ndof: int, rows: np.ndarray) -> sp.csr_matrix:
     """(dim × ndof) matrix summing the given DOFs by Cartesian component."""
     comp = rows % dim
     return sp.csr_matrix((np.ones(rows.size), (comp, rows)), shape=(dim, ndof))
@@ -447,10 +447,10 @@ def project_rotating_operators(
     out["convective"] = 0.5 * (out["convective"] - out["convective"].T)
     out["convective2"] = 0.5 * (out["convective2"] + out["convective2"].T)
     if model.fixed_dofs.size:  # clamped rim: minus the reactions at the clamped DOFs
-        S = _component_sum(model.dim, model.ndof, model.fixed_dofs)
+        S = component_sum(model.dim, model.ndof, model.fixed_dofs)
         rows = [-((S @ A) @ phi) for A in (state.tangent, M, B, Wt)]  # S A: a few rows
     else:  # foundation springs pull the rim along the ring's displacement
-        S = _component_sum(model.dim, model.ndof, np.arange(model.ndof))
+        S = component_sum(model.dim, model.ndof, np.arange(model.ndof))
         zero = np.zeros((model.dim, phi.shape[1]))
         rows = [S @ (model.foundation @ phi), zero, zero, zero]
     out["hub"] = np.stack(rows)

@@ -44,14 +44,14 @@ from .cache import cache_key, cached_arrays
 from .contact import ContactState, patch_length, road_for
 from .convection import convective_matrices, spin_operator
 from .eigensolvers import mass_operator
-from .equilibrium import Equilibrium, _hub_force, _state, solve_loaded
+from .equilibrium import Equilibrium, hub_force, pressure_state, solve_loaded
 from .mirror import factor_mirror, split_for_solves
 from .model import FEModel, build_model
 from .modes import (
     RIGID_BODY_HZ,
     ModalBasis,
-    _component_sum,
     centrifugal_geometric,
+    component_sum,
     compute_modes,
     label_modes,
     node_masses,
@@ -385,9 +385,9 @@ def _offline(
         "sample_seconds": np.array(timings),
     }
     if model.fixed_dofs.size:
-        S = _component_sum(model.dim, model.ndof, model.fixed_dofs)
+        S = component_sum(model.dim, model.ndof, model.fixed_dofs)
     else:
-        S = _component_sum(model.dim, model.ndof, np.arange(model.ndof))
+        S = component_sum(model.dim, model.ndof, np.arange(model.ndof))
     for c, cell in enumerate(_cells(nl, pressures.size)):
         W = _complement(M, shapes[cell[0]], [shapes[i] for i in cell[1:]])
         Q = np.concatenate([shapes[cell[0]], W], axis=1)  # M-orthonormal
@@ -546,7 +546,7 @@ def _galerkin_static(rm: ReducedModel, load: float, p: float, w_cell: np.ndarray
     for it in range(_NEWTON_MAX + 1):
         u = V @ a
         with np.errstate(all="ignore"):
-            r_int, K_T, _, f_p = _state(model, u, p, tangent=with_tangent)
+            r_int, K_T, _, f_p = pressure_state(model, u, p, tangent=with_tangent)
         with_tangent = False
         g = road.penetration(coords, u, y_touch + delta)
         f_c, _ = road.assemble(g, ndof)
@@ -610,7 +610,7 @@ def _reduced_hub_force(model: FEModel, u: np.ndarray, u_inf: np.ndarray, r: np.n
     free DOFs). A foundation: its spring forces, as for the full state."""
     if model.fixed_dofs.size:
         return -r.reshape(-1, model.dim).sum(axis=0)
-    return _hub_force(model, u, u_inf, r)
+    return hub_force(model, u, u_inf, r)
 
 
 def _cell_of(rm: ReducedModel, load: float, p: float) -> tuple[int, tuple, np.ndarray]:
@@ -690,7 +690,7 @@ def _reduced_basis(rm: ReducedModel, *, load: float, pressure: float | None, n_m
     if st["evaluated"] is not None:
         r_int, K_T, f_p = st["evaluated"]
     else:
-        r_int, K_T, _, f_p = _state(model, u, p)
+        r_int, K_T, _, f_p = pressure_state(model, u, p)
     height = st["y_touch"] + st["delta"]
     g = road.penetration(model.coords, u, height)
     f_c, _ = road.assemble(g, model.ndof)
@@ -746,7 +746,7 @@ def _reduced_basis(rm: ReducedModel, *, load: float, pressure: float | None, n_m
     cent = Y.T @ np.tensordot(w_cell, a_[f"cell{c}_centrifugal"], axes=1) @ Y
     hub_q = a_[f"cell{c}_hub"] @ Y  # (3 or 1, dim, n)
     if model.fixed_dofs.size:
-        S = _component_sum(model.dim, model.ndof, model.fixed_dofs)
+        S = component_sum(model.dim, model.ndof, model.fixed_dofs)
         hub = np.concatenate([-(S @ KPhi)[None], hub_q])
     else:
         zero = np.zeros((model.dim, n_modes))

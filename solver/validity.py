@@ -21,15 +21,24 @@ a question the model does not model, so :func:`check_validity` refuses it with
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
 from .elasticity import internal_force_and_tangent
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .equilibrium import Equilibrium
     from .model import FEModel
+
+
+class StaticState(Protocol):
+    """What the checks read of a static state (:class:`solver.equilibrium.Equilibrium` is one;
+    a protocol, so that this module, which the equilibrium solver calls, does not import it)."""
+
+    displacement: np.ndarray
+    """Nodal displacement (n_nodes, dim) (m)."""
+    contact: Any
+    """The road contact (``solver.contact.ContactState``) or None."""
 
 __all__ = [
     "DEFAULT_LIMITS",
@@ -138,7 +147,7 @@ def max_principal_strain(model: FEModel, displacement: np.ndarray) -> float:
 
 
 def validity_report(
-    model: FEModel, state: Equilibrium, *, limits: ValidityLimits = DEFAULT_LIMITS
+    model: FEModel, state: StaticState, *, limits: ValidityLimits = DEFAULT_LIMITS
 ) -> ValidityReport:
     """:class:`ValidityReport` of a static state (inflated or loaded)."""
     nodes = model.tread_nodes
@@ -179,7 +188,7 @@ def validity_report(
 
 def check_validity(
     model: FEModel,
-    state: Equilibrium,
+    state: StaticState,
     *,
     limits: ValidityLimits = DEFAULT_LIMITS,
     what: str = "equilibrium",

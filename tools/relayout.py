@@ -114,6 +114,7 @@ MAPPING: tuple[Move, ...] = (
     ),
     _m("solver/excitation.py", "solver/transient/excitation.py", "point forces, time signals"),
     _m("solver/transient.py", "solver/transient/stepping.py", "exact discrete-time modal stepping"),
+    _m("solver/transient_kernel.py", "solver/transient/kernel.py", "compiled step loop (numba)"),
     _m("solver/fullorder.py", "solver/transient/full_order.py", "full-order Newmark reference"),
     _m("solver/modal_contact.py", "solver/transient/modal_contact.py", "thesis §5.7 contact"),
     _m("solver/correction.py", "solver/transient/correction_vectors.py", "static corrections"),
@@ -127,6 +128,8 @@ MAPPING: tuple[Move, ...] = (
     _m("explorer/cli_transient.py", "explorer/cli/transient.py", "`simulate`"),
     _m("explorer/cli_explore.py", "explorer/cli/explore.py", "`explore`"),
     _m("explorer/cli_export.py", "explorer/cli/export.py", "`export`"),
+    _m("explorer/cli_json.py", "explorer/cli/json_output.py", "strict JSON on stdout"),
+    _m("explorer/cli_reduced.py", "explorer/cli/reduced.py", "`--reduced` answers"),
     # ---- explorer: the web GUI
     _m("explorer/app.py", "explorer/gui/app.py", "the viser app: threads, panels, animation"),
     _m("explorer/state.py", "explorer/gui/state.py", "parameters, requests, the worker"),
@@ -134,6 +137,8 @@ MAPPING: tuple[Move, ...] = (
     _m("explorer/scene.py", "explorer/gui/scene.py", "surface mesh and viser scene"),
     _m("explorer/panel.py", "explorer/gui/panels/base.py", "Panel and what it may use of the app"),
     _m("explorer/transient_panel.py", "explorer/gui/panels/transient.py", "the Transient tab"),
+    _m("explorer/userfiles.py", "explorer/gui/userfiles.py", "presets and roads by name, uploads"),
+    _m("explorer/scenes.py", "explorer/gui/scenes.py", "ready-made lecture demos"),
     # ---- explorer: plots and recordings
     _m("explorer/plots.py", "explorer/plots/gui_images.py", "GUI plots as RGB images"),
     _m("explorer/figures.py", "explorer/plots/cli_figures.py", "figures for `--plot` files"),

@@ -38,7 +38,7 @@ from ..assembly import SparsePattern, element_dofs, quadrature
 from ..elasticity import Material, internal_force_and_tangent, mass_matrices
 from ..mesh import StructuredMesh
 from ..modes import ModalBasis
-from .matrices import InteropError, NodeTable, _axle_frame, basis_from_matrices, tread_line
+from .matrices import InteropError, NodeTable, axle_frame, basis_from_matrices, tread_line
 
 __all__ = ["InpDeck", "SolidModel", "read_inp", "solid_basis", "solid_model", "write_inp_hex27"]
 
@@ -47,7 +47,7 @@ NODES_PER_TYPE = {"C3D27": 27, "CAX8": 8, "CAX8R": 8, "CAX4": 4, "CAX4R": 4}
 (:mod:`solver.interop.revolve` turns those into C3D27 solids)."""
 
 # Abaqus C3D27 local node -> (ξ, η, ζ)
-_C3D27 = np.array(
+C3D27_NODES = np.array(
     [
         (-1, -1, -1), (1, -1, -1), (1, 1, -1), (-1, 1, -1),
         (-1, -1, 1), (1, -1, 1), (1, 1, 1), (-1, 1, 1),
@@ -65,10 +65,12 @@ corners with (x, y, z) = (ξ, η, ζ)."""
 
 def _corners_of(local: np.ndarray) -> list[int]:
     """Abaqus corner indices spanned by an edge/face/centre node at local position ``local``."""
-    return [c for c in range(8) if all(local[k] == 0 or local[k] == _C3D27[c][k] for k in range(3))]
+    return [
+        c for c in range(8) if all(local[k] == 0 or local[k] == C3D27_NODES[c][k] for k in range(3))
+    ]
 
 
-_ENTITY = [_corners_of(_C3D27[a]) for a in range(27)]
+_ENTITY = [_corners_of(C3D27_NODES[a]) for a in range(27)]
 
 
 @dataclass(frozen=True, eq=False)
@@ -430,7 +432,7 @@ def solid_model(
             f"{src}, line {deck.element_lines[e]}: element {deck.element_labels[e]} is in none "
             f"of the material sets {', '.join(names)}"
         )
-    rot, c = _axle_frame(axis, centre, 3)
+    rot, c = axle_frame(axis, centre, 3)
     coords_all = (deck.nodes.coords - c) @ rot.T
     skm, node_of_dof, used = _skfem_mesh(deck, coords_all)
     _check_node_order(deck, skm)
@@ -555,7 +557,7 @@ def write_inp_hex27(
 
     ref = np.rint(2 * ElementHex2().doflocs - 1).astype(int)  # (27, 3)
     lookup = {tuple(p): i for i, p in enumerate(ref.tolist())}
-    order = [lookup[tuple(p)] for p in _C3D27.tolist()]
+    order = [lookup[tuple(p)] for p in C3D27_NODES.tolist()]
     conn = t[:, order]
     with Path(path).open("w", encoding="utf-8") as fh:
         fh.write("*HEADING\nwritten by tyre-modal (C3D27)\n*NODE, NSET=NALL\n")

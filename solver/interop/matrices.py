@@ -365,7 +365,7 @@ def write_abaqus_mtx(
     return Path(path)
 
 
-def _axle_frame(axis, centre, dim: int) -> tuple[np.ndarray, np.ndarray]:
+def axle_frame(axis, centre, dim: int) -> tuple[np.ndarray, np.ndarray]:
     """Rotation R (rows: e_x', e_y', e_z' = axle) and the centre, in the model's dimension."""
     c = np.zeros(dim) if centre is None else np.asarray(centre, dtype=float)
     if dim == 2:
@@ -460,7 +460,7 @@ def basis_from_matrices(
     free = np.setdiff1d(np.arange(ndof), fixed)
     if not 1 <= n_modes < free.size - 1:
         raise ValueError(f"n_modes {n_modes} is out of range [1, {free.size - 2}] (free DOFs)")
-    rot, c = _axle_frame(axis, centre, dim)
+    rot, c = axle_frame(axis, centre, dim)
     coords = (coords0 - c) @ rot.T
     T = sp.kron(sp.identity(nnodes), sp.csr_matrix(rot), format="csr")
     K = (T @ K @ T.T).tocsr()

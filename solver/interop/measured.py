@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..modes import RIGID_BODY_HZ, ModalBasis, label_modes
-from .matrices import InteropError, _axle_frame, tread_line
+from .matrices import InteropError, axle_frame, tread_line
 
 __all__ = ["MeasuredModes", "read_uff_modes"]
 
@@ -202,7 +202,7 @@ def read_uff_modes(
             zeta.append(float(rec.get("modal_damp_vis", 0.0) or 0.0))
         shapes.append(r)
     idx = np.array([pos[int(n)] for n in nodes])
-    rot, c = _axle_frame(axis, centre, 3)
+    rot, c = axle_frame(axis, centre, 3)
     coords = (x[idx] - c) @ rot.T
     phi = np.stack([s @ rot.T for s in shapes], axis=-1).reshape(3 * nodes.size, len(shapes))
     tread, beta = tread_line(coords, rtol=TREAD_RTOL)

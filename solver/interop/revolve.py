@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .inp_mesh import _C3D27, InpDeck
+from .inp_mesh import C3D27_NODES, InpDeck
 from .matrices import InteropError, NodeTable
 
 __all__ = ["revolve_section"]
@@ -106,8 +106,8 @@ def revolve_section(section: InpDeck, *, elements: int) -> InpDeck:
     labels = np.arange(1, npts * nk + 1)
     # C3D27 local (ξ, η, ζ): ξ, η on the section (s, t), ζ around (β)
     q9 = {tuple(p): i for i, p in enumerate(_Q9.tolist())}
-    sec_idx = np.array([q9[(int(p[0]), int(p[1]))] for p in _C3D27])
-    dk = _C3D27[:, 2] + 1  # 0, 1, 2 angle steps from the element's first angle
+    sec_idx = np.array([q9[(int(p[0]), int(p[1]))] for p in C3D27_NODES])
+    dk = C3D27_NODES[:, 2] + 1  # 0, 1, 2 angle steps from the element's first angle
     j = np.arange(elements)
     k = (2 * j[:, None] + dk[None, :]) % nk  # (elements, 27)
     pts = nine[:, sec_idx]  # (nsec, 27)
