@@ -102,7 +102,10 @@ def _package_hash(version: str) -> str:
 def _hash_tree(folder: Path, version: str) -> str:
     h = hashlib.sha256()
     h.update(f"version={version}\0".encode())
-    for f in sorted(folder.rglob("*.py"), key=lambda p: p.relative_to(folder).as_posix()):
+    files = [f for f in folder.rglob("*.py") if f.relative_to(folder).parts[0] != "assets"]
+    for f in sorted(files, key=lambda p: p.relative_to(folder).as_posix()):
+        # the code only: solver/assets (the presets, shipped as package data) holds a generator
+        # script beside its data, which is no part of the computation
         data = f.read_bytes()
         h.update(f"{f.relative_to(folder).as_posix()}\0{len(data)}\0".encode())
         h.update(data)

@@ -41,7 +41,8 @@ def test_key_covers_every_solver_module(tmp_path):
     shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
     base = source_hash(copy, version="0.1.0")
     assert base == source_hash(PACKAGE, version="0.1.0")  # the copy hashes like the package
-    modules = sorted(copy.rglob("*.py"))
+    # every module of the code (solver/assets holds data and a generator script beside it)
+    modules = sorted(m for m in copy.rglob("*.py") if m.relative_to(copy).parts[0] != "assets")
     # the modules the old hand-kept list left out are among them
     assert {"cyclic.py", "eigensolvers.py", "mirror.py", "spectrum.py", "threads.py"} <= {
         m.name for m in modules
