@@ -45,6 +45,7 @@ from .engine import (
 )
 from .recording import APP_MODE, LiveLogger, mode_blueprint, record_mode, rrd_bytes, start_live
 from .scene import ViserTyreView, band_of_faces
+from .scenes import SCENES, Scene, bryan_split_hz, get_scene
 from .state import (
     FRF_KINDS,
     PARAM_FIELDS,
@@ -80,6 +81,10 @@ SYNC_QUIET_SECONDS = 0.3
 
 PARAM_FIELD = {f.name: f for f in PARAM_FIELDS}
 VIEW_FIELD = {f.name: f for f in VIEW_FIELDS}
+
+NO_SCENE = "— choose a demo —"
+DEFAULT_CAMERA = ((0.46, 0.26, 0.80), (0.0, -0.05, 0.0))
+"""Camera position and look-at point (m, y up) a client starts with."""
 
 COLOUR_MODES = {"instantaneous |u(t)|": "instantaneous", "amplitude |shape|": "amplitude"}
 
@@ -136,6 +141,21 @@ class Panel:
         """Show that the panel has no data (e.g. after an error)."""
 
 
+def _fmt_pct(ratio: float) -> str:
+    """A ratio as a percentage with two decimals, never "-0.00" (ζ = 0 of an undamped mode
+    comes out of the eigen-solver as ±1e-17)."""
+    text = f"{100 * ratio:.2f}"
+    return "0.00" if text == "-0.00" else text
+
+
+def has_foundation(preset) -> bool:
+    """The preset's ring sits on a foundation (spokes): a free ring has none, a torus none."""
+    return getattr(preset, "kind", "") == "ring" and (
+        getattr(preset, "foundation_radial", 0) > 0
+        or getattr(preset, "foundation_tangential", 0) > 0
+    )
+
+
 def _fmt_harmonic(h: int, direction: str) -> str:
     """Signed harmonic of a mode row: +n forward, −n backward, n standing (by the dominant
     part's direction, also for a mode labelled "mixed")."""
@@ -176,7 +196,7 @@ class ModesPanel(Panel):
                 _fmt_harmonic(r["harmonic"], r["direction"]),
                 r["label"],
                 f"{100 * r['purity']:.0f}",
-                f"{100 * r['damping_ratio']:.2f}",
+                _fmt_pct(r["damping_ratio"]),
                 mark,
             ]
             if r["index"] == sel:
@@ -194,6 +214,20 @@ class ModesPanel(Panel):
 
 class _ImagePanel(Panel):
     placeholder = "computing…"
+    shown_image: np.ndarray | None = None  # the figure on screen (exported as PNG)
+    _shown: tuple | None = None  # (data object, options) of the figure on screen
+    drawn = 0  # figures drawn (a reused result is not drawn again)
+
+    def put(self, data, options: tuple, draw) -> None:
+        """Show ``draw()`` unless the figure of this very ``data`` object with these
+        ``options`` is on screen already (a result reused from the cache is not redrawn)."""
+        if self._shown is not None and self._shown[0] is data and self._shown[1] == options:
+            return
+        image = draw()
+        self.image.image = image
+        self.shown_image = image
+        self._shown = (data, options)
+        self.drawn += 1
 
     def build(self, app):
         self.note = app.server.gui.add_markdown("")
@@ -211,8 +245,15 @@ class CampbellPanel(_ImagePanel):
         return app.engine.campbell(fast, check)
 
     def show(self, app, fast, data):
-        self.image.image = plots.campbell_image(
-            data, fast.params.speed_kmh, fast.bundle.rolling_radius, title=fast.bundle.preset.name
+        self.put(
+            data,
+            (fast.params.speed_kmh,),
+            lambda: plots.campbell_image(
+                data,
+                fast.params.speed_kmh,
+                fast.bundle.rolling_radius,
+                title=fast.bundle.preset.name,
+            ),
         )
         crit = data.critical_speed
         self.note.content = (
@@ -236,7 +277,12 @@ class FRFPanel(_ImagePanel):
 
     def show(self, app, fast, data):
         res, markers = data
-        self.image.image = plots.frf_image(res, markers, title=f"{fast.params.speed_kmh:.0f} km/h")
+        title = f"{fast.params.speed_kmh:.0f} km/h"
+        self.put(
+            res,
+            (tuple(sorted(markers.items())), title),
+            lambda: plots.frf_image(res, markers, title=title),
+        )
         self.note.content = (
             f"Tread impact v/λ = **{markers['tread_impact_hz']:.0f} Hz**, "
             f"cavity resonance c/(2π r) = **{markers['cavity_hz']:.0f} Hz** "
@@ -252,7 +298,8 @@ class DispersionPanel(_ImagePanel):
         return app.engine.dispersion(fast)
 
     def show(self, app, fast, data):
-        self.image.image = plots.dispersion_image(data, title=f"{fast.params.speed_kmh:.0f} km/h")
+        title = f"{fast.params.speed_kmh:.0f} km/h"
+        self.put(data, (title,), lambda: plots.dispersion_image(data, title=title))
         self.note.content = (
             "Spatial Fourier transform of the tread's radial FRFs; circles: the Kim–Bolton "
             "pure-transport reference f_s + nΩ/2π (not the model)."
@@ -290,6 +337,7 @@ class AnimationLoop(threading.Thread):
         self.shown_at: dict[int, float] = {}
         self._halt = threading.Event()
         self._key = None
+        self._arrow_key = None
         self._bundle = None
         self._shape = None
 
@@ -320,13 +368,22 @@ class AnimationLoop(threading.Thread):
         scene = app.tyre_view
         if self._bundle is not b:
             static_nodes = b.surface.node_reference + b.static_u
-            scene.set_surface(b.surface, b.contact, static_nodes)
+            scene.set_surface(
+                b.surface, b.contact, static_nodes, foundation=has_foundation(b.preset)
+            )
             self._bundle = b
             self._key = None
+            self._arrow_key = None
         nmodes = res.modes.eigenvalues.size
         index = min(max(int(view.mode_index), 0), nmodes - 1)
         key = (id(res), index, view.colour_by, view.amplitude_pct)
         changed = key != self._key
+        standing = res.modes.direction[index] == "standing"
+        wave = 0 if standing else int(np.sign(res.modes.harmonic[index]))
+        arrow_key = (id(b), float(np.sign(res.speed)), wave)
+        if arrow_key != self._arrow_key:
+            scene.set_arrows(b.radius, b.surface.width, spin=res.speed, wave=wave)
+            self._arrow_key = arrow_key
         if changed:
             shape = b.mode_shape(res.modes, index)
             peak = float(np.linalg.norm(np.abs(shape), axis=1).max()) or 1.0
@@ -452,6 +509,9 @@ class ExplorerApp:
         Stream the animation live to rerun.
     n_modes : int
         Initial number of modes.
+    speed_kmh, load_n : float
+        The operating point to start on (default 90 km/h, 3000 N: the physics shows; a free
+        ring drops the load).
     fps : float
         Animation frame rate (30-60).
     memory_limit_bytes : int, optional
@@ -474,7 +534,8 @@ class ExplorerApp:
         rerun: str = "off",
         n_modes: int = 40,
         fps: float = 30.0,
-        speed_kmh: float = 60.0,
+        speed_kmh: float = 90.0,
+        load_n: float = 3000.0,
         user_dir=None,
         memory_limit_bytes: int | None = None,
         start: bool = True,
@@ -490,7 +551,10 @@ class ExplorerApp:
         self.cancel_event = threading.Event()
         self.view = ViewState()
         self._params_lock = threading.Lock()
-        self.params = Params(model=model, n_modes=int(n_modes), speed_kmh=float(speed_kmh))
+        self.defaults = Params(
+            model=model, n_modes=int(n_modes), speed_kmh=float(speed_kmh), load_n=float(load_n)
+        )
+        self.params = self.defaults
         self.result: FastResult | None = None
         self.error: str | None = None
         self.latencies: list[float] = []
@@ -504,7 +568,10 @@ class ExplorerApp:
         self._sync_due: float | None = None
         self._stopping = False
         self.panels: list[Panel] = []
-        self.scene_owner: Panel | None = None  # a panel drawing the tyre; the animation waits
+        self._scene_owner: Panel | None = None  # a panel drawing the tyre; the animation waits
+        self._split: tuple | None = None  # (result, its split_summary)
+        self.pending_mode = None  # (n, direction) a scene asks to animate on its next result
+        self.current_scene: Scene | None = None
         self.live: LiveLogger | None = None
         self.rerun_message = ""
         if rerun != "off":
@@ -538,6 +605,69 @@ class ExplorerApp:
         )
         if start:
             self.start()
+
+    # ------------------------------------------------------------------ what is shown
+    @property
+    def scene_owner(self) -> Panel | None:
+        """The panel drawing the 3D view (the transient playback), or None: the mode animation."""
+        return self._scene_owner
+
+    @scene_owner.setter
+    def scene_owner(self, panel: Panel | None) -> None:
+        changed = panel is not self._scene_owner
+        self._scene_owner = panel
+        if changed:
+            self.refresh_texts()
+
+    def refresh_texts(self) -> None:
+        """Every text that describes what is shown, from the current result and view: the
+        status lines, the mode table's ▶ marker, the play button, the 3D view's description.
+        Called whenever the selection, the playing state or the owner of the 3D view changes."""
+        fast = self.result
+        owner = self._scene_owner
+        playing = self.view.playing
+        self.play_button.label = "Pause" if playing else "Play"
+        self.play_button.icon = viser.Icon.PLAYER_PAUSE if playing else viser.Icon.PLAYER_PLAY
+        self.play_button.disabled = owner is not None
+        if fast is None:
+            return
+        self.status.content = self._status_text(fast)
+        self.view_note.content = self._view_text(fast)
+        for panel in self.panels:
+            if panel.fast:
+                panel.show(self, fast, None)
+
+    def _view_text(self, fast: FastResult) -> str:
+        """What the 3D view shows, in words."""
+        if self._scene_owner is not None:
+            return (
+                f"**The 3D view shows the {self._scene_owner.title.lower()} playback** (see its "
+                "tab; untick *Show in 3D* there to return to the mode animation)."
+            )
+        m = fast.modes
+        j = min(self.view.mode_index, m.n.size - 1)
+        d = m.direction[j]
+        travel = {
+            "forward": "travels **with** the rotation (forward wave)",
+            "backward": "travels **against** the rotation (backward wave)",
+        }.get(d, "does not travel (standing wave)")
+        b = fast.bundle
+        parts = [
+            "**What am I looking at.** The axle-fixed (Eulerian) frame: the axle stays put, the "
+            "material flows round at Ω (grey arrow: direction of rotation)"
+            + (", the road stays still under it" if b.contact.loaded else "")
+            + f". The animated mode (n = {int(m.n[j])}) {travel}"
+            + ("; black arrow: its travel." if d != "standing" else ".")
+            + " Colours: displacement magnitude of the mode, blue = 0 to red = the largest "
+            "(scale below); the shape is exaggerated to the *Amplitude* slider.",
+        ]
+        if b.contact.loaded:
+            parts.append("Magenta dots and outline: the contact patch on the road.")
+        if has_foundation(b.preset):
+            parts.append("Grey spokes: the ring's elastic foundation (sidewall springs).")
+        elif b.preset.kind == "ring":
+            parts.append("A free ring: no foundation, no road; inflated only.")
+        return " ".join(parts)
 
     # ------------------------------------------------------------------ life cycle
     @property
@@ -616,9 +746,154 @@ class ExplorerApp:
         return model
 
     def set_view(self, **changes) -> None:
-        """Record new animation inputs, checked against :data:`~explorer.state.VIEW_FIELDS`."""
-        self.view.update(**validate(changes, VIEW_FIELDS))
+        """Record new animation inputs, checked against :data:`~explorer.state.VIEW_FIELDS`;
+        a new selection or playing state updates every text that describes it at once."""
+        checked = validate(changes, VIEW_FIELDS)
+        res = self.result
+        if "mode_index" in checked and res is not None:
+            if checked["mode_index"] >= res.modes.eigenvalues.size:
+                raise InputError(
+                    "mode_index",
+                    f"Mode = #{checked['mode_index'] + 1} refused: must be in "
+                    f"[1, {res.modes.eigenvalues.size}]",
+                )
+        self.view.update(**checked)
+        if {"mode_index", "playing"} & set(checked):
+            if "mode_index" in checked:
+                label = next(
+                    (k for k, i in self._mode_labels.items() if i == checked["mode_index"]), None
+                )
+                if label is not None and self.mode_dd.value != label:
+                    with self._muted():
+                        self.mode_dd.value = label
+            self.refresh_texts()
         self._schedule_sync()
+
+    def step_mode(self, step: int) -> int:
+        """Select the next (``step`` = +1) or previous (−1) mode of the table (wrapping)."""
+        res = self.result
+        if res is None:
+            return self.view.mode_index
+        count = res.modes.eigenvalues.size
+        index = (self.view.mode_index + int(step)) % count
+        self.set_view(mode_index=index)
+        return index
+
+    def partner_mode(self) -> int:
+        """Switch between the forward and backward wave of the selected mode's order n: the
+        mode of the same n travelling the other way, nearest in frequency (unchanged if none)."""
+        res = self.result
+        if res is None:
+            return self.view.mode_index
+        m = res.modes
+        j = min(self.view.mode_index, m.n.size - 1)
+        other = {"forward": "backward", "backward": "forward"}.get(m.direction[j])
+        cand = [k for k in range(m.n.size) if m.n[k] == m.n[j] and m.direction[k] == other]
+        if not cand:
+            return j
+        k = int(min(cand, key=lambda k: abs(m.frequencies_hz[k] - m.frequencies_hz[j])))
+        self.set_view(mode_index=k)
+        return k
+
+    def reset(self) -> int:
+        """Every input back to its start value: the model and operating point the server was
+        started on, the animation settings, the 3D view handed back to the mode animation."""
+        for panel in self.panels:
+            release = getattr(panel, "release_view", None)
+            if release is not None and self._scene_owner is panel:
+                release()
+        d = ViewState()
+        self.view.update(
+            amplitude_pct=d.amplitude_pct,
+            rate_hz=d.rate_hz,
+            colour_by=d.colour_by,
+            playing=d.playing,
+            cycles=d.cycles,
+        )
+        self.pending_mode = None
+        self.current_scene = None
+        self.scene_note.content = ""
+        with self._muted():
+            self.scene_dd.value = NO_SCENE
+        cam = self.server.initial_camera
+        cam.position, cam.look_at = DEFAULT_CAMERA
+        for client in self.server.get_clients().values():
+            client.camera.position, client.camera.look_at = DEFAULT_CAMERA
+        with self._params_lock:
+            self.params = self.defaults
+        self.refresh_texts()
+        self.sync_clients()
+        self._schedule_sync()
+        return self.submit(self.defaults)
+
+    # ------------------------------------------------------------------ exports
+    def table_csv(self) -> str:
+        """The mode table on screen as CSV (one row per complex mode)."""
+        import csv
+        import io
+
+        fast = self.result
+        if fast is None:
+            raise ValueError("no result yet: nothing to export")
+        out = io.StringIO()
+        w = csv.writer(out)
+        p = fast.params
+        w.writerow(
+            [
+                f"# {fast.bundle.preset.name}",
+                f"v = {p.speed_kmh:g} km/h",
+                f"F = {p.load_n:g} N",
+                f"zeta = {p.damping_pct:g} %",
+                f"centrifugal = {p.centrifugal}",
+            ]
+        )
+        w.writerow(
+            [
+                "index",
+                "frequency_hz",
+                "n",
+                "harmonic",
+                "direction",
+                "label",
+                "purity",
+                "damping_ratio_pct",
+                "stable",
+            ]
+        )
+        for r in mode_rows(fast.modes):
+            w.writerow(
+                [
+                    r["index"] + 1,
+                    f"{r['frequency_hz']:.6g}",
+                    r["n"],
+                    r["harmonic"],
+                    r["direction"],
+                    r["label"],
+                    f"{r['purity']:.4f}",
+                    _fmt_pct(r["damping_ratio"]),
+                    r["stable"],
+                ]
+            )
+        return out.getvalue()
+
+    def plots_zip(self) -> bytes:
+        """The mode table (CSV) and every plot on screen (PNG) in one .zip."""
+        import io
+        import zipfile
+
+        buf = io.BytesIO()
+        with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr("modes.csv", self.table_csv())
+            for panel in self.panels:
+                image = getattr(panel, "shown_image", None)
+                if image is not None:
+                    z.writestr(f"{panel.title.lower()}.png", _png(image))
+        return buf.getvalue()
+
+    def screenshot_png(self, client, *, width: int = 1280, height: int = 800) -> bytes:
+        """A PNG of the 3D view as ``client`` renders it (viser's ``get_render``)."""
+        img = client.get_render(height=height, width=width, transport_format="png", timeout=20.0)
+        return _png(np.asarray(img))
 
     def user_input(self, handle, apply, value) -> bool:
         """Apply one client's value; refuse it (nothing changes) when it is out of range.
@@ -756,8 +1031,7 @@ class ExplorerApp:
         scene.set_up_direction("+y")
         self._configure_rendering(self.light)
         cam = self.server.initial_camera
-        cam.position = (0.46, 0.26, 0.80)
-        cam.look_at = (0.0, -0.05, 0.0)
+        cam.position, cam.look_at = DEFAULT_CAMERA
         with contextlib.suppress(Exception):
             cam.up = (0.0, 1.0, 0.0)
 
@@ -784,6 +1058,25 @@ class ExplorerApp:
         )
         gui.set_panel_label("tyre-modal explorer")
         self.status = gui.add_markdown("*starting…*")
+        with gui.add_folder("Lecture"):
+            self.scene_dd = gui.add_dropdown(
+                "Scene",
+                [NO_SCENE, *(s.title for s in SCENES)],
+                initial_value=NO_SCENE,
+                hint="a ready-made demo: model, operating point, mode, camera and a few words",
+            )
+            self.scene_note = gui.add_markdown("")
+            self.reset_button = gui.add_button(
+                "Reset to defaults", icon=viser.Icon.REFRESH, hint="model, operating point, view"
+            )
+            self.screenshot_button = gui.add_button(
+                "Screenshot (PNG)", icon=viser.Icon.CAMERA, hint="the 3D view as you see it"
+            )
+            self.export_button = gui.add_button(
+                "Export table + plots (.zip)",
+                icon=viser.Icon.DOWNLOAD,
+                hint="modes.csv and the Campbell, FRF and dispersion PNGs",
+            )
         model = self.params.model
         F = PARAM_FIELD
         with gui.add_folder("Model"):
@@ -810,7 +1103,7 @@ class ExplorerApp:
 
             self.speed = slider("speed_kmh", 1.0, float(self.params.speed_kmh))
             self.speed_note = gui.add_markdown("")
-            self.load = slider("load_n", 100.0, 0.0)
+            self.load = slider("load_n", 100.0, float(self.params.load_n))
             self.load_note = gui.add_markdown("")
             self.pressure = slider("pressure_kpa", 5.0, 200.0)
             self.damping = slider("damping_pct", 0.1, 2.0)
@@ -825,6 +1118,14 @@ class ExplorerApp:
         with gui.add_folder("Animation"):
             self.mode_dd = gui.add_dropdown("Mode", ["—"], initial_value="—")
             self.play_button = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
+            self.prev_button = gui.add_button("Previous mode", icon=viser.Icon.CHEVRON_LEFT)
+            self.next_button = gui.add_button("Next mode", icon=viser.Icon.CHEVRON_RIGHT)
+            self.partner_button = gui.add_button(
+                "Forward ⇄ backward",
+                icon=viser.Icon.ARROWS_LEFT_RIGHT,
+                hint="the same n travelling the other way",
+            )
+            self.view_note = gui.add_markdown("")
             va, vr = VIEW_FIELD["amplitude_pct"], VIEW_FIELD["rate_hz"]
             self.amplitude = gui.add_slider(va.label, va.lo, va.hi, 0.5, 4.0)
             self.rate = gui.add_slider(vr.label, vr.lo, vr.hi, 0.05, 0.5)
@@ -913,10 +1214,44 @@ class ExplorerApp:
 
         @self.play_button.on_click
         def _(event):
-            playing = not self.view.playing
-            self.view.update(playing=playing)
-            self.play_button.label = "Pause" if playing else "Play"
-            self.play_button.icon = viser.Icon.PLAYER_PAUSE if playing else viser.Icon.PLAYER_PLAY
+            self.set_view(playing=not self.view.playing)
+
+        @self.prev_button.on_click
+        def _(event):
+            self.step_mode(-1)
+
+        @self.next_button.on_click
+        def _(event):
+            self.step_mode(+1)
+
+        @self.partner_button.on_click
+        def _(event):
+            self.partner_mode()
+
+        on(self.scene_dd, self._select_scene)
+
+        @self.reset_button.on_click
+        def _(event):
+            self.reset()
+
+        def download(event, name: str, make) -> None:
+            try:
+                data = make(event.client)
+            except (ValueError, TimeoutError) as exc:
+                self._show_error(f"export failed: {exc}")
+                return
+            target = event.client if event.client is not None else self.server
+            target.send_file_download(name, data, save_immediately=True)
+
+        @self.screenshot_button.on_click
+        def _(event):
+            if event.client is None:
+                return
+            download(event, "tyre-modal-view.png", self.screenshot_png)
+
+        @self.export_button.on_click
+        def _(event):
+            download(event, "tyre-modal-export.zip", lambda client: self.plots_zip())
 
         @self.cancel_button.on_click
         def _(event):
@@ -928,10 +1263,8 @@ class ExplorerApp:
             if data is None:
                 return
             name = f"tyre-modal-{self.result.bundle.preset.name}.rrd"
-            if event.client is not None:
-                event.client.send_file_download(name, data)
-            else:
-                self.server.send_file_download(name, data)
+            target = event.client if event.client is not None else self.server
+            target.send_file_download(name, data, save_immediately=True)  # one click
 
     # ------------------------------------------------------------------ worker stages
     def _progress(self, fraction, text) -> None:
@@ -1034,6 +1367,7 @@ class ExplorerApp:
         else:
             self.load_note.content = "unloaded (inflated only): no road contact"
         self.status.content = self._status_text(fast)
+        self.view_note.content = self._view_text(fast)
         self.model_note.content = self._model_text(fast)
         self._schedule_sync()  # once input rests, every client shows these accepted values
 
@@ -1041,8 +1375,14 @@ class ExplorerApp:
         b = fast.bundle
         rows = mode_rows(fast.modes)
         unstable = sum(not r["stable"] for r in rows)
-        split = split_summary(fast, 2)
+        cached = self._split
+        if cached is not None and cached[0] is fast:
+            split = cached[1]
+        else:
+            split = split_summary(fast, 2)
+            self._split = (fast, split)
         sel = rows[min(self.view.mode_index, len(rows) - 1)]
+        owner = self._scene_owner
         p = fast.params
         lines = [
             f"**{b.preset.name}** · {b.preset.kind} · {b.info.get('dof', 0)} DOF · "
@@ -1054,20 +1394,33 @@ class ExplorerApp:
                 else "unloaded"
             )
             + f" · ζ = {p.damping_pct:.1f} %",
-            f"Animating #{sel['index'] + 1}: **{sel['frequency_hz']:.2f} Hz**, "
+            (
+                f"3D view: **{owner.title.lower()} playback**; the mode animation waits "
+                f"(selected #{sel['index'] + 1}): "
+                if owner is not None
+                else f"Animating #{sel['index'] + 1}"
+                + ("" if self.view.playing else " (paused)")
+                + ": "
+            )
+            + f"**{sel['frequency_hz']:.2f} Hz**, "
             f"n = {_fmt_harmonic(sel['harmonic'], sel['direction'])}, "
-            f"{sel['label']} ({100 * sel['purity']:.0f} %), ζ = {100 * sel['damping_ratio']:.2f} %"
+            f"{sel['label']} ({100 * sel['purity']:.0f} %), ζ = {_fmt_pct(sel['damping_ratio'])} %"
             + ("" if sel["stable"] else " **⚠ unstable**"),
         ]
         lines.append(split_text(split))
+        if split["tracked"] and b.preset.kind == "ring" and not has_foundation(b.preset):
+            lines.append(
+                f"Bryan (thin ring, first order in Ω): Δ = 2nΩ(n²−1)/((n²+1)2π) = "
+                f"{bryan_split_hz(2, fast.speed):.2f} Hz"
+            )
         lines.append(f"**⚠ {unstable} unstable mode(s)**" if unstable else "all modes stable")
         return "  \n".join(lines)
 
     def _model_text(self, fast: FastResult) -> str:
         b = fast.bundle
-        src = "cache" if b.info.get("cache_hit") else "computed"
+        src = "read from the cache" if b.info.get("cache_hit") else "computed for this model"
         pr = b.preset
-        text = f"{pr.description or pr.name}  \nbasis from {src}"
+        text = f"{pr.description or pr.name}  \nmodal basis {src}"
         if b.has_pressure:
             text += f", p = {pr.pressure / 1e3:.0f} kPa"
         return text
@@ -1096,6 +1449,13 @@ class ExplorerApp:
         """Keep the selected mode across results: on the same basis the mode of largest MAC
         (:func:`follow_mode`); on another basis the same n and travel direction, nearest f."""
         m = fast.modes
+        wanted, self.pending_mode = self.pending_mode, None
+        if wanted is not None:  # a scene's mode: order n, travel direction, nearest frequency
+            n_w, d_w = wanted
+            same = [j for j in range(m.n.size) if m.n[j] == n_w and m.direction[j] == d_w]
+            same = same or [j for j in range(m.n.size) if m.n[j] == n_w]
+            if same:
+                return int(min(same, key=lambda j: m.frequencies_hz[j]))
         if prev is None:
             n2 = [j for j in range(m.n.size) if m.n[j] == 2]
             return n2[0] if n2 else 0
@@ -1148,6 +1508,47 @@ class ExplorerApp:
             raise InputError("mode_index", f"Mode = {label!r} refused: choose a listed mode")
         self.set_view(mode_index=self._mode_labels[label])
 
+    def _select_scene(self, label) -> None:
+        if label == NO_SCENE:
+            return
+        scene = next((s for s in SCENES if s.title == label), None)
+        if scene is None:
+            raise InputError("scene", f"Scene = {label!r} refused: choose a listed scene")
+        self.load_scene(scene.name)
+
+    def load_scene(self, name: str) -> int:
+        """Load the scene ``name`` (:mod:`explorer.scenes`): its model and operating point
+        (validated like any input), the mode to animate, the camera and its text."""
+        scene: Scene = get_scene(name)
+        for panel in self.panels:
+            release = getattr(panel, "release_view", None)
+            if release is not None and self._scene_owner is panel:
+                release()
+        self.pending_mode = (scene.n, scene.direction)
+        self.current_scene = scene
+        with self._muted():
+            self.scene_dd.value = scene.title
+        self.scene_note.content = f"**{scene.title}.** {scene.text}"
+        cam = self.server.initial_camera
+        cam.position, cam.look_at = scene.camera_position, scene.camera_look_at
+        for client in self.server.get_clients().values():
+            client.camera.position = scene.camera_position
+            client.camera.look_at = scene.camera_look_at
+        gen = self.set_params(
+            model=scene.model,
+            speed_kmh=scene.speed_kmh,
+            load_n=scene.load_n,
+            centrifugal=scene.centrifugal,
+            pressure_kpa=None,
+            cavity_radius_m=None,
+        )
+        if scene.transient is not None:
+            for panel in self.panels:
+                configure = getattr(panel, "configure_run", None)
+                if configure is not None:
+                    gen = configure(scene.transient, run=True) or gen
+        return gen
+
     def _select_colour(self, label) -> None:
         if label not in COLOUR_MODES:
             raise InputError(
@@ -1195,6 +1596,17 @@ class ExplorerApp:
             ),
             application_id=APP_MODE,
         )
+
+
+def _png(image: np.ndarray) -> bytes:
+    """PNG bytes of an RGB(A) uint8 image."""
+    import io
+
+    from PIL import Image
+
+    out = io.BytesIO()
+    Image.fromarray(np.asarray(image)).save(out, format="PNG")
+    return out.getvalue()
 
 
 def _resend(handle) -> None:

@@ -19,6 +19,11 @@ def cmd_explore(args) -> int:
     if args.user_dir is not None and not Path(args.user_dir).is_dir():
         raise ValueError(f"--user-dir {args.user_dir!r} is not a directory")
     check_model(args.model, user_dir=args.user_dir)
+    scene = None
+    if args.scene is not None:
+        from .scenes import get_scene
+
+        scene = get_scene(args.scene)  # an unknown name: one line listing the choices
     app = ExplorerApp(
         args.model,
         host=args.host,
@@ -29,7 +34,10 @@ def cmd_explore(args) -> int:
         fps=args.fps,
         user_dir=args.user_dir,
     )
-    print(f"tyre-modal explorer on {args.model}: {app.url}  (Ctrl-C to stop)", flush=True)
+    if scene is not None:
+        app.load_scene(scene.name)
+    what = f"scene {scene.name} ({scene.model})" if scene is not None else args.model
+    print(f"tyre-modal explorer on {what}: {app.url}  (Ctrl-C to stop)", flush=True)
     if app.rerun_message:
         print(app.rerun_message, flush=True)
     try:
@@ -114,6 +122,15 @@ def add_explore_command(sub) -> None:
         default="off",
         help="stream the animation to rerun: spawn a native viewer, or serve its web viewer "
         "(gRPC on port 9876, web on 9090; both listen on --host only, default 127.0.0.1)",
+    )
+    from .scenes import scene_names
+
+    p.add_argument(
+        "--scene",
+        default=None,
+        metavar="NAME",
+        help="start on a ready-made demo (model, operating point, mode, camera, text): "
+        + ", ".join(scene_names()),
     )
     p.add_argument("--light", action="store_true", help="light rendering: no shadows, no env map")
     p.add_argument(

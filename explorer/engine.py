@@ -289,6 +289,10 @@ class Engine:
         self._bases: OrderedDict[tuple, BasisBundle] = OrderedDict()
         self._max_bases = max_bases
         self._campbell: OrderedDict[tuple, CampbellResult] = OrderedDict()
+        self._frf: OrderedDict[tuple, FRFResult] = OrderedDict()
+        self._dispersion: OrderedDict[tuple, DispersionResult] = OrderedDict()
+        self.frf_count = 0  # FRFs computed (not served from the cache)
+        self.dispersion_count = 0
         self._models: dict = {}
         self._lock = threading.Lock()
         self.subprocess_kinds = subprocess_kinds
@@ -573,21 +577,80 @@ class Engine:
         fmax = min(float(fast.bundle.basis.frequencies_hz.max()) * 1.02, 500.0)
         return 2 * np.pi * np.linspace(max(fmax / n, 1.0), fmax, n)
 
-    def point_frf(self, fast: FastResult, n: int = 900) -> FRFResult:
-        """Radial point FRF at the contact patch (β = -π/2)."""
-        b = fast.bundle.basis
-        node = tread_node_at(b, -np.pi / 2)
-        e = probe(b, node, "radial")
-        return frf(
-            fast.rot, self.frequency_grid(fast, n), outputs=e, inputs=e, kind=fast.params.frf_kind
+    @staticmethod
+    def _operating_key(fast: FastResult) -> tuple:
+        """What the rotating model of a result depends on: basis, speed, damping, prestress."""
+        p = fast.params
+        return (fast.bundle.key, float(fast.speed), float(p.damping_pct), bool(p.centrifugal))
+
+    @staticmethod
+    def _remember(cache: OrderedDict, key: tuple, value, size: int = 8):
+        cache[key] = value
+        while len(cache) > size:
+            cache.popitem(last=False)
+        return value
+
+    def point_frf(
+        self,
+        fast: FastResult,
+        n: int = 900,
+        *,
+        drive_beta: float = -np.pi / 2,
+        response_beta: float | None = None,
+        direction: str = "radial",
+    ) -> FRFResult:
+        """Point or transfer FRF H(ω) = eᵣᵀ (−ω²M + iωG + K)⁻¹ e_d of the rotating model.
+
+        Parameters
+        ----------
+        drive_beta, response_beta : float
+            Angles (rad) of the drive and response tread nodes (−π/2: the contact patch);
+            ``response_beta=None`` is the point FRF.
+        direction : {"radial", "tangential", "axial"}
+            Direction of both the force and the response.
+
+        Served from a cache when the rotating model and the options have not changed (a
+        transient run resubmits the same operating point).
+        """
+        p = fast.params
+        response_beta = drive_beta if response_beta is None else response_beta
+        key = (
+            *self._operating_key(fast),
+            p.frf_kind,
+            n,
+            float(drive_beta),
+            float(response_beta),
+            direction,
         )
+        with self._lock:
+            hit = self._frf.get(key)
+        if hit is not None:
+            return hit
+        b = fast.bundle.basis
+        e_in = probe(b, tread_node_at(b, drive_beta), direction)
+        e_out = probe(b, tread_node_at(b, response_beta), direction)
+        res = frf(
+            fast.rot, self.frequency_grid(fast, n), outputs=e_out, inputs=e_in, kind=p.frf_kind
+        )
+        self.frf_count += 1
+        with self._lock:
+            return self._remember(self._frf, key, res)
 
     def dispersion(self, fast: FastResult, n: int = 180) -> DispersionResult:
+        """Dispersion map of the tread's radial FRFs (cached per operating point)."""
+        key = (*self._operating_key(fast), n)
+        with self._lock:
+            hit = self._dispersion.get(key)
+        if hit is not None:
+            return hit
         b = fast.bundle.basis
         order = int(min(max(int(b.n.max()) + 1, 8), b.tread_beta.size // 2))
-        return dispersion(
+        res = dispersion(
             fast.rot, self.frequency_grid(fast, n), drive_beta=-np.pi / 2, max_order=order
         )
+        self.dispersion_count += 1
+        with self._lock:
+            return self._remember(self._dispersion, key, res)
 
     @staticmethod
     def markers(fast: FastResult) -> dict:

@@ -338,6 +338,30 @@ def band_meshes(
     return out
 
 
+PATCH_COLOUR = (230, 0, 230)
+"""Magenta: the contact patch (not a colour of the turbo displacement scale)."""
+WAVE_COLOUR = (20, 20, 20)
+"""The arrow of the animated wave's travel."""
+
+
+def _arc_arrow(radius: float, z: float, start: float, span: float, sign: float) -> np.ndarray:
+    """Line segments (k, 2, 3) of an arc β ∈ [start, start + span] at ``radius`` in the plane
+    z = ``z`` with an arrow head at the end the arc points to (counter-clockwise about +z for
+    ``sign`` > 0)."""
+    beta = np.linspace(start, start + span, 24)
+    if sign < 0:
+        beta = beta[::-1]
+    pts = np.stack([radius * np.cos(beta), radius * np.sin(beta), np.full_like(beta, z)], axis=1)
+    segs = [np.stack([pts[:-1], pts[1:]], axis=1)]
+    tip, back = pts[-1], pts[-4]
+    d = (tip - back) / np.linalg.norm(tip - back)
+    out = np.array([tip[0], tip[1], 0.0]) / np.hypot(tip[0], tip[1])
+    h = 0.08 * radius
+    for side in (1.0, -1.0):
+        segs.append(np.stack([tip, tip - h * d + side * 0.6 * h * out])[None])
+    return np.concatenate(segs).astype(np.float32)
+
+
 @dataclass(frozen=True, eq=False)
 class ContactGeometry:
     """Road and contact patch of a loaded state, for display.
@@ -386,14 +410,26 @@ class ViserTyreView:
         self._last_bands: np.ndarray | None = None
         self._static: list = []
         self._spokes = None
+        self._arrows: list = []
         self.frames = 0
 
     def _mesh_kwargs(self):
         shadow = not self.light
         return dict(cast_shadow=shadow, receive_shadow=shadow, side="double", flat_shading=False)
 
-    def set_surface(self, surface: TyreSurface, contact: ContactGeometry, static_positions) -> None:
-        """(Re)build the scene for a new surface or loaded state."""
+    def set_surface(
+        self,
+        surface: TyreSurface,
+        contact: ContactGeometry,
+        static_positions,
+        *,
+        foundation: bool = True,
+    ) -> None:
+        """(Re)build the scene for a new surface or loaded state.
+
+        The road is drawn only under a loaded tyre and the foundation springs only when the
+        model has a foundation (``foundation``): each preset is drawn as what it is.
+        """
         scene = self.server.scene
         for h in self._static:
             h.remove()
@@ -432,29 +468,22 @@ class ViserTyreView:
                 )
             )
         depth = max(2.2 * surface.width, 0.5 * r)
-        self._static.append(
-            scene.add_box(
-                "/road",
-                color=(72, 74, 82),
-                dimensions=(2.2 * r, 0.01, depth),
-                position=(0.0, contact.road_y - 0.005 - 1e-4, 0.0),
-                cast_shadow=False,
-                receive_shadow=shadow,
-                flat_shading=True,
-            )
-        )
-        if contact.loaded and contact.patch_points.size:
+        if contact.loaded:
             self._static.append(
-                scene.add_point_cloud(
-                    "/tyre/contact_patch",
-                    contact.patch_points.astype(np.float32),
-                    colors=(235, 40, 40),
-                    point_size=0.006,
-                    point_shape="circle",
+                scene.add_box(
+                    "/road",
+                    color=(72, 74, 82),
+                    dimensions=(2.2 * r, 0.01, depth),
+                    position=(0.0, contact.road_y - 0.005 - 1e-4, 0.0),
+                    cast_shadow=False,
+                    receive_shadow=shadow,
+                    flat_shading=True,
                 )
             )
+        if contact.loaded and contact.patch_points.size:
+            self._static.extend(self._patch_marks(contact, surface.width))
         self._spokes = None
-        if surface.spoke_nodes.size:
+        if foundation and surface.spoke_nodes.size:
             self._spokes = scene.add_line_segments(
                 "/tyre/foundation",
                 self._spoke_points(static_positions),
@@ -463,6 +492,58 @@ class ViserTyreView:
                 thickness_units="screen",
             )
             self._static.append(self._spokes)
+
+    def _patch_marks(self, contact: ContactGeometry, width: float) -> list:
+        """The contact patch in magenta (a colour the turbo scale does not use): its points, and
+        an outline on the road reaching beyond the sidewall, so it shows from the side."""
+        scene = self.server.scene
+        pts = contact.patch_points.astype(np.float32)
+        x0, x1 = float(pts[:, 0].min()), float(pts[:, 0].max())
+        y = contact.road_y + 1e-3
+        zh = 0.75 * max(width, 1e-3)
+        corners = np.array([[x0, y, -zh], [x1, y, -zh], [x1, y, zh], [x0, y, zh]], np.float32)
+        outline = np.stack([corners, np.roll(corners, -1, axis=0)], axis=1)
+        return [
+            scene.add_point_cloud(
+                "/tyre/contact_patch",
+                pts,
+                colors=PATCH_COLOUR,
+                point_size=0.008,
+                point_shape="circle",
+            ),
+            scene.add_line_segments(
+                "/tyre/contact_patch_outline",
+                outline,
+                colors=PATCH_COLOUR,
+                thickness=3.0,
+                thickness_units="screen",
+            ),
+        ]
+
+    def set_arrows(self, radius: float, width: float, *, spin: float, wave: int) -> None:
+        """Arcs in front of the sidewall: the direction of rotation (grey, sign of ``spin``) and
+        the travel of the animated wave in the axle-fixed frame (magenta; ``wave`` > 0 with the
+        rotation, < 0 against it, 0 none: a standing wave)."""
+        scene = self.server.scene
+        for h in self._arrows:
+            h.remove()
+        self._arrows = []
+        z = 0.5 * width + 0.02
+        for name, r, sign, colour, start in (
+            ("/arrows/rotation", 1.12 * radius, np.sign(spin), (90, 95, 105), 0.15 * np.pi),
+            ("/arrows/wave", 1.22 * radius, np.sign(wave), WAVE_COLOUR, 0.30 * np.pi),
+        ):
+            if sign == 0:
+                continue
+            self._arrows.append(
+                scene.add_line_segments(
+                    name,
+                    _arc_arrow(r, z, start, 0.35 * np.pi, sign),
+                    colors=colour,
+                    thickness=4.0,
+                    thickness_units="screen",
+                )
+            )
 
     def set_light(self, light: bool) -> None:
         """Switch shadows on the tyre's meshes (the light render setting has none)."""

@@ -677,6 +677,29 @@ class TransientPanel(Panel):
         )
         return app.set_params()
 
+    def configure_run(self, values: dict, *, run: bool = False) -> int | None:
+        """Set the road and run inputs (``road`` one of the road kinds, numbers by
+        :data:`~explorer.state.TRANSIENT_FIELDS` name), checked like the GUI's; with ``run``
+        press Run. Returns the worker generation of the run (None if none was queued).
+
+        Raises
+        ------
+        InputError
+            A value outside its control's range (nothing is changed then).
+        """
+        values = dict(values)
+        road = values.pop("road", self.values["road"])
+        if road not in ROAD_KINDS:
+            raise InputError("road", f"Road = {road!r} refused: one of {', '.join(ROAD_KINDS)}")
+        checked = validate(values, TRANSIENT_FIELDS)
+        self.values.update(checked, road=road)
+        handles = {**self._numbers(), "road": self.road_dd}
+        with self.app._muted():
+            for name, value in {**checked, "road": road}.items():
+                handles[name].value = value
+        self._sync_road_inputs()
+        return self.request_run() if run else None
+
     def cancel_run(self) -> None:
         """What the Cancel button does: drop the pending run and stop a running one."""
         with self._req_lock:

@@ -39,7 +39,14 @@ RING_TOML = (ROOT / "assets" / "models" / "tyre-ring.toml").read_bytes()
 
 @pytest.fixture(scope="module")
 def app():
-    a = ExplorerApp("tyre-ring", port=free_port(), n_modes=N_MODES, light=True)
+    a = ExplorerApp(
+        "tyre-ring",
+        port=free_port(),
+        n_modes=N_MODES,
+        light=True,
+        speed_kmh=60.0,  # the old start (unloaded, 60 km/h): these tests build on it
+        load_n=0.0,
+    )
     assert wait_for(lambda: a.result is not None or a.error, 120), "no first result"
     assert a.error is None, a.error
     assert a.wait_idle(120)
@@ -417,7 +424,13 @@ def test_user_dir_cannot_escape(tmp_path):
 def test_the_user_dir_is_offered_by_name(tmp_path):
     (tmp_path / "ring.toml").write_bytes(RING_TOML)
     a = ExplorerApp(
-        "dir: ring.toml", port=free_port(), n_modes=N_MODES, light=True, user_dir=tmp_path
+        "dir: ring.toml",
+        port=free_port(),
+        n_modes=N_MODES,
+        light=True,
+        user_dir=tmp_path,
+        speed_kmh=60.0,
+        load_n=0.0,
     )
     try:
         assert wait_for(lambda: a.result is not None or a.error, 120) and a.wait_idle(120)

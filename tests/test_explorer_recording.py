@@ -457,7 +457,14 @@ def test_explorer_app_download_and_live_stream(tmp_path):
     from explorer.app import ExplorerApp
     from explorer.recording import APP_LIVE, APP_MODE, live_blueprint, new_recording
 
-    app = ExplorerApp("tyre-ring", port=free_port(), n_modes=24, light=True)
+    app = ExplorerApp(
+        "tyre-ring",
+        port=free_port(),
+        n_modes=24,
+        light=True,
+        speed_kmh=60.0,  # the old start (unloaded, 60 km/h): these tests build on it
+        load_n=0.0,
+    )
     try:
         assert wait_for(lambda: app.result is not None or app.error, 120), "no first result"
         app.load.value = 3000.0

@@ -32,7 +32,14 @@ ARTIFACTS = Path(__file__).resolve().parent.parent / "artifacts"
 
 @pytest.fixture(scope="module")
 def app():
-    a = ExplorerApp("tyre-ring", port=free_port(), n_modes=N_MODES, light=True)
+    a = ExplorerApp(
+        "tyre-ring",
+        port=free_port(),
+        n_modes=N_MODES,
+        light=True,
+        speed_kmh=60.0,  # the old start (unloaded, 60 km/h): these tests build on it
+        load_n=0.0,
+    )
     assert wait_for(lambda: a.result is not None or a.error, 120), "no first result"
     assert a.error is None, a.error
     assert a.wait_idle(120)
