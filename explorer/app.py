@@ -32,6 +32,7 @@ import viser
 
 from solver.presets import load_preset
 from solver.speed import kmh_from_omega
+from solver.stability import UnstableSpeedError
 
 from . import plots
 from .engine import (
@@ -1306,7 +1307,13 @@ class ExplorerApp:
             if panel.fast:
                 continue
             check()
-            data = panel.compute(self, fast, check)
+            try:
+                data = panel.compute(self, fast, check)
+            except UnstableSpeedError as exc:
+                # this panel's analysis refuses an unstable speed (the FRF of a growing mode
+                # does not exist); the others still run, and the panel says why in words
+                panel.clear(self, f"**⚠ Not computed:** {exc}")
+                continue
             check()
             self.renderer.submit(panel, fast, data)
 

@@ -531,7 +531,7 @@ class ViserTyreView:
         z = 0.5 * width + 0.02
         for name, r, sign, colour, start in (
             ("/arrows/rotation", 1.12 * radius, np.sign(spin), (90, 95, 105), 0.15 * np.pi),
-            ("/arrows/wave", 1.22 * radius, np.sign(wave), WAVE_COLOUR, 0.30 * np.pi),
+            ("/arrows/wave", 1.22 * radius, np.sign(wave), WAVE_COLOUR, 0.58 * np.pi),
         ):
             if sign == 0:
                 continue
