@@ -157,6 +157,11 @@ def has_foundation(preset) -> bool:
     )
 
 
+def mounted(preset) -> bool:
+    """The tyre sits on a rim: a torus (clamped at its beads) or a ring on a foundation."""
+    return getattr(preset, "kind", "") != "ring" or has_foundation(preset)
+
+
 def _fmt_harmonic(h: int, direction: str) -> str:
     """Signed harmonic of a mode row: +n forward, −n backward, n standing (by the dominant
     part's direction, also for a mode labelled "mixed")."""
@@ -238,28 +243,68 @@ class _ImagePanel(Panel):
         self.note.content = message
 
 
+def _param_control(app: ExplorerApp, handle, name: str) -> None:
+    """Wire a panel's control to the physics input ``name`` (checked like every input)."""
+
+    def apply(value):
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            value = float(value)
+        app.set_params(**{name: value})
+
+    def cb(event):
+        if not app._is_muted():
+            app.user_input(handle, apply, handle.value)
+
+    handle.on_update(cb)
+    app.extra_controls.append((handle, name))
+
+
 class CampbellPanel(_ImagePanel):
     title = "Campbell"
     icon = viser.Icon.CHART_LINE
+    follows_selection = True  # the animated mode's branch is highlighted
+
+    def build(self, app):
+        super().build(app)
+        gui = app.server.gui
+        fs, ff = PARAM_FIELD["max_speed_kmh"], PARAM_FIELD["campbell_fmax_hz"]
+        p = app.params
+        self.top_speed = gui.add_slider(fs.label, fs.lo, fs.hi, 10.0, p.max_speed_kmh)
+        self.top_freq = gui.add_number(
+            ff.label,
+            p.campbell_fmax_hz,
+            min=ff.lo,
+            max=ff.hi,
+            step=1.0,
+            hint="e.g. 30 Hz for the free ring's n = 2 pair; 0: 1.25 × the top standing mode",
+        )
+        _param_control(app, self.top_speed, "max_speed_kmh")
+        _param_control(app, self.top_freq, "campbell_fmax_hz")
 
     def compute(self, app, fast, check):
         return app.engine.campbell(fast, check)
 
     def show(self, app, fast, data):
+        m = fast.modes
+        selected = float(m.frequencies_hz[min(app.view.mode_index, m.n.size - 1)])
         self.put(
             data,
-            (fast.params.speed_kmh,),
+            (fast.params.speed_kmh, selected, fast.params.campbell_fmax_hz),
             lambda: plots.campbell_image(
                 data,
                 fast.params.speed_kmh,
                 fast.bundle.rolling_radius,
                 title=fast.bundle.preset.name,
+                selected_hz=selected,
+                fmax_hz=fast.params.campbell_fmax_hz or None,
             ),
         )
         crit = data.critical_speed
         self.note.content = (
             "Branches tracked by MAC over 0–"
-            f"{fast.params.max_speed_kmh:.0f} km/h; green line: current speed. "
+            f"{fast.params.max_speed_kmh:.0f} km/h, labelled n and F(orward) / B(ackward) / "
+            "S(tanding) at the right; green line: current speed; grey band and yellow dot: "
+            "the animated mode. "
             + (
                 f"**⚠ unstable from "
                 f"{kmh_from_omega(crit, radius_m=fast.bundle.rolling_radius):.0f} km/h.**"
@@ -273,18 +318,46 @@ class FRFPanel(_ImagePanel):
     title = "FRF"
     icon = viser.Icon.WAVE_SINE
 
+    def build(self, app):
+        super().build(app)
+        gui = app.server.gui
+        p = app.params
+        fd, fr, fx = (
+            PARAM_FIELD[k] for k in ("frf_drive_deg", "frf_response_deg", "frf_direction")
+        )
+        self.drive = gui.add_slider(fd.label, fd.lo, fd.hi, 5.0, p.frf_drive_deg)
+        self.response = gui.add_slider(fr.label, fr.lo, fr.hi, 5.0, p.frf_response_deg)
+        self.direction = gui.add_dropdown(fx.label, fx.choices, initial_value=p.frf_direction)
+        _param_control(app, self.drive, "frf_drive_deg")
+        _param_control(app, self.response, "frf_response_deg")
+        _param_control(app, self.direction, "frf_direction")
+
     def compute(self, app, fast, check):
-        return app.engine.point_frf(fast), app.engine.markers(fast)
+        p = fast.params
+        res = app.engine.point_frf(
+            fast,
+            drive_beta=float(np.radians(p.frf_drive_deg)),
+            response_beta=float(np.radians(p.frf_response_deg)),
+            direction=p.frf_direction,
+        )
+        return res, app.engine.markers(fast)
 
     def show(self, app, fast, data):
         res, markers = data
-        title = f"{fast.params.speed_kmh:.0f} km/h"
+        p = fast.params
+        title = f"{p.speed_kmh:.0f} km/h"
+        kind = "Point" if p.frf_drive_deg == p.frf_response_deg else "Transfer"
+        where = (
+            f"{kind} {res.kind}, {p.frf_direction}, drive β = {p.frf_drive_deg:.0f}°"
+            + (f" → β = {p.frf_response_deg:.0f}°" if kind == "Transfer" else "")
+        ).replace("-", "−")
         self.put(
             res,
-            (tuple(sorted(markers.items())), title),
-            lambda: plots.frf_image(res, markers, title=title),
+            (tuple(sorted(markers.items())), title, where),
+            lambda: plots.frf_image(res, markers, title=title, where=where),
         )
         self.note.content = (
+            "β is the angle about the axle, −90° the contact patch. "
             f"Tread impact v/λ = **{markers['tread_impact_hz']:.0f} Hz**, "
             f"cavity resonance c/(2π r) = **{markers['cavity_hz']:.0f} Hz** "
             f"(c = 343 m/s, r = {markers['cavity_radius_m'] * 1e3:.0f} mm)."
@@ -369,9 +442,7 @@ class AnimationLoop(threading.Thread):
         scene = app.tyre_view
         if self._bundle is not b:
             static_nodes = b.surface.node_reference + b.static_u
-            scene.set_surface(
-                b.surface, b.contact, static_nodes, foundation=has_foundation(b.preset)
-            )
+            scene.set_surface(b.surface, b.contact, static_nodes, foundation=mounted(b.preset))
             self._bundle = b
             self._key = None
             self._arrow_key = None
@@ -569,6 +640,7 @@ class ExplorerApp:
         self._sync_due: float | None = None
         self._stopping = False
         self.panels: list[Panel] = []
+        self.extra_controls: list[tuple] = []  # (panel control, Params field) pairs
         self._scene_owner: Panel | None = None  # a panel drawing the tyre; the animation waits
         self._split: tuple | None = None  # (result, its split_summary)
         self.pending_mode = None  # (n, direction) a scene asks to animate on its next result
@@ -637,6 +709,8 @@ class ExplorerApp:
         for panel in self.panels:
             if panel.fast:
                 panel.show(self, fast, None)
+            elif getattr(panel, "follows_selection", False) and panel._shown is not None:
+                self.renderer.submit(panel, fast, panel._shown[0])  # redraw its highlight
 
     def _view_text(self, fast: FastResult) -> str:
         """What the 3D view shows, in words."""
@@ -956,6 +1030,7 @@ class ExplorerApp:
             (self.light_box, bool(self.light)),
             (self.colour_dd, colour),
         ]
+        out += [(h, getattr(p, name)) for h, name in self.extra_controls]
         res = self.result
         if res is not None:
             if p.pressure_kpa is not None:
@@ -1372,7 +1447,11 @@ class ExplorerApp:
                 + ("" if b.static_exact else " (static shape drawn approximately)")
             )
         else:
-            self.load_note.content = "unloaded (inflated only): no road contact"
+            self.load_note.content = (
+                "a free ring: no road, no foundation"
+                if b.preset.kind == "ring" and not has_foundation(b.preset)
+                else "unloaded: no road contact"
+            ) + (", inflated" if b.has_pressure else ", not inflated")
         self.status.content = self._status_text(fast)
         self.view_note.content = self._view_text(fast)
         self.model_note.content = self._model_text(fast)
@@ -1546,6 +1625,7 @@ class ExplorerApp:
             speed_kmh=scene.speed_kmh,
             load_n=scene.load_n,
             centrifugal=scene.centrifugal,
+            campbell_fmax_hz=scene.campbell_fmax_hz,
             pressure_kpa=None,
             cavity_radius_m=None,
         )

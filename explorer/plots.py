@@ -16,7 +16,8 @@ __all__ = ["campbell_image", "dispersion_image", "frf_image", "render", "text_im
 
 DIRECTION_COLOURS = {"forward": "#d62728", "backward": "#1f77b4", "standing": "#7f7f7f"}
 FIGSIZE = (5.6, 3.9)
-DPI = 120
+DPI = 170
+"""952 × 663 px: sharp at the results panel's 600 px on a high-density screen."""
 
 _STYLE = {
     "font.size": 9,
@@ -62,10 +63,35 @@ def text_image(text: str) -> np.ndarray:
     return render(fig)
 
 
-def campbell_image(result, speed_kmh: float, radius: float, *, title: str = "") -> np.ndarray:
+def campbell_branch(result, speed_kmh: float, radius: float, frequency_hz: float) -> int:
+    """The branch through (``speed_kmh``, ``frequency_hz``): the one whose frequency,
+    interpolated linearly to that speed, is nearest."""
+    from solver.speed import kmh_from_omega
+
+    v = kmh_from_omega(np.asarray(result.speeds, dtype=float), radius_m=radius)
+    order = np.argsort(v)
+    f = result.frequencies_hz[order]
+    at = np.array([np.interp(speed_kmh, v[order], f[:, b]) for b in range(f.shape[1])])
+    return int(np.nanargmin(np.abs(at - frequency_hz)))
+
+
+def campbell_image(
+    result,
+    speed_kmh: float,
+    radius: float,
+    *,
+    title: str = "",
+    selected_hz: float | None = None,
+    fmax_hz: float | None = None,
+) -> np.ndarray:
     """Campbell diagram: branch frequency (Hz) over speed (km/h), coloured by travel direction,
     unstable points marked, the current speed as a vertical line. ``radius`` is the effective
-    rolling radius R_e (m) of :func:`solver.speed.rolling_radius_of`: v = 3.6 Ω R_e."""
+    rolling radius R_e (m) of :func:`solver.speed.rolling_radius_of`: v = 3.6 Ω R_e.
+
+    ``selected_hz`` (the animated mode's frequency at the current speed) highlights its branch
+    (:func:`campbell_branch`) and marks the point; ``fmax_hz`` sets the top of the frequency
+    axis (default: 1.25 × the standing tyre's top frequency). Every branch ending inside the
+    axes is labelled with its order and direction ("2F", "3B", "0S") at the right."""
     from solver.speed import kmh_from_omega, omega_from_kmh
 
     fig = _figure()
@@ -82,7 +108,31 @@ def campbell_image(result, speed_kmh: float, radius: float, *, title: str = "") 
     # the low branches matter: show up to 1.25 × the standing tyre's top frequency
     f0 = f[0][np.isfinite(f[0])]
     top = float(min(np.nanmax(f), 1.25 * f0.max())) * 1.02 if f0.size else 1.0
+    if fmax_hz is not None and fmax_hz > 0:
+        top = float(fmax_hz)
     ax.set_ylim(0, top)
+    if selected_hz is not None:
+        b = campbell_branch(result, speed_kmh, radius, selected_hz)
+        ax.plot(v, f[:, b], color="k", lw=3.2, alpha=0.35, zorder=1)
+        ax.plot([speed_kmh], [selected_hz], "o", color="k", ms=6, mfc="#ffd400", zorder=5)
+    last = np.argmax(v)
+    placed: list[float] = []
+    for b in sorted(range(f.shape[1]), key=lambda b: f[last, b]):
+        y = f[last, b]
+        if not (np.isfinite(y) and 0 < y < top) or any(abs(y - q) < 0.028 * top for q in placed):
+            continue
+        placed.append(y)
+        tag = f"{int(result.n[b])}{result.direction[b][0].upper()}"
+        ax.annotate(
+            tag,
+            (v[last], y),
+            xytext=(2, 0),
+            textcoords="offset points",
+            fontsize=6.5,
+            va="center",
+            color=DIRECTION_COLOURS.get(result.direction[b], "k"),
+            annotation_clip=False,
+        )
     ax.set_xlim(v[0], v[-1])
     ax.text(speed_kmh, top * 0.985, f" {speed_kmh:.0f} km/h", color="#2ca02c", va="top", fontsize=8)
     ax.set_xlabel("speed v (km/h)")
@@ -110,15 +160,27 @@ def campbell_image(result, speed_kmh: float, radius: float, *, title: str = "") 
 _FRF_UNITS = {"receptance": "m/N", "mobility": "m/s/N", "accelerance": "m/s²/N"}
 
 
-def frf_image(result, markers: dict, *, title: str = "") -> np.ndarray:
-    """|H| (log scale) of the point FRF at the contact patch with mechanism markers."""
+def frf_image(result, markers: dict, *, title: str = "", where: str = "") -> np.ndarray:
+    """|H| (log scale) and phase of an FRF with mechanism markers; ``where`` names the drive
+    and response points and the direction (default: the point FRF at the contact patch)."""
+    import matplotlib
+
     fig = _figure()
-    ax = _ax(fig)
+    with matplotlib.rc_context(_STYLE):
+        ax, ax_p = fig.subplots(2, 1, sharex=True, height_ratios=(2.3, 1.0))
+    for a in (ax, ax_p):
+        a.grid(True, color="#dddddd", linewidth=0.6)
+        for side in ("top", "right"):
+            a.spines[side].set_visible(False)
     f = result.frequencies_hz
     h = np.abs(result.frf[0, 0])
     ax.semilogy(f, h, color="#1f3b73", lw=1.2)
+    ax_p.plot(f, np.degrees(np.angle(result.frf[0, 0])), color="#1f3b73", lw=1.0)
+    ax_p.set_ylim(-190, 190)
+    ax_p.set_yticks([-180, -90, 0, 90, 180])
+    ax_p.set_ylabel("phase (°)")
     ax.set_xlim(f[0], f[-1])
-    ax.set_xlabel("frequency (Hz)")
+    ax_p.set_xlabel("frequency (Hz)")
     ax.set_ylabel(f"|H| ({_FRF_UNITS.get(result.kind, '')})")
     notes = []
     for key, colour, name in (
@@ -136,9 +198,10 @@ def frf_image(result, markers: dict, *, title: str = "") -> np.ndarray:
         else:
             notes.append(label + " (off scale)")
             ax.plot([], [], color=colour, ls=":", label=label + " (off scale)")
-    ax.legend(loc="lower right", framealpha=0.85)
+    fig.legend(loc="outside lower center", ncols=2, frameon=False, fontsize=7.5)
     ax.set_title(
-        f"Point {result.kind}, contact patch (β = −90°, radial)" + (f", {title}" if title else ""),
+        (where or f"Point {result.kind}, contact patch (β = −90°, radial)")
+        + (f", {title}" if title else ""),
         loc="left",
     )
     return render(fig)

@@ -428,7 +428,8 @@ class ViserTyreView:
         """(Re)build the scene for a new surface or loaded state.
 
         The road is drawn only under a loaded tyre and the foundation springs only when the
-        model has a foundation (``foundation``): each preset is drawn as what it is.
+        model has a foundation (``foundation``; so is the rim): each preset is drawn as what it
+        is.
         """
         scene = self.server.scene
         for h in self._static:
@@ -455,7 +456,7 @@ class ViserTyreView:
                 )
         r = surface.radius
         shadow = not self.light
-        if surface.rim_vertices.size:
+        if foundation and surface.rim_vertices.size:  # a free ring has no rim
             self._static.append(
                 scene.add_mesh_simple(
                     "/tyre/rim",

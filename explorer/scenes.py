@@ -38,6 +38,8 @@ class Scene:
         Camera (m, y up).
     text : str
         Two or three sentences shown on screen (markdown).
+    campbell_fmax_hz : float
+        Top of the Campbell diagram's frequency axis (Hz; 0: automatic).
     transient : dict, optional
         Transient panel inputs (``road`` and its numbers) to run once the scene is loaded.
     """
@@ -53,6 +55,7 @@ class Scene:
     camera_position: tuple[float, float, float]
     camera_look_at: tuple[float, float, float]
     text: str
+    campbell_fmax_hz: float = 0.0
     transient: dict | None = None
 
 
@@ -79,6 +82,7 @@ SCENES: tuple[Scene, ...] = (
             "3/5 of nΩ — and the pair splits by twice that; the status line compares the "
             "model's split with Bryan's. Move *Speed*: the split grows linearly."
         ),
+        campbell_fmax_hz=30.0,
     ),
     Scene(
         name="load",
@@ -134,10 +138,11 @@ SCENES: tuple[Scene, ...] = (
             "The thesis's model keeps the spin softening −Ω²W (the centrifugal force follows "
             "the displaced material outward) but not the hoop stress σ = ρΩ²R² that the same "
             "force sets up in the spinning ring. Without it the softening outgrows the "
-            "ring's bending stiffness near 45 km/h: frequencies fall to zero and modes grow "
+            "ring's bending stiffness above about 41 km/h: frequencies fall to zero and modes grow "
             "(⚠ in the table). Tick *Centrifugal prestress*: the hoop stress stiffens the "
             "ring by Ω²K_σ and every mode is stable again."
         ),
+        campbell_fmax_hz=30.0,
     ),
     Scene(
         name="cleat",

@@ -35,6 +35,7 @@ __all__ = [
 ]
 
 FRF_KINDS = ("mobility", "receptance", "accelerance")
+FRF_DIRECTIONS = ("radial", "tangential")
 COLOUR_KINDS = ("instantaneous", "amplitude")
 
 
@@ -136,6 +137,10 @@ PARAM_FIELDS: tuple[Field, ...] = (
     Field("frf_kind", "FRF kind", choices=FRF_KINDS),
     Field("max_speed_kmh", "Campbell top speed (km/h)", 10.0, 400.0, "km/h"),
     Field("centrifugal", "Centrifugal prestress", flag=True),
+    Field("campbell_fmax_hz", "Campbell top frequency (Hz, 0 = auto)", 0.0, 5000.0, "Hz"),
+    Field("frf_drive_deg", "FRF drive point β (°)", -180.0, 180.0, "°"),
+    Field("frf_response_deg", "FRF response point β (°)", -180.0, 180.0, "°"),
+    Field("frf_direction", "FRF direction", choices=FRF_DIRECTIONS),
 )
 """Every physics input of the GUI with its admissible range (the model is checked by the app
 against its catalogue of shipped, uploaded and user-directory presets)."""
@@ -212,6 +217,13 @@ class Params:
     centrifugal : bool
         Add the centrifugal prestress stiffness Ω² ΦᵀK_σΦ of the spinning tyre to the rotating
         model (off: the thesis's spin-softening model, unstable for a free ring near 45 km/h).
+    campbell_fmax_hz : float
+        Top of the Campbell diagram's frequency axis (Hz); 0: automatic.
+    frf_drive_deg, frf_response_deg : float
+        Angles β (°, axle-fixed, −90° = the contact patch) of the FRF's drive and response
+        tread points.
+    frf_direction : str
+        "radial" or "tangential": direction of the force and of the response.
     """
 
     model: str = "tyre-ring"
@@ -225,6 +237,10 @@ class Params:
     frf_kind: str = "mobility"
     max_speed_kmh: float = 200.0
     centrifugal: bool = True
+    campbell_fmax_hz: float = 0.0
+    frf_drive_deg: float = -90.0
+    frf_response_deg: float = -90.0
+    frf_direction: str = "radial"
 
     def replace(self, **changes) -> Params:
         return dataclasses.replace(self, **changes)
