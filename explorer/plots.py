@@ -12,7 +12,15 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-__all__ = ["campbell_image", "dispersion_image", "frf_image", "render", "text_image"]
+__all__ = [
+    "campbell_image",
+    "dispersion_image",
+    "frf_image",
+    "hub_spectrum",
+    "hub_spectrum_image",
+    "render",
+    "text_image",
+]
 
 DIRECTION_COLOURS = {"forward": "#d62728", "backward": "#1f77b4", "standing": "#7f7f7f"}
 FIGSIZE = (5.6, 3.9)
@@ -241,4 +249,49 @@ def dispersion_image(result, *, title: str = "") -> np.ndarray:
         "Dispersion map, tread radial (drive at β = −90°)" + (f", {title}" if title else ""),
         loc="left",
     )
+    return render(fig)
+
+
+def hub_spectrum(time_s: np.ndarray, force: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One-sided amplitude spectrum of a force history (Hann window, mean removed).
+
+    |F(f_k)| = 2 |Σ_j w_j (F_j − F̄) e^{−2πi k j / N}| / Σ_j w_j, at f_k = k / (N Δt) (Hz, N).
+    """
+    t = np.asarray(time_s, dtype=float)
+    y = np.asarray(force, dtype=float)
+    if t.size < 4:
+        raise ValueError("a spectrum needs at least 4 samples")
+    w = np.hanning(t.size)
+    spec = 2.0 * np.abs(np.fft.rfft((y - y.mean()) * w)) / w.sum()
+    return np.fft.rfftfreq(t.size, d=float(t[1] - t[0])), spec
+
+
+def spectrum_peaks(freq: np.ndarray, amp: np.ndarray, count: int = 4) -> list[int]:
+    """Indices of the ``count`` largest local maxima of a spectrum (f > 0), largest first."""
+    inner = np.flatnonzero((amp[1:-1] > amp[:-2]) & (amp[1:-1] >= amp[2:])) + 1
+    inner = inner[freq[inner] > 0]
+    return [int(i) for i in inner[np.argsort(amp[inner])[::-1][:count]]]
+
+
+def hub_spectrum_image(
+    freq: np.ndarray, amp: np.ndarray, peaks: list[tuple[float, str]], *, fmax: float
+) -> np.ndarray:
+    """The hub force's spectrum with its peaks labelled by the nearest complex mode."""
+    fig = _figure()
+    ax = _ax(fig)
+    keep = freq <= fmax
+    ax.semilogy(freq[keep], np.maximum(amp[keep], 1e-12), color="#2b7a3d", lw=1.1)
+    for f_peak, label in peaks:
+        ax.axvline(f_peak, color="#888888", lw=0.8, ls=":")
+        ax.annotate(
+            label,
+            (f_peak, float(np.interp(f_peak, freq, amp))),
+            xytext=(3, 4),
+            textcoords="offset points",
+            fontsize=7,
+        )
+    ax.set_xlim(0, fmax)
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("|F_y| (N)")
+    ax.set_title("Hub force F_y spectrum (Hann window): the modes the road excites", loc="left")
     return render(fig)

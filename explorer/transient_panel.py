@@ -420,6 +420,12 @@ class TransientPanel(Panel):
             self.plot = gui.add_image(
                 plots.text_image("time series appear after a run"), format="png", visible=False
             )
+            self.spectrum_note = gui.add_markdown("")
+            self.spectrum = gui.add_image(
+                plots.text_image("the hub force spectrum appears after a run"),
+                format="png",
+                visible=False,
+            )
             self.show3d = gui.add_checkbox(
                 "Show in 3D",
                 False,
@@ -1031,9 +1037,37 @@ class TransientPanel(Panel):
                 f"{s['rms_hub_force_n']:.0f} N · peak dynamic displacement "
                 f"{run.peak_dynamic * 1e3:.3g} mm"
             )
+            self._show_spectrum(run)
             self.take_view()
             self.set_frame(0)
             self.presented = run
+
+    def _show_spectrum(self, run: TransientRun) -> None:
+        """The hub force's spectrum, its largest peaks named by the nearest complex mode of the
+        operating point (frequency, signed order)."""
+        res = run.result
+        if res.time.size < 4:
+            self.spectrum_note.content = "*too few samples for a spectrum*"
+            return
+        freq, amp = plots.hub_spectrum(res.time, res.hub_force[1])
+        m = run.fast.modes
+        fm = m.frequencies_hz
+        fmax = min(float(freq[-1]), float(fm.max()) * 1.1)
+        peaks, words = [], []
+        for i in plots.spectrum_peaks(freq[freq <= fmax], amp[freq <= fmax]):
+            j = int(np.argmin(np.abs(fm - freq[i])))
+            label = f"#{j + 1} n = {int(m.n[j])} {m.direction[j]}"
+            peaks.append((float(freq[i]), label))
+            words.append(f"**{freq[i]:.0f} Hz** (nearest mode {label}, {fm[j]:.1f} Hz)")
+        self.spectrum.image = plots.hub_spectrum_image(freq, amp, peaks, fmax=fmax)
+        self.shown_image = self.spectrum.image  # exported with the other plots
+        self.spectrum.visible = True
+        df = float(freq[1] - freq[0])
+        self.spectrum_note.content = (
+            f"Hub force spectrum (resolution {df:.1f} Hz = 1/duration): largest peaks "
+            + ", ".join(words)
+            + "."
+        )
 
     # ------------------------------------------------------------------ 3D view and playback
     def take_view(self) -> None:
