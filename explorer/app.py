@@ -690,6 +690,11 @@ class ExplorerApp:
         changed = panel is not self._scene_owner
         self._scene_owner = panel
         if changed:
+            res = self.result
+            if panel is not None and res is not None:  # no wave arrow over another picture
+                b = res.bundle
+                self.tyre_view.set_arrows(b.radius, b.surface.width, spin=res.speed, wave=0)
+                self.animation._arrow_key = None  # redrawn when the view comes back
             self.refresh_texts()
 
     def refresh_texts(self) -> None:
@@ -1366,10 +1371,7 @@ class ExplorerApp:
         finally:
             self._end_progress()
         check()
-        self._publish(fast)
-        for panel in self.panels:
-            if panel.fast:
-                panel.show(self, fast, panel.compute(self, fast, check))
+        self._publish(fast, check)
         with self._submit_lock:
             t_sub = self._submitted_at.pop(check.generation, None)
             for g in [g for g in self._submitted_at if g < check.generation]:
@@ -1408,13 +1410,13 @@ class ExplorerApp:
             return params.replace(load_n=0.0)
         return params
 
-    def _publish(self, fast: FastResult) -> None:
-        """Push a new fast result: labels, mode selector, model-dependent controls."""
+    def _publish(self, fast: FastResult, check: Check) -> None:
+        """Push a new fast result: labels, mode selector, model-dependent controls, the fast
+        panels; ``self.result`` is set last, once every text describes it."""
         prev = self.result
         b = fast.bundle
         p = fast.params
         index = self._track_mode(prev, fast)
-        self.result = fast
         self.view.update(mode_index=index)
         self.error = None
         with self._muted():
@@ -1455,6 +1457,10 @@ class ExplorerApp:
         self.status.content = self._status_text(fast)
         self.view_note.content = self._view_text(fast)
         self.model_note.content = self._model_text(fast)
+        for panel in self.panels:
+            if panel.fast:
+                panel.show(self, fast, panel.compute(self, fast, check))
+        self.result = fast
         self._schedule_sync()  # once input rests, every client shows these accepted values
 
     def _status_text(self, fast: FastResult) -> str:

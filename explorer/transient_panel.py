@@ -279,13 +279,13 @@ class TimeSeriesPlot:
             ax.grid(True, color="#dddddd", linewidth=0.6)
             for s in ("top", "right"):
                 ax.spines[s].set_visible(False)
-            ax.legend(loc="upper right", frameon=False, fontsize=7.5)
         axes[-1].set_xlabel("time (ms)")
         axes[0].set_xlim(t_ms[0], t_ms[-1] if t_ms[-1] > t_ms[0] else t_ms[0] + 1.0)
         p = run.params
         axes[0].set_title(
             f"Run {run.number}: {res.road}\n{run.fast.bundle.preset.name}, "
-            f"{p.speed_kmh:.0f} km/h, {load:.0f} N, ζ = {p.damping_pct:.1f} %",
+            f"{p.speed_kmh:.0f} km/h, {load:.0f} N, ζ = {p.damping_pct:.1f} %; "
+            "dashed: the static value",
             loc="left",
             fontsize=8.5,
         )
