@@ -303,7 +303,7 @@ class CampbellPanel(_ImagePanel):
         self.note.content = (
             "Branches tracked by MAC over 0–"
             f"{fast.params.max_speed_kmh:.0f} km/h, labelled n and F(orward) / B(ackward) / "
-            "S(tanding) at the right; green line: current speed; grey band and yellow dot: "
+            "S(tanding) at the right; green line: current speed; yellow band and dot: "
             "the animated mode. "
             + (
                 f"**⚠ unstable from "

@@ -121,7 +121,7 @@ def campbell_image(
     ax.set_ylim(0, top)
     if selected_hz is not None:
         b = campbell_branch(result, speed_kmh, radius, selected_hz)
-        ax.plot(v, f[:, b], color="k", lw=3.2, alpha=0.35, zorder=1)
+        ax.plot(v, f[:, b], color="#ffd400", lw=5.0, alpha=0.9, zorder=1)
         ax.plot([speed_kmh], [selected_hz], "o", color="k", ms=6, mfc="#ffd400", zorder=5)
     last = np.argmax(v)
     placed: list[float] = []
