@@ -890,7 +890,7 @@ class ExplorerApp:
             playing=d.playing,
             cycles=d.cycles,
         )
-        self.pending_mode = None
+        self.pending_mode = (2, None)  # the start's mode: the lowest n = 2 mode
         self.current_scene = None
         self.scene_note.content = ""
         with self._muted():
@@ -1544,7 +1544,7 @@ class ExplorerApp:
         wanted, self.pending_mode = self.pending_mode, None
         if wanted is not None:  # a scene's mode: order n, travel direction, nearest frequency
             n_w, d_w = wanted
-            same = [j for j in range(m.n.size) if m.n[j] == n_w and m.direction[j] == d_w]
+            same = [j for j in range(m.n.size) if m.n[j] == n_w and d_w in (None, m.direction[j])]
             same = same or [j for j in range(m.n.size) if m.n[j] == n_w]
             if same:
                 return int(min(same, key=lambda j: m.frequencies_hz[j]))
