@@ -328,6 +328,22 @@ class FRFPanel(_ImagePanel):
         self.drive = gui.add_slider(fd.label, fd.lo, fd.hi, 5.0, p.frf_drive_deg)
         self.response = gui.add_slider(fr.label, fr.lo, fr.hi, 5.0, p.frf_response_deg)
         self.direction = gui.add_dropdown(fx.label, fx.choices, initial_value=p.frf_direction)
+        self.live_note = gui.add_markdown(
+            "**Interactive:** hover for values, drag to zoom, double-click to reset."
+        )
+        x0 = np.array([1.0, 2.0])
+        self.magnitude = gui.add_uplot(
+            (x0, np.array([1.0, 1.0])),
+            ({"label": "f (Hz)"}, {"label": "|H|", "stroke": "#1f3b73", "width": 1.5}),
+            scales={"x": {"time": False}, "y": {"distr": 3}},
+            aspect=1.9,
+        )
+        self.phase = gui.add_uplot(
+            (x0, np.array([0.0, 0.0])),
+            ({"label": "f (Hz)"}, {"label": "phase (°)", "stroke": "#8c4a00", "width": 1.2}),
+            scales={"x": {"time": False}, "y": {"range": [-180.0, 180.0]}},
+            aspect=3.2,
+        )
         _param_control(app, self.drive, "frf_drive_deg")
         _param_control(app, self.response, "frf_response_deg")
         _param_control(app, self.direction, "frf_direction")
@@ -351,11 +367,21 @@ class FRFPanel(_ImagePanel):
             f"{kind} {res.kind}, {p.frf_direction}, drive β = {p.frf_drive_deg:.0f}°"
             + (f" → β = {p.frf_response_deg:.0f}°" if kind == "Transfer" else "")
         ).replace("-", "−")
-        self.put(
-            res,
-            (tuple(sorted(markers.items())), title, where),
-            lambda: plots.frf_image(res, markers, title=title, where=where),
-        )
+        def draw():
+            f = np.asarray(res.frequencies_hz, dtype=float)
+            h = res.frf[0, 0]
+            unit = plots.FRF_UNITS.get(res.kind, "")
+            mag = np.abs(h)
+            self.magnitude.data = (f, np.where(mag > 0, mag, np.nan))
+            self.magnitude.series = (
+                {"label": "f (Hz)"},
+                {"label": f"|H| ({unit})", "stroke": "#1f3b73", "width": 1.5},
+            )
+            self.magnitude.title = where
+            self.phase.data = (f, np.degrees(np.angle(h)))
+            return plots.frf_image(res, markers, title=title, where=where)
+
+        self.put(res, (tuple(sorted(markers.items())), title, where), draw)
         self.note.content = (
             "β is the angle about the axle, −90° the contact patch. "
             f"Tread impact v/λ = **{markers['tread_impact_hz']:.0f} Hz**, "

@@ -165,7 +165,8 @@ def campbell_image(
     return render(fig)
 
 
-_FRF_UNITS = {"receptance": "m/N", "mobility": "m/s/N", "accelerance": "m/s²/N"}
+FRF_UNITS = {"receptance": "m/N", "mobility": "m/s/N", "accelerance": "m/s²/N"}
+_FRF_UNITS = FRF_UNITS
 
 
 def frf_image(result, markers: dict, *, title: str = "", where: str = "") -> np.ndarray:

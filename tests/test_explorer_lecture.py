@@ -211,3 +211,18 @@ def test_transient_run_reuses_the_frf(app, page):
     shot(page, "transient")
     panel.release_view()
     assert wait_for(lambda: "Animating #" in page.inner_text("body"), 10)
+
+
+def test_frf_is_interactive_and_follows_its_options(app, page):
+    panel = next(p for p in app.panels if p.title == "FRF")
+    page.get_by_role("tab", name="FRF").click()
+    assert wait_for(lambda: page.locator(".uplot").count() >= 2, 20), "no interactive chart"
+    drawn = panel.drawn
+    app.set_params(frf_response_deg=0.0, frf_direction="tangential")
+    assert app.wait_idle(120) and wait_for(lambda: panel.drawn > drawn, 30)
+    assert "Transfer" in panel.magnitude.title and "tangential" in panel.magnitude.title
+    f, mag = panel.magnitude.data
+    assert f.size == mag.size > 100
+    shot(page, "frf")
+    app.set_params(frf_response_deg=-90.0, frf_direction="radial")
+    assert app.wait_idle(120)
