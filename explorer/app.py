@@ -367,6 +367,7 @@ class FRFPanel(_ImagePanel):
             f"{kind} {res.kind}, {p.frf_direction}, drive β = {p.frf_drive_deg:.0f}°"
             + (f" → β = {p.frf_response_deg:.0f}°" if kind == "Transfer" else "")
         ).replace("-", "−")
+
         def draw():
             f = np.asarray(res.frequencies_hz, dtype=float)
             h = res.frf[0, 0]
