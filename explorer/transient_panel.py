@@ -278,13 +278,13 @@ class TimeSeriesPlot:
             ax.grid(True, color="#dddddd", linewidth=0.6)
             for s in ("top", "right"):
                 ax.spines[s].set_visible(False)
-            ax.legend(loc="upper right", frameon=False, fontsize=7.5)
         axes[-1].set_xlabel("time (ms)")
         axes[0].set_xlim(t_ms[0], t_ms[-1] if t_ms[-1] > t_ms[0] else t_ms[0] + 1.0)
         p = run.params
         axes[0].set_title(
             f"Run {run.number}: {res.road}\n{run.fast.bundle.preset.name}, "
-            f"{p.speed_kmh:.0f} km/h, {load:.0f} N, ζ = {p.damping_pct:.1f} %",
+            f"{p.speed_kmh:.0f} km/h, {load:.0f} N, ζ = {p.damping_pct:.1f} %; "
+            "dashed: the static value",
             loc="left",
             fontsize=8.5,
         )
@@ -418,6 +418,12 @@ class TransientPanel(Panel):
             self.readout = gui.add_markdown("")
             self.plot = gui.add_image(
                 plots.text_image("time series appear after a run"), format="png", visible=False
+            )
+            self.spectrum_note = gui.add_markdown("")
+            self.spectrum = gui.add_image(
+                plots.text_image("the hub force spectrum appears after a run"),
+                format="png",
+                visible=False,
             )
             self.show3d = gui.add_checkbox(
                 "Show in 3D",
@@ -673,6 +679,29 @@ class TransientPanel(Panel):
             " (replaces the pending run)" if replaced else ""
         )
         return app.set_params()
+
+    def configure_run(self, values: dict, *, run: bool = False) -> int | None:
+        """Set the road and run inputs (``road`` one of the road kinds, numbers by
+        :data:`~explorer.state.TRANSIENT_FIELDS` name), checked like the GUI's; with ``run``
+        press Run. Returns the worker generation of the run (None if none was queued).
+
+        Raises
+        ------
+        InputError
+            A value outside its control's range (nothing is changed then).
+        """
+        values = dict(values)
+        road = values.pop("road", self.values["road"])
+        if road not in ROAD_KINDS:
+            raise InputError("road", f"Road = {road!r} refused: one of {', '.join(ROAD_KINDS)}")
+        checked = validate(values, TRANSIENT_FIELDS)
+        self.values.update(checked, road=road)
+        handles = {**self._numbers(), "road": self.road_dd}
+        with self.app.muted():
+            for name, value in {**checked, "road": road}.items():
+                handles[name].value = value
+        self._sync_road_inputs()
+        return self.request_run() if run else None
 
     def cancel_run(self) -> None:
         """What the Cancel button does: drop the pending run and stop a running one."""
@@ -1005,9 +1034,37 @@ class TransientPanel(Panel):
                 f"{s['rms_hub_force_n']:.0f} N · peak dynamic displacement "
                 f"{run.peak_dynamic * 1e3:.3g} mm"
             )
+            self._show_spectrum(run)
             self.take_view()
             self.set_frame(0)
             self.presented = run
+
+    def _show_spectrum(self, run: TransientRun) -> None:
+        """The hub force's spectrum, its largest peaks named by the nearest complex mode of the
+        operating point (frequency, signed order)."""
+        res = run.result
+        if res.time.size < 4:
+            self.spectrum_note.content = "*too few samples for a spectrum*"
+            return
+        freq, amp = plots.hub_spectrum(res.time, res.hub_force[1])
+        m = run.fast.modes
+        fm = m.frequencies_hz
+        fmax = min(float(freq[-1]), float(fm.max()) * 1.1)
+        peaks, words = [], []
+        for i in plots.spectrum_peaks(freq[freq <= fmax], amp[freq <= fmax]):
+            j = int(np.argmin(np.abs(fm - freq[i])))
+            label = f"#{j + 1} n = {int(m.n[j])} {m.direction[j]}"
+            peaks.append((float(freq[i]), label))
+            words.append(f"**{freq[i]:.0f} Hz** (nearest mode {label}, {fm[j]:.1f} Hz)")
+        self.spectrum.image = plots.hub_spectrum_image(freq, amp, peaks, fmax=fmax)
+        self.shown_image = self.spectrum.image  # exported with the other plots
+        self.spectrum.visible = True
+        df = float(freq[1] - freq[0])
+        self.spectrum_note.content = (
+            f"Hub force spectrum (resolution {df:.1f} Hz = 1/duration): largest peaks "
+            + ", ".join(words)
+            + "."
+        )
 
     # ------------------------------------------------------------------ 3D view and playback
     def take_view(self) -> None:
