@@ -629,16 +629,10 @@ class Engine:
         b = fast.bundle.basis
         e_in = probe(b, tread_node_at(b, drive_beta), direction)
         e_out = probe(b, tread_node_at(b, response_beta), direction)
-        # at an unstable speed the FRF is still computed and marked (the GUI explains the
-        # instability beside it, instability_text, and refuses the transient);
-        # FRFResult.stability carries the growth rate
+        # at an unstable speed frf refuses (UnstableSpeedError): the FRF panel says why in its
+        # tab, and the other panels still run
         res = frf(
-            fast.rot,
-            self.frequency_grid(fast, n),
-            outputs=e_out,
-            inputs=e_in,
-            kind=p.frf_kind,
-            allow_unstable=True,
+            fast.rot, self.frequency_grid(fast, n), outputs=e_out, inputs=e_in, kind=p.frf_kind
         )
         self.frf_count += 1
         with self._lock:

@@ -213,20 +213,6 @@ def frf_image(result, markers: dict, *, title: str = "", where: str = "") -> np.
         + (f", {title}" if title else ""),
         loc="left",
     )
-    stab = getattr(result, "stability", None)
-    if stab is not None and not stab.stable:  # a formal response: say so on the picture
-        ax.text(
-            0.5,
-            0.5,
-            f"UNSTABLE at this speed (Re λ = {stab.growth_rate:.3g} 1/s):\n"
-            "no steady response exists; shown for reference only",
-            transform=ax.transAxes,
-            ha="center",
-            va="center",
-            color="#b00020",
-            fontsize=11,
-            bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "#b00020"},
-        )
     return render(fig)
 
 
