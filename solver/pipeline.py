@@ -16,8 +16,15 @@ from .equilibrium import solve_inflation, solve_loaded
 from .model import build_model
 from .modes import ModalBasis, compute_modes
 from .presets import RingPreset, TorusPreset, load_preset
+from .speed import KMH_PER_M_S, tread_radius
+from .spinning import TABLE_NODES, solve_spinning, with_spinning_states
 
-__all__ = ["modal_basis", "preset_inputs"]
+__all__ = ["SPIN_TOP_KMH", "modal_basis", "preset_inputs"]
+
+SPIN_TOP_KMH = 400.0
+"""Top speed of the spinning-state table (km/h at the tread radius): above any tyre's rating
+(the "Y" speed symbol is 300 km/h), so the default rotating model has consistent states for
+every speed a user can ask for, or refuses beyond them."""
 
 log = logging.getLogger(__name__)
 
@@ -41,6 +48,7 @@ def modal_basis(
     with_road: bool = False,
     centrifugal_speed: float = 0.0,
     method: str = "auto",
+    spinning_nodes: int = TABLE_NODES,
     use_cache: bool = True,
 ) -> ModalBasis:
     """The modal basis of a preset about its inflated state.
@@ -59,7 +67,13 @@ def modal_basis(
     with_road : bool
         Include the linearised road springs in the eigenproblem (loaded states only).
     centrifugal_speed : float
-        Ω (rad/s) of the optional centrifugal prestress of the static state.
+        Ω (rad/s) of a spinning static state: unloaded, the consistent nonlinear spinning state
+        (:func:`solver.spinning.solve_spinning`); loaded, the centrifugal load of
+        :func:`solver.equilibrium.solve_loaded`.
+    spinning_nodes : int
+        Consistent spinning states (uniform in Ω² up to :data:`SPIN_TOP_KMH`) whose tangents an
+        unloaded, non-spinning basis carries for ``rotating_model(prestress="auto")``
+        (:func:`solver.spinning.with_spinning_states`); 0: none (the linear Ω²K_σ model only).
     method : str
         Eigen-solver (see :func:`solver.modes.compute_modes`).
     use_cache : bool
@@ -77,6 +91,8 @@ def modal_basis(
         load=load,
         with_road=with_road,
         centrifugal_speed=centrifugal_speed,
+        spinning_nodes=spinning_nodes,
+        spinning_top_kmh=SPIN_TOP_KMH,
     )
     info: dict = {}
 
@@ -87,17 +103,22 @@ def modal_basis(
         if deflection is None and load is None and not centrifugal_speed:
             state = solve_inflation(fe)
         elif deflection is None and load is None:
-            state = solve_loaded(fe, deflection=0.0, speed=centrifugal_speed, contact=False)
+            state = solve_spinning(fe, speed=centrifugal_speed)
         else:
             state = solve_loaded(fe, deflection=deflection, load=load, speed=centrifugal_speed)
         t2 = time.perf_counter()
         basis = compute_modes(fe, state, n_modes=n_modes, method=method, with_road=with_road)
+        t3 = time.perf_counter()
+        if spinning_nodes and state.contact is None and not centrifugal_speed:
+            top = SPIN_TOP_KMH / KMH_PER_M_S / tread_radius(fe.coords, fe.tread_nodes)
+            basis = with_spinning_states(basis, fe, state, top_speed=top, nodes=spinning_nodes)
+            info["spinning_seconds"] = time.perf_counter() - t3
         info.update(basis.info)
         info.update(
             assembly_seconds=t1 - t0,
             equilibrium_seconds=t2 - t1,
             newton_iterations=state.iterations,
-            modes_seconds=time.perf_counter() - t2,
+            modes_seconds=t3 - t2,
         )
         return basis.arrays()
 

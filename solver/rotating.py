@@ -27,7 +27,14 @@ from scipy.sparse.csgraph import connected_components
 from .damping import Damping
 from .modes import ModalBasis, _angle_weights, _cylindrical
 
-__all__ = ["ComplexModes", "RotatingModel", "coupling_blocks", "rotating_model", "tread_components"]
+__all__ = [
+    "PRESTRESS_MODELS",
+    "ComplexModes",
+    "RotatingModel",
+    "coupling_blocks",
+    "rotating_model",
+    "tread_components",
+]
 
 FORWARD_FRACTION = 0.8
 """A complex mode is 'forward' when this share of its n-wave power travels with the rotation."""
@@ -203,7 +210,10 @@ class RotatingModel:
     extra_stiffness : ndarray or None
         The added reduced stiffness (road springs) inside ``stiffness``.
     centrifugal : bool
-        Whether ``stiffness`` contains the centrifugal prestress Ω² ΦᵀK_σΦ.
+        Whether ``stiffness`` contains a centrifugal prestress.
+    prestress : str
+        Which: "linear" (Λ + Ω² ΦᵀK_σΦ), "consistent" (the tangent at the nonlinear spinning
+        state, :mod:`solver.spinning`) or "none".
     """
 
     basis: ModalBasis
@@ -213,6 +223,7 @@ class RotatingModel:
     damping_matrix: np.ndarray
     extra_stiffness: np.ndarray | None = None
     centrifugal: bool = False
+    prestress: str = "none"
     _cache: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -373,6 +384,10 @@ def _select_modes(basis: ModalBasis, speed: float, lam: np.ndarray, vec: np.ndar
     )
 
 
+PRESTRESS_MODELS = ("auto", "linear", "consistent", "none")
+"""Values of ``rotating_model(prestress=...)``."""
+
+
 def rotating_model(
     basis: ModalBasis,
     speed: float,
@@ -380,6 +395,7 @@ def rotating_model(
     damping: Damping | None = None,
     extra_stiffness: np.ndarray | None = None,
     centrifugal: bool = True,
+    prestress: str = "auto",
 ) -> RotatingModel:
     """Reduced Eulerian model of ``basis`` spinning at ``speed`` (rad/s).
 
@@ -393,23 +409,47 @@ def rotating_model(
     damping : Damping, optional
         Structural damping (default none).
     centrifugal : bool
-        Add the centrifugal prestress stiffness Ω² ΦᵀK_σΦ (default True): the hoop tension
+        The centrifugal prestress of the spinning state (default True): the hoop tension
         ρAΩ²a² of the spinning tyre, which balances the softening −Ω²W̃ of the rigid rotation.
-        ``False`` is the thesis's model (no prestress), under which a free ring diverges at a
-        low speed (seed-ring: about 45 km/h).
+        ``False`` is the thesis's model (no prestress, the same as ``prestress="none"``), under
+        which a free ring diverges at a low speed (seed-ring: about 45 km/h).
+    prestress : {"auto", "linear", "consistent", "none"}
+        How the prestress enters (with ``centrifugal=True``). ``"linear"``: Λ + Ω² ΦᵀK_σΦ, the
+        stress stiffness of the *linear* centrifugal stress scaled with Ω². ``"consistent"``:
+        Φᵀ K_T(u_s(Ω)) Φ, the tangent at the geometrically nonlinear spinning state
+        (:mod:`solver.spinning`), interpolated in Ω² from the basis's table (replaces Λ; an
+        error beyond the table's top speed). ``"auto"`` (default): ``"linear"`` up to the
+        basis's ``spin_linear_limit`` (where it is within 0.5 % of the consistent state) and
+        ``"consistent"`` above it, and an error beyond ``spin_valid_limit`` (where the table is
+        no longer within 0.5 % of the modes re-solved about the spinning state); ``"linear"``
+        for a basis without a table (a loaded state).
+        The model used is ``RotatingModel.prestress``.
     extra_stiffness : ndarray, shape (m, m), optional
         Added reduced stiffness, e.g. linearised road springs ΦᵀK_roadΦ.
+
+    Raises
+    ------
+    ValueError
+        A non-finite speed, an unknown ``prestress``, a basis without the operators asked for,
+        or (consistent model) a speed beyond the table's top speed.
     """
     if basis.convective is None:
         raise ValueError("the basis has no convective operators (compute it with compute_modes)")
     if not np.isfinite(speed):
         raise ValueError(f"speed = {speed!r} rad/s must be finite")
+    if prestress not in PRESTRESS_MODELS:
+        raise ValueError(f"prestress = {prestress!r} must be one of {', '.join(PRESTRESS_MODELS)}")
     damping = damping or Damping()
     om = float(speed)
+    model = _prestress_model(basis, om, "none" if not centrifugal else prestress)
     d = damping.modal_coefficients(basis.omega)
     b = basis.convective
-    k = np.diag(basis.omega**2) - om**2 * basis.convective2 + om * d[:, None] * (b - basis.spin)
-    if centrifugal:
+    if model == "consistent":
+        lam = _spinning_table(basis).stiffness_at(om)
+    else:
+        lam = np.diag(basis.omega**2)
+    k = lam - om**2 * basis.convective2 + om * d[:, None] * (b - basis.spin)
+    if model == "linear":
         if basis.centrifugal is None:
             raise ValueError("the basis has no centrifugal prestress operator")
         k = k + om**2 * basis.centrifugal
@@ -423,5 +463,37 @@ def rotating_model(
         stiffness=k,
         damping_matrix=c,
         extra_stiffness=extra_stiffness,
-        centrifugal=bool(centrifugal),
+        centrifugal=model != "none",
+        prestress=model,
     )
+
+
+def _spinning_table(basis: ModalBasis):
+    from .spinning import SpinningTable
+
+    if basis.spin_speeds is None or basis.spin_stiffness is None:
+        raise ValueError(
+            "prestress='consistent' needs a basis with its spinning states (solver.pipeline."
+            "modal_basis builds them for an unloaded state)"
+        )
+    return SpinningTable(speeds=basis.spin_speeds, stiffness=basis.spin_stiffness)
+
+
+def _prestress_model(basis: ModalBasis, speed: float, prestress: str) -> str:
+    """The prestress model ``"auto"`` stands for at ``speed`` (see :func:`rotating_model`)."""
+    if prestress != "auto":
+        return prestress
+    if basis.spin_speeds is None or basis.spin_linear_limit is None:
+        return "linear"
+    if abs(speed) <= basis.spin_linear_limit:
+        return "linear"
+    valid = basis.spin_valid_limit
+    if valid is not None and abs(speed) > valid * (1 + 1e-12):
+        raise ValueError(
+            f"speed = {speed:.6g} rad/s is beyond the spinning model's range: the centrifugal "
+            f"prestress is within 0.5 % of the consistent spinning state only for "
+            f"|Ω| ≤ {valid:.6g} rad/s on this basis (solver.spinning; the linear Ω²K_σ model "
+            f"for |Ω| ≤ {basis.spin_linear_limit:.6g} rad/s); use a lower speed, or "
+            "prestress='linear' / 'none' explicitly"
+        )
+    return "consistent"
