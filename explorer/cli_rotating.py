@@ -243,6 +243,37 @@ def _add_common(p: argparse.ArgumentParser, *, damping_default: float) -> None:
 # --------------------------------------------------------------------------- campbell
 
 
+def _prestress_limits(basis) -> dict:
+    """The speeds (rad/s) up to which the basis's prestress models are within 0.5 % of the
+    consistent spinning state (None: no table, e.g. a loaded basis: the linear model only)."""
+    return {
+        "prestress_linear_limit_rad_s": basis.spin_linear_limit,
+        "prestress_consistent_limit_rad_s": basis.spin_valid_limit,
+    }
+
+
+def _check_prestress_range(basis, omega, args) -> None:
+    """Refuse, before the sweep, a speed beyond the default prestress model's range."""
+    from solver.rotating import rotating_model
+
+    if args.centrifugal and np.size(omega):
+        top = float(np.max(np.abs(omega)))
+        try:
+            rotating_model(basis, top)
+        except ValueError:
+            from solver.speed import kmh_from_omega, rolling_radius_of
+
+            opt = "--speed" if hasattr(args, "speed") else "--speeds"
+            lim = basis.spin_valid_limit
+            kmh = float(kmh_from_omega(lim, radius_m=rolling_radius_of(basis)))
+            raise ValueError(
+                f"{opt}: {top:.5g} rad/s is beyond the range of the centrifugal prestress model: "
+                f"|Ω| ≤ {lim:.5g} rad/s ({kmh:.4g} km/h) for this basis, where it is within "
+                "0.5 % of the consistent spinning state (solver.spinning); use a lower speed, or "
+                "--no-centrifugal for the model without prestress"
+            ) from None
+
+
 def cmd_campbell(args) -> int:
     from solver.campbell import campbell
 
@@ -253,6 +284,7 @@ def cmd_campbell(args) -> int:
     preset, basis = _basis(args)
     radius, rolling = _radii(basis)
     omega = omega_from_kmh(speeds, radius_m=rolling) if args.kmh else speeds
+    _check_prestress_range(basis, omega, args)
     t0 = time.perf_counter()
     print(
         f"Campbell diagram: {basis.nmodes} modes, {omega.size} speeds "
@@ -287,6 +319,7 @@ def cmd_campbell(args) -> int:
             "tread_radius_m": radius,
             "rolling_radius_m": rolling,
             "centrifugal": bool(args.centrifugal),
+            **_prestress_limits(basis),
             **out,
             "speeds_kmh": [float(v) for v in kmh_from_omega(omega, radius_m=rolling)],
             "first_unstable_speed_rad_s": crit,
@@ -411,6 +444,7 @@ def cmd_frf(args) -> int:
     drive = _resolve(basis, drive_loc, "--drive")
     drive["direction"] = args.direction
     f_in = _probe(basis, drive["node"], args.direction, "--direction")
+    _check_prestress_range(basis, [speed], args)
     rot = rotating_model(
         basis,
         speed,
@@ -479,6 +513,9 @@ def cmd_frf(args) -> int:
             "model": preset.name,
             "rolling_radius_m": rolling,
             **_speed_fields(speed, rolling),
+            "centrifugal": bool(args.centrifugal),
+            "prestress_model": rot.prestress,
+            **_prestress_limits(basis),
             **res.to_dict(),
             "units": _UNITS.get(res.kind, ""),
             "drive": drive,
@@ -535,6 +572,7 @@ def cmd_dispersion(args) -> int:
         raise ValueError(
             f"--max-order {max_order}: the tread line has {nbeta} nodes, so at most {nbeta // 2}"
         )
+    _check_prestress_range(basis, [speed], args)
     rot = rotating_model(
         basis,
         speed,
@@ -580,6 +618,8 @@ def cmd_dispersion(args) -> int:
             "model": preset.name,
             **_speed_fields(res.speed, rolling),
             "centrifugal": bool(args.centrifugal),
+            "prestress_model": rot.prestress,
+            **_prestress_limits(basis),
             "tread_radius_m": radius,
             "rolling_radius_m": rolling,
             "n": [int(k) for k in res.n],

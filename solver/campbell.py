@@ -38,6 +38,9 @@ class CampbellResult:
         "forward" / "backward" / "standing" per branch (most frequent label, speeds Ω ≠ 0).
     critical_speed : float or None
         Lowest speed at which some branch is unstable (Re λ > 0), None if stable throughout.
+    prestress : tuple of str
+        The prestress model of each speed ("linear", "consistent" or "none", see
+        :func:`solver.rotating.rotating_model`).
     """
 
     speeds: np.ndarray
@@ -45,6 +48,7 @@ class CampbellResult:
     n: np.ndarray
     direction: tuple
     critical_speed: float | None
+    prestress: tuple = ()
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -64,6 +68,7 @@ class CampbellResult:
         return {
             "speeds_rad_s": [float(s) for s in self.speeds],
             "critical_speed_rad_s": self.critical_speed,
+            "prestress_model": list(self.prestress),
             "branches": [
                 {
                     "n": int(self.n[b]),
@@ -109,6 +114,7 @@ def campbell(
     damping: Damping | None = None,
     extra_stiffness: np.ndarray | None = None,
     centrifugal: bool = True,
+    prestress: str = "auto",
     progress=None,
 ) -> CampbellResult:
     """Complex eigenvalues of the rotating reduced model over ``speeds`` (rad/s), tracked.
@@ -123,6 +129,9 @@ def campbell(
     centrifugal : bool
         Include the centrifugal prestress stiffness Ω² ΦᵀK_σΦ at each speed (default True;
         False: the thesis's model, see :func:`solver.rotating.rotating_model`).
+    prestress : str
+        The prestress model (default "auto": linear where it is within 0.5 % of the consistent
+        spinning state, the consistent state above; see :func:`solver.rotating.rotating_model`).
     extra_stiffness : ndarray, optional
         Added reduced stiffness (road springs).
     progress : callable, optional
@@ -132,11 +141,18 @@ def campbell(
     if speeds.ndim != 1 or speeds.size == 0 or not np.all(np.isfinite(speeds)):
         raise ValueError("speeds must be a non-empty 1-D array of finite values (rad/s)")
     prev = None
-    lam_all, n_all, dir_all = [], [], []
+    lam_all, n_all, dir_all, models = [], [], [], []
     for i, om in enumerate(speeds):
-        cm = rotating_model(
-            basis, om, damping=damping, extra_stiffness=extra_stiffness, centrifugal=centrifugal
-        ).modes()
+        rot = rotating_model(
+            basis,
+            om,
+            damping=damping,
+            extra_stiffness=extra_stiffness,
+            centrifugal=centrifugal,
+            prestress=prestress,
+        )
+        models.append(rot.prestress)
+        cm = rot.modes()
         if prev is not None:
             p = _match(prev, cm)
             cm = ComplexModes(
@@ -170,4 +186,5 @@ def campbell(
         n=n_branch,
         direction=tuple(direction),
         critical_speed=crit,
+        prestress=tuple(models),
     )
