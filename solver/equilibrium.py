@@ -22,6 +22,7 @@ import scipy.sparse.linalg as spla
 
 from .assembly import SparsePattern, element_dofs, factor_spd
 from .contact import ContactState, Road, patch_length, road_for
+from .convection import convective_matrices
 from .elasticity import internal_force_and_tangent
 from .mirror import factor_mirror, split_for_solves
 from .model import FEModel
@@ -296,7 +297,10 @@ def solve_loaded(
     pressure : float, optional
         Inflation pressure (Pa); default the preset's.
     speed : float
-        Ω (rad/s) of the optional centrifugal prestress ρΩ²r (dead load on the reference).
+        Ω (rad/s): the steady rolling state at that spin (undamped, in the axle-fixed frame): the
+        centrifugal load Ω²(M X_⊥ + W̃u) of the displaced material joins the residual, and
+        −Ω²W̃ Newton's tangent (:mod:`solver.spinning`; W̃ u carries the convective part of the
+        road's deformation). The returned ``tangent`` stays the structural one.
     road : Road, optional
         Candidate nodes and bed springs (default :func:`solver.contact.road_for`).
     steps : int, optional
@@ -379,11 +383,13 @@ def solve_loaded(
     free = model.free_dofs
     ndof = model.ndof
     f_cent = np.zeros(ndof)
+    w_spin = None  # Ω² W̃: the centrifugal load's dependence on the displacement
     if speed:
         x_plane = coords.copy()
         if model.dim == 3:
             x_plane[:, 2] = 0.0
         f_cent = speed**2 * (model.mass @ x_plane.ravel())
+        w_spin = speed**2 * convective_matrices(model)[1]
     u = u_inf.copy()
     delta = float(deflection) if deflection is not None else 0.0
     history: list[float] = []
@@ -416,6 +422,8 @@ def solve_loaded(
             f_c, K_c = road.assemble(g, ndof)
             f_f = model.foundation @ (u - u_inf)
             r = r_int - f_c + f_f - f_cent
+            if w_spin is not None:
+                r = r - w_spin @ u
             active = g > 0
             scale = max(
                 np.linalg.norm(f_p[free]), np.linalg.norm(f_c[free]), np.linalg.norm(f_f), 1e-300
@@ -440,7 +448,8 @@ def solve_loaded(
             iterations += 1
             if not reuse:
                 _, K_T, _, _ = _state(model, u, p)
-                A = model.restrict(K_T + K_c + model.foundation)
+                K_all = K_T + K_c + model.foundation
+                A = model.restrict(K_all if w_spin is None else K_all - w_spin)
                 A = 0.5 * (A + A.T.tocsr())
                 lu = factor_mirror(A, split)  # the even half when the state is mirror symmetric
                 lu_active = active.copy()

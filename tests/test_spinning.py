@@ -193,3 +193,16 @@ def test_cli_says_which_model_gave_each_speed_and_refuses_beyond(tmp_path):
     )
     assert bad.returncode == 2
     assert "Traceback" not in bad.stderr and "--speeds" in bad.stderr.splitlines()[-1]
+
+
+def test_loaded_solver_at_speed_is_the_same_spinning_state(tyre_ring):
+    from solver.equilibrium import solve_loaded
+
+    _, m, inf, _ = tyre_ring
+    a = solve_loaded(m, deflection=0.0, speed=150.0, contact=False)
+    b = solve_spinning(m, speed=150.0, inflated=inf)
+    # cross-method: the road-contact Newton with its centrifugal terms and the spinning Newton
+    # (measured 1e-16 of the 3.4 mm growth)
+    assert_allclose(
+        a.displacement, b.displacement, rtol=0, atol=1e-9 * np.abs(b.displacement).max()
+    )
