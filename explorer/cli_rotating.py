@@ -150,6 +150,7 @@ def _basis(args):
         n_modes=n_modes,
         deflection=getattr(args, "deflection", None),
         load=getattr(args, "load", None),
+        centrifugal_speed=float(getattr(args, "spinning_state", 0.0) or 0.0),
         use_cache=not args.no_cache,
     )
     src = "cache" if basis.info.get("cache_hit") else "computed"
@@ -235,6 +236,14 @@ def _add_common(p: argparse.ArgumentParser, *, damping_default: float) -> None:
         help="the centrifugal prestress stiffness Ω²ΦᵀK_σΦ at each speed (default on; "
         "--no-centrifugal: the thesis's model, under which a free ring diverges at low speed)",
     )
+    p.add_argument(
+        "--spinning-state",
+        type=number("--spinning-state", nonneg=True),
+        default=0.0,
+        metavar="RAD_S",
+        help="compute the modes about the consistent spinning state at this Ω (rad/s): the "
+        "prestress model is then checked, and valid, around that speed (default 0)",
+    )
     from .cli_loaded import add_load_arguments
 
     add_load_arguments(p, required=False)  # a loaded basis: the road springs join the model
@@ -244,34 +253,34 @@ def _add_common(p: argparse.ArgumentParser, *, damping_default: float) -> None:
 
 
 def _prestress_limits(basis) -> dict:
-    """The speeds (rad/s) up to which the basis's prestress models are within 0.5 % of the
-    consistent spinning state (None: no table, e.g. a loaded basis: the linear model only)."""
+    """The basis's own spinning speed and the speed range (rad/s) where its linear prestress
+    model is within 0.5 % of the consistent spinning state (None: not checked, e.g. a loaded
+    basis)."""
     return {
-        "prestress_linear_limit_rad_s": basis.spin_linear_limit,
-        "prestress_consistent_limit_rad_s": basis.spin_valid_limit,
+        "prestress_state_speed_rad_s": float(basis.state_speed),
+        "prestress_range_rad_s": None if basis.spin_range is None else list(basis.spin_range),
     }
 
 
 def _check_prestress_range(basis, omega, args) -> None:
-    """Refuse, before the sweep, a speed beyond the default prestress model's range."""
-    from solver.rotating import rotating_model
+    """Refuse, before the sweep, a speed outside the default prestress model's range."""
+    from solver.speed import kmh_from_omega, rolling_radius_of
 
-    if args.centrifugal and np.size(omega):
-        top = float(np.max(np.abs(omega)))
-        try:
-            rotating_model(basis, top)
-        except ValueError:
-            from solver.speed import kmh_from_omega, rolling_radius_of
-
-            opt = "--speed" if hasattr(args, "speed") else "--speeds"
-            lim = basis.spin_valid_limit
-            kmh = float(kmh_from_omega(lim, radius_m=rolling_radius_of(basis)))
-            raise ValueError(
-                f"{opt}: {top:.5g} rad/s is beyond the range of the centrifugal prestress model: "
-                f"|Ω| ≤ {lim:.5g} rad/s ({kmh:.4g} km/h) for this basis, where it is within "
-                "0.5 % of the consistent spinning state (solver.spinning); use a lower speed, or "
-                "--no-centrifugal for the model without prestress"
-            ) from None
+    if not args.centrifugal or basis.spin_range is None or not np.size(omega):
+        return
+    lo, hi = basis.spin_range
+    mag = np.abs(np.asarray(omega, dtype=float))
+    bad = mag[(mag < lo * (1 - 1e-12)) | (mag > hi * (1 + 1e-12))]
+    if bad.size:
+        opt = "--speed" if hasattr(args, "speed") else "--speeds"
+        r = rolling_radius_of(basis)
+        raise ValueError(
+            f"{opt}: {bad[0]:.5g} rad/s is outside the range of the centrifugal prestress model "
+            f"of this basis: {lo:.5g} ≤ |Ω| ≤ {hi:.5g} rad/s "
+            f"({kmh_from_omega(lo, radius_m=r):.4g} … {kmh_from_omega(hi, radius_m=r):.4g} km/h), "
+            "where it is within 0.5 % of the consistent spinning state (solver.spinning); use "
+            "--spinning-state near that speed, or --no-centrifugal for the model without prestress"
+        )
 
 
 def cmd_campbell(args) -> int:

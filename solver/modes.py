@@ -98,20 +98,13 @@ class ModalBasis:
     centrifugal : ndarray, shape (nmodes, nmodes), optional
         Projected geometric stiffness of the centrifugal prestress per unit Ω² (see
         :func:`centrifugal_stiffness`); the rotating model adds Ω² times it on request.
-    spin_speeds : ndarray, shape (nk,), optional
-        Speeds Ω_k (rad/s, uniform in Ω² from 0) of the consistent spinning states
-        (:mod:`solver.spinning`); the table reaches the highest speed with a valid state.
-    spin_stiffness : ndarray, shape (nk, nmodes, nmodes), optional
-        Φᵀ K_T(u_s(Ω_k)) Φ: the tangent at each consistent spinning state, projected.
-    spin_linear_limit : float or None
-        Highest |Ω| (rad/s) at which the cheap Ω²K_σ model is within
-        :data:`solver.spinning.LINEAR_TOLERANCE` of the consistent table (measured on the
-        basis's elastic modes when the table was built); ``rotating_model(prestress="auto")``
-        switches to the table above it.
-    spin_valid_limit : float or None
-        Highest |Ω| (rad/s) at which the table's reduced model is within 0.5 % of the modes
-        re-solved about the spinning state (:func:`solver.spinning.ritz_error`); beyond it the
-        default rotating model refuses.
+    state_speed : float
+        Ω_s (rad/s) of the spinning state the basis is about (0: not spinning); the linear
+        prestress model is ``Λ + (Ω² − Ω_s²) ΦᵀK_σΦ``.
+    spin_range : (float, float) or None
+        Speeds (rad/s) between which that linear model is within 0.5 % of the consistent
+        spinning state (:func:`solver.spinning.with_certified_range`);
+        ``rotating_model(prestress="auto")`` refuses outside. None: not measured.
     static_displacement : ndarray, shape (nnodes, dim), optional
         Displacement of the static state the basis is about, from the reference mesh (m).
     road_height : float or None
@@ -144,10 +137,8 @@ class ModalBasis:
     road_area: np.ndarray | None = None
     rolling_load: np.ndarray | None = None
     centrifugal: np.ndarray | None = None
-    spin_speeds: np.ndarray | None = None
-    spin_stiffness: np.ndarray | None = None
-    spin_linear_limit: float | None = None
-    spin_valid_limit: float | None = None
+    state_speed: float = 0.0
+    spin_range: tuple | None = None
     static_displacement: np.ndarray | None = None
     road_height: float | None = None
     deflection: float = 0.0
@@ -163,8 +154,6 @@ class ModalBasis:
         "rolling_load",
         "static_displacement",
         "centrifugal",
-        "spin_speeds",
-        "spin_stiffness",
     )
     _ROAD = ("road_nodes", "road_springs", "road_penetration", "road_bed", "road_area")
 
@@ -231,12 +220,8 @@ class ModalBasis:
             road_area=self.road_area,
             rolling_load=None if self.rolling_load is None else self.rolling_load[:, idx],
             centrifugal=sub2(self.centrifugal),
-            spin_speeds=self.spin_speeds,
-            spin_stiffness=(
-                None if self.spin_stiffness is None else self.spin_stiffness[:, idx[:, None], idx]
-            ),
-            spin_linear_limit=self.spin_linear_limit,
-            spin_valid_limit=self.spin_valid_limit,
+            state_speed=self.state_speed,
+            spin_range=self.spin_range,
             static_displacement=self.static_displacement,
             road_height=self.road_height,
             deflection=self.deflection,
@@ -281,16 +266,8 @@ class ModalBasis:
                 if getattr(self, k) is not None
             },
             **({} if self.road_height is None else {"road_height": np.array(self.road_height)}),
-            **(
-                {}
-                if self.spin_linear_limit is None
-                else {"spin_linear_limit": np.array(self.spin_linear_limit)}
-            ),
-            **(
-                {}
-                if self.spin_valid_limit is None
-                else {"spin_valid_limit": np.array(self.spin_valid_limit)}
-            ),
+            "state_speed": np.array(self.state_speed),
+            **({} if self.spin_range is None else {"spin_range": np.array(self.spin_range)}),
             "deflection": np.array(self.deflection),
             "load": np.array(self.load),
             "includes_road": np.array(self.includes_road),
@@ -316,12 +293,10 @@ class ModalBasis:
             hub=np.asarray(a["hub"]) if "hub" in a else None,
             rolling_load=np.asarray(a["rolling_load"]) if "rolling_load" in a else None,
             centrifugal=np.asarray(a["centrifugal"]) if "centrifugal" in a else None,
-            spin_speeds=np.asarray(a["spin_speeds"]) if "spin_speeds" in a else None,
-            spin_stiffness=np.asarray(a["spin_stiffness"]) if "spin_stiffness" in a else None,
-            spin_linear_limit=(
-                float(a["spin_linear_limit"]) if "spin_linear_limit" in a else None
+            state_speed=float(a["state_speed"]) if "state_speed" in a else 0.0,
+            spin_range=(
+                tuple(float(x) for x in a["spin_range"]) if "spin_range" in a else None
             ),
-            spin_valid_limit=float(a["spin_valid_limit"]) if "spin_valid_limit" in a else None,
             static_displacement=(
                 np.asarray(a["static_displacement"]) if "static_displacement" in a else None
             ),
@@ -629,6 +604,7 @@ def compute_modes(
         **ops,
         **_road_fields(model, state),
         static_displacement=state.displacement.copy(),
+        state_speed=float(state.speed),
         road_height=None if state.contact is None else float(state.contact.road_height),
         includes_road=bool(with_road and state.contact is not None),
         info={

@@ -17,14 +17,14 @@ from .model import build_model
 from .modes import ModalBasis, compute_modes
 from .presets import RingPreset, TorusPreset, load_preset
 from .speed import KMH_PER_M_S, tread_radius
-from .spinning import TABLE_NODES, solve_spinning, with_spinning_states
+from .spinning import CHECK_STEPS, solve_spinning, with_certified_range
 
 __all__ = ["SPIN_TOP_KMH", "modal_basis", "preset_inputs"]
 
 SPIN_TOP_KMH = 400.0
-"""Top speed of the spinning-state table (km/h at the tread radius): above any tyre's rating
-(the "Y" speed symbol is 300 km/h), so the default rotating model has consistent states for
-every speed a user can ask for, or refuses beyond them."""
+"""Top speed of the prestress checks (km/h at the tread radius): above any tyre's rating (the
+"Y" speed symbol is 300 km/h), so the default rotating model is either checked against the
+consistent spinning state at a speed a user asks for, or refuses it."""
 
 log = logging.getLogger(__name__)
 
@@ -48,7 +48,7 @@ def modal_basis(
     with_road: bool = False,
     centrifugal_speed: float = 0.0,
     method: str = "auto",
-    spinning_nodes: int = TABLE_NODES,
+    spin_checks: int = CHECK_STEPS,
     use_cache: bool = True,
 ) -> ModalBasis:
     """The modal basis of a preset about its inflated state.
@@ -70,10 +70,12 @@ def modal_basis(
         Ω (rad/s) of a spinning static state: unloaded, the consistent nonlinear spinning state
         (:func:`solver.spinning.solve_spinning`); loaded, the centrifugal load of
         :func:`solver.equilibrium.solve_loaded`.
-    spinning_nodes : int
-        Consistent spinning states (uniform in Ω² up to :data:`SPIN_TOP_KMH`) whose tangents an
-        unloaded, non-spinning basis carries for ``rotating_model(prestress="auto")``
-        (:func:`solver.spinning.with_spinning_states`); 0: none (the linear Ω²K_σ model only).
+    spin_checks : int
+        An unloaded basis's linear prestress model is checked against the consistent spinning
+        state (modes re-solved about it) in steps of :data:`SPIN_TOP_KMH` / ``spin_checks``
+        until it is more than 0.5 % off (:func:`solver.spinning.with_certified_range`);
+        ``rotating_model(prestress="auto")`` refuses outside that range. 0: no checks (no
+        range: the linear model everywhere).
     method : str
         Eigen-solver (see :func:`solver.modes.compute_modes`).
     use_cache : bool
@@ -91,8 +93,8 @@ def modal_basis(
         load=load,
         with_road=with_road,
         centrifugal_speed=centrifugal_speed,
-        spinning_nodes=spinning_nodes,
-        spinning_top_kmh=SPIN_TOP_KMH,
+        spin_checks=spin_checks,
+        spin_top_kmh=SPIN_TOP_KMH,
     )
     info: dict = {}
 
@@ -109,9 +111,9 @@ def modal_basis(
         t2 = time.perf_counter()
         basis = compute_modes(fe, state, n_modes=n_modes, method=method, with_road=with_road)
         t3 = time.perf_counter()
-        if spinning_nodes and state.contact is None and not centrifugal_speed:
+        if spin_checks and state.contact is None:
             top = SPIN_TOP_KMH / KMH_PER_M_S / tread_radius(fe.coords, fe.tread_nodes)
-            basis = with_spinning_states(basis, fe, state, top_speed=top, nodes=spinning_nodes)
+            basis = with_certified_range(basis, fe, state, top_speed=top, steps=spin_checks)
             info["spinning_seconds"] = time.perf_counter() - t3
         info.update(basis.info)
         info.update(

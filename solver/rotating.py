@@ -31,6 +31,7 @@ __all__ = [
     "PRESTRESS_MODELS",
     "ComplexModes",
     "RotatingModel",
+    "check_spin_range",
     "coupling_blocks",
     "rotating_model",
     "tread_components",
@@ -212,8 +213,7 @@ class RotatingModel:
     centrifugal : bool
         Whether ``stiffness`` contains a centrifugal prestress.
     prestress : str
-        Which: "linear" (Λ + Ω² ΦᵀK_σΦ), "consistent" (the tangent at the nonlinear spinning
-        state, :mod:`solver.spinning`) or "none".
+        Which: "linear" (Λ + (Ω² − Ω_s²) ΦᵀK_σΦ about the basis's state Ω_s) or "none".
     """
 
     basis: ModalBasis
@@ -384,7 +384,7 @@ def _select_modes(basis: ModalBasis, speed: float, lam: np.ndarray, vec: np.ndar
     )
 
 
-PRESTRESS_MODELS = ("auto", "linear", "consistent", "none")
+PRESTRESS_MODELS = ("auto", "linear", "none")
 """Values of ``rotating_model(prestress=...)``."""
 
 
@@ -413,17 +413,15 @@ def rotating_model(
         ρAΩ²a² of the spinning tyre, which balances the softening −Ω²W̃ of the rigid rotation.
         ``False`` is the thesis's model (no prestress, the same as ``prestress="none"``), under
         which a free ring diverges at a low speed (seed-ring: about 45 km/h).
-    prestress : {"auto", "linear", "consistent", "none"}
-        How the prestress enters (with ``centrifugal=True``). ``"linear"``: Λ + Ω² ΦᵀK_σΦ, the
-        stress stiffness of the *linear* centrifugal stress scaled with Ω². ``"consistent"``:
-        Φᵀ K_T(u_s(Ω)) Φ, the tangent at the geometrically nonlinear spinning state
-        (:mod:`solver.spinning`), interpolated in Ω² from the basis's table (replaces Λ; an
-        error beyond the table's top speed). ``"auto"`` (default): ``"linear"`` up to the
-        basis's ``spin_linear_limit`` (where it is within 0.5 % of the consistent state) and
-        ``"consistent"`` above it, and an error beyond ``spin_valid_limit`` (where the table is
-        no longer within 0.5 % of the modes re-solved about the spinning state); ``"linear"``
-        for a basis without a table (a loaded state).
-        The model used is ``RotatingModel.prestress``.
+    prestress : {"auto", "linear", "none"}
+        ``"linear"``: Λ + (Ω² − Ω_s²) ΦᵀK_σΦ, the stress stiffness of the *linear* centrifugal
+        stress scaled with Ω², expanded about the basis's own state (Ω_s =
+        ``basis.state_speed``: 0, or the speed of a basis computed about the consistent
+        spinning state, ``modal_basis(centrifugal_speed=Ω_s)``). ``"auto"`` (default): the
+        same inside ``basis.spin_range`` (where it is within 0.5 % of the consistent spinning
+        state, :mod:`solver.spinning`), an error outside it that names the range; a basis
+        without a measured range (a loaded state) gets the linear model.
+        ``RotatingModel.prestress`` says which model was used.
     extra_stiffness : ndarray, shape (m, m), optional
         Added reduced stiffness, e.g. linearised road springs ΦᵀK_roadΦ.
 
@@ -431,7 +429,7 @@ def rotating_model(
     ------
     ValueError
         A non-finite speed, an unknown ``prestress``, a basis without the operators asked for,
-        or (consistent model) a speed beyond the table's top speed.
+        or (``"auto"``) a speed outside the basis's certified range.
     """
     if basis.convective is None:
         raise ValueError("the basis has no convective operators (compute it with compute_modes)")
@@ -441,18 +439,22 @@ def rotating_model(
         raise ValueError(f"prestress = {prestress!r} must be one of {', '.join(PRESTRESS_MODELS)}")
     damping = damping or Damping()
     om = float(speed)
-    model = _prestress_model(basis, om, "none" if not centrifugal else prestress)
+    model = "none" if not centrifugal else prestress
+    if model == "auto":
+        check_spin_range(basis, om)
+        model = "linear"
     d = damping.modal_coefficients(basis.omega)
     b = basis.convective
-    if model == "consistent":
-        lam = _spinning_table(basis).stiffness_at(om)
-    else:
-        lam = np.diag(basis.omega**2)
-    k = lam - om**2 * basis.convective2 + om * d[:, None] * (b - basis.spin)
+    k = np.diag(basis.omega**2) - om**2 * basis.convective2 + om * d[:, None] * (b - basis.spin)
     if model == "linear":
         if basis.centrifugal is None:
             raise ValueError("the basis has no centrifugal prestress operator")
-        k = k + om**2 * basis.centrifugal
+        k = k + (om**2 - basis.state_speed**2) * basis.centrifugal
+    elif basis.state_speed:  # its Λ holds the prestress of Ω_s: taking it out is not offered
+        raise ValueError(
+            f"prestress = 'none' needs a basis about a non-spinning state (this one spins at "
+            f"{basis.state_speed:.6g} rad/s)"
+        )
     if extra_stiffness is not None:
         k = k + extra_stiffness
     c = np.diag(d) + 2.0 * om * b
@@ -468,32 +470,17 @@ def rotating_model(
     )
 
 
-def _spinning_table(basis: ModalBasis):
-    from .spinning import SpinningTable
-
-    if basis.spin_speeds is None or basis.spin_stiffness is None:
+def check_spin_range(basis: ModalBasis, speed: float) -> None:
+    """ValueError when |Ω| is outside the basis's certified prestress range (``spin_range``)."""
+    rng = basis.spin_range
+    if rng is None:
+        return
+    lo, hi = rng
+    if not (lo * (1 - 1e-12) <= abs(speed) <= hi * (1 + 1e-12)):
         raise ValueError(
-            "prestress='consistent' needs a basis with its spinning states (solver.pipeline."
-            "modal_basis builds them for an unloaded state)"
+            f"speed = {speed:.6g} rad/s is outside the spinning model's range: the centrifugal "
+            f"prestress of this basis (about Ω_s = {basis.state_speed:.6g} rad/s) is within "
+            f"0.5 % of the consistent spinning state only for {lo:.6g} ≤ |Ω| ≤ {hi:.6g} rad/s "
+            "(solver.spinning); use a basis about the spinning state "
+            "(modal_basis(centrifugal_speed=Ω)) or prestress='linear' / 'none' explicitly"
         )
-    return SpinningTable(speeds=basis.spin_speeds, stiffness=basis.spin_stiffness)
-
-
-def _prestress_model(basis: ModalBasis, speed: float, prestress: str) -> str:
-    """The prestress model ``"auto"`` stands for at ``speed`` (see :func:`rotating_model`)."""
-    if prestress != "auto":
-        return prestress
-    if basis.spin_speeds is None or basis.spin_linear_limit is None:
-        return "linear"
-    if abs(speed) <= basis.spin_linear_limit:
-        return "linear"
-    valid = basis.spin_valid_limit
-    if valid is not None and abs(speed) > valid * (1 + 1e-12):
-        raise ValueError(
-            f"speed = {speed:.6g} rad/s is beyond the spinning model's range: the centrifugal "
-            f"prestress is within 0.5 % of the consistent spinning state only for "
-            f"|Ω| ≤ {valid:.6g} rad/s on this basis (solver.spinning; the linear Ω²K_σ model "
-            f"for |Ω| ≤ {basis.spin_linear_limit:.6g} rad/s); use a lower speed, or "
-            "prestress='linear' / 'none' explicitly"
-        )
-    return "consistent"

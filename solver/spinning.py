@@ -21,18 +21,19 @@ the stress stiffness of the *linear* stress ``K_T(u_inf)⁻¹ M X_⊥`` scaled w
 on the reference mesh and stay exact: the kinetic energy ½∫ρ|∂t u + Ω∂β(X + u)|² dV is written
 over the reference volume, so the deformed geometry enters only through K_T(u_s).
 
-:func:`spinning_table` evaluates Φᵀ(K_T(u_s(Ω)) − K_f-free parts unchanged)Φ at a few speeds,
-uniform in Ω², for a fixed basis Φ (a Rayleigh–Ritz projection: the basis about the inflated
-state spans the spun state's low modes to well below 0.1 %, see the tests), and
-:class:`SpinningTable` interpolates it in Ω² (cubic spline) for any speed up to its last node.
+The cheap model expands the tangent linearly about the basis's own state Ω_s (usually 0):
+K_T(u_s(Ω)) ≈ K_T(u_s(Ω_s)) + (Ω² − Ω_s²) K_σ. :func:`certify_linear` measures its error against
+modes re-solved about the consistent state at a ladder of speeds and
+:func:`with_certified_range` records the speed range where it is within 0.5 %. A Rayleigh–Ritz
+projection of K_T(u_s(Ω)) on the basis about the inflated state is *not* a substitute: a thin
+wall's bending modes are inextensional only relative to their own geometry, and on the grown
+torus (5.7 mm at 100π rad/s) they stretch: the projected lowest frequency came out 175 Hz
+against 73 Hz re-solved (seed-torus, coarse mesh).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
-import scipy.interpolate as si
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
@@ -44,17 +45,17 @@ from .validity import DEFAULT_LIMITS, ValidityError, ValidityLimits, check_valid
 
 __all__ = [
     "LINEAR_TOLERANCE",
-    "SpinningTable",
+    "certify_linear",
+    "frequency_error",
     "solve_spinning",
-    "spinning_table",
-    "table_speeds",
+    "with_certified_range",
 ]
 
 LINEAR_TOLERANCE = 0.005
 """Largest relative frequency error of the cheap Ω²K_σ model accepted by ``prestress="auto"``."""
 
-TABLE_NODES = 7
-"""Speeds of a :func:`spinning_table`: uniform in Ω² from 0 to the top speed."""
+CHECK_STEPS = 8
+"""Check speeds of :func:`certify_linear`: the top speed in this many equal steps."""
 
 
 def centrifugal_load(model: FEModel) -> np.ndarray:
@@ -180,111 +181,6 @@ def solve_spinning(
     return state
 
 
-@dataclass(frozen=True, eq=False)
-class SpinningTable:
-    """Reduced tangents of the consistent spinning state at a few speeds, interpolated in Ω².
-
-    Attributes
-    ----------
-    speeds : ndarray, shape (nk,)
-        Ω_k (rad/s), ascending from 0, uniform in Ω².
-    stiffness : ndarray, shape (nk, m, m)
-        Φᵀ K_T(u_s(Ω_k)) Φ (N/m per unit modal mass, i.e. rad²/s²).
-    """
-
-    speeds: np.ndarray
-    stiffness: np.ndarray
-
-    @property
-    def top_speed(self) -> float:
-        """Ω of the last node (rad/s): the table covers |Ω| ≤ this."""
-        return float(self.speeds[-1])
-
-    def covers(self, speed: float) -> bool:
-        return abs(float(speed)) <= self.top_speed * (1 + 1e-12)
-
-    def stiffness_at(self, speed: float) -> np.ndarray:
-        """Φᵀ K_T(u_s(Ω)) Φ at |Ω| ≤ ``top_speed`` by a cubic spline in Ω² through the nodes.
-
-        Raises
-        ------
-        ValueError
-            Beyond the last node (no extrapolation).
-        """
-        if not self.covers(speed):
-            raise ValueError(
-                f"speed = {speed:.6g} rad/s is beyond the spinning states computed "
-                f"(|Ω| ≤ {self.top_speed:.6g} rad/s)"
-            )
-        s = float(speed) ** 2
-        if self.speeds.size == 1:
-            return self.stiffness[0]
-        if self.speeds.size < 4:
-            k = si.interp1d(self.speeds**2, self.stiffness, axis=0)(s)
-        else:
-            k = si.CubicSpline(self.speeds**2, self.stiffness, axis=0)(s)
-        return 0.5 * (k + k.T)
-
-
-def table_speeds(top_speed: float, *, nodes: int = TABLE_NODES) -> np.ndarray:
-    """Ω_k = Ω_top √(k / (nodes − 1)), k = 0..nodes−1 (rad/s): uniform in Ω²."""
-    if not (np.isfinite(top_speed) and top_speed > 0):
-        raise ValueError(f"top_speed = {top_speed!r} rad/s must be > 0")
-    if nodes < 2:
-        raise ValueError(f"nodes = {nodes} must be >= 2")
-    return float(top_speed) * np.sqrt(np.arange(nodes) / (nodes - 1))
-
-
-def spinning_table(
-    model: FEModel,
-    inflated: Equilibrium,
-    shapes: np.ndarray,
-    speeds,
-    *,
-    limits: ValidityLimits = DEFAULT_LIMITS,
-) -> tuple[SpinningTable, list[Equilibrium]]:
-    """Consistent spinning states at ``speeds`` and their tangents projected on ``shapes``.
-
-    The states are solved in ascending order, each from the last (continuation). The table stops
-    at the last speed whose state exists and is valid: a speed beyond a divergence speed
-    (Newton fails) or beyond ``limits`` (e.g. strain > 5 %) ends it, so the table's
-    ``top_speed`` is the highest speed the consistent model stands behind on this grid.
-
-    Parameters
-    ----------
-    model : FEModel
-    inflated : Equilibrium
-        The inflated state (the basis's own state).
-    shapes : ndarray, shape (ndof, m)
-        Mass-normalised basis on full DOFs.
-    speeds : array_like
-        Ascending Ω ≥ 0 (rad/s), the first 0.
-
-    Returns
-    -------
-    (SpinningTable, list of Equilibrium)
-    """
-    speeds = np.asarray(speeds, dtype=float)
-    if speeds.ndim != 1 or speeds.size == 0 or speeds[0] != 0.0 or np.any(np.diff(speeds) <= 0):
-        raise ValueError("speeds must be ascending, starting at 0 rad/s")
-    ks, states, done = [], [], []
-    prev = inflated
-    for om in speeds:
-        if om == 0.0:
-            st = inflated
-        else:
-            try:
-                st = solve_spinning(model, speed=om, inflated=inflated, start=prev, limits=limits)
-            except (ConvergenceError, ValidityError):
-                break
-        k = shapes.T @ (st.tangent @ shapes)
-        ks.append(0.5 * (k + k.T))
-        states.append(st)
-        done.append(om)
-        prev = st
-    return SpinningTable(speeds=np.array(done), stiffness=np.array(ks)), states
-
-
 def frequency_error(
     reference: np.ndarray,
     other: np.ndarray,
@@ -305,151 +201,145 @@ def frequency_error(
     return float(np.max(np.abs(b[:k] - a[:k]) / np.maximum(a[:k], floor_hz), initial=0.0))
 
 
-def _crossing(speeds: np.ndarray, errors: np.ndarray, tolerance: float) -> float:
-    """Speed where ``errors`` (at ``speeds``) first reach ``tolerance``, linear in Ω² between
-    the nodes around it; the last speed when they never do, 0 when the first node exceeds it."""
-    over = np.flatnonzero(errors > tolerance)
-    if over.size == 0:
-        return float(speeds[-1])
-    j = int(over[0])
-    if j == 0:
-        return 0.0
-    s0, s1 = speeds[j - 1] ** 2, speeds[j] ** 2
-    e0, e1 = errors[j - 1], errors[j]
-    return float(np.sqrt(s0 + (tolerance - e0) * (s1 - s0) / (e1 - e0)))
+def certify_linear(
+    basis,
+    model: FEModel,
+    inflated: Equilibrium,
+    speeds,
+    *,
+    tolerance: float = LINEAR_TOLERANCE,
+    limits: ValidityLimits = DEFAULT_LIMITS,
+) -> tuple[np.ndarray, np.ndarray, list[Equilibrium]]:
+    """Error of ``rotating_model(basis, Ω, prestress="linear")`` against the consistent model.
 
+    The consistent model at Ω: the spinning state (:func:`solve_spinning`), the modes re-solved
+    about it (the same number as ``basis`` holds, :func:`solver.modes.compute_modes`) and the
+    rotating model on them without added prestress. Both undamped; compared on the lower half of
+    the spectrum (:func:`frequency_error`), where neither basis's truncation shows. Speeds are
+    visited in the given order (ascending away from the basis's own speed) and the ladder stops
+    after the first error above ``tolerance``, or where no valid state exists.
 
-def ritz_error(basis, model: FEModel, state: Equilibrium, *, nmodes: int) -> float:
-    """Error of the table's reduced model at ``state.speed`` against re-solved modes.
-
-    The reference is the rotating model of ``nmodes`` modes computed about the spinning state
-    itself (:func:`solver.modes.compute_modes` on its tangent, no added prestress); the other is
-    ``rotating_model(basis, Ω, prestress="consistent")``. Both undamped; compared on the lower
-    half of the spectrum (:func:`frequency_error`), where neither basis's truncation shows;
-    frequencies below 0.01 Hz (the neutral rigid rotation of a free ring) are left out.
+    Returns
+    -------
+    (speeds checked, errors, spinning states)
     """
     from .modes import compute_modes
     from .rotating import rotating_model
 
-    om = state.speed
-    spun = compute_modes(model, state, n_modes=nmodes).elastic()
-    f_ref = rotating_model(spun, om, prestress="none").modes().frequencies_hz
-    f_tab = rotating_model(basis, om, prestress="consistent").modes().frequencies_hz
-    f_ref, f_tab = f_ref[f_ref > 0.01], f_tab[f_tab > 0.01]
-    return frequency_error(f_ref, f_tab, count=min(f_ref.size, f_tab.size) // 2)
-
-
-def linear_limit(basis, *, tolerance: float = LINEAR_TOLERANCE) -> tuple[float, np.ndarray]:
-    """Highest speed at which the linear Ω²K_σ model stays within ``tolerance`` of the table.
-
-    At every node Ω_k of the basis's table the undamped frequencies of the rotating model with
-    ``prestress="linear"`` are compared with ``prestress="consistent"``
-    (:func:`frequency_error`); the limit is the speed where the error, interpolated linearly in
-    Ω² between the last node below and the first above the tolerance, reaches it (the top speed
-    when it never does).
-
-    Parameters
-    ----------
-    basis : ModalBasis
-        A basis with its table (``spin_speeds``, ``spin_stiffness``), usually ``.elastic()``.
-    tolerance : float
-        Relative frequency error (default 0.5 %).
-
-    Returns
-    -------
-    (limit in rad/s, errors at the nodes)
-    """
-    from .rotating import rotating_model
-
-    speeds = np.asarray(basis.spin_speeds, dtype=float)
-    errors = np.zeros(speeds.size)
-    for i, om in enumerate(speeds):
+    done, errors, states = [], [], []
+    prev = inflated
+    for om in np.asarray(speeds, dtype=float):
+        try:
+            st = solve_spinning(model, speed=om, inflated=inflated, start=prev, limits=limits)
+        except (ConvergenceError, ValidityError):
+            errors.append(np.inf)
+            done.append(om)
+            break
+        spun = compute_modes(model, st, n_modes=basis.nmodes).elastic()
+        # about its own state: (Ω² − Ω_s²) K_σ = 0, Λ holds the consistent prestress
+        f_ref = rotating_model(spun, om, prestress="linear").modes().frequencies_hz
         f_lin = rotating_model(basis, om, prestress="linear").modes().frequencies_hz
-        f_con = rotating_model(basis, om, prestress="consistent").modes().frequencies_hz
-        errors[i] = frequency_error(f_con, f_lin)
-    return _crossing(speeds, errors, tolerance), errors
+        f_ref, f_lin = f_ref[f_ref > 0.01], f_lin[f_lin > 0.01]
+        errors.append(frequency_error(f_ref, f_lin, count=min(f_ref.size, f_lin.size) // 2))
+        done.append(om)
+        states.append(st)
+        prev = st
+        if errors[-1] > tolerance:
+            break
+    return np.array(done), np.array(errors), states
 
 
-def with_spinning_states(
+def _crossing(base: float, speeds: np.ndarray, errors: np.ndarray, tolerance: float) -> float:
+    """Speed where the error first reaches ``tolerance``, linear in Ω² between the checked
+    speeds (error 0 at the base speed); the last speed when it never does. A speed without a
+    valid state (error ∞) ends the range at the check before it."""
+    om = np.concatenate([[base], speeds])
+    e = np.concatenate([[0.0], errors])
+    over = np.flatnonzero(e > tolerance)
+    if over.size == 0:
+        return float(om[-1])
+    j = int(over[0])
+    if not np.isfinite(e[j]):
+        return float(om[j - 1])
+    s0, s1 = om[j - 1] ** 2, om[j] ** 2
+    return float(np.sqrt(s0 + (tolerance - e[j - 1]) * (s1 - s0) / (e[j] - e[j - 1])))
+
+
+def _refine(basis, model, inflated, base, speeds, errors, limits, *, steps: int = 3) -> float:
+    """The range end from :func:`_crossing`, checked there and pulled back by bisection
+    towards the last passing check until the error at it is within the tolerance."""
+    end = _crossing(base, speeds, errors, LINEAR_TOLERANCE)
+    passed = [base] + [
+        float(s) for s, e in zip(speeds, errors, strict=True) if e <= LINEAR_TOLERANCE
+    ]
+    good = passed[-1]
+    if end == good:
+        return end
+    for _ in range(steps):
+        _, err, _ = certify_linear(basis, model, inflated, [end], tolerance=np.inf, limits=limits)
+        if err[0] <= LINEAR_TOLERANCE:
+            return end
+        end = 0.5 * (end + good)
+    return good
+
+
+def with_certified_range(
     basis,
     model: FEModel,
     state: Equilibrium,
     *,
     top_speed: float,
-    nodes: int = TABLE_NODES,
-    certify: bool = True,
+    steps: int = CHECK_STEPS,
     limits: ValidityLimits = DEFAULT_LIMITS,
 ):
-    """``basis`` with its table of consistent spinning states and the linear model's limit.
+    """``basis`` with the speed range where its linear prestress model is within 0.5 %.
 
-    Parameters
-    ----------
-    basis : ModalBasis
-        A basis about the unloaded (inflated) ``state`` of ``model``.
-    top_speed : float
-        Ω of the last table node (rad/s); the table stops earlier where the spinning state
-        does not exist or leaves ``limits``.
-    nodes : int
-        Table nodes, uniform in Ω² (:func:`table_speeds`).
-    certify : bool
-        At every node, re-solve the modes about the spinning state and compare the rotating
-        frequencies with the table's (:func:`ritz_error`): the basis is a Rayleigh–Ritz space
-        about the inflated state, and at high speed the spun state's modes leave its span.
-        ``spin_valid_limit`` is where that error reaches 0.5 %, and the table is cut after the
-        first node beyond it. Without, the limit is the table's top speed (uncertified).
+    The checks run from the basis's own speed Ω_s = ``state.speed`` up to ``top_speed`` and, when
+    Ω_s > 0, down to 0, in steps of ``top_speed / steps`` (:func:`certify_linear`); the range
+    ends where the error, interpolated linearly in Ω² between the checks, reaches 0.5 %.
 
     Returns
     -------
     ModalBasis
-        With ``spin_speeds``, ``spin_stiffness``, ``spin_linear_limit`` and
-        ``spin_valid_limit`` set, and ``info["spinning"]``: the node speeds, Newton iterations,
-        the tread's radial growth (m), the linear model's and the table's errors at each node.
+        With ``state_speed``, ``spin_range`` = (low, high) (rad/s) and ``info["spinning"]``:
+        the speeds checked, their errors and the tread's radial growth there (m).
     """
     import dataclasses
 
     if state.contact is not None:
-        raise ValueError("the spinning table is for an unloaded state (no road contact)")
-    table, states = spinning_table(
-        model, state, basis.shapes, table_speeds(top_speed, nodes=nodes), limits=limits
-    )
-    out = dataclasses.replace(
-        basis, spin_speeds=table.speeds, spin_stiffness=table.stiffness, info=dict(basis.info)
-    )
-    el = out.elastic()
-    if table.speeds.size >= 2:
-        limit, errors = linear_limit(el)
-    else:
-        limit, errors = 0.0, np.zeros(1)
+        raise ValueError("the certified speed range is for an unloaded state (no road contact)")
+    if not (np.isfinite(top_speed) and top_speed > 0):
+        raise ValueError(f"top_speed = {top_speed!r} rad/s must be > 0")
+    base = float(state.speed)
+    inflated = state if base == 0.0 else solve_inflation(model, limits=limits)
+    el = basis.elastic()
+    step = top_speed / steps
+    up = base + step * np.arange(1, steps + 1)
+    up = up[up <= top_speed * (1 + 1e-12)]
+    s_up, e_up, st_up = certify_linear(el, model, inflated, up, limits=limits)
+    high = _refine(el, model, inflated, base, s_up, e_up, limits)
+    low, s_dn, e_dn = 0.0, np.zeros(0), np.zeros(0)
+    if base > 0.0:
+        down = base - step * np.arange(1, steps + 1)
+        down = np.append(down[down > 0.0], 0.0)
+        s_dn, e_dn, _ = certify_linear(el, model, inflated, down, limits=limits)
+        low = _refine(el, model, inflated, base, s_dn, e_dn, limits)
     tread = model.tread_nodes
     r0 = np.hypot(model.coords[tread, 0], model.coords[tread, 1])
 
     def growth(st: Equilibrium) -> float:
-        x = model.coords[tread, :2] + st.displacement[tread, :2]
+        x = model.coords[tread, :2] + st.displacement[tread, :2] - inflated.displacement[tread, :2]
         return float(np.mean(np.hypot(x[:, 0], x[:, 1]) - r0))
 
-    ritz = [0.0]
-    if certify:
-        ritz += [ritz_error(el, model, st, nmodes=basis.nmodes) for st in states[1:]]
-        valid = _crossing(table.speeds, np.array(ritz), LINEAR_TOLERANCE)
-        # the table is kept up to the first node beyond the certified speed (the spline needs it)
-        n_keep = int(np.searchsorted(table.speeds, valid, side="right"))
-        n_keep = max(n_keep + (1 if n_keep < table.speeds.size else 0), 1)
-        out = dataclasses.replace(
-            out,
-            spin_speeds=table.speeds[:n_keep],
-            spin_stiffness=table.stiffness[:n_keep],
-        )
-    else:
-        valid = float(table.speeds[-1])
-    out = dataclasses.replace(out, spin_linear_limit=limit, spin_valid_limit=valid)
+    out = dataclasses.replace(
+        basis, state_speed=base, spin_range=(low, high), info=dict(basis.info)
+    )
     out.info["spinning"] = {
-        "speeds_rad_s": [float(s) for s in table.speeds],
-        "newton_iterations": [int(s.iterations) for s in states],
-        "tread_growth_m": [growth(s) - growth(states[0]) for s in states],
-        "linear_error": [float(e) for e in errors],
-        "linear_limit_rad_s": limit,
-        "ritz_error": [float(e) for e in ritz],
-        "valid_limit_rad_s": valid,
-        "requested_top_speed_rad_s": float(top_speed),
+        "state_speed_rad_s": base,
+        "checked_speeds_rad_s": [float(s) for s in np.concatenate([s_dn, s_up])],
+        "linear_error": [float(e) for e in np.concatenate([e_dn, e_up])],
+        "tread_growth_m": [growth(s) for s in st_up],
+        "range_rad_s": [low, high],
+        "top_speed_rad_s": float(top_speed),
     }
     return out

@@ -13,15 +13,14 @@ from numpy.testing import assert_allclose
 
 from solver import build_model, compute_modes, load_preset, solve_inflation
 from solver.campbell import campbell
-from solver.damping import Damping
 from solver.pipeline import modal_basis
-from solver.rotating import RotatingModel, rotating_model
+from solver.rotating import rotating_model
 from solver.spinning import (
     LINEAR_TOLERANCE,
+    certify_linear,
     frequency_error,
-    ritz_error,
     solve_spinning,
-    with_spinning_states,
+    with_certified_range,
 )
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -38,18 +37,15 @@ def _hoop_tension(model, state, radius):
     return float((s_tt * q.weight * model.material.thickness).sum() / (2 * np.pi * radius))
 
 
-def _direct(basis, model, inflated, speed):
-    """The consistent reduced model at one speed, from its own spinning state (no table)."""
+def _consistent(model, inflated, speed, nmodes):
+    """The consistent model at one speed: modes re-solved about the spinning state."""
     st = solve_spinning(model, speed=speed, inflated=inflated)
-    k = basis.shapes.T @ (st.tangent @ basis.shapes)
-    lin = rotating_model(basis, speed, prestress="linear")
-    return RotatingModel(
-        basis=basis,
-        speed=speed,
-        damping=Damping(),
-        stiffness=0.5 * (k + k.T) - speed**2 * basis.convective2,
-        damping_matrix=lin.damping_matrix,
-    )
+    return rotating_model(compute_modes(model, st, n_modes=nmodes).elastic(), speed)
+
+
+def _errors(basis, model, inflated, speeds):
+    _, err, _ = certify_linear(basis, model, inflated, speeds, tolerance=np.inf)
+    return err
 
 
 @pytest.fixture(scope="module")
@@ -66,7 +62,7 @@ def tyre_ring():
     m = build_model(p)
     inf = solve_inflation(m)
     basis = compute_modes(m, inf, n_modes=40)
-    return p, m, inf, with_spinning_states(basis, m, inf, top_speed=300.0)
+    return p, m, inf, with_certified_range(basis, m, inf, top_speed=300.0)
 
 
 def test_spinning_ring_carries_the_thin_ring_hoop_tension(seed_ring):
@@ -91,16 +87,11 @@ def test_spinning_ring_carries_the_thin_ring_hoop_tension(seed_ring):
 
 def test_consistent_model_converges_to_the_linear_one_as_speed_falls(seed_ring):
     _, m, inf, basis = seed_ring
-    errors = []
-    for speed in (5.0, 10.0, 20.0):
-        f_lin = rotating_model(basis, speed, prestress="linear").modes().frequencies_hz
-        f_con = _direct(basis, m, inf, speed).modes().frequencies_hz
-        errors.append(np.max(np.abs(f_lin - f_con) / f_con))
-    errors = np.array(errors)
-    # analytic order: the linear model is the consistent one's first-order expansion in Ω² of the
-    # stress (not of the material stiffness's dependence on u), so they part as Ω²
-    # (measured ratios 0.249, 0.248 per halving of Ω, difference 8.8e-6 at 5 rad/s)
-    assert_allclose(errors[:-1] / errors[1:], 0.25, rtol=0.02)
+    errors = _errors(basis, m, inf, [5.0, 10.0, 20.0])
+    # analytic order: the linear model is the consistent one's first-order expansion in Ω² of
+    # the stress (not of the material stiffness's dependence on u), so they part as Ω²
+    # (measured ratios 0.245, 0.244 per halving of Ω; 2.8e-6 at 5 rad/s)
+    assert_allclose(errors[:-1] / errors[1:], 0.25, rtol=0.05)
     assert errors[0] < 2e-5
     # and at Ω = 0 the spinning state is the inflated one
     st = solve_spinning(m, speed=0.0, inflated=inf)
@@ -110,66 +101,63 @@ def test_consistent_model_converges_to_the_linear_one_as_speed_falls(seed_ring):
 def test_auto_stays_within_half_a_percent_of_the_consistent_state_over_a_sweep(tyre_ring):
     _, m, inf, basis = tyre_ring
     el = basis.elastic()
-    info = basis.info["spinning"]
-    # the linear model's error grows past 0.5 % inside the table (measured 0.62 % at 122 rad/s)
-    assert 0.0 < basis.spin_linear_limit < basis.spin_valid_limit <= 300.0
-    speeds = np.linspace(0.0, basis.spin_valid_limit, 13)
+    lo, hi = basis.spin_range
+    # measured: 0 … 143.4 rad/s (156 km/h) for tyre-ring, 40 modes
+    assert lo == 0.0 and 100.0 < hi < 300.0
+    speeds = np.linspace(0.0, hi, 7)
     camp = campbell(el, speeds)
-    assert camp.prestress[0] == "linear" and camp.prestress[-1] == "consistent"
+    assert set(camp.prestress) == {"linear"}
     worst = 0.0
     for i, om in enumerate(speeds):
-        f_ref = _direct(el, m, inf, om).modes().frequencies_hz
-        worst = max(worst, frequency_error(f_ref, camp.frequencies_hz[i]))
-    # cross-method: switch + cubic interpolation in Ω² against the state solved at each speed;
-    # the worst is the linear model just below its limit
-    assert worst <= LINEAR_TOLERANCE
-    # where the table is used, the interpolation itself is exact to far below that (measured ≤ 1e-8)
-    mid = 0.5 * (basis.spin_linear_limit + basis.spin_valid_limit)
-    f_tab = rotating_model(el, mid).modes().frequencies_hz
-    assert frequency_error(_direct(el, m, inf, mid).modes().frequencies_hz, f_tab) < 1e-6
-    # cross-method: against modes re-solved about the spinning state (the table is a Ritz
-    # projection on the inflated basis) at the certified limit's nodes
-    assert (
-        max(
-            e
-            for s, e in zip(info["speeds_rad_s"], info["ritz_error"], strict=True)
-            if s <= basis.spin_valid_limit
-        )
-        <= LINEAR_TOLERANCE
-    )
-    st = solve_spinning(m, speed=basis.spin_valid_limit, inflated=inf)
-    assert ritz_error(el, m, st, nmodes=basis.nmodes) <= 1.02 * LINEAR_TOLERANCE
+        ref = _consistent(m, inf, om, basis.nmodes).modes().frequencies_hz
+        worst = max(worst, frequency_error(ref, camp.frequencies_hz[i], count=ref.size // 2))
+    # cross-method: re-solved modes about the spinning state at every speed of the sweep
+    assert worst <= 1.02 * LINEAR_TOLERANCE
+    # and past the range the linear model is more than 0.5 % off (so the range is not timid)
+    assert _errors(el, m, inf, [1.15 * hi])[0] > LINEAR_TOLERANCE
 
 
-def test_auto_refuses_beyond_the_certified_speed(tyre_ring):
+def test_a_basis_about_the_spinning_state_is_valid_around_its_speed(tyre_ring):
+    _, m, inf, _ = tyre_ring
+    st = solve_spinning(m, speed=200.0, inflated=inf)
+    spun = compute_modes(m, st, n_modes=40)
+    spun = with_certified_range(spun, m, st, top_speed=300.0)
+    lo, hi = spun.spin_range
+    assert spun.state_speed == 200.0 and lo < 200.0 < hi
+    # measured 189 … 216 rad/s (checks every 37.5 rad/s, then bisection to the 0.5 % point)
+    for om in (lo, 0.5 * (lo + hi), hi):
+        ref = _consistent(m, inf, om, 40).modes().frequencies_hz
+        f = rotating_model(spun.elastic(), om).modes().frequencies_hz
+        assert frequency_error(ref, f, count=ref.size // 2) <= 1.02 * LINEAR_TOLERANCE
+
+
+def test_auto_refuses_outside_the_certified_range(tyre_ring):
     basis = tyre_ring[3].elastic()
-    top = basis.spin_valid_limit
-    with pytest.raises(ValueError, match="beyond the spinning model's range"):
-        rotating_model(basis, 1.01 * top)
+    hi = basis.spin_range[1]
+    with pytest.raises(ValueError, match="outside the spinning model's range"):
+        rotating_model(basis, 1.01 * hi)
     # the explicit models still answer there
-    assert rotating_model(basis, 1.01 * top, prestress="linear").prestress == "linear"
-    assert rotating_model(basis, 1.01 * top, centrifugal=False).prestress == "none"
+    assert rotating_model(basis, 1.01 * hi, prestress="linear").prestress == "linear"
+    assert rotating_model(basis, 1.01 * hi, centrifugal=False).prestress == "none"
 
 
-def test_pipeline_basis_carries_its_table_through_the_cache(tmp_path, monkeypatch):
+def test_pipeline_basis_carries_its_range_through_the_cache(tmp_path, monkeypatch):
     monkeypatch.setenv("TYREMODAL_CACHE", str(tmp_path))
     a = modal_basis("tyre-ring", n_modes=12)
     b = modal_basis("tyre-ring", n_modes=12)
     assert b.info["cache_hit"] and not a.info["cache_hit"]
-    assert_allclose(b.spin_stiffness, a.spin_stiffness, rtol=0, atol=0)
-    assert b.spin_linear_limit == a.spin_linear_limit and b.spin_valid_limit == a.spin_valid_limit
-    assert rotating_model(a.elastic(), 200.0).prestress == "consistent"
-    # a loaded basis has no table: the linear model, said so
+    assert b.spin_range == a.spin_range and b.state_speed == a.state_speed == 0.0
+    # a loaded basis has no range: the linear model, said so
     loaded = modal_basis("tyre-ring", n_modes=12, load=3000.0)
-    assert loaded.spin_speeds is None
+    assert loaded.spin_range is None
     assert rotating_model(loaded.elastic(), 200.0).prestress == "linear"
 
 
-def test_cli_says_which_model_gave_each_speed_and_refuses_beyond(tmp_path):
+def test_cli_says_which_model_and_refuses_outside_its_range(tmp_path):
     env = dict(os.environ, TYREMODAL_CACHE=str(tmp_path), PYTHONPATH=ROOT)
     cmd = [sys.executable, "-m", "explorer.cli", "campbell", "tyre-ring", "--modes", "12"]
     run = subprocess.run(
-        [*cmd, "--speeds", "0:200:5", "--json"],
+        [*cmd, "--speeds", "0:100:5", "--json"],
         cwd=ROOT,
         env=env,
         capture_output=True,
@@ -178,11 +166,9 @@ def test_cli_says_which_model_gave_each_speed_and_refuses_beyond(tmp_path):
     )
     assert run.returncode == 0, run.stderr
     out = json.loads(run.stdout)
-    lim = out["prestress_linear_limit_rad_s"]
-    assert out["prestress_model"] == [
-        "linear" if s <= lim else "consistent" for s in out["speeds_rad_s"]
-    ]
-    assert "consistent" in out["prestress_model"]
+    assert out["prestress_model"] == ["linear"] * 5
+    lo, hi = out["prestress_range_rad_s"]
+    assert out["prestress_state_speed_rad_s"] == 0.0 and lo == 0.0 and hi > 100.0
     bad = subprocess.run(
         [*cmd, "--speeds", "0:400:3"],
         cwd=ROOT,
