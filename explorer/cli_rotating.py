@@ -237,6 +237,14 @@ def _add_common(p: argparse.ArgumentParser, *, damping_default: float) -> None:
         "--no-centrifugal: the thesis's model, under which a free ring diverges at low speed)",
     )
     p.add_argument(
+        "--prestress",
+        choices=("auto", "linear"),
+        default="auto",
+        help="auto (default): the linear prestress model only inside the speed range where it "
+        "is within 0.5 %% of the consistent spinning state, refused outside; linear: the "
+        "Ω²K_σ model at every speed, unchecked",
+    )
+    p.add_argument(
         "--spinning-state",
         type=number("--spinning-state", nonneg=True),
         default=0.0,
@@ -267,6 +275,8 @@ def _check_prestress_range(basis, omega, args) -> None:
     from solver.speed import kmh_from_omega, rolling_radius_of
 
     if not args.centrifugal or basis.spin_range is None or not np.size(omega):
+        return
+    if getattr(args, "prestress", "auto") == "linear":
         return
     lo, hi = basis.spin_range
     mag = np.abs(np.asarray(omega, dtype=float))
@@ -306,6 +316,7 @@ def cmd_campbell(args) -> int:
         damping=_damping(args.damping),
         extra_stiffness=basis.road_stiffness(),
         centrifugal=args.centrifugal,
+        prestress=args.prestress,
         progress=_progress_bar(),
     )
     print(f"done in {time.perf_counter() - t0:.2f} s", file=sys.stderr)
@@ -460,6 +471,7 @@ def cmd_frf(args) -> int:
         damping=_damping(args.damping),
         extra_stiffness=basis.road_stiffness(),
         centrifugal=args.centrifugal,
+        prestress=args.prestress,
     )
     omega = 2 * np.pi * freqs
     t0 = time.perf_counter()
@@ -588,6 +600,7 @@ def cmd_dispersion(args) -> int:
         damping=_damping(args.damping),
         extra_stiffness=basis.road_stiffness(),
         centrifugal=args.centrifugal,
+        prestress=args.prestress,
     )
     t0 = time.perf_counter()
     _prime(rot)

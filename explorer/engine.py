@@ -199,6 +199,21 @@ def _basis_child(spec: dict) -> None:  # pragma: no cover - runs in the child pr
         )
 
 
+
+def _prestress_for(basis, speed: float) -> str:
+    """"auto" inside the basis's certified prestress range, else "linear" (the model before
+    issue 18), logged: the GUI keeps drawing where the CLI refuses (solver.spinning)."""
+    rng = basis.spin_range
+    if rng is None or rng[0] * (1 - 1e-12) <= abs(speed) <= rng[1] * (1 + 1e-12):
+        return "auto"
+    log.warning(
+        "Ω = %.4g rad/s is outside the certified prestress range %.4g … %.4g rad/s: "
+        "the linear Ω²K_σ model is used uncertified",
+        speed,
+        *rng,
+    )
+    return "linear"
+
 class Engine:
     """Solver calls with small in-memory caches (bases, meshes, static shapes, Campbell)."""
 
@@ -435,6 +450,7 @@ class Engine:
             speed,
             damping=self.damping(params),
             extra_stiffness=bundle.road_stiffness,
+            prestress=_prestress_for(bundle.basis, speed),
         )
         modes = rot.modes()
         self.fast_count += 1
@@ -460,6 +476,7 @@ class Engine:
             speeds,
             damping=self.damping(p),
             extra_stiffness=fast.bundle.road_stiffness,
+            prestress=_prestress_for(fast.bundle.basis, float(speeds[-1])),
             progress=lambda i, n: check(),
         )
         self._campbell[key] = res

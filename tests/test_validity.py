@@ -152,8 +152,10 @@ def test_free_seed_ring_is_stable_with_the_centrifugal_default():
     1 km/h grid); with it (the default) it is stable across 0–150 km/h."""
     import json
 
+    # the unchecked linear prestress at every speed (issue 18's default refuses the free
+    # seed-ring above the ~64 km/h where that model is within 0.5 % of the consistent state)
     args = ("campbell", "seed-ring", "--modes", "20", "--damping", "0.02", "--kmh")
-    args += ("--speeds", "0:150:151", "--json")
+    args += ("--speeds", "0:150:151", "--json", "--prestress", "linear")
     on = json.loads(_run(*args).stdout)
     assert on["centrifugal"] is True and on["first_unstable_speed_kmh"] is None
     assert all(all(b["stable"]) for b in on["branches"])
