@@ -192,3 +192,33 @@ def test_loaded_solver_at_speed_is_the_same_spinning_state(tyre_ring):
     assert_allclose(
         a.displacement, b.displacement, rtol=0, atol=1e-9 * np.abs(b.displacement).max()
     )
+
+
+@pytest.mark.slow
+def test_seed_torus_at_100pi_matches_the_calculix_spinning_state():
+    """Peer code: issue 18's CalculiX model of the seed-torus (C3D20, same clamp; *STATIC,
+    NLGEOM under *DLOAD CENTRIF, then *FREQUENCY, PERTURBATION and a full-order solve with
+    Coriolis): the tread grows 5.6 mm at Ω = 100π rad/s and the backward n = 2 wave is at
+    163.7 Hz, where the linear Ω²K_σ model gives 176.0 Hz. (The numbers are the report's; ccx
+    was not re-run here.)"""
+    m = build_model(load_preset("seed-torus"))
+    inf = solve_inflation(m)
+    speed = 100 * np.pi
+    st = solve_spinning(m, speed=speed, inflated=inf)
+    x = m.coords[m.tread_nodes, :2]
+    grown = x + st.displacement[m.tread_nodes, :2]
+    growth = np.mean(np.hypot(*grown.T) - np.hypot(*x.T))
+    # peer code: 5.6 mm (rounded to 0.1 mm); measured 5.58 mm
+    assert_allclose(growth, 5.6e-3, atol=0.06e-3)
+    cons = rotating_model(compute_modes(m, st, n_modes=40).elastic(), speed).modes()
+    lin = rotating_model(compute_modes(m, inf, n_modes=40).elastic(), speed, prestress="linear")
+    lin = lin.modes()
+
+    def backward_n2(cm):
+        k = [i for i in range(cm.n.size) if cm.n[i] == 2 and cm.direction[i] == "backward"]
+        return cm.frequencies_hz[k[0]]
+
+    # peer code: 163.7 Hz (CalculiX, nonlinear spinning state); measured 163.8 Hz
+    assert_allclose(backward_n2(cons), 163.7, rtol=0.01)
+    # golden (the report's "ours"): 176.0 Hz from the linear model; measured 176.0 Hz
+    assert_allclose(backward_n2(lin), 176.0, rtol=0.005)
