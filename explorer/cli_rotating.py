@@ -6,8 +6,11 @@ speed(s). Speeds are in rad/s (Ω about the axle, positive counter-clockwise abo
 ``--kmh`` says they are vehicle speeds in km/h, converted with the effective rolling radius
 R_e = R − δ/3 (R the tread radius, δ the static deflection; :mod:`solver.speed`, the same
 conversion as ``simulate`` and the explorer): Ω = v / 3.6 / R_e. The JSON of every command
-reports both Ω (rad/s) and v (km/h). The centrifugal prestress Ω²ΦᵀK_σΦ is on by default;
-``--no-centrifugal`` gives the thesis's model. ``frf`` refuses a speed at which the model is
+reports both Ω (rad/s) and v (km/h). The centrifugal prestress Ω²ΦᵀK_σΦ is on by default (the linear
+model, unchecked); ``--prestress auto`` measures, once per basis (cached), the speed range where it
+is within 0.5 % of the consistent spinning state (:mod:`solver.spinning`) and refuses speeds
+outside it; ``--spinning-state Ω`` expands it about the spinning state at Ω; ``--no-centrifugal``
+gives the thesis's model. ``frf`` refuses a speed at which the model is
 unstable (:mod:`solver.stability`) unless ``--allow-unstable``; ``campbell`` sweeps through
 such speeds and names the first one. Angles are in degrees about the axle from +x, counter-
 clockwise; the contact patch is at -90.
@@ -27,7 +30,8 @@ import time
 
 import numpy as np
 
-from .argtypes import count, number
+from .argtypes import count, number, output_file
+from .cli_checks import MAX_FREQUENCY_HZ, MAX_PRESSURE_PA
 from .cli_json import print_json
 
 __all__ = ["add_rotating_commands", "parse_speeds"]
@@ -47,6 +51,11 @@ DEFAULT_MODES = {"ring": 60, "torus": 40}
 
 _number = number
 _count = count
+
+
+def _hz(name: str):
+    """A frequency in [0, MAX_FREQUENCY_HZ] Hz."""
+    return number(name, nonneg=True, high=MAX_FREQUENCY_HZ, unit="Hz")
 
 
 def parse_speeds(text: str) -> np.ndarray:
@@ -137,6 +146,14 @@ def _preset(args):
     return _load_model(args)
 
 
+def _spin_checks(args) -> int:
+    """Checks of the prestress model's certified range: only for ``--prestress auto``."""
+    from solver.spinning import CHECK_STEPS
+
+    wants = getattr(args, "prestress", "linear") == "auto" and getattr(args, "centrifugal", True)
+    return CHECK_STEPS if wants else 0
+
+
 def _basis(args):
     """The elastic modal basis of the command's preset, with progress on stderr."""
     from solver.pipeline import modal_basis
@@ -151,6 +168,7 @@ def _basis(args):
         deflection=getattr(args, "deflection", None),
         load=getattr(args, "load", None),
         centrifugal_speed=float(getattr(args, "spinning_state", 0.0) or 0.0),
+        spin_checks=_spin_checks(args),
         use_cache=not args.no_cache,
     )
     src = "cache" if basis.info.get("cache_hit") else "computed"
@@ -218,13 +236,13 @@ def _add_common(p: argparse.ArgumentParser, *, damping_default: float) -> None:
     )
     p.add_argument(
         "--pressure",
-        type=_number("--pressure", nonneg=True),
+        type=_number("--pressure", nonneg=True, high=MAX_PRESSURE_PA, unit="Pa"),
         default=None,
         help="inflation pressure in Pa (default: the preset's)",
     )
     p.add_argument(
         "--circumferential-elements",
-        type=_count("--circumferential-elements"),
+        type=_count("--circumferential-elements", low=8, high=4000),
         default=None,
         help="override the mesh density around the tyre",
     )
@@ -238,11 +256,11 @@ def _add_common(p: argparse.ArgumentParser, *, damping_default: float) -> None:
     )
     p.add_argument(
         "--prestress",
-        choices=("auto", "linear"),
-        default="auto",
-        help="auto (default): the linear prestress model only inside the speed range where it "
-        "is within 0.5 %% of the consistent spinning state, refused outside; linear: the "
-        "Ω²K_σ model at every speed, unchecked",
+        choices=("linear", "auto"),
+        default="linear",
+        help="linear (default): the Ω²K_σ prestress model at every speed, unchecked; auto: "
+        "measure (once, then cached; minutes on a torus) the speed range where that model is "
+        "within 0.5 %% of the consistent spinning state, and refuse speeds outside it",
     )
     p.add_argument(
         "--spinning-state",
@@ -250,7 +268,8 @@ def _add_common(p: argparse.ArgumentParser, *, damping_default: float) -> None:
         default=0.0,
         metavar="RAD_S",
         help="compute the modes about the consistent spinning state at this Ω (rad/s): the "
-        "prestress model is then checked, and valid, around that speed (default 0)",
+        "linear prestress model is then expanded about that speed (and, with --prestress "
+        "auto, certified around it) (default 0)",
     )
     from .cli_loaded import add_load_arguments
 
@@ -271,12 +290,13 @@ def _prestress_limits(basis) -> dict:
 
 
 def _check_prestress_range(basis, omega, args) -> None:
-    """Refuse, before the sweep, a speed outside the default prestress model's range."""
+    """With ``--prestress auto``, refuse before the sweep a speed outside the basis's certified
+    prestress range (measured by :func:`_basis` for that option)."""
     from solver.speed import kmh_from_omega, rolling_radius_of
 
-    if not args.centrifugal or basis.spin_range is None or not np.size(omega):
+    if not args.centrifugal or getattr(args, "prestress", "linear") != "auto":
         return
-    if getattr(args, "prestress", "auto") == "linear":
+    if basis.spin_range is None or not np.size(omega):  # a loaded basis: no range to measure
         return
     lo, hi = basis.spin_range
     mag = np.abs(np.asarray(omega, dtype=float))
@@ -293,8 +313,47 @@ def _check_prestress_range(basis, omega, args) -> None:
         )
 
 
+def _signed(harmonic, direction: str) -> str:
+    """+n / -n for a travelling dominant part, n for a standing one."""
+    h = int(harmonic)
+    return f"{h:d}" if direction == "standing" or h == 0 else f"{h:+d}"
+
+
+def _n2_pair(basis, speed: float, damping, centrifugal: bool, prestress: str = "linear") -> dict:
+    """The n = 2 pair of the tyre at rest, continued to ``speed`` (:func:`track_pair`)."""
+    from solver.campbell import TrackingError, track_pair
+
+    try:
+        pair = track_pair(
+            basis,
+            speed,
+            n=2,
+            damping=damping,
+            extra_stiffness=basis.road_stiffness(),
+            centrifugal=centrifugal,
+            prestress=prestress,
+        )
+    except (TrackingError, ValueError) as exc:  # ValueError: rest is outside the "auto" range
+        return {"tracked": False, "speed_rad_s": speed, "reason": str(exc)}
+    problem = pair.problem()
+    if problem is not None:
+        return {"tracked": False, "speed_rad_s": speed, "reason": problem}
+    f = pair.frequencies_hz
+    return {
+        "tracked": True,
+        "speed_rad_s": speed,
+        "backward_hz": float(f[0]),
+        "forward_hz": float(f[1]),
+        "split_hz": pair.split_hz,
+        "harmonic": [int(h) for h in pair.modes.harmonic],
+        "purity": [float(p) for p in pair.modes.purity],
+        "label": list(pair.modes.labels),
+    }
+
+
 def cmd_campbell(args) -> int:
     from solver.campbell import campbell
+    from solver.rotating import PURITY_THRESHOLD
 
     speeds = parse_speeds(args.speeds)
     _check_png(args.plot)
@@ -333,6 +392,9 @@ def cmd_campbell(args) -> int:
     crit = res.critical_speed
     crit_kmh = None if crit is None else float(kmh_from_omega(crit, radius_m=rolling))
     out = res.to_dict()
+    pair = _n2_pair(
+        basis, float(omega[-1]), _damping(args.damping), args.centrifugal, args.prestress
+    )
     if args.json:
         out = {
             "model": preset.name,
@@ -344,6 +406,7 @@ def cmd_campbell(args) -> int:
             "speeds_kmh": [float(v) for v in kmh_from_omega(omega, radius_m=rolling)],
             "first_unstable_speed_rad_s": crit,
             "first_unstable_speed_kmh": crit_kmh,
+            "n2_pair": pair,
         }
         print_json(out)
         return 0
@@ -358,13 +421,29 @@ def cmd_campbell(args) -> int:
     print(f"speeds {first:g} .. {last:g} {unit} ({omega[0]:.4g} .. {omega[-1]:.4g} rad/s)")
     head_a = f"f @ {first:g} {unit}"
     head_b = f"f @ {last:g} {unit}"
-    print(f"{'branch':>6} {'n':>3} {'direction':>9} {head_a:>16} {head_b:>16}  stable")
+    print(
+        f"signed n: +n forward (with the rotation), -n backward; 'mixed' when the dominant wave "
+        f"carries < {100 * PURITY_THRESHOLD:.0f} % of the tread energy (purity)"
+    )
+    print(
+        f"{'branch':>6} {'n':>3} {'direction':>9} {'n @ last':>8} {'wave @ last':>11} "
+        f"{'purity':>6} {head_a:>16} {head_b:>16}  stable"
+    )
     for b in range(f.shape[1]):
         stable = "yes" if res.stable[:, b].all() else "NO"
         print(
             f"{b + 1:6d} {int(res.n[b]):3d} {res.direction[b]:>9} "
-            f"{f[0, b]:13.3f} Hz {f[-1, b]:13.3f} Hz  {stable}"
+            f"{_signed(res.harmonic[-1, b], res.directions[-1][b]):>8} {res.labels[-1][b]:>11} "
+            f"{100 * res.purity[-1, b]:5.0f}% {f[0, b]:13.3f} Hz {f[-1, b]:13.3f} Hz  {stable}"
         )
+    if pair["tracked"]:
+        print(
+            f"n = 2 pair continued from rest, at {last:g} {unit}: {pair['backward_hz']:.3f} / "
+            f"{pair['forward_hz']:.3f} Hz (split {pair['split_hz']:.3f} Hz; purity "
+            f"{100 * pair['purity'][0]:.0f} / {100 * pair['purity'][1]:.0f} %)"
+        )
+    else:
+        print(pair["reason"])
     if crit is None:
         print("stable at every speed")
     else:
@@ -653,6 +732,9 @@ def cmd_dispersion(args) -> int:
                 {
                     "n": int(modes.n[j]),
                     "direction": modes.direction[j],
+                    "harmonic": int(modes.harmonic[j]),
+                    "purity": float(modes.purity[j]),
+                    "label": modes.labels[j],
                     "frequency_hz": float(modes.frequencies_hz[j]),
                     "damping_ratio": float(modes.damping_ratio[j]),
                 }
@@ -674,10 +756,8 @@ def cmd_dispersion(args) -> int:
         kb = res.kim_bolton[:, j]
         kb = kb[np.isfinite(kb)]
         kb_txt = f"{kb.min():11.2f}" if kb.size else f"{'-':>11}"
-        want = "forward" if k > 0 else "backward" if k < 0 else None
-        sel = (modes.n == abs(k)) & (
-            np.array([d == want or d == "standing" for d in modes.direction]) if want else True
-        )
+        standing = np.array([d == "standing" for d in modes.direction])
+        sel = (modes.harmonic == k) | ((modes.n == abs(k)) & standing)  # signed: +k forward
         mf = modes.frequencies_hz[sel]
         mf_txt = f"{mf.min():12.2f}" if mf.size else f"{'-':>12}"
         print(f"{k:4d} {res.wavenumber[j]:10.3f} {ridge:13.2f} {mf_txt} {kb_txt}")
@@ -709,7 +789,12 @@ def add_rotating_commands(sub) -> None:
         "effective rolling radius)",
     )
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    p.add_argument("--plot", metavar="FILE.png", help="write the Campbell diagram as a PNG")
+    p.add_argument(
+        "--plot",
+        type=output_file("--plot", suffix=".png"),
+        metavar="FILE.png",
+        help="write the Campbell diagram as a PNG",
+    )
     p.set_defaults(func=cmd_campbell)
 
     p = sub.add_parser(
@@ -747,13 +832,20 @@ def add_rotating_commands(sub) -> None:
     p.add_argument(
         "--hub", action="store_true", help="force on the hub (x, y[, z]) per unit drive force"
     )
-    p.add_argument("--fmin", type=_number("--fmin"), required=True, help="lowest frequency, Hz")
-    p.add_argument("--fmax", type=_number("--fmax"), required=True, help="highest frequency, Hz")
-    p.add_argument("--df", type=_number("--df"), required=True, help="frequency step, Hz")
+    p.add_argument("--fmin", type=_hz("--fmin"), required=True, help="lowest frequency, Hz")
+    p.add_argument("--fmax", type=_hz("--fmax"), required=True, help="highest frequency, Hz")
+    p.add_argument("--df", type=_hz("--df"), required=True, help="frequency step, Hz")
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    out.add_argument("--csv", metavar="FILE", help="write the FRF as CSV")
-    p.add_argument("--plot", metavar="FILE.png", help="write magnitude and phase as a PNG")
+    out.add_argument(
+        "--csv", type=output_file("--csv"), metavar="FILE", help="write the FRF as CSV"
+    )
+    p.add_argument(
+        "--plot",
+        type=output_file("--plot", suffix=".png"),
+        metavar="FILE.png",
+        help="write magnitude and phase as a PNG",
+    )
     p.set_defaults(func=cmd_frf)
 
     p = sub.add_parser(
@@ -766,12 +858,12 @@ def add_rotating_commands(sub) -> None:
     _add_common(p, damping_default=0.02)
     p.add_argument("--speed", type=_number("--speed"), required=True, help="Ω in rad/s (or --kmh)")
     p.add_argument("--kmh", action="store_true", help="--speed is a vehicle speed in km/h")
-    p.add_argument("--fmin", type=_number("--fmin"), default=0.0, help="Hz (default 0)")
-    p.add_argument("--fmax", type=_number("--fmax"), default=400.0, help="Hz (default 400)")
-    p.add_argument("--df", type=_number("--df"), default=1.0, help="Hz (default 1)")
+    p.add_argument("--fmin", type=_hz("--fmin"), default=0.0, help="Hz (default 0)")
+    p.add_argument("--fmax", type=_hz("--fmax"), default=400.0, help="Hz (default 400)")
+    p.add_argument("--df", type=_hz("--df"), default=1.0, help="Hz (default 1)")
     p.add_argument(
         "--drive",
-        type=_number("--drive"),
+        type=_number("--drive", low=-360.0, high=360.0, unit="degrees"),
         default=0.0,
         metavar="ANGLE_DEG",
         help="angle of the radial drive in degrees (default 0)",
@@ -783,7 +875,17 @@ def add_rotating_commands(sub) -> None:
         help="largest |n| of the map (default: the largest n of the basis's modes below "
         "1.5 fmax, + 3)",
     )
-    p.add_argument("--npz", metavar="FILE.npz", help="write the map's arrays as NPZ")
+    p.add_argument(
+        "--npz",
+        type=output_file("--npz", suffix=".npz"),
+        metavar="FILE.npz",
+        help="write the map's arrays as NPZ",
+    )
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    p.add_argument("--plot", metavar="FILE.png", help="write the map as a PNG")
+    p.add_argument(
+        "--plot",
+        type=output_file("--plot", suffix=".png"),
+        metavar="FILE.png",
+        help="write the map as a PNG",
+    )
     p.set_defaults(func=cmd_dispersion)

@@ -30,27 +30,31 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from solver.campbell import CampbellResult, campbell
+from solver.campbell import CampbellResult, TrackingError, campbell, track_pair
 from solver.damping import Damping
 from solver.equilibrium import solve_inflation, solve_loaded
 from solver.frf import DispersionResult, FRFResult, dispersion, frf, probe, tread_node_at
+from solver.memory import check_fits
 from solver.mesh import ring_mesh, torus_mesh
 from solver.model import build_model
 from solver.modes import ModalBasis
 from solver.pipeline import modal_basis
-from solver.presets import load_preset
 from solver.rotating import ComplexModes, RotatingModel, rotating_model
+from solver.speed import omega_from_kmh, rolling_radius_of
 
 from .scene import ContactGeometry, TyreSurface, surface_for
 from .state import Check, Params, Superseded
+from .userfiles import Catalogue
 
 __all__ = [
     "SPEED_OF_SOUND",
     "BasisBundle",
     "Engine",
     "FastResult",
+    "follow_mode",
     "mode_rows",
     "split_summary",
+    "split_text",
 ]
 
 log = logging.getLogger(__name__)
@@ -90,7 +94,12 @@ class BasisBundle:
         False when the static shape is a visual approximation (torus: contact flattening only).
     contact : ContactGeometry
     radius : float
-        Mean tread radius R (m): Ω = v / R.
+        Mean tread radius R (m) (the display's length scale).
+    rolling_radius : float
+        Effective rolling radius R_e = R − δ/3 (m): Ω = v / R_e (``solver.speed``).
+    inflatable : bool
+        The model's own preset is inflated (p > 0): the pressure control applies, also when
+        it is set to 0.
     surface_shapes : ndarray, (ns, 3, m)
         Mode shapes at the surface nodes.
     cavity_radius : float
@@ -108,6 +117,8 @@ class BasisBundle:
     static_exact: bool
     contact: ContactGeometry
     radius: float
+    rolling_radius: float
+    inflatable: bool
     surface_shapes: np.ndarray
     cavity_radius: float
     info: dict = field(default_factory=dict)
@@ -147,15 +158,24 @@ class FastResult:
 
 
 def mode_rows(modes: ComplexModes) -> list[dict]:
-    """One row per complex mode: frequency, n, travel direction, ζ, stability."""
+    """One row per complex mode: frequency, signed harmonic, wave kind and purity, ζ, stability.
+
+    ``harmonic`` is the dominant signed harmonic (+n forward, −n backward,
+    :func:`solver.rotating.travelling_wave_labels`), ``purity`` its energy share and ``label``
+    "forward" / "backward" / "standing", or "mixed" below :data:`PURITY_THRESHOLD`.
+    """
     rows = []
+    labels = modes.labels
     for j in range(modes.eigenvalues.size):
         rows.append(
             {
                 "index": j,
                 "frequency_hz": float(modes.frequencies_hz[j]),
                 "n": int(modes.n[j]),
+                "harmonic": int(modes.harmonic[j]),
                 "direction": modes.direction[j],
+                "purity": float(modes.purity[j]),
+                "label": labels[j],
                 "damping_ratio": float(modes.damping_ratio[j]),
                 "stable": bool(modes.stable[j]),
             }
@@ -163,25 +183,79 @@ def mode_rows(modes: ComplexModes) -> list[dict]:
     return rows
 
 
-def split_summary(modes: ComplexModes, n: int = 2) -> dict | None:
-    """Lowest backward and forward mode of wave number n, and their split (Hz)."""
-    f = modes.frequencies_hz
-    bwd = [j for j in range(f.size) if modes.n[j] == n and modes.direction[j] == "backward"]
-    fwd = [j for j in range(f.size) if modes.n[j] == n and modes.direction[j] == "forward"]
-    if not bwd or not fwd:
-        same = [j for j in range(f.size) if modes.n[j] == n]
-        if len(same) < 2:
-            return None
-        a, b = same[0], same[1]
-    else:
-        a, b = bwd[0], fwd[0]
+def follow_mode(prev: ComplexModes, new: ComplexModes, index: int) -> int:
+    """The mode of ``new`` that continues mode ``index`` of ``prev`` (same basis): the largest
+    MAC of their modal vectors, |z_oldᴴ z_new|² / (|z_old|² |z_new|²). Labels are no guide under
+    load (several modes may share one), the shape is."""
+    z = prev.vectors[:, index]
+    w = new.vectors
+    mac = np.abs(z.conj() @ w) ** 2 / (np.vdot(z, z).real * np.einsum("ij,ij->j", w.conj(), w).real)
+    return int(np.argmax(mac))
+
+
+def split_summary(fast: FastResult, n: int = 2) -> dict:
+    """The n-wave pair of the unloaded tyre at rest, continued to the shown state, and its split.
+
+    The pair comes from :func:`solver.campbell.track_pair` on the shown basis with the shown
+    model's damping, road springs and centrifugal option (continued in load at rest, then in
+    speed; cached per basis). It is reported as ``tracked`` only while its members are still
+    n-waves: the backward member's dominant part −n (or a standing n wave) and the forward
+    member's +n (or standing n); their purities are part of the answer. Otherwise, or when the
+    continuation itself fails, ``tracked`` is False and ``reason`` says why; there is no
+    fallback pair.
+
+    Returns
+    -------
+    dict
+        ``n``, ``tracked``; when tracked ``backward_hz``, ``forward_hz``, ``split_hz``
+        (f_forward − f_backward), ``labels``, ``harmonic``, ``purity`` and ``index`` (the members'
+        rows in :func:`mode_rows`); else ``reason``.
+    """
+    rot = fast.rot
+    try:
+        pair = track_pair(
+            rot.basis,
+            rot.speed,
+            n=n,
+            damping=rot.damping,
+            extra_stiffness=rot.extra_stiffness,
+            centrifugal=rot.centrifugal,
+        )
+    except TrackingError as exc:
+        return {"n": n, "tracked": False, "reason": str(exc)}
+    problem = pair.problem()
+    if problem is not None:
+        return {"n": n, "tracked": False, "reason": problem}
+    m = pair.modes
+    labels = m.labels
+    f = m.frequencies_hz
     return {
         "n": n,
-        "backward_hz": float(f[a]),
-        "forward_hz": float(f[b]),
-        "split_hz": float(f[b] - f[a]),
-        "labels": (modes.direction[a], modes.direction[b]),
+        "tracked": True,
+        "backward_hz": float(f[0]),
+        "forward_hz": float(f[1]),
+        "split_hz": float(f[1] - f[0]),
+        "labels": labels,
+        "harmonic": (int(m.harmonic[0]), int(m.harmonic[1])),
+        "purity": (float(m.purity[0]), float(m.purity[1])),
+        "index": (int(pair.index[0]), int(pair.index[1])),
     }
+
+
+def split_text(split: dict) -> str:
+    """One headline line of :func:`split_summary`."""
+    if not split["tracked"]:
+        return split["reason"]
+    marks = [
+        "" if lab != "mixed" else f" mixed {100 * p:.0f} %"
+        for lab, p in zip(split["labels"], split["purity"], strict=True)
+    ]
+    return (
+        f"n = {split['n']} split: {split['backward_hz']:.2f} / {split['forward_hz']:.2f} Hz "
+        f"(Δ = {split['split_hz']:.2f} Hz"
+        + (f"; {marks[0].strip() or 'clean'} / {marks[1].strip() or 'clean'}" if any(marks) else "")
+        + ")"
+    )
 
 
 def _basis_child(spec: dict) -> None:  # pragma: no cover - runs in the child process
@@ -199,25 +273,19 @@ def _basis_child(spec: dict) -> None:  # pragma: no cover - runs in the child pr
         )
 
 
-
-def _prestress_for(basis, speed: float) -> str:
-    """"auto" inside the basis's certified prestress range, else "linear" (the model before
-    issue 18), logged: the GUI keeps drawing where the CLI refuses (solver.spinning)."""
-    rng = basis.spin_range
-    if rng is None or rng[0] * (1 - 1e-12) <= abs(speed) <= rng[1] * (1 + 1e-12):
-        return "auto"
-    log.warning(
-        "Ω = %.4g rad/s is outside the certified prestress range %.4g … %.4g rad/s: "
-        "the linear Ω²K_σ model is used uncertified",
-        speed,
-        *rng,
-    )
-    return "linear"
-
 class Engine:
     """Solver calls with small in-memory caches (bases, meshes, static shapes, Campbell)."""
 
-    def __init__(self, *, max_bases: int = 6, subprocess_kinds: tuple[str, ...] = ("torus",)):
+    def __init__(
+        self,
+        *,
+        max_bases: int = 6,
+        subprocess_kinds: tuple[str, ...] = ("torus",),
+        catalogue: Catalogue | None = None,
+        memory_limit_bytes: int | None = None,
+    ):
+        self.catalogue = catalogue if catalogue is not None else Catalogue()
+        self.memory_limit_bytes = memory_limit_bytes  # None: solver.memory's default share
         self._bases: OrderedDict[tuple, BasisBundle] = OrderedDict()
         self._max_bases = max_bases
         self._campbell: OrderedDict[tuple, CampbellResult] = OrderedDict()
@@ -228,10 +296,13 @@ class Engine:
         self.child: subprocess.Popen | None = None  # the last basis child process
 
     # ---------------------------------------------------------------- presets and bases
-    @staticmethod
-    def preset(params: Params):
+    def base_preset(self, params: Params):
+        """The catalogue's preset of a request (no override; raises PresetError/ValueError)."""
+        return self.catalogue.preset(params.model)
+
+    def preset(self, params: Params):
         """The preset of a request, pressure override applied (raises PresetError/ValueError)."""
-        preset = load_preset(params.model)
+        preset = self.base_preset(params)
         if params.pressure_kpa is not None and preset.pressure > 0:
             preset = preset.with_options(pressure=float(params.pressure_kpa) * 1e3)
         return preset
@@ -243,7 +314,10 @@ class Engine:
                 self._bases.move_to_end(key)
                 return self._bases[key]
         t0 = time.perf_counter()
+        base = self.base_preset(params)
         preset = self.preset(params)
+        # refuse, before any allocation, a model whose estimated peak memory does not fit
+        check_fits(preset, n_modes=int(params.n_modes), limit_bytes=self.memory_limit_bytes)
         load = float(params.load_n) if params.load_n > 0 else None
         if (
             load is not None
@@ -296,6 +370,8 @@ class Engine:
             static_exact=exact,
             contact=contact,
             radius=radius,
+            rolling_radius=rolling_radius_of(basis),
+            inflatable=bool(base.pressure > 0),
             surface_shapes=shapes,
             cavity_radius=cavity,
             info={
@@ -444,13 +520,14 @@ class Engine:
         """Complex modes at the requested speed (the bundle is computed first if needed)."""
         bundle = self.bundle(params, check, progress)
         t0 = time.perf_counter()
-        speed = float(params.speed_kmh) / 3.6 / bundle.radius
+        speed = omega_from_kmh(float(params.speed_kmh), radius_m=bundle.rolling_radius)
         rot = rotating_model(
             bundle.basis,
             speed,
             damping=self.damping(params),
             extra_stiffness=bundle.road_stiffness,
-            prestress=_prestress_for(bundle.basis, speed),
+            centrifugal=bool(params.centrifugal),
+            prestress="linear",  # the unchecked Ω²K_σ model: the range check is a CLI option
         )
         modes = rot.modes()
         self.fast_count += 1
@@ -467,16 +544,24 @@ class Engine:
     # ---------------------------------------------------------------- plots' data
     def campbell(self, fast: FastResult, check: Check, n_speeds: int = 41) -> CampbellResult:
         p = fast.params
-        key = (fast.bundle.key, float(p.damping_pct), float(p.max_speed_kmh), n_speeds)
+        key = (
+            fast.bundle.key,
+            float(p.damping_pct),
+            float(p.max_speed_kmh),
+            n_speeds,
+            bool(p.centrifugal),
+        )
         if key in self._campbell:
             return self._campbell[key]
-        speeds = np.linspace(0.0, p.max_speed_kmh / 3.6 / fast.bundle.radius, n_speeds)
+        top = omega_from_kmh(float(p.max_speed_kmh), radius_m=fast.bundle.rolling_radius)
+        speeds = np.linspace(0.0, top, n_speeds)
         res = campbell(
             fast.bundle.basis,
             speeds,
             damping=self.damping(p),
             extra_stiffness=fast.bundle.road_stiffness,
-            prestress=_prestress_for(fast.bundle.basis, float(speeds[-1])),
+            centrifugal=bool(p.centrifugal),
+            prestress="linear",
             progress=lambda i, n: check(),
         )
         self._campbell[key] = res
@@ -491,12 +576,21 @@ class Engine:
         return 2 * np.pi * np.linspace(max(fmax / n, 1.0), fmax, n)
 
     def point_frf(self, fast: FastResult, n: int = 900) -> FRFResult:
-        """Radial point FRF at the contact patch (β = -π/2)."""
+        """Radial point FRF at the contact patch (β = -π/2).
+
+        At a speed where the rolling model is unstable the FRF is still computed (the GUI
+        explains the instability in words beside it, :func:`instability_text`, and refuses the
+        transient); ``FRFResult.stability`` carries the growth rate."""
         b = fast.bundle.basis
         node = tread_node_at(b, -np.pi / 2)
         e = probe(b, node, "radial")
         return frf(
-            fast.rot, self.frequency_grid(fast, n), outputs=e, inputs=e, kind=fast.params.frf_kind
+            fast.rot,
+            self.frequency_grid(fast, n),
+            outputs=e,
+            inputs=e,
+            kind=fast.params.frf_kind,
+            allow_unstable=True,
         )
 
     def dispersion(self, fast: FastResult, n: int = 180) -> DispersionResult:
@@ -518,3 +612,36 @@ class Engine:
             "cavity_radius_m": float(r_cav),
             "block_length_m": lam,
         }
+
+
+def instability_text(fast: FastResult) -> str | None:
+    """Why the rotating model is unstable at this speed, in words (None when it is stable).
+
+    A mode with Re λ > 0 grows as exp(Re λ · t); the text names the fastest-growing mode (its
+    frequency, n, direction), its growth rate and doubling time ln 2 / Re λ, and the cause.
+    """
+    lam = np.asarray(fast.modes.eigenvalues)
+    grow = np.flatnonzero(lam.real > 0)
+    if grow.size == 0:
+        return None
+    m = fast.modes
+    j = int(grow[np.argmax(lam.real[grow])])
+    rate = float(lam.real[j])
+    p = fast.params
+    text = (
+        f"**⚠ Unstable at {p.speed_kmh:.0f} km/h:** {grow.size} mode(s) grow instead of "
+        f"decaying; the fastest, #{j + 1} ({m.frequencies_hz[j]:.2f} Hz, n = {int(m.n[j])}, "
+        f"{m.direction[j]}), grows at Re λ = {rate:.3g} 1/s (amplitude doubles every "
+        f"{np.log(2) / rate:.3g} s). "
+    )
+    if not p.centrifugal:
+        text += (
+            "Without the centrifugal prestress the spin softening −Ω²W outgrows the stiffness "
+            "(the thesis's model): switch *Centrifugal prestress* on, or lower the speed."
+        )
+    else:
+        text += (
+            "Even with the centrifugal prestress the gyroscopic and convective terms of this "
+            "model overcome its stiffness at this speed: lower the speed."
+        )
+    return text

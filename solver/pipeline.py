@@ -17,14 +17,14 @@ from .model import build_model
 from .modes import ModalBasis, compute_modes
 from .presets import RingPreset, TorusPreset, load_preset
 from .speed import KMH_PER_M_S, tread_radius
-from .spinning import CHECK_STEPS, solve_spinning, with_certified_range
+from .spinning import solve_spinning, with_certified_range
 
 __all__ = ["SPIN_TOP_KMH", "modal_basis", "preset_inputs"]
 
 SPIN_TOP_KMH = 400.0
 """Top speed of the prestress checks (km/h at the tread radius): above any tyre's rating (the
-"Y" speed symbol is 300 km/h), so the default rotating model is either checked against the
-consistent spinning state at a speed a user asks for, or refuses it."""
+"Y" speed symbol is 300 km/h), so ``prestress="auto"`` is either checked against the consistent
+spinning state at a speed a user asks for, or refuses it."""
 
 log = logging.getLogger(__name__)
 
@@ -48,7 +48,7 @@ def modal_basis(
     with_road: bool = False,
     centrifugal_speed: float = 0.0,
     method: str = "auto",
-    spin_checks: int = CHECK_STEPS,
+    spin_checks: int = 0,
     use_cache: bool = True,
 ) -> ModalBasis:
     """The modal basis of a preset about its inflated state.
@@ -71,11 +71,14 @@ def modal_basis(
         (:func:`solver.spinning.solve_spinning`); loaded, the centrifugal load of
         :func:`solver.equilibrium.solve_loaded`.
     spin_checks : int
-        An unloaded basis's linear prestress model is checked against the consistent spinning
-        state (modes re-solved about it) in steps of :data:`SPIN_TOP_KMH` / ``spin_checks``
-        until it is more than 0.5 % off (:func:`solver.spinning.with_certified_range`);
-        ``rotating_model(prestress="auto")`` refuses outside that range. 0: no checks (no
-        range: the linear model everywhere).
+        0 (default): no checks, ``spin_range`` is None (the linear prestress model is used
+        unchecked; ``prestress="auto"`` refuses such an unloaded basis). > 0 (e.g.
+        :data:`solver.spinning.CHECK_STEPS` = 8): an unloaded basis's linear prestress model is
+        checked against the consistent spinning state (modes re-solved about it) in steps of
+        :data:`SPIN_TOP_KMH` / ``spin_checks`` until it is more than 0.5 % off
+        (:func:`solver.spinning.with_certified_range`), and the range is cached with the basis;
+        the basis itself comes from the ``spin_checks=0`` entry (cached as well). Costly: the
+        seed-torus takes about two CPU minutes.
     method : str
         Eigen-solver (see :func:`solver.modes.compute_modes`).
     use_cache : bool
@@ -84,7 +87,11 @@ def modal_basis(
     preset = load_preset(model) if isinstance(model, str) else model
     if pressure is not None:
         preset = preset.with_options(pressure=float(pressure))
-    key = cache_key(
+    if spin_checks < 0:
+        raise ValueError(f"spin_checks = {spin_checks!r} must be ≥ 0")
+    loaded = deflection is not None or load is not None
+    checks = int(spin_checks) if not loaded else 0  # a loaded state has no range to measure
+    inputs = dict(
         what="modal_basis",
         preset=preset_inputs(preset),
         n_modes=n_modes,
@@ -93,10 +100,35 @@ def modal_basis(
         load=load,
         with_road=with_road,
         centrifugal_speed=centrifugal_speed,
-        spin_checks=spin_checks,
-        spin_top_kmh=SPIN_TOP_KMH,
     )
+    if checks:
+        inputs.update(spin_checks=checks, spin_top_kmh=SPIN_TOP_KMH)
+    key = cache_key(**inputs)
     info: dict = {}
+
+    def compute_range() -> dict:
+        plain = modal_basis(
+            preset,
+            n_modes=n_modes,
+            with_road=with_road,
+            centrifugal_speed=centrifugal_speed,
+            method=method,
+            use_cache=use_cache,
+        )
+        t0 = time.perf_counter()
+        fe = build_model(preset)
+        inflated = solve_inflation(fe)
+        state = (
+            solve_spinning(fe, speed=centrifugal_speed, inflated=inflated)
+            if centrifugal_speed
+            else inflated
+        )
+        top = SPIN_TOP_KMH / KMH_PER_M_S / tread_radius(fe.coords, fe.tread_nodes)
+        basis = with_certified_range(plain, fe, state, top_speed=top, steps=checks)
+        info.update(plain.info)
+        info["spinning"] = basis.info["spinning"]
+        info["spinning_seconds"] = time.perf_counter() - t0
+        return basis.arrays()
 
     def compute() -> dict:
         t0 = time.perf_counter()
@@ -111,10 +143,6 @@ def modal_basis(
         t2 = time.perf_counter()
         basis = compute_modes(fe, state, n_modes=n_modes, method=method, with_road=with_road)
         t3 = time.perf_counter()
-        if spin_checks and state.contact is None:
-            top = SPIN_TOP_KMH / KMH_PER_M_S / tread_radius(fe.coords, fe.tread_nodes)
-            basis = with_certified_range(basis, fe, state, top_speed=top, steps=spin_checks)
-            info["spinning_seconds"] = time.perf_counter() - t3
         info.update(basis.info)
         info.update(
             assembly_seconds=t1 - t0,
@@ -124,12 +152,13 @@ def modal_basis(
         )
         return basis.arrays()
 
-    arrays, hit = cached_arrays(key, compute, use_cache=use_cache)
+    build = compute_range if checks else compute
+    arrays, hit = cached_arrays(key, build, use_cache=use_cache)
     try:
         basis = ModalBasis.from_arrays(arrays, info=info)
     except (KeyError, TypeError, ValueError) as exc:  # an entry of another layout: recompute
         log.warning("cached basis of %s has another layout (%s): recomputing", preset.name, exc)
-        arrays, hit = cached_arrays(key, compute, use_cache=False)
+        arrays, hit = cached_arrays(key, build, use_cache=False)
         if use_cache:
             store_entry(key, arrays)
         basis = ModalBasis.from_arrays(arrays, info=info)

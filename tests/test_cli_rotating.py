@@ -49,7 +49,19 @@ def test_campbell_json_schema_and_physics():
     assert_allclose(out["speeds_rad_s"], np.linspace(0, 100, 6), rtol=0, atol=1e-12)
     assert len(out["branches"]) == 20  # one per elastic mode (the foundation ring has none rigid)
     for b in out["branches"]:
-        assert set(b) == {"n", "direction", "frequencies_hz", "damping_ratio", "stable"}
+        assert set(b) == {
+            "n",
+            "direction",
+            "frequencies_hz",
+            "damping_ratio",
+            "stable",
+            "harmonic",
+            "purity",
+            "label",
+            "wave_direction",
+        }
+        assert len(b["harmonic"]) == len(b["purity"]) == len(b["label"]) == 6
+        assert len(b["wave_direction"]) == 6
         assert b["direction"] in {"forward", "backward", "standing"}
         assert len(b["frequencies_hz"]) == len(b["damping_ratio"]) == len(b["stable"]) == 6
         assert all(b["stable"])  # undamped (default ζ = 0): neutrally stable below critical
@@ -58,7 +70,7 @@ def test_campbell_json_schema_and_physics():
     fwd, bwd = _branch(out, 2, "forward"), _branch(out, 2, "backward")
     assert np.all(np.diff(fwd) > 0) and np.all(np.diff(bwd) < 0)  # the n = 2 pair splits
     assert fwd[0] == pytest.approx(bwd[0], rel=1e-9)  # degenerate at rest
-    # DESIGN.md: on the foundation ring the n = 1 hub-translation pair does not split
+    # docs/design.md: on the foundation ring the n = 1 hub-translation pair does not split
     f1, b1 = _branch(out, 1, "forward"), _branch(out, 1, "backward")
     assert_allclose(f1, b1, rtol=1e-3)
     # cross-method: at rest, the branches are the standing tyre's modes (`tyremodal modes`)
@@ -175,7 +187,7 @@ def test_dispersion_json_npz_plot(tmp_path):
         (("frf", "tyre-ring", "--speed", "1", "--drive", "0", "--response", "0",
           "--fmin", "0", "--fmax", "10", "--df", "0"), "--df"),
         (("frf", "tyre-ring", "--speed", "1", "--drive", "0", "--response", "0",
-          "--fmin", "0", "--fmax", "1e6", "--df", "1"), "200000"),
+          "--fmin", "0", "--fmax", "20000", "--df", "0.05"), "200000"),
         (("frf", "tyre-ring", *MODES, "--speed", "1", "--drive", "node:100000",
           "--response", "0", "--fmin", "0", "--fmax", "10", "--df", "1"), "--drive"),
         (("dispersion", "tyre-ring", *MODES, "--speed", "1", "--max-order", "999"),

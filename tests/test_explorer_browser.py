@@ -33,16 +33,20 @@ pytestmark = pytest.mark.skipif(
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"]
 
 
-def split_text(modes) -> str:
-    from explorer.engine import split_summary
+HEADLINE = re.compile(r"n = 2 split: [0-9.]+ / [0-9.]+ Hz|n = 2 pair not tracked: [^\n]*")
 
-    s = split_summary(modes, 2)
-    return f"n = 2 split: {s['backward_hz']:.2f} / {s['forward_hz']:.2f} Hz"
+
+def split_text(fast) -> str:
+    """The n = 2 headline the server computes: the split, or why the pair is not tracked."""
+    from explorer.engine import split_summary, split_text
+
+    m = HEADLINE.search(split_text(split_summary(fast, 2)))
+    return m.group(0)
 
 
 def page_split(page) -> str | None:
-    m = re.search(r"n = 2 split: [0-9.]+ / [0-9.]+ Hz", page.inner_text("body"))
-    return m.group(0) if m else None
+    m = HEADLINE.search(page.inner_text("body"))
+    return m.group(0).strip() if m else None
 
 
 def test_explore_command_serves_the_page():
@@ -121,7 +125,8 @@ def test_explorer_in_chromium():
                 "Modes",
                 "Mode",
                 "Amplitude (% of R)",
-                "Load TOML",
+                "Upload preset (.toml)",
+                "Centrifugal prestress",
             ):
                 assert page.get_by_text(label, exact=True).count() >= 1, label
             page.get_by_role("tab", name="Modes").wait_for(timeout=10_000)
@@ -141,7 +146,7 @@ def test_explorer_in_chromium():
 
             # move the speed slider from the page: keyboard on the focused slider thumb
             before = page_split(page)
-            assert before == split_text(app.result.modes)
+            assert before == split_text(app.result)
             v0 = app.result.params.speed_kmh
             thumb = page.locator(f'[id="{app.speed._impl.uuid}"] [role=slider]')
             thumb.focus()
@@ -149,7 +154,7 @@ def test_explorer_in_chromium():
                 thumb.press("ArrowRight")
             assert wait_for(lambda: app.result.params.speed_kmh == v0 + 3, 20)
             assert app.wait_idle(30)
-            expected = split_text(app.result.modes)
+            expected = split_text(app.result)
             assert expected != before
             assert wait_for(lambda: page_split(page) == expected, 20), (page_split(page), expected)
 
@@ -164,7 +169,7 @@ def test_explorer_in_chromium():
                 thumb2.press("ArrowLeft")
             assert wait_for(lambda: app.result.params.speed_kmh == v0, 20)
             assert app.wait_idle(30)
-            expected2 = split_text(app.result.modes)
+            expected2 = split_text(app.result)
             assert wait_for(lambda: page_split(page) == expected2, 20)
             assert wait_for(lambda: page_split(page2) == expected2, 20)
             page2.close()

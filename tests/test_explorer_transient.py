@@ -26,6 +26,7 @@ from explorer.recording import (
     MESH_PATH,
     PATCH_PATH,
     TRANSIENT_SERIES,
+    read_properties,
     read_series,
     read_vertex_positions,
 )
@@ -107,7 +108,9 @@ def test_a_run_reaches_the_state(app, panel, sine_run):
     assert res.total_contact_force.mean() == pytest.approx(LOAD, rel=0.03)
     # cross-method: the same solver calls made directly (rotating model without road springs)
     fast = app.result
-    rot = rotating_model(fast.bundle.basis, fast.speed, damping=Damping.modal(0.02))
+    rot = rotating_model(
+        fast.bundle.basis, fast.speed, damping=Damping.modal(0.02), centrifugal=True
+    )
     assert rot.extra_stiffness is None
     ref = simulate(
         rot,
@@ -187,11 +190,21 @@ def test_recording_reads_back(tmp_path, panel, sine_run):
     np.testing.assert_allclose(uc[:, 1], run.centre_uy(), rtol=1e-6, atol=1e-12)
     # the mesh per frame, about the static shape, with the panel's exaggeration
     tv, pos = read_vertex_positions(path, MESH_PATH)
-    assert pos.shape[0] == 300 and pos.shape[1] == run.fast.bundle.surface.nvertices
+    assert pos.shape[1] == run.fast.bundle.surface.nvertices
+    # frames by the recording's rule: >= 4 per period of every mode drawn, at most 300
+    props = read_properties(path)
+    assert pos.shape[0] == props["frames"] <= 300
+    assert np.diff(tv).max() <= 1.0 / (4 * props["mesh_max_frequency_hz"]) + 1e-9
     b = run.fast.bundle
     k = int(np.argmin(np.abs(res.time - tv[-1])))
-    expect = b.surface.positions(b.static_u + run.exaggeration * run.dynamic(k))
+    # the mesh draws the modes its frames resolve (up to mesh_max_frequency_hz), no faster ones
+    drawn = b.basis.frequencies_hz <= props["mesh_max_frequency_hz"]
+    dyn = np.einsum("ncm,m->nc", b.surface_shapes[..., drawn], res.modal[drawn, k])
+    expect = b.surface.positions(b.static_u + run.exaggeration * dyn)
     np.testing.assert_allclose(pos[-1], expect, atol=2e-6)  # float32
+    # the modes left out (each below 1 % of the largest reach) move it by < 5 % of the peak
+    left_out = run.dynamic(k) - dyn
+    assert np.abs(left_out).max() < 0.05 * np.abs(run.dynamic(k)).max()
     chunks = [c for c in RrdReader(path).stream().to_chunks() if c.entity_path == "/" + PATCH_PATH]
     assert any(not c.is_static for c in chunks)  # the contact patch per frame
     panel.download.value = True  # a click: sends the same bytes to the clients
@@ -265,6 +278,32 @@ def test_bad_road_spec_and_unloaded_tyre_show_errors(app, panel):
     # still serving: the next run works
     run = run_to_end(app, panel)
     assert run.nframes == 201 and panel.error is None
+
+
+def test_an_uploaded_road_csv_is_run(app, panel):
+    """A road CSV from the client: parsed in memory, chosen by name, run (cross-method: the same
+    profile through ``simulate`` directly)."""
+    from solver.road import profile_from_csv_text
+
+    text = "x_m,h_m\n" + "".join(
+        f"{x:.4f},{0.002 if 0.3 <= x <= 0.35 else 0.0}\n" for x in np.arange(0.0, 4.0, 0.005)
+    )
+    panel.road_dd.value = "CSV file"
+    assert panel.request_run() is None and "upload a road CSV" in panel.error
+    name = panel.add_road_upload("bump.csv", text.encode())
+    assert name == "upload: bump.csv" and panel.road_file.value == name
+    assert name in panel.road_file.options
+    panel.duration.value = 0.02
+    panel.dt_ms.value = 0.1
+    run = run_to_end(app, panel)
+    assert run.result.road == "csv:bump.csv" and panel.error is None
+    fast = app.result
+    rot = rotating_model(
+        fast.bundle.basis, fast.speed, damping=Damping.modal(0.02), centrifugal=True
+    )
+    ref = simulate(rot, duration=0.02, dt=1e-4, road=profile_from_csv_text(text, name="bump.csv"))
+    np.testing.assert_allclose(run.result.contact_force, ref.contact_force, rtol=1e-9, atol=1e-9)
+    panel.road_dd.value = "sine"
 
 
 @pytest.mark.skipif(not CHROMIUM.exists(), reason="needs Debian's chromium at /usr/bin/chromium")

@@ -1,4 +1,7 @@
-"""The consistent spinning state (solver.spinning) and the default prestress model ("auto")."""
+"""The consistent spinning state (solver.spinning) and the certified prestress model ("auto").
+
+The default prestress model is "linear" (unchecked, no range computed); "auto" is asked for
+explicitly here."""
 
 from __future__ import annotations
 
@@ -105,7 +108,7 @@ def test_auto_stays_within_half_a_percent_of_the_consistent_state_over_a_sweep(t
     # measured: 0 … 143.4 rad/s (156 km/h) for tyre-ring, 40 modes
     assert lo == 0.0 and 100.0 < hi < 300.0
     speeds = np.linspace(0.0, hi, 7)
-    camp = campbell(el, speeds)
+    camp = campbell(el, speeds, prestress="auto")
     assert set(camp.prestress) == {"linear"}
     worst = 0.0
     for i, om in enumerate(speeds):
@@ -135,29 +138,53 @@ def test_auto_refuses_outside_the_certified_range(tyre_ring):
     basis = tyre_ring[3].elastic()
     hi = basis.spin_range[1]
     with pytest.raises(ValueError, match="outside the spinning model's range"):
-        rotating_model(basis, 1.01 * hi)
-    # the explicit models still answer there
+        rotating_model(basis, 1.01 * hi, prestress="auto")
+    with pytest.raises(ValueError, match="outside the spinning model's range"):
+        campbell(basis, [0.0, 0.5 * hi, 1.01 * hi], prestress="auto")  # before the sweep
+    # the default (linear, unchecked) and the explicit models still answer there
+    assert rotating_model(basis, 1.01 * hi).prestress == "linear"
     assert rotating_model(basis, 1.01 * hi, prestress="linear").prestress == "linear"
     assert rotating_model(basis, 1.01 * hi, centrifugal=False).prestress == "none"
 
 
 def test_pipeline_basis_carries_its_range_through_the_cache(tmp_path, monkeypatch):
     monkeypatch.setenv("TYREMODAL_CACHE", str(tmp_path))
-    a = modal_basis("tyre-ring", n_modes=12)
-    b = modal_basis("tyre-ring", n_modes=12)
-    assert b.info["cache_hit"] and not a.info["cache_hit"]
+    # the default measures no range: the linear model, and "auto" refuses to guess one
+    plain = modal_basis("tyre-ring", n_modes=12)
+    assert plain.spin_range is None and "spinning_seconds" not in plain.info
+    assert rotating_model(plain.elastic(), 100.0).prestress == "linear"
+    with pytest.raises(ValueError, match="was not measured"):
+        rotating_model(plain.elastic(), 100.0, prestress="auto")
+    a = modal_basis("tyre-ring", n_modes=12, spin_checks=8)
+    b = modal_basis("tyre-ring", n_modes=12, spin_checks=8)
+    assert b.info["cache_hit"] and not a.info["cache_hit"] and "spinning_seconds" in a.info
     assert b.spin_range == a.spin_range and b.state_speed == a.state_speed == 0.0
+    # the range is measured on the cached plain basis, not on a second eigen-solve
+    assert a.spin_range[1] > 100.0
+    assert_allclose(a.omega, plain.omega, rtol=0, atol=0)  # the same arrays
     # a loaded basis has no range: the linear model, said so
-    loaded = modal_basis("tyre-ring", n_modes=12, load=3000.0)
+    loaded = modal_basis("tyre-ring", n_modes=12, load=3000.0, spin_checks=8)
     assert loaded.spin_range is None
-    assert rotating_model(loaded.elastic(), 200.0).prestress == "linear"
+    assert rotating_model(loaded.elastic(), 200.0, prestress="auto").prestress == "linear"
 
 
 def test_cli_says_which_model_and_refuses_outside_its_range(tmp_path):
     env = dict(os.environ, TYREMODAL_CACHE=str(tmp_path), PYTHONPATH=ROOT)
     cmd = [sys.executable, "-m", "explorer.cli", "campbell", "tyre-ring", "--modes", "12"]
+    # default: the linear model at every speed, no range measured, nothing refused
+    plain = subprocess.run(
+        [*cmd, "--speeds", "0:400:3", "--json"],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert plain.returncode == 0, plain.stderr
+    out = json.loads(plain.stdout)
+    assert out["prestress_model"] == ["linear"] * 3 and out["prestress_range_rad_s"] is None
     run = subprocess.run(
-        [*cmd, "--speeds", "0:100:5", "--json"],
+        [*cmd, "--speeds", "0:100:5", "--json", "--prestress", "auto"],
         cwd=ROOT,
         env=env,
         capture_output=True,
@@ -170,7 +197,7 @@ def test_cli_says_which_model_and_refuses_outside_its_range(tmp_path):
     lo, hi = out["prestress_range_rad_s"]
     assert out["prestress_state_speed_rad_s"] == 0.0 and lo == 0.0 and hi > 100.0
     bad = subprocess.run(
-        [*cmd, "--speeds", "0:400:3"],
+        [*cmd, "--speeds", "0:400:3", "--prestress", "auto"],
         cwd=ROOT,
         env=env,
         capture_output=True,

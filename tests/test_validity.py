@@ -152,10 +152,8 @@ def test_free_seed_ring_is_stable_with_the_centrifugal_default():
     1 km/h grid); with it (the default) it is stable across 0–150 km/h."""
     import json
 
-    # the unchecked linear prestress at every speed (issue 18's default refuses the free
-    # seed-ring above the ~64 km/h where that model is within 0.5 % of the consistent state)
     args = ("campbell", "seed-ring", "--modes", "20", "--damping", "0.02", "--kmh")
-    args += ("--speeds", "0:150:151", "--json", "--prestress", "linear")
+    args += ("--speeds", "0:150:151", "--json")
     on = json.loads(_run(*args).stdout)
     assert on["centrifugal"] is True and on["first_unstable_speed_kmh"] is None
     assert all(all(b["stable"]) for b in on["branches"])
@@ -206,7 +204,9 @@ def test_non_finite_results_are_errors_not_json():
     run = _run("simulate", "tyre-ring", "--load", "3000", "--modes", "20", "--speed", "30",
                "--dt", "1e308", "--json")  # fmt: skip
     assert run.returncode == 2 and run.stdout == "" and "Traceback" not in run.stderr
-    assert "dt = 1e+308 s" in run.stderr and "RuntimeWarning" not in run.stderr
+    # refused by the CLI's range check (or, past it, by the solver's overflow check): either way
+    # one line naming dt, and no non-finite number reaches stdout
+    assert "dt" in run.stderr and "1e+308" in run.stderr and "RuntimeWarning" not in run.stderr
 
 
 # --------------------------------------------------------------------------- validity limits

@@ -1,0 +1,39 @@
+"""Exchange with other FE codes and test rigs: bring your own tyre, take results elsewhere.
+
+* :mod:`solver.interop.calculix` — the torus as a CalculiX ``.inp`` deck (20-node hexahedra on
+  our node positions, the rim clamp, the inflation pressure on the inner wall), ``ccx`` run and
+  its eigenfrequencies and nodal results read back (the peer code of the tests).
+* :mod:`solver.interop.inp_mesh` — 27-node hexahedral solids from Abaqus/CalculiX decks
+  (element sets to materials, the rim by a node set, the tread found from the mesh).
+* :mod:`solver.interop.revolve` — an axisymmetric CAX4/CAX8 cross-section revolved into 3D.
+* :mod:`solver.interop.matrices` — Abaqus ``*MATRIX GENERATE`` ``.mtx`` and Matrix Market K, M
+  with a node table, to a modal basis.
+* :mod:`solver.interop.measured` — measured modes from UFF dataset 55 (geometry 15/2411).
+* :mod:`solver.interop.uff`, :mod:`solver.interop.vtk` — export of modes and FRFs as UFF 55/58,
+  of mode shapes and transient frames as VTU / XDMF series (ParaView).
+
+The file-format modules import meshio / pyuff when they are imported, so they are not re-exported
+here: import the submodule you need.
+"""
+
+from .calculix import (
+    CalculixError,
+    CalculixResult,
+    c3d20_elements,
+    ccx_available,
+    parse_dat,
+    run_ccx,
+    solid_deck,
+    torus_deck,
+)
+
+__all__ = [
+    "CalculixError",
+    "CalculixResult",
+    "c3d20_elements",
+    "ccx_available",
+    "parse_dat",
+    "run_ccx",
+    "solid_deck",
+    "torus_deck",
+]
