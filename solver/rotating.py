@@ -615,5 +615,5 @@ def check_spin_range(basis: ModalBasis, speed: float) -> None:
             f"prestress of this basis (about Ω_s = {basis.state_speed:.6g} rad/s) is within "
             f"0.5 % of the consistent spinning state only for {lo:.6g} ≤ |Ω| ≤ {hi:.6g} rad/s "
             "(solver.spinning); use a basis about the spinning state "
-            "(modal_basis(centrifugal_speed=Ω)) or prestress='linear' / 'none' explicitly"
+            "(modal_basis(centrifugal_speed=Ω)), or prestress='linear' (the default, unchecked)"
         )
