@@ -164,6 +164,12 @@ def _basis(args):
     if getattr(args, "reduced", False):
         from .cli_reduced import reduced_answer
 
+        if _spin_checks(args):
+            raise ValueError(
+                "--prestress auto: not with --reduced (the reduced model's bases have no "
+                "certified prestress range); use the default --prestress linear"
+            )
+
         return preset, reduced_answer(args, preset, n_modes).basis.elastic()
     print(f"computing {n_modes} modes of {preset.name} ...", file=sys.stderr)
     basis = modal_basis(
