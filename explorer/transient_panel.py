@@ -1,6 +1,6 @@
 """The explorer's Transient panel: the loaded, rolling tyre on a road, in the time domain.
 
-The panel (a tab of the results window, :class:`explorer.app.Panel`) holds the road and run
+The panel (a tab of the results window, :class:`explorer.panel.Panel`) holds the road and run
 inputs and a Run button. A click records a :class:`RunRequest` and submits the current
 :class:`~explorer.state.Params` to the worker, like a slider does; the worker reaches the panel's
 ``compute`` once the sliders rest and runs ``solver.transient.simulate`` on the current operating
@@ -46,7 +46,7 @@ from solver.speed import kmh_from_omega
 from solver.transient import Cancelled, TransientResult, simulate
 
 from . import plots
-from .app import Panel
+from .panel import Panel, PanelHost, resend
 from .recording import (
     APP_TRANSIENT,
     new_recording,
@@ -59,7 +59,6 @@ from .state import TRANSIENT_FIELDS, InputError, Superseded, validate
 from .userfiles import UserFileError
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .app import ExplorerApp
     from .engine import FastResult
     from .state import Check, Params
 
@@ -325,7 +324,7 @@ class TransientPanel(Panel):
     fast = False
 
     def __init__(self) -> None:
-        self.app: ExplorerApp | None = None
+        self.app: PanelHost | None = None
         self.run: TransientRun | None = None  # the newest finished run (set on the worker)
         self.shown: TransientRun | None = None  # the run on screen
         self.presented: TransientRun | None = None  # ... once its display is complete
@@ -357,7 +356,7 @@ class TransientPanel(Panel):
         self._last_progress = 0.0
 
     # ------------------------------------------------------------------ GUI
-    def build(self, app: ExplorerApp) -> None:
+    def build(self, app: PanelHost) -> None:
         self.app = app
         gui = app.server.gui
         self.intro = gui.add_markdown(INTRO)
@@ -469,10 +468,10 @@ class TransientPanel(Panel):
             "exaggeration": self.exaggeration,
         }
 
-    def _road_names(self, app: ExplorerApp) -> list[str]:
+    def _road_names(self, app: PanelHost) -> list[str]:
         return [NO_FILE, *app.catalogue.road_names()]
 
-    def _wire(self, app: ExplorerApp) -> None:
+    def _wire(self, app: PanelHost) -> None:
         # the accepted values (what a run uses); a refused value leaves them unchanged
         self.values = {k: h.value for k, h in self._numbers().items()}
         self.values.update(road=self.road_dd.value, iso_class=self.iso_class.value)
@@ -480,7 +479,7 @@ class TransientPanel(Panel):
 
         def user(handle, fn):
             def cb(event):
-                if app._is_muted():
+                if app.is_muted():
                     return
                 try:
                     fn(handle.value)
@@ -618,7 +617,7 @@ class TransientPanel(Panel):
     def add_road_upload(self, filename: str, content: bytes) -> str:
         """An uploaded road CSV: parsed in memory, listed under Road file and chosen."""
         name = self.app.catalogue.add_road_upload(filename, content)
-        with self.app._muted():
+        with self.app.muted():
             self.road_file.options = self._road_names(self.app)
             self.road_file.value = name
             self.road_dd.value = "CSV file"
@@ -634,15 +633,13 @@ class TransientPanel(Panel):
 
     def sync_controls(self) -> None:
         """Set the panel's controls of every client to the accepted values (muted)."""
-        from .app import _resend
-
         handles = {**self._numbers(), "road": self.road_dd, "iso_class": self.iso_class}
         handles["road_file"] = self.road_file
-        with self.app._muted():
+        with self.app.muted():
             for name, h in handles.items():
                 with contextlib.suppress(ValueError, TypeError):
                     h.value = self.values[name]
-                _resend(h)
+                resend(h)
 
     # ------------------------------------------------------------------ requests
     def request_run(self) -> int | None:
@@ -696,7 +693,7 @@ class TransientPanel(Panel):
         return self._request
 
     # ------------------------------------------------------------------ worker
-    def compute(self, app: ExplorerApp, fast: FastResult, check: Check):
+    def compute(self, app: PanelHost, fast: FastResult, check: Check):
         """On the worker: run the pending request (if any); returns the newest finished run."""
         with self._req_lock:
             req = self._request
@@ -731,7 +728,7 @@ class TransientPanel(Panel):
         self._present_soon(run)
         return run
 
-    def _model(self, app: ExplorerApp, fast: FastResult):
+    def _model(self, app: PanelHost, fast: FastResult):
         """The rotating model without road springs (cached: its linear system is reused)."""
         p = fast.params
         key = (id(fast.bundle), float(fast.speed), float(p.damping_pct), bool(p.centrifugal))
@@ -916,7 +913,7 @@ class TransientPanel(Panel):
         return run.recording.result(timeout=timeout)
 
     # ------------------------------------------------------------------ presentation
-    def show(self, app: ExplorerApp, fast: FastResult, data) -> None:
+    def show(self, app: PanelHost, fast: FastResult, data) -> None:
         """On the renderer: present a newly finished run; note whether the settings changed."""
         if data is not None and data is not self.shown:
             self._present_newest(data)
@@ -982,7 +979,7 @@ class TransientPanel(Panel):
             self.shown_index = 0
             self._play_t = 0.0
             self._drawn_key = None
-            with self.app._muted():
+            with self.app.muted():
                 self.time_slider.min = 0.0
                 self.time_slider.max = max(end_ms, step_ms)
                 self.time_slider.step = step_ms
@@ -1021,7 +1018,7 @@ class TransientPanel(Panel):
         with self._draw_lock:
             app.scene_owner = self
             self._owner_frames = -1  # set the scene up on the next draw
-            with app._muted():
+            with app.muted():
                 self.show3d.value = True
             self._draw(self.shown_index, force=True)
         if self._player is None or not self._player.is_alive():
@@ -1042,7 +1039,7 @@ class TransientPanel(Panel):
                     with contextlib.suppress(Exception):
                         h.remove()
             self._patch = self._road_line = None
-            with app._muted():
+            with app.muted():
                 self.show3d.value = False
 
     @property
@@ -1078,7 +1075,7 @@ class TransientPanel(Panel):
         with self._draw_lock:
             self.shown_index = index
             if not from_slider:
-                with self.app._muted():
+                with self.app.muted():
                     self.time_slider.value = float(run.result.time[index] * 1e3)
             self._draw(index)
             self._update_readout(run, index)
@@ -1228,7 +1225,7 @@ class TransientPanel(Panel):
                     with self._draw_lock:
                         if self.shown is run and self._playing:
                             self.shown_index = index
-                            with app._muted():
+                            with app.muted():
                                 self.time_slider.value = float(run.result.time[index] * 1e3)
                             self._draw(index)
                             self._update_readout(run, index, playing=True)

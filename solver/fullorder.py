@@ -29,7 +29,7 @@ from .model import FEModel
 from .road import RoadProfile, flat
 from .speed import rolling_radius as speed_rolling_radius
 from .speed import tread_radius
-from .transient import _solve_contact
+from .transient import solve_contact
 
 __all__ = ["FullOrderResult", "fullorder_transient"]
 
@@ -139,7 +139,7 @@ def fullorder_transient(
             rhs += f_roll
             ustar = lu.solve(rhs)
             gstar = gap0 + road.height(x_c, t, v_belt) - ustar[pos_c]
-            f_c, active = _solve_contact(k_c, gstar, D, active)
+            f_c, active = solve_contact(k_c, gstar, D, active)
             u_new = ustar + comp @ f_c
             a_new = a0 * (u_new - u) - a2 * v - a3 * a
             v = v + dt * ((1 - gamma) * a + gamma * a_new)

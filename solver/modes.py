@@ -330,7 +330,7 @@ def mac(a: np.ndarray, b: np.ndarray, m: sp.spmatrix | np.ndarray | None = None)
     return np.abs(cross) ** 2 / np.outer(na, nb)
 
 
-def _cylindrical(coords: np.ndarray, shapes: np.ndarray) -> np.ndarray:
+def cylindrical_components(coords: np.ndarray, shapes: np.ndarray) -> np.ndarray:
     """Cylindrical components (r, θ, z) of nodal vectors, shape (3, nnodes, nmodes)."""
     dim = coords.shape[1]
     u = shapes.reshape(coords.shape[0], dim, -1)
@@ -342,7 +342,7 @@ def _cylindrical(coords: np.ndarray, shapes: np.ndarray) -> np.ndarray:
     return np.stack([ur, ut, uz])
 
 
-def _angle_weights(beta: np.ndarray) -> np.ndarray:
+def angle_weights(beta: np.ndarray) -> np.ndarray:
     """Trapezoidal weights of sorted periodic angles."""
     nxt = np.roll(beta, -1)
     nxt[-1] += 2 * np.pi
@@ -370,11 +370,11 @@ def label_modes(
     n : ndarray of int, shape (nmodes,)
     direction : tuple of str
     """
-    cyl = _cylindrical(coords, shapes)
+    cyl = cylindrical_components(coords, shapes)
     energy = np.einsum("n,cnm->cm", node_mass, np.abs(cyl) ** 2)
     direction = tuple(DIRECTIONS[i] for i in np.argmax(energy, axis=0))
     tread = cyl[:, tread_nodes]  # (3, nbeta, nmodes)
-    w = _angle_weights(tread_beta)
+    w = angle_weights(tread_beta)
     nmax = tread_beta.size // 2
     k = np.arange(nmax + 1)
     basis = np.exp(-1j * np.outer(k, tread_beta)) * w  # (nk, nbeta)
@@ -383,7 +383,7 @@ def label_modes(
     return np.argmax(spectrum, axis=0), direction
 
 
-def _component_sum(dim: int, ndof: int, rows: np.ndarray) -> sp.csr_matrix:
+def component_sum(dim: int, ndof: int, rows: np.ndarray) -> sp.csr_matrix:
     """(dim × ndof) matrix summing the given DOFs by Cartesian component."""
     comp = rows % dim
     return sp.csr_matrix((np.ones(rows.size), (comp, rows)), shape=(dim, ndof))
@@ -464,10 +464,10 @@ def project_rotating_operators(
     out["convective"] = 0.5 * (out["convective"] - out["convective"].T)
     out["convective2"] = 0.5 * (out["convective2"] + out["convective2"].T)
     if model.fixed_dofs.size:  # clamped rim: minus the reactions at the clamped DOFs
-        S = _component_sum(model.dim, model.ndof, model.fixed_dofs)
+        S = component_sum(model.dim, model.ndof, model.fixed_dofs)
         rows = [-((S @ A) @ phi) for A in (state.tangent, M, B, Wt)]  # S A: a few rows
     else:  # foundation springs pull the rim along the ring's displacement
-        S = _component_sum(model.dim, model.ndof, np.arange(model.ndof))
+        S = component_sum(model.dim, model.ndof, np.arange(model.ndof))
         zero = np.zeros((model.dim, phi.shape[1]))
         rows = [S @ (model.foundation @ phi), zero, zero, zero]
     out["hub"] = np.stack(rows)

@@ -38,7 +38,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .convection import convective_matrices
-from .equilibrium import ConvergenceError, Equilibrium, _state, solve_inflation
+from .equilibrium import ConvergenceError, Equilibrium, pressure_state, solve_inflation
 from .mirror import factor_mirror, split_for_solves
 from .model import FEModel
 from .validity import DEFAULT_LIMITS, ValidityError, ValidityLimits, check_validity
@@ -133,7 +133,7 @@ def solve_spinning(
     iterations = 0
     lu, res_prev = None, np.inf
     for _ in range(max_iter):
-        r_int, _, stress, f_p = _state(model, u, p, tangent=False)
+        r_int, _, stress, f_p = pressure_state(model, u, p, tangent=False)
         r = r_int + F @ (u - u_inf) - f_cent - om**2 * (Wt @ u)
         scale = max(np.linalg.norm(f_cent[free]), np.linalg.norm(f_p[free]), 1e-300)
         res = float(np.linalg.norm(r[free]) / scale)
@@ -142,7 +142,7 @@ def solve_spinning(
             break
         iterations += 1
         if lu is None or res > 0.1 * res_prev:  # modified Newton while it converges fast
-            _, K_T, _, _ = _state(model, u, p)
+            _, K_T, _, _ = pressure_state(model, u, p)
             A = model.restrict(K_T + F - om**2 * Wt)
             A = sp.csc_matrix(0.5 * (A + A.T))
             if constraint is None:
@@ -161,7 +161,7 @@ def solve_spinning(
             f"iterations: last relative residual {history[-1]:.3e} (tolerance {tol:g}); the "
             "speed may be above the model's divergence speed (use a lower speed)"
         )
-    _, K_T, _, _ = _state(model, u, p)
+    _, K_T, _, _ = pressure_state(model, u, p)
     A = model.restrict(K_T + F)
     asym = abs(A - A.T).max() / max(abs(A).max(), 1e-300)
     state = Equilibrium(
