@@ -6,8 +6,11 @@ speed(s). Speeds are in rad/s (Ω about the axle, positive counter-clockwise abo
 ``--kmh`` says they are vehicle speeds in km/h, converted with the effective rolling radius
 R_e = R − δ/3 (R the tread radius, δ the static deflection; :mod:`solver.speed`, the same
 conversion as ``simulate`` and the explorer): Ω = v / 3.6 / R_e. The JSON of every command
-reports both Ω (rad/s) and v (km/h). The centrifugal prestress Ω²ΦᵀK_σΦ is on by default;
-``--no-centrifugal`` gives the thesis's model. ``frf`` refuses a speed at which the model is
+reports both Ω (rad/s) and v (km/h). The centrifugal prestress Ω²ΦᵀK_σΦ is on by default (the linear
+model, unchecked); ``--prestress auto`` measures, once per basis (cached), the speed range where it
+is within 0.5 % of the consistent spinning state (:mod:`solver.spinning`) and refuses speeds
+outside it; ``--spinning-state Ω`` expands it about the spinning state at Ω; ``--no-centrifugal``
+gives the thesis's model. ``frf`` refuses a speed at which the model is
 unstable (:mod:`solver.stability`) unless ``--allow-unstable``; ``campbell`` sweeps through
 such speeds and names the first one. Angles are in degrees about the axle from +x, counter-
 clockwise; the contact patch is at -90.
@@ -143,6 +146,14 @@ def command_preset(args):
     return load_model(args)
 
 
+def _spin_checks(args) -> int:
+    """Checks of the prestress model's certified range: only for ``--prestress auto``."""
+    from solver.spinning import CHECK_STEPS
+
+    wants = getattr(args, "prestress", "linear") == "auto" and getattr(args, "centrifugal", True)
+    return CHECK_STEPS if wants else 0
+
+
 def command_basis(args):
     """The elastic modal basis of the command's preset, with progress on stderr."""
     from solver.pipeline import modal_basis
@@ -153,6 +164,12 @@ def command_basis(args):
     if getattr(args, "reduced", False):
         from .cli_reduced import reduced_answer
 
+        if _spin_checks(args):
+            raise ValueError(
+                "--prestress auto: not with --reduced (the reduced model's bases have no "
+                "certified prestress range); use the default --prestress linear"
+            )
+
         return preset, reduced_answer(args, preset, n_modes).basis.elastic()
     print(f"computing {n_modes} modes of {preset.name} ...", file=sys.stderr)
     basis = modal_basis(
@@ -160,6 +177,8 @@ def command_basis(args):
         n_modes=n_modes,
         deflection=getattr(args, "deflection", None),
         load=getattr(args, "load", None),
+        centrifugal_speed=float(getattr(args, "spinning_state", 0.0) or 0.0),
+        spin_checks=_spin_checks(args),
         use_cache=not args.no_cache,
     )
     src = "cache" if basis.info.get("cache_hit") else "computed"
@@ -245,6 +264,23 @@ def add_common_options(p: argparse.ArgumentParser, *, damping_default: float) ->
         help="the centrifugal prestress stiffness Ω²ΦᵀK_σΦ at each speed (default on; "
         "--no-centrifugal: the thesis's model, under which a free ring diverges at low speed)",
     )
+    p.add_argument(
+        "--prestress",
+        choices=("linear", "auto"),
+        default="linear",
+        help="linear (default): the Ω²K_σ prestress model at every speed, unchecked; auto: "
+        "measure (once, then cached; minutes on a torus) the speed range where that model is "
+        "within 0.5 %% of the consistent spinning state, and refuse speeds outside it",
+    )
+    p.add_argument(
+        "--spinning-state",
+        type=number("--spinning-state", nonneg=True),
+        default=0.0,
+        metavar="RAD_S",
+        help="compute the modes about the consistent spinning state at this Ω (rad/s): the "
+        "linear prestress model is then expanded about that speed (and, with --prestress "
+        "auto, certified around it) (default 0)",
+    )
     from .cli_loaded import add_load_arguments
 
     add_load_arguments(p, required=False)  # a loaded basis: the road springs join the model
@@ -253,13 +289,48 @@ def add_common_options(p: argparse.ArgumentParser, *, damping_default: float) ->
 # --------------------------------------------------------------------------- campbell
 
 
+def _prestress_limits(basis) -> dict:
+    """The basis's own spinning speed and the speed range (rad/s) where its linear prestress
+    model is within 0.5 % of the consistent spinning state (None: not checked, e.g. a loaded
+    basis)."""
+    return {
+        "prestress_state_speed_rad_s": float(basis.state_speed),
+        "prestress_range_rad_s": None if basis.spin_range is None else list(basis.spin_range),
+    }
+
+
+def _check_prestress_range(basis, omega, args) -> None:
+    """With ``--prestress auto``, refuse before the sweep a speed outside the basis's certified
+    prestress range (measured by :func:`_basis` for that option)."""
+    from solver.speed import kmh_from_omega, rolling_radius_of
+
+    if not args.centrifugal or getattr(args, "prestress", "linear") != "auto":
+        return
+    if basis.spin_range is None or not np.size(omega):  # a loaded basis: no range to measure
+        return
+    lo, hi = basis.spin_range
+    mag = np.abs(np.asarray(omega, dtype=float))
+    bad = mag[(mag < lo * (1 - 1e-12)) | (mag > hi * (1 + 1e-12))]
+    if bad.size:
+        opt = "--speed" if hasattr(args, "speed") else "--speeds"
+        r = rolling_radius_of(basis)
+        raise ValueError(
+            f"{opt}: {bad[0]:.5g} rad/s is outside the range of the centrifugal prestress model "
+            f"of this basis: {lo:.5g} ≤ |Ω| ≤ {hi:.5g} rad/s "
+            f"({kmh_from_omega(lo, radius_m=r):.4g} … {kmh_from_omega(hi, radius_m=r):.4g} km/h), "
+            "where it is within 0.5 % of the consistent spinning state (solver.spinning); use "
+            "--spinning-state near that speed, or leave out --prestress auto for the unchecked "
+            "linear model"
+        )
+
+
 def _signed(harmonic, direction: str) -> str:
     """+n / -n for a travelling dominant part, n for a standing one."""
     h = int(harmonic)
     return f"{h:d}" if direction == "standing" or h == 0 else f"{h:+d}"
 
 
-def _n2_pair(basis, speed: float, damping, centrifugal: bool) -> dict:
+def _n2_pair(basis, speed: float, damping, centrifugal: bool, prestress: str = "linear") -> dict:
     """The n = 2 pair of the tyre at rest, continued to ``speed`` (:func:`track_pair`)."""
     from solver.campbell import TrackingError, track_pair
 
@@ -271,8 +342,9 @@ def _n2_pair(basis, speed: float, damping, centrifugal: bool) -> dict:
             damping=damping,
             extra_stiffness=basis.road_stiffness(),
             centrifugal=centrifugal,
+            prestress=prestress,
         )
-    except TrackingError as exc:
+    except (TrackingError, ValueError) as exc:  # ValueError: rest is outside the "auto" range
         return {"tracked": False, "speed_rad_s": speed, "reason": str(exc)}
     problem = pair.problem()
     if problem is not None:
@@ -301,6 +373,7 @@ def cmd_campbell(args) -> int:
     preset, basis = command_basis(args)
     radius, rolling = _radii(basis)
     omega = omega_from_kmh(speeds, radius_m=rolling) if args.kmh else speeds
+    _check_prestress_range(basis, omega, args)
     t0 = time.perf_counter()
     print(
         f"Campbell diagram: {basis.nmodes} modes, {omega.size} speeds "
@@ -313,6 +386,7 @@ def cmd_campbell(args) -> int:
         damping=damping_arg(args.damping),
         extra_stiffness=basis.road_stiffness(),
         centrifugal=args.centrifugal,
+        prestress=args.prestress,
         progress=_progress_bar(),
     )
     print(f"done in {time.perf_counter() - t0:.2f} s", file=sys.stderr)
@@ -329,13 +403,16 @@ def cmd_campbell(args) -> int:
     crit = res.critical_speed
     crit_kmh = None if crit is None else float(kmh_from_omega(crit, radius_m=rolling))
     out = res.to_dict()
-    pair = _n2_pair(basis, float(omega[-1]), damping_arg(args.damping), args.centrifugal)
+    pair = _n2_pair(
+        basis, float(omega[-1]), damping_arg(args.damping), args.centrifugal, args.prestress
+    )
     if args.json:
         out = {
             "model": preset.name,
             "tread_radius_m": radius,
             "rolling_radius_m": rolling,
             "centrifugal": bool(args.centrifugal),
+            **_prestress_limits(basis),
             **out,
             "speeds_kmh": [float(v) for v in kmh_from_omega(omega, radius_m=rolling)],
             "first_unstable_speed_rad_s": crit,
@@ -479,12 +556,14 @@ def cmd_frf(args) -> int:
     drive = resolve_location(basis, drive_loc, "--drive")
     drive["direction"] = args.direction
     f_in = probe_vector(basis, drive["node"], args.direction, "--direction")
+    _check_prestress_range(basis, [speed], args)
     rot = rotating_model(
         basis,
         speed,
         damping=damping_arg(args.damping),
         extra_stiffness=basis.road_stiffness(),
         centrifugal=args.centrifugal,
+        prestress=args.prestress,
     )
     omega = 2 * np.pi * freqs
     t0 = time.perf_counter()
@@ -547,6 +626,9 @@ def cmd_frf(args) -> int:
             "model": preset.name,
             "rolling_radius_m": rolling,
             **_speed_fields(speed, rolling),
+            "centrifugal": bool(args.centrifugal),
+            "prestress_model": rot.prestress,
+            **_prestress_limits(basis),
             **res.to_dict(),
             "units": _UNITS.get(res.kind, ""),
             "drive": drive,
@@ -605,12 +687,14 @@ def cmd_dispersion(args) -> int:
         raise ValueError(
             f"--max-order {max_order}: the tread line has {nbeta} nodes, so at most {nbeta // 2}"
         )
+    _check_prestress_range(basis, [speed], args)
     rot = rotating_model(
         basis,
         speed,
         damping=damping_arg(args.damping),
         extra_stiffness=basis.road_stiffness(),
         centrifugal=args.centrifugal,
+        prestress=args.prestress,
     )
     t0 = time.perf_counter()
     _prime(rot)
@@ -650,6 +734,8 @@ def cmd_dispersion(args) -> int:
             "model": preset.name,
             **_speed_fields(res.speed, rolling),
             "centrifugal": bool(args.centrifugal),
+            "prestress_model": rot.prestress,
+            **_prestress_limits(basis),
             "tread_radius_m": radius,
             "rolling_radius_m": rolling,
             "n": [int(k) for k in res.n],

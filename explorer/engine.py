@@ -531,6 +531,7 @@ class Engine:
             damping=self.damping(params),
             extra_stiffness=bundle.road_stiffness,
             centrifugal=bool(params.centrifugal),
+            prestress="linear",  # the unchecked Ω²K_σ model: the range check is a CLI option
         )
         modes = rot.modes()
         self.fast_count += 1
@@ -564,6 +565,7 @@ class Engine:
             damping=self.damping(p),
             extra_stiffness=fast.bundle.road_stiffness,
             centrifugal=bool(p.centrifugal),
+            prestress="linear",
             progress=lambda i, n: check(),
         )
         self._campbell[key] = res

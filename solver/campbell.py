@@ -31,6 +31,7 @@ from .modes import ModalBasis, mac
 from .rotating import (
     ComplexModes,
     basis_projector,
+    check_spin_range,
     damping_ratio,
     harmonic_energies,
     is_stable,
@@ -92,6 +93,9 @@ class CampbellResult:
     directions : tuple of tuple of str, (ns, nb)
         Kind of the dominant part ("forward" / "backward" / "standing") per speed and branch,
         also where the label is "mixed".
+    prestress : tuple of str
+        The prestress model of each speed ("linear" or "none", see
+        :func:`solver.rotating.rotating_model`).
     """
 
     speeds: np.ndarray
@@ -103,6 +107,7 @@ class CampbellResult:
     purity: np.ndarray
     labels: tuple
     directions: tuple
+    prestress: tuple = ()
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -122,6 +127,7 @@ class CampbellResult:
         return {
             "speeds_rad_s": [float(s) for s in self.speeds],
             "critical_speed_rad_s": self.critical_speed,
+            "prestress_model": list(self.prestress),
             "branches": [
                 {
                     "n": int(self.n[b]),
@@ -189,6 +195,7 @@ def campbell(
     damping: Damping | None = None,
     extra_stiffness: np.ndarray | None = None,
     centrifugal: bool = True,
+    prestress: str = "linear",
     progress=None,
 ) -> CampbellResult:
     """Complex eigenvalues of the rotating reduced model over ``speeds`` (rad/s), tracked.
@@ -203,6 +210,12 @@ def campbell(
     centrifugal : bool
         Include the centrifugal prestress stiffness Ω² ΦᵀK_σΦ at each speed (default True;
         False: the thesis's model, see :func:`solver.rotating.rotating_model`).
+    prestress : {"linear", "auto", "none"}
+        The prestress model (see :func:`solver.rotating.rotating_model`): "linear" (default)
+        Λ + (Ω² − Ω_s²) ΦᵀK_σΦ at every speed, unchecked; "auto" the same, but every speed is
+        first checked against ``basis.spin_range`` (where that model is within 0.5 % of the
+        consistent spinning state) and the sweep is refused, before it starts, when one is
+        outside it or the range was not measured.
     extra_stiffness : ndarray, optional
         Added reduced stiffness (road springs).
     progress : callable, optional
@@ -211,11 +224,22 @@ def campbell(
     speeds = np.asarray(speeds, dtype=float)
     if speeds.ndim != 1 or speeds.size == 0 or not np.all(np.isfinite(speeds)):
         raise ValueError("speeds must be a non-empty 1-D array of finite values (rad/s)")
+    if centrifugal and prestress == "auto":  # refuse before the sweep, naming the range
+        for om in speeds:
+            check_spin_range(basis, float(om))
+    models: dict[float, str] = {}
 
     def modes_at(om: float) -> ComplexModes:
-        return rotating_model(
-            basis, om, damping=damping, extra_stiffness=extra_stiffness, centrifugal=centrifugal
-        ).modes()
+        rot = rotating_model(
+            basis,
+            om,
+            damping=damping,
+            extra_stiffness=extra_stiffness,
+            centrifugal=centrifugal,
+            prestress=prestress,
+        )
+        models[float(om)] = rot.prestress
+        return rot.modes()
 
     prev = None
     lam_all, n_all, dir_all, harm_all, pur_all, lab_all = [], [], [], [], [], []
@@ -252,6 +276,7 @@ def campbell(
         purity=np.array(pur_all),
         labels=tuple(lab_all),
         directions=tuple(dir_all),
+        prestress=tuple(models[float(om)] for om in speeds),
     )
 
 
@@ -358,11 +383,18 @@ class _Path:
 _PATHS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def _pair_modes(basis, om, scale, damping, extra, centrifugal):
+def _pair_modes(basis, om, scale, damping, extra, centrifugal, prestress="linear"):
     """Eigenvalues (Im ≥ 0 half, ascending, as :meth:`RotatingModel.modes`) and unit
     displacement vectors of one continuation step."""
     road = None if extra is None else scale * extra
-    rot = rotating_model(basis, om, damping=damping, extra_stiffness=road, centrifugal=centrifugal)
+    rot = rotating_model(
+        basis,
+        om,
+        damping=damping,
+        extra_stiffness=road,
+        centrifugal=centrifugal,
+        prestress=prestress,
+    )
     lam, v = rot._eig()
     m = basis.nmodes
     order = np.lexsort((-lam.real, -lam.imag))[:m]
@@ -425,6 +457,7 @@ def track_pair(
     damping: Damping | None = None,
     extra_stiffness: np.ndarray | None = None,
     centrifugal: bool = False,
+    prestress: str = "linear",
 ) -> PairTrack:
     """Continue the unloaded, non-rotating n-wave pair of ``basis`` to the state at ``speed``.
 
@@ -451,8 +484,9 @@ def track_pair(
         Ω (rad/s) of the end state.
     n : int
         Wave number of the pair.
-    damping, extra_stiffness, centrifugal
-        As for :func:`solver.rotating.rotating_model`.
+    damping, extra_stiffness, centrifugal, prestress
+        As for :func:`solver.rotating.rotating_model`; "auto": the whole path 0 … ``speed`` must
+        lie in ``basis.spin_range`` (checked first), and is then followed with the linear model.
 
     Raises
     ------
@@ -473,6 +507,10 @@ def track_pair(
             f"n = {n} pair not tracked: the basis has {start.size} mode(s) labelled n = {n} "
             "(raise the number of modes)"
         )
+    if centrifugal and prestress == "auto":  # the path runs from rest: both ends in range
+        check_spin_range(basis, 0.0)
+        check_spin_range(basis, float(speed))
+        prestress = "linear"
     damping = damping or Damping()
     road = None
     if extra_stiffness is not None and np.any(extra_stiffness):
@@ -483,6 +521,7 @@ def track_pair(
         damping.modal_coefficients(basis.omega).tobytes(),
         None if road is None else road.tobytes(),
         bool(centrifugal),
+        prestress,
     )
     store = _PATHS.setdefault(basis, {})
     stats = {"steps": 0, "mac": 1.0}
@@ -500,7 +539,7 @@ def track_pair(
                 for i in range(1, nload + 1):
                     point = _step(
                         point,
-                        lambda s: _pair_modes(basis, 0.0, s, damping, road, centrifugal),
+                        lambda s: _pair_modes(basis, 0.0, s, damping, road, centrifugal, prestress),
                         i / nload,
                         1.0,
                         "road-spring scale",
@@ -516,7 +555,7 @@ def track_pair(
         sign = -1.0 if speed < 0 else 1.0
 
         def at_speed(om):
-            return _pair_modes(basis, om, 1.0, damping, road, centrifugal)
+            return _pair_modes(basis, om, 1.0, damping, road, centrifugal, prestress)
 
         point = path.nodes[min(int(target // grid), len(path.nodes) - 1)]
         while len(path.nodes) * grid <= target:  # extend the cached nodes up to the target

@@ -98,6 +98,13 @@ class ModalBasis:
     centrifugal : ndarray, shape (nmodes, nmodes), optional
         Projected geometric stiffness of the centrifugal prestress per unit Ω² (see
         :func:`centrifugal_stiffness`); the rotating model adds Ω² times it on request.
+    state_speed : float
+        Ω_s (rad/s) of the spinning state the basis is about (0: not spinning); the linear
+        prestress model is ``Λ + (Ω² − Ω_s²) ΦᵀK_σΦ``.
+    spin_range : (float, float) or None
+        Speeds (rad/s) between which that linear model is within 0.5 % of the consistent
+        spinning state (:func:`solver.spinning.with_certified_range`);
+        ``rotating_model(prestress="auto")`` refuses outside. None: not measured.
     static_displacement : ndarray, shape (nnodes, dim), optional
         Displacement of the static state the basis is about, from the reference mesh (m).
     road_height : float or None
@@ -130,6 +137,8 @@ class ModalBasis:
     road_area: np.ndarray | None = None
     rolling_load: np.ndarray | None = None
     centrifugal: np.ndarray | None = None
+    state_speed: float = 0.0
+    spin_range: tuple | None = None
     static_displacement: np.ndarray | None = None
     road_height: float | None = None
     deflection: float = 0.0
@@ -211,6 +220,8 @@ class ModalBasis:
             road_area=self.road_area,
             rolling_load=None if self.rolling_load is None else self.rolling_load[:, idx],
             centrifugal=sub2(self.centrifugal),
+            state_speed=self.state_speed,
+            spin_range=self.spin_range,
             static_displacement=self.static_displacement,
             road_height=self.road_height,
             deflection=self.deflection,
@@ -255,6 +266,8 @@ class ModalBasis:
                 if getattr(self, k) is not None
             },
             **({} if self.road_height is None else {"road_height": np.array(self.road_height)}),
+            "state_speed": np.array(self.state_speed),
+            **({} if self.spin_range is None else {"spin_range": np.array(self.spin_range)}),
             "deflection": np.array(self.deflection),
             "load": np.array(self.load),
             "includes_road": np.array(self.includes_road),
@@ -280,6 +293,10 @@ class ModalBasis:
             hub=np.asarray(a["hub"]) if "hub" in a else None,
             rolling_load=np.asarray(a["rolling_load"]) if "rolling_load" in a else None,
             centrifugal=np.asarray(a["centrifugal"]) if "centrifugal" in a else None,
+            state_speed=float(a["state_speed"]) if "state_speed" in a else 0.0,
+            spin_range=(
+                tuple(float(x) for x in a["spin_range"]) if "spin_range" in a else None
+            ),
             static_displacement=(
                 np.asarray(a["static_displacement"]) if "static_displacement" in a else None
             ),
@@ -587,6 +604,7 @@ def compute_modes(
         **ops,
         **_road_fields(model, state),
         static_displacement=state.displacement.copy(),
+        state_speed=float(state.speed),
         road_height=None if state.contact is None else float(state.contact.road_height),
         includes_road=bool(with_road and state.contact is not None),
         info={

@@ -28,10 +28,12 @@ from .damping import Damping
 from .modes import ModalBasis, angle_weights, cylindrical_components
 
 __all__ = [
+    "PRESTRESS_MODELS",
     "PURITY_THRESHOLD",
     "ComplexModes",
     "RotatingModel",
     "WaveLabels",
+    "check_spin_range",
     "coupling_blocks",
     "rotating_model",
     "travelling_wave_labels",
@@ -324,9 +326,11 @@ class RotatingModel:
     extra_stiffness : ndarray or None
         The added reduced stiffness (road springs) inside ``stiffness``.
     centrifugal : bool
-        Whether ``stiffness`` contains the centrifugal prestress Ω² ΦᵀK_σΦ (so that the
-        model can be rebuilt at other speeds with the same options, e.g. by
+        Whether ``stiffness`` contains a centrifugal prestress (so that the model can be
+        rebuilt at other speeds with the same options, e.g. by
         :func:`solver.campbell.track_pair`).
+    prestress : str
+        Which: "linear" (Λ + (Ω² − Ω_s²) ΦᵀK_σΦ about the basis's state Ω_s) or "none".
     """
 
     basis: ModalBasis
@@ -336,6 +340,7 @@ class RotatingModel:
     damping_matrix: np.ndarray
     extra_stiffness: np.ndarray | None = None
     centrifugal: bool = False
+    prestress: str = "none"
     _cache: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -503,6 +508,10 @@ def _select_modes(basis: ModalBasis, speed: float, lam: np.ndarray, vec: np.ndar
     )
 
 
+PRESTRESS_MODELS = ("auto", "linear", "none")
+"""Values of ``rotating_model(prestress=...)``."""
+
+
 def rotating_model(
     basis: ModalBasis,
     speed: float,
@@ -510,6 +519,7 @@ def rotating_model(
     damping: Damping | None = None,
     extra_stiffness: np.ndarray | None = None,
     centrifugal: bool = True,
+    prestress: str = "linear",
 ) -> RotatingModel:
     """Reduced Eulerian model of ``basis`` spinning at ``speed`` (rad/s).
 
@@ -523,26 +533,54 @@ def rotating_model(
     damping : Damping, optional
         Structural damping (default none).
     centrifugal : bool
-        Add the centrifugal prestress stiffness Ω² ΦᵀK_σΦ (default True): the hoop tension
+        The centrifugal prestress of the spinning state (default True): the hoop tension
         ρAΩ²a² of the spinning tyre, which balances the softening −Ω²W̃ of the rigid rotation.
-        ``False`` is the thesis's model (no prestress), under which a free ring diverges at a
-        low speed (seed-ring: about 45 km/h).
+        ``False`` is the thesis's model (no prestress, the same as ``prestress="none"``), under
+        which a free ring diverges at a low speed (seed-ring: about 45 km/h).
+    prestress : {"linear", "auto", "none"}
+        ``"linear"`` (default): Λ + (Ω² − Ω_s²) ΦᵀK_σΦ, the stress stiffness of the *linear*
+        centrifugal stress scaled with Ω², expanded about the basis's own state (Ω_s =
+        ``basis.state_speed``: 0, or the speed of a basis computed about the consistent
+        spinning state, ``modal_basis(centrifugal_speed=Ω_s)``), unchecked. ``"auto"``: the
+        same inside ``basis.spin_range`` (where it is within 0.5 % of the consistent spinning
+        state, :mod:`solver.spinning`; measured by ``modal_basis(spin_checks=...)`` or
+        :func:`solver.spinning.with_certified_range`), an error outside it that names the range
+        and an error on an unloaded basis whose range was not measured; a loaded basis (road
+        contact, no range can be measured) gets the linear model. ``"none"``: no prestress (as
+        ``centrifugal=False``). ``RotatingModel.prestress`` says which model was used.
     extra_stiffness : ndarray, shape (m, m), optional
         Added reduced stiffness, e.g. linearised road springs ΦᵀK_roadΦ.
+
+    Raises
+    ------
+    ValueError
+        A non-finite speed, an unknown ``prestress``, a basis without the operators asked for,
+        or (``"auto"``) a speed outside the basis's certified range.
     """
     if basis.convective is None:
         raise ValueError("the basis has no convective operators (compute it with compute_modes)")
     if not np.isfinite(speed):
         raise ValueError(f"speed = {speed!r} rad/s must be finite")
+    if prestress not in PRESTRESS_MODELS:
+        raise ValueError(f"prestress = {prestress!r} must be one of {', '.join(PRESTRESS_MODELS)}")
     damping = damping or Damping()
     om = float(speed)
+    model = "none" if not centrifugal else prestress
+    if model == "auto":
+        check_spin_range(basis, om)
+        model = "linear"
     d = damping.modal_coefficients(basis.omega)
     b = basis.convective
     k = np.diag(basis.omega**2) - om**2 * basis.convective2 + om * d[:, None] * (b - basis.spin)
-    if centrifugal:
+    if model == "linear":
         if basis.centrifugal is None:
             raise ValueError("the basis has no centrifugal prestress operator")
-        k = k + om**2 * basis.centrifugal
+        k = k + (om**2 - basis.state_speed**2) * basis.centrifugal
+    elif basis.state_speed:  # its Λ holds the prestress of Ω_s: taking it out is not offered
+        raise ValueError(
+            f"prestress = 'none' needs a basis about a non-spinning state (this one spins at "
+            f"{basis.state_speed:.6g} rad/s)"
+        )
     if extra_stiffness is not None:
         k = k + extra_stiffness
     c = np.diag(d) + 2.0 * om * b
@@ -553,5 +591,29 @@ def rotating_model(
         stiffness=k,
         damping_matrix=c,
         extra_stiffness=extra_stiffness,
-        centrifugal=bool(centrifugal),
+        centrifugal=model != "none",
+        prestress=model,
     )
+
+
+def check_spin_range(basis: ModalBasis, speed: float) -> None:
+    """ValueError when |Ω| is outside the basis's certified prestress range (``spin_range``),
+    or when an unloaded basis has no measured range (a loaded one has none to measure)."""
+    rng = basis.spin_range
+    if rng is None:
+        if basis.road_height is None:
+            raise ValueError(
+                "prestress = 'auto' needs the certified speed range of this basis's prestress "
+                "model, which was not measured: compute the basis with "
+                "modal_basis(..., spin_checks=8) or solver.spinning.with_certified_range"
+            )
+        return
+    lo, hi = rng
+    if not (lo * (1 - 1e-12) <= abs(speed) <= hi * (1 + 1e-12)):
+        raise ValueError(
+            f"speed = {speed:.6g} rad/s is outside the spinning model's range: the centrifugal "
+            f"prestress of this basis (about Ω_s = {basis.state_speed:.6g} rad/s) is within "
+            f"0.5 % of the consistent spinning state only for {lo:.6g} ≤ |Ω| ≤ {hi:.6g} rad/s "
+            "(solver.spinning); use a basis about the spinning state "
+            "(modal_basis(centrifugal_speed=Ω)), or prestress='linear' (the default, unchecked)"
+        )

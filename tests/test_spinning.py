@@ -1,0 +1,251 @@
+"""The consistent spinning state (solver.spinning) and the certified prestress model ("auto").
+
+The default prestress model is "linear" (unchecked, no range computed); "auto" is asked for
+explicitly here."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from solver import build_model, compute_modes, load_preset, solve_inflation
+from solver.campbell import campbell
+from solver.pipeline import modal_basis
+from solver.rotating import rotating_model
+from solver.spinning import (
+    LINEAR_TOLERANCE,
+    certify_linear,
+    frequency_error,
+    solve_spinning,
+    with_certified_range,
+)
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _hoop_tension(model, state, radius):
+    """T = ∫ S_θθ dV / (2π a) (N): the ring's mean hoop force from the 2nd P-K stress."""
+    q = model.quad
+    x = q.X
+    r = np.hypot(x[..., 0], x[..., 1])
+    tx, ty = -x[..., 1] / r, x[..., 0] / r
+    s = state.stress
+    s_tt = tx**2 * s[..., 0] + ty**2 * s[..., 1] + 2 * tx * ty * s[..., 2]
+    return float((s_tt * q.weight * model.material.thickness).sum() / (2 * np.pi * radius))
+
+
+def _consistent(model, inflated, speed, nmodes):
+    """The consistent model at one speed: modes re-solved about the spinning state."""
+    st = solve_spinning(model, speed=speed, inflated=inflated)
+    return rotating_model(compute_modes(model, st, n_modes=nmodes).elastic(), speed)
+
+
+def _errors(basis, model, inflated, speeds):
+    _, err, _ = certify_linear(basis, model, inflated, speeds, tolerance=np.inf)
+    return err
+
+
+@pytest.fixture(scope="module")
+def seed_ring():
+    p = load_preset("seed-ring")
+    m = build_model(p)
+    inf = solve_inflation(m)
+    return p, m, inf, compute_modes(m, inf, n_modes=30).elastic()
+
+
+@pytest.fixture(scope="module")
+def tyre_ring():
+    p = load_preset("tyre-ring")
+    m = build_model(p)
+    inf = solve_inflation(m)
+    basis = compute_modes(m, inf, n_modes=40)
+    return p, m, inf, with_certified_range(basis, m, inf, top_speed=300.0)
+
+
+def test_spinning_ring_carries_the_thin_ring_hoop_tension(seed_ring):
+    p, m, inf, _ = seed_ring
+    for speed in (2.5, 10.0):
+        st = solve_spinning(m, speed=speed, inflated=inf)
+        tension = _hoop_tension(m, st, p.radius)
+        # analytic: T = ρAΩ²a² (thin ring); measured -2.08e-5 (continuum section vs thin ring)
+        assert_allclose(tension, p.mass_per_length * speed**2 * p.radius**2, rtol=1e-4)
+    # analytic (St Venant–Kirchhoff thin ring, nominal hoop force EA λ(λ²−1)/2 balancing the
+    # centrifugal load on the *displaced* radius aλ, ρAΩ²a²λ): λ² = 1 + 2ρAΩ²a²/EA. Both the
+    # −Ω²W̃u load and the nonlinear strain are in it: measured −1.0e-4 (leaving out −Ω²W̃u: −0.36 %)
+    speed = 100.0
+    st = solve_spinning(m, speed=speed, inflated=inf)
+    c = m.coords[m.centre_nodes]
+    w = np.mean(np.einsum("ij,ij->i", st.displacement[m.centre_nodes], c) / np.hypot(*c.T))
+    a = p.radius
+    lam = np.sqrt(1 + 2 * p.mass_per_length * speed**2 * a**2 / p.axial_stiffness)
+    assert_allclose(w, a * (lam - 1), rtol=1e-3)
+    assert st.speed == speed and st.iterations <= 8
+
+
+def test_consistent_model_converges_to_the_linear_one_as_speed_falls(seed_ring):
+    _, m, inf, basis = seed_ring
+    errors = _errors(basis, m, inf, [5.0, 10.0, 20.0])
+    # analytic order: the linear model is the consistent one's first-order expansion in Ω² of
+    # the stress (not of the material stiffness's dependence on u), so they part as Ω²
+    # (measured ratios 0.245, 0.244 per halving of Ω; 2.8e-6 at 5 rad/s)
+    assert_allclose(errors[:-1] / errors[1:], 0.25, rtol=0.05)
+    assert errors[0] < 2e-5
+    # and at Ω = 0 the spinning state is the inflated one
+    st = solve_spinning(m, speed=0.0, inflated=inf)
+    assert np.abs(st.displacement - inf.displacement).max() == 0.0
+
+
+def test_auto_stays_within_half_a_percent_of_the_consistent_state_over_a_sweep(tyre_ring):
+    _, m, inf, basis = tyre_ring
+    el = basis.elastic()
+    lo, hi = basis.spin_range
+    # measured: 0 … 143.4 rad/s (156 km/h) for tyre-ring, 40 modes
+    assert lo == 0.0 and 100.0 < hi < 300.0
+    speeds = np.linspace(0.0, hi, 7)
+    camp = campbell(el, speeds, prestress="auto")
+    assert set(camp.prestress) == {"linear"}
+    worst = 0.0
+    for i, om in enumerate(speeds):
+        ref = _consistent(m, inf, om, basis.nmodes).modes().frequencies_hz
+        worst = max(worst, frequency_error(ref, camp.frequencies_hz[i], count=ref.size // 2))
+    # cross-method: re-solved modes about the spinning state at every speed of the sweep
+    assert worst <= 1.02 * LINEAR_TOLERANCE
+    # and past the range the linear model is more than 0.5 % off (so the range is not timid)
+    assert _errors(el, m, inf, [1.15 * hi])[0] > LINEAR_TOLERANCE
+
+
+def test_a_basis_about_the_spinning_state_is_valid_around_its_speed(tyre_ring):
+    _, m, inf, _ = tyre_ring
+    st = solve_spinning(m, speed=200.0, inflated=inf)
+    spun = compute_modes(m, st, n_modes=40)
+    spun = with_certified_range(spun, m, st, top_speed=300.0)
+    lo, hi = spun.spin_range
+    assert spun.state_speed == 200.0 and lo < 200.0 < hi
+    # measured 189 … 216 rad/s (checks every 37.5 rad/s, then bisection to the 0.5 % point)
+    for om in (lo, 0.5 * (lo + hi), hi):
+        ref = _consistent(m, inf, om, 40).modes().frequencies_hz
+        f = rotating_model(spun.elastic(), om).modes().frequencies_hz
+        assert frequency_error(ref, f, count=ref.size // 2) <= 1.02 * LINEAR_TOLERANCE
+
+
+def test_auto_refuses_outside_the_certified_range(tyre_ring):
+    basis = tyre_ring[3].elastic()
+    hi = basis.spin_range[1]
+    with pytest.raises(ValueError, match="outside the spinning model's range"):
+        rotating_model(basis, 1.01 * hi, prestress="auto")
+    with pytest.raises(ValueError, match="outside the spinning model's range"):
+        campbell(basis, [0.0, 0.5 * hi, 1.01 * hi], prestress="auto")  # before the sweep
+    # the default (linear, unchecked) and the explicit models still answer there
+    assert rotating_model(basis, 1.01 * hi).prestress == "linear"
+    assert rotating_model(basis, 1.01 * hi, prestress="linear").prestress == "linear"
+    assert rotating_model(basis, 1.01 * hi, centrifugal=False).prestress == "none"
+
+
+def test_pipeline_basis_carries_its_range_through_the_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("TYREMODAL_CACHE", str(tmp_path))
+    # the default measures no range: the linear model, and "auto" refuses to guess one
+    plain = modal_basis("tyre-ring", n_modes=12)
+    assert plain.spin_range is None and "spinning_seconds" not in plain.info
+    assert rotating_model(plain.elastic(), 100.0).prestress == "linear"
+    with pytest.raises(ValueError, match="was not measured"):
+        rotating_model(plain.elastic(), 100.0, prestress="auto")
+    a = modal_basis("tyre-ring", n_modes=12, spin_checks=8)
+    b = modal_basis("tyre-ring", n_modes=12, spin_checks=8)
+    assert b.info["cache_hit"] and not a.info["cache_hit"] and "spinning_seconds" in a.info
+    assert b.spin_range == a.spin_range and b.state_speed == a.state_speed == 0.0
+    # the range is measured on the cached plain basis, not on a second eigen-solve
+    assert a.spin_range[1] > 100.0
+    assert_allclose(a.omega, plain.omega, rtol=0, atol=0)  # the same arrays
+    # a loaded basis has no range: the linear model, said so
+    loaded = modal_basis("tyre-ring", n_modes=12, load=3000.0, spin_checks=8)
+    assert loaded.spin_range is None
+    assert rotating_model(loaded.elastic(), 200.0, prestress="auto").prestress == "linear"
+
+
+def test_cli_says_which_model_and_refuses_outside_its_range(tmp_path):
+    env = dict(os.environ, TYREMODAL_CACHE=str(tmp_path), PYTHONPATH=ROOT)
+    cmd = [sys.executable, "-m", "explorer.cli", "campbell", "tyre-ring", "--modes", "12"]
+    # default: the linear model at every speed, no range measured, nothing refused
+    plain = subprocess.run(
+        [*cmd, "--speeds", "0:400:3", "--json"],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert plain.returncode == 0, plain.stderr
+    out = json.loads(plain.stdout)
+    assert out["prestress_model"] == ["linear"] * 3 and out["prestress_range_rad_s"] is None
+    run = subprocess.run(
+        [*cmd, "--speeds", "0:100:5", "--json", "--prestress", "auto"],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout)
+    assert out["prestress_model"] == ["linear"] * 5
+    lo, hi = out["prestress_range_rad_s"]
+    assert out["prestress_state_speed_rad_s"] == 0.0 and lo == 0.0 and hi > 100.0
+    bad = subprocess.run(
+        [*cmd, "--speeds", "0:400:3", "--prestress", "auto"],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert bad.returncode == 2
+    assert "Traceback" not in bad.stderr and "--speeds" in bad.stderr.splitlines()[-1]
+
+
+def test_loaded_solver_at_speed_is_the_same_spinning_state(tyre_ring):
+    from solver.equilibrium import solve_loaded
+
+    _, m, inf, _ = tyre_ring
+    a = solve_loaded(m, deflection=0.0, speed=150.0, contact=False)
+    b = solve_spinning(m, speed=150.0, inflated=inf)
+    # cross-method: the road-contact Newton with its centrifugal terms and the spinning Newton
+    # (measured 1e-16 of the 3.4 mm growth)
+    assert_allclose(
+        a.displacement, b.displacement, rtol=0, atol=1e-9 * np.abs(b.displacement).max()
+    )
+
+
+@pytest.mark.slow
+def test_seed_torus_at_100pi_matches_the_calculix_spinning_state():
+    """Peer code: issue 18's CalculiX model of the seed-torus (C3D20, same clamp; *STATIC,
+    NLGEOM under *DLOAD CENTRIF, then *FREQUENCY, PERTURBATION and a full-order solve with
+    Coriolis): the tread grows 5.6 mm at Ω = 100π rad/s and the backward n = 2 wave is at
+    163.7 Hz, where the linear Ω²K_σ model gives 176.0 Hz. (The numbers are the report's; ccx
+    was not re-run here.)"""
+    m = build_model(load_preset("seed-torus"))
+    inf = solve_inflation(m)
+    speed = 100 * np.pi
+    st = solve_spinning(m, speed=speed, inflated=inf)
+    x = m.coords[m.tread_nodes, :2]
+    grown = x + st.displacement[m.tread_nodes, :2]
+    growth = np.mean(np.hypot(*grown.T) - np.hypot(*x.T))
+    # peer code: 5.6 mm (rounded to 0.1 mm); measured 5.58 mm
+    assert_allclose(growth, 5.6e-3, atol=0.06e-3)
+    cons = rotating_model(compute_modes(m, st, n_modes=40).elastic(), speed).modes()
+    lin = rotating_model(compute_modes(m, inf, n_modes=40).elastic(), speed, prestress="linear")
+    lin = lin.modes()
+
+    def backward_n2(cm):
+        k = [i for i in range(cm.n.size) if cm.n[i] == 2 and cm.direction[i] == "backward"]
+        return cm.frequencies_hz[k[0]]
+
+    # peer code: 163.7 Hz (CalculiX, nonlinear spinning state); measured 163.8 Hz
+    assert_allclose(backward_n2(cons), 163.7, rtol=0.01)
+    # golden (the report's "ours"): 176.0 Hz from the linear model; measured 176.0 Hz
+    assert_allclose(backward_n2(lin), 176.0, rtol=0.005)
