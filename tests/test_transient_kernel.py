@@ -131,6 +131,9 @@ def test_simulate_runs_with_blas_at_one_thread(rot):
         rot,
         duration=0.02,
         road=iso8608("C", seed=1),
-        progress=lambda f: seen.extend(p["num_threads"] for p in threadpool_info()),
+        # BLAS pools only: with numba loaded threadpoolctl also lists its threading layer
+        progress=lambda f: seen.extend(
+            p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"
+        ),
     )
     assert res.steps == 200 and seen and set(seen) == {1}
