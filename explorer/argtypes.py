@@ -14,7 +14,7 @@ import os
 from pathlib import Path
 from typing import NoReturn
 
-__all__ = ["OneLineParser", "count", "number", "output_file"]
+__all__ = ["OneLineParser", "count", "number", "output_file", "output_folder"]
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -95,6 +95,15 @@ def count(name: str, *, low: int = 1, high: int | None = None):
     return parse
 
 
+def _check_writable_folder(name: str, text: str, folder: Path) -> None:
+    """ArgumentTypeError naming option ``name`` (value ``text``) unless ``folder`` exists and is
+    writable (and searchable)."""
+    if not folder.is_dir():
+        raise argparse.ArgumentTypeError(f"{name} {text!r}: folder {str(folder)!r} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise argparse.ArgumentTypeError(f"{name} {text!r}: folder {str(folder)!r} is not writable")
+
+
 def output_file(name: str, *, suffix: str | None = None):
     """A file path to write later: its folder must exist and be writable, and the path must not
     be a folder; checked when the options are parsed, before any computation."""
@@ -105,19 +114,28 @@ def output_file(name: str, *, suffix: str | None = None):
         if suffix is not None and not text.lower().endswith(suffix):
             raise argparse.ArgumentTypeError(f"{name} {text!r}: the file name must end in {suffix}")
         path = Path(text)
-        folder = path.parent if str(path.parent) else Path(".")
         if path.is_dir():
             raise argparse.ArgumentTypeError(f"{name} {text!r} is a folder: give a file name")
-        if not folder.is_dir():
-            raise argparse.ArgumentTypeError(
-                f"{name} {text!r}: folder {str(folder)!r} does not exist"
-            )
-        if not os.access(folder, os.W_OK | os.X_OK):
-            raise argparse.ArgumentTypeError(
-                f"{name} {text!r}: folder {str(folder)!r} is not writable"
-            )
+        _check_writable_folder(name, text, path.parent if str(path.parent) else Path("."))
         if path.exists() and not os.access(path, os.W_OK):
             raise argparse.ArgumentTypeError(f"{name} {text!r}: the file is not writable")
+        return text
+
+    return parse
+
+
+def output_folder(name: str):
+    """A folder to write into: it exists and is writable, or its parent does (it is created);
+    checked when the options are parsed, before any computation."""
+
+    def parse(text: str) -> str:
+        if not text:
+            raise argparse.ArgumentTypeError(f"{name} needs a folder name")
+        path = Path(text)
+        if path.exists() and not path.is_dir():
+            raise argparse.ArgumentTypeError(f"{name} {text!r} is a file: give a folder")
+        target = path if path.is_dir() else (path.parent if str(path.parent) else Path("."))
+        _check_writable_folder(name, text, target)
         return text
 
     return parse

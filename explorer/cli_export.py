@@ -16,43 +16,19 @@ Every path is checked before anything is computed; ``--json`` prints one summary
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from .argtypes import count, number, output_file
+from .argtypes import count, number, output_file, output_folder
 from .cli_json import print_json
 
 __all__ = ["add_export_command"]
 
 MAX_EXPORT_MODES = 1000
 """At most this many modes are written (one VTU file each)."""
-
-
-def _output_folder(name: str):
-    """A folder to write into: it exists and is writable, or its parent does (it is created)."""
-
-    def parse(text: str) -> str:
-        if not text:
-            raise argparse.ArgumentTypeError(f"{name} needs a folder name")
-        path = Path(text)
-        if path.exists() and not path.is_dir():
-            raise argparse.ArgumentTypeError(f"{name} {text!r} is a file: give a folder")
-        target = path if path.is_dir() else (path.parent if str(path.parent) else Path("."))
-        if not target.is_dir():
-            raise argparse.ArgumentTypeError(
-                f"{name} {text!r}: folder {str(target)!r} does not exist"
-            )
-        if not os.access(target, os.W_OK | os.X_OK):
-            raise argparse.ArgumentTypeError(
-                f"{name} {text!r}: folder {str(target)!r} is not writable"
-            )
-        return text
-
-    return parse
 
 
 def _frf_request(args):
@@ -259,7 +235,7 @@ def add_export_command(sub) -> None:
     p.add_argument("--kmh", action="store_true", help="--speed is a vehicle speed in km/h")
     p.add_argument("--uff55", type=output_file("--uff55"), metavar="FILE", help="UFF 2411 + 55")
     p.add_argument(
-        "--vtu-dir", type=_output_folder("--vtu-dir"), metavar="DIR", help="one VTU per mode"
+        "--vtu-dir", type=output_folder("--vtu-dir"), metavar="DIR", help="one VTU per mode"
     )
     p.add_argument(
         "--xdmf",
