@@ -142,6 +142,32 @@ def pressure_state(model: FEModel, u: np.ndarray, p: float, *, tangent: bool = T
     return f_int - f_p, K_T, stress, f_p
 
 
+def symmetric_tangent(
+    model: FEModel, K_T: sp.spmatrix, extra: sp.spmatrix
+) -> tuple[sp.csr_matrix, float]:
+    """The symmetrized tangent stiffness of a converged state and the asymmetry it drops.
+
+    Parameters
+    ----------
+    model : FEModel
+        The model (its ``restrict`` picks the free dofs for the asymmetry measure).
+    K_T : sparse matrix
+        Tangent stiffness at the state (N/m), follower pressure included (not symmetric).
+    extra : sparse matrix
+        Symmetric stiffness added to it (N/m): the foundation, or foundation plus spin terms.
+
+    Returns
+    -------
+    tangent : scipy.sparse.csr_matrix
+        ``0.5 (K_T + K_Tᵀ) + extra`` (N/m).
+    asymmetry : float
+        ``max|A − Aᵀ| / max|A|`` of ``A = restrict(K_T + extra)`` (dimensionless).
+    """
+    A = model.restrict(K_T + extra)
+    asym = abs(A - A.T).max() / max(abs(A).max(), 1e-300)
+    return sp.csr_matrix(0.5 * (K_T + K_T.T) + extra), float(asym)
+
+
 def solve_inflation(
     model: FEModel,
     *,
@@ -250,14 +276,12 @@ def solve_inflation(
     if load_stiffness != 1.0 and model.pressure_surface is not None:
         _, K_p = _pressure_terms(model, u.reshape(-1, model.dim), p_target)
         K_T = K_T + (load_stiffness - 1.0) * K_p
-    A = model.restrict(K_T + model.foundation)
-    asym = abs(A - A.T).max() / max(abs(A).max(), 1e-300)
-    K_sym = 0.5 * (K_T + K_T.T) + model.foundation
+    tangent, asym = symmetric_tangent(model, K_T, model.foundation)
     state = Equilibrium(
         displacement=u.reshape(-1, model.dim),
         stress=stress,
-        tangent=sp.csr_matrix(K_sym),
-        tangent_asymmetry=float(asym),
+        tangent=tangent,
+        tangent_asymmetry=asym,
         pressure=p_target,
         converged=True,
         iterations=iterations,
@@ -524,13 +548,12 @@ def solve_loaded(
         footprint_area=float((road.area * width)[g > 0].sum()),
         max_pressure=float(pressures.max()) if pressures.size else 0.0,
     )
-    A = model.restrict(K_T + model.foundation)
-    asym = abs(A - A.T).max() / max(abs(A).max(), 1e-300)
+    tangent, asym = symmetric_tangent(model, K_T, model.foundation)
     state = Equilibrium(
         displacement=u.reshape(-1, model.dim),
         stress=stress,
-        tangent=sp.csr_matrix(0.5 * (K_T + K_T.T) + model.foundation),
-        tangent_asymmetry=float(asym),
+        tangent=tangent,
+        tangent_asymmetry=asym,
         pressure=p,
         converged=True,
         iterations=iterations,

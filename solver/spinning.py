@@ -38,7 +38,13 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .convection import convective_matrices
-from .equilibrium import ConvergenceError, Equilibrium, pressure_state, solve_inflation
+from .equilibrium import (
+    ConvergenceError,
+    Equilibrium,
+    pressure_state,
+    solve_inflation,
+    symmetric_tangent,
+)
 from .mirror import factor_mirror, split_for_solves
 from .model import FEModel
 from .validity import DEFAULT_LIMITS, ValidityError, ValidityLimits, check_validity
@@ -162,13 +168,12 @@ def solve_spinning(
             "speed may be above the model's divergence speed (use a lower speed)"
         )
     _, K_T, _, _ = pressure_state(model, u, p)
-    A = model.restrict(K_T + F)
-    asym = abs(A - A.T).max() / max(abs(A).max(), 1e-300)
+    tangent, asym = symmetric_tangent(model, K_T, F)
     state = Equilibrium(
         displacement=u.reshape(-1, model.dim),
         stress=stress,
-        tangent=sp.csr_matrix(0.5 * (K_T + K_T.T) + F),
-        tangent_asymmetry=float(asym),
+        tangent=tangent,
+        tangent_asymmetry=asym,
         pressure=p,
         converged=True,
         iterations=iterations,
