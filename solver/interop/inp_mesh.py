@@ -38,7 +38,14 @@ from ..assembly import SparsePattern, element_dofs, quadrature
 from ..elasticity import Material, internal_force_and_tangent, mass_matrices
 from ..mesh import StructuredMesh
 from ..modes import ModalBasis
-from .matrices import InteropError, NodeTable, axle_frame, basis_from_matrices, tread_line
+from .matrices import (
+    InteropError,
+    NodeTable,
+    axle_frame,
+    basis_from_matrices,
+    inp_lines,
+    tread_line,
+)
 
 __all__ = ["InpDeck", "SolidModel", "read_inp", "solid_basis", "solid_model", "write_inp_hex27"]
 
@@ -143,12 +150,7 @@ def read_inp(path: str | Path) -> InpDeck:
     mode, target, generate, nen = None, None, False, 0
     pending: list[int] = []
     pending_line = 0
-    for lineno, raw in enumerate(
-        path.read_text(encoding="utf-8", errors="replace").splitlines(), 1
-    ):
-        line = raw.strip()
-        if not line or line.startswith("**"):
-            continue
+    for lineno, line in inp_lines(path):
         if line.startswith("*"):
             if pending:
                 raise InteropError(

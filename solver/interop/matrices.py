@@ -37,6 +37,7 @@ from __future__ import annotations
 import csv
 import math
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -135,6 +136,21 @@ def _label(text: str, path, lineno: int) -> int:
     return v
 
 
+def inp_lines(path: Path) -> Iterator[tuple[int, str]]:
+    """The lines of a CalculiX/Abaqus text file that carry something, with their numbers.
+
+    Yields ``(lineno, line)``: 1-based line number and the stripped line, blank lines and
+    ``**`` comment lines left out (keyword lines ``*...`` are kept). Undecodable bytes are
+    replaced, so a stray byte is reported by the parser on its line, not by the decoder.
+    """
+    for lineno, raw in enumerate(
+        path.read_text(encoding="utf-8", errors="replace").splitlines(), 1
+    ):
+        line = raw.strip()
+        if line and not line.startswith("**"):
+            yield lineno, line
+
+
 def read_inp_nodes(path: str | Path) -> NodeTable:
     """The nodes of every ``*NODE`` block of an Abaqus/CalculiX input deck.
 
@@ -144,12 +160,7 @@ def read_inp_nodes(path: str | Path) -> NodeTable:
     path = Path(path)
     labels, rows, where = [], [], []
     in_nodes = False
-    for lineno, raw in enumerate(
-        path.read_text(encoding="utf-8", errors="replace").splitlines(), 1
-    ):
-        line = raw.strip()
-        if not line or line.startswith("**"):
-            continue
+    for lineno, line in inp_lines(path):
         if line.startswith("*"):
             key = line.upper().replace(" ", "")
             in_nodes = key == "*NODE" or key.startswith("*NODE,")
@@ -258,12 +269,9 @@ def read_abaqus_mtx(
     pos = nodes.positions()
     rows, cols, vals, lines = [], [], [], []
     fmt = None
-    for lineno, raw in enumerate(
-        path.read_text(encoding="utf-8", errors="replace").splitlines(), 1
-    ):
-        line = raw.strip()
-        if not line or line.startswith("*"):
-            continue  # "**" comments and keyword lines
+    for lineno, line in inp_lines(path):
+        if line.startswith("*"):
+            continue  # keyword lines
         fields = [f.strip() for f in line.split(",") if f.strip()]
         this = {5: "matrix input", 3: "coordinate"}.get(len(fields))
         if this is None:
