@@ -13,6 +13,31 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def start_explorer(*, n_modes: int, timeout: float = 120.0):
+    """A running ``ExplorerApp`` on tyre-ring at the tests' old start, once its first result is in.
+
+    The old start is unloaded at 60 km/h (the explorer tests build on it); the caller checks
+    ``app.error`` and stops the app.
+    """
+    from explorer.app import ExplorerApp
+
+    a = ExplorerApp(
+        "tyre-ring",
+        port=free_port(),
+        n_modes=n_modes,
+        light=True,
+        speed_kmh=60.0,  # the old start (unloaded, 60 km/h): these tests build on it
+        load_n=0.0,
+    )
+    assert wait_for(lambda: a.result is not None or a.error, timeout), "no first result"
+    return a
+
+
+def settle(app, timeout: float = 60.0) -> None:
+    """Until the explorer's worker is idle (fails the test after ``timeout`` seconds)."""
+    assert app.wait_idle(timeout)
+
+
 def wait_for(pred, timeout: float = 30.0, step: float = 0.005) -> bool:
     """Poll ``pred()`` until it is true or ``timeout`` seconds pass; returns the outcome."""
     deadline = time.monotonic() + timeout

@@ -25,7 +25,7 @@ import pytest
 pytest.importorskip("viser")
 pytest.importorskip("trimesh")
 
-from explorer_helpers import WsClient, free_port, wait_for
+from explorer_helpers import WsClient, free_port, settle, start_explorer, wait_for
 
 from explorer.app import SYNC_QUIET_SECONDS, ExplorerApp
 from explorer.state import PARAM_FIELDS, InputError, validate
@@ -39,23 +39,11 @@ RING_TOML = (ROOT / "assets" / "models" / "tyre-ring.toml").read_bytes()
 
 @pytest.fixture(scope="module")
 def app():
-    a = ExplorerApp(
-        "tyre-ring",
-        port=free_port(),
-        n_modes=N_MODES,
-        light=True,
-        speed_kmh=60.0,  # the old start (unloaded, 60 km/h): these tests build on it
-        load_n=0.0,
-    )
-    assert wait_for(lambda: a.result is not None or a.error, 120), "no first result"
+    a = start_explorer(n_modes=N_MODES)
     assert a.error is None, a.error
     assert a.wait_idle(120)
     yield a
     a.stop()
-
-
-def settle(app):
-    assert app.wait_idle(60)
 
 
 def quiet(app):

@@ -18,9 +18,9 @@ import pytest
 pytest.importorskip("viser")
 pytest.importorskip("trimesh")
 
-from explorer_helpers import free_port, wait_for
+from explorer_helpers import settle, start_explorer, wait_for
 
-from explorer.app import ExplorerApp, Panel
+from explorer.app import Panel
 from explorer.state import Check, Params, RequestSlot, Superseded, Worker
 from solver.damping import Damping
 from solver.rotating import rotating_model
@@ -32,23 +32,11 @@ ARTIFACTS = Path(__file__).resolve().parent.parent / "artifacts"
 
 @pytest.fixture(scope="module")
 def app():
-    a = ExplorerApp(
-        "tyre-ring",
-        port=free_port(),
-        n_modes=N_MODES,
-        light=True,
-        speed_kmh=60.0,  # the old start (unloaded, 60 km/h): these tests build on it
-        load_n=0.0,
-    )
-    assert wait_for(lambda: a.result is not None or a.error, 120), "no first result"
+    a = start_explorer(n_modes=N_MODES)
     assert a.error is None, a.error
     assert a.wait_idle(120)
     yield a
     a.stop()
-
-
-def settle(app):
-    assert app.wait_idle(60)
 
 
 def test_first_result_is_the_solver_result(app):

@@ -18,10 +18,9 @@ pytest.importorskip("viser")
 pytest.importorskip("trimesh")
 pytest.importorskip("rerun")
 
-from explorer_helpers import free_port, wait_for
+from explorer_helpers import start_explorer, wait_for
 from rerun.chunk import RrdReader
 
-from explorer.app import ExplorerApp
 from explorer.recording import (
     MESH_PATH,
     PATCH_PATH,
@@ -49,15 +48,7 @@ CHROMIUM = Path("/usr/bin/chromium")
 
 @pytest.fixture(scope="module")
 def app():
-    a = ExplorerApp(
-        "tyre-ring",
-        port=free_port(),
-        n_modes=N_MODES,
-        light=True,
-        speed_kmh=60.0,  # the old start (unloaded, 60 km/h): these tests build on it
-        load_n=0.0,
-    )
-    assert wait_for(lambda: a.result is not None or a.error, 120), "no first result"
+    a = start_explorer(n_modes=N_MODES)
     a.load.value = LOAD
     assert a.wait_idle(120) and a.error is None, a.error
     assert a.result.bundle.basis.load == pytest.approx(LOAD, rel=1e-6)
