@@ -101,12 +101,15 @@ def test_impulse_spectrum_equals_rotating_frf(unloaded):
     assert err.max() < 5e-3
 
 
-def test_flat_road_settles_to_stationary_rolling(loaded):
-    rot = rotating_model(loaded, 40.0, damping=Damping.modal(0.05), centrifugal=False)
+def _assert_settles_to_stationary(loaded, rot):
+    """Run ``rot`` 0.6 s on the flat road; its end state must be the stationary rolling one.
+
+    Cross-method: the transient's last modal coordinates (to 1e-5 of the largest) and contact
+    forces (to 1e-6 of the largest) against :func:`stationary_rolling_contact`; returns that.
+    """
     steady = stationary_rolling_contact(rot)
     assert steady.converged
     res = simulate(rot, duration=0.6, dt=1e-4)
-    # cross-method: transient end state vs the modal stationary rolling solution (H_roll)
     assert_allclose(
         res.modal[:, -1],
         steady.displacement_modal,
@@ -114,6 +117,13 @@ def test_flat_road_settles_to_stationary_rolling(loaded):
     )
     idx = np.searchsorted(loaded.road_nodes, res.contact_nodes)
     assert_allclose(res.contact_force[:, -1], steady.force[idx], atol=1e-6 * steady.force.max())
+    return steady
+
+
+def test_flat_road_settles_to_stationary_rolling(loaded):
+    rot = rotating_model(loaded, 40.0, damping=Damping.modal(0.05), centrifugal=False)
+    # cross-method: transient end state vs the modal stationary rolling solution (H_roll)
+    steady = _assert_settles_to_stationary(loaded, rot)
     # rolling is not standing: the rolling load changes the contact force (it was 3000 N)
     assert abs(steady.total_force - 3000.0) > 5.0
 
@@ -123,18 +133,9 @@ def test_prestressed_flat_road_settles_to_stationary_rolling(loaded):
     −Ω²ΦᵀK_σu_d as well, in the transient and in the stationary solution alike."""
     rot = rotating_model(loaded, 40.0, damping=Damping.modal(0.05))
     assert rot.centrifugal
-    steady = stationary_rolling_contact(rot)
-    assert steady.converged
-    res = simulate(rot, duration=0.6, dt=1e-4)
     # cross-method: transient end state vs the modal stationary rolling solution; measured
     # 1.3e-6 of the largest modal coordinate, 7e-10 of the largest contact force
-    assert_allclose(
-        res.modal[:, -1],
-        steady.displacement_modal,
-        atol=1e-5 * np.abs(steady.displacement_modal).max(),
-    )
-    idx = np.searchsorted(loaded.road_nodes, res.contact_nodes)
-    assert_allclose(res.contact_force[:, -1], steady.force[idx], atol=1e-6 * steady.force.max())
+    steady = _assert_settles_to_stationary(loaded, rot)
     # the prestress row of the rolling load matters: golden 3020 N with it, 2965 N without
     plain = stationary_rolling_contact(
         rotating_model(loaded, 40.0, damping=Damping.modal(0.05), centrifugal=False)
