@@ -35,6 +35,27 @@ def _copy_checkout(tmp_path: Path) -> Path:
     return src
 
 
+def _venv_with(venv: Path, *target: str) -> Path:
+    """A fresh venv at ``venv`` on the system site-packages (the deps) with ``pip install
+    --no-deps --ignore-installed *target`` into it, so that its own copy shadows any editable
+    install of the checkout; returns its python."""
+    subprocess.run(
+        [sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)],
+        check=True,
+        timeout=300,
+    )
+    py = venv / "bin" / "python"
+    subprocess.run(
+        [sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps",
+         "--ignore-installed", "-q", *target],
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )  # fmt: skip
+    return py
+
+
 @pytest.mark.slow
 def test_wheel_installs_into_a_fresh_venv_and_runs(tmp_path):
     src = _copy_checkout(tmp_path)
@@ -53,20 +74,7 @@ def test_wheel_installs_into_a_fresh_venv_and_runs(tmp_path):
     # the deps come from the system site-packages; the wheel goes into the venv itself, so
     # that the venv's own copy shadows any editable install of the checkout
     venv = tmp_path / "venv"
-    subprocess.run(
-        [sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)],
-        check=True,
-        timeout=300,
-    )
-    py = venv / "bin" / "python"
-    subprocess.run(
-        [sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps",
-         "--ignore-installed", "-q", str(wheel)],
-        check=True,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )  # fmt: skip
+    py = _venv_with(venv, str(wheel))
     outside = tmp_path / "elsewhere"
     outside.mkdir()
     env = _clean_env(tmp_path)
@@ -99,21 +107,7 @@ def test_wheel_installs_into_a_fresh_venv_and_runs(tmp_path):
 @pytest.mark.slow
 def test_editable_install_finds_the_presets_of_its_checkout(tmp_path):
     src = _copy_checkout(tmp_path)
-    venv = tmp_path / "venv"
-    subprocess.run(
-        [sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)],
-        check=True,
-        timeout=300,
-    )
-    py = venv / "bin" / "python"
-    subprocess.run(
-        [sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps",
-         "--ignore-installed", "-q", "-e", str(src)],
-        check=True,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )  # fmt: skip
+    py = _venv_with(tmp_path / "venv", "-e", str(src))
     outside = tmp_path / "elsewhere"
     outside.mkdir()
     where = subprocess.run(
