@@ -299,6 +299,15 @@ def _prestress_limits(basis) -> dict:
     }
 
 
+def _print_json_of(basis, out: dict) -> int:
+    """Print ``out`` as one JSON object, with the reduced model's indicators under ``reduced``
+    when ``basis`` is a reduced answer; returns the exit status 0."""
+    if "reduced_indicators" in basis.info:
+        out["reduced"] = basis.info["reduced_indicators"]
+    print_json(out)
+    return 0
+
+
 def _check_prestress_range(basis, omega, args) -> None:
     """With ``--prestress auto``, refuse before the sweep a speed outside the basis's certified
     prestress range (measured by :func:`_basis` for that option)."""
@@ -419,10 +428,7 @@ def cmd_campbell(args) -> int:
             "first_unstable_speed_kmh": crit_kmh,
             "n2_pair": pair,
         }
-        if "reduced_indicators" in basis.info:
-            out["reduced"] = basis.info["reduced_indicators"]
-        print_json(out)
-        return 0
+        return _print_json_of(basis, out)
     f = res.frequencies_hz
     unit = "km/h" if args.kmh else "rad/s"
     first, last = (speeds[0], speeds[-1])
@@ -635,10 +641,7 @@ def cmd_frf(args) -> int:
             "response": response,
             "outputs": outputs,
         }
-        if "reduced_indicators" in basis.info:
-            out["reduced"] = basis.info["reduced_indicators"]
-        print_json(out)
-        return 0
+        return _print_json_of(basis, out)
     unit = _UNITS.get(res.kind, "")
     kmh = _speed_fields(speed, rolling)["speed_kmh"]
     print(
