@@ -1,9 +1,28 @@
-"""Helpers shared by the explorer tests: a free loopback port and polling with a deadline."""
+"""Helpers shared by the explorer tests: the CLI in a subprocess, a free loopback port, polling
+with a deadline, a running explorer app and a minimal websocket client."""
 
 from __future__ import annotations
 
+import contextlib
 import socket
+import subprocess
+import sys
 import time
+from collections.abc import Iterator
+
+
+def run_cli(
+    *args: str, env: dict | None = None, cwd=None, timeout: float = 300.0
+) -> subprocess.CompletedProcess:
+    """``python -m explorer.cli *args`` in a subprocess, stdout and stderr captured as text."""
+    return subprocess.run(
+        [sys.executable, "-m", "explorer.cli", *args],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 def free_port() -> int:
@@ -13,11 +32,12 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def start_explorer(*, n_modes: int, timeout: float = 120.0):
-    """A running ``ExplorerApp`` on tyre-ring at the tests' old start, once its first result is in.
+@contextlib.contextmanager
+def running_explorer(*, n_modes: int, timeout: float = 120.0) -> Iterator:
+    """A running ``ExplorerApp`` on tyre-ring at the tests' old start, its first result in and
+    the worker idle (asserted); the app is stopped on exit.
 
-    The old start is unloaded at 60 km/h (the explorer tests build on it); the caller checks
-    ``app.error`` and stops the app.
+    The old start is unloaded at 60 km/h: the explorer tests build on it.
     """
     from explorer.app import ExplorerApp
 
@@ -29,8 +49,13 @@ def start_explorer(*, n_modes: int, timeout: float = 120.0):
         speed_kmh=60.0,  # the old start (unloaded, 60 km/h): these tests build on it
         load_n=0.0,
     )
-    assert wait_for(lambda: a.result is not None or a.error, timeout), "no first result"
-    return a
+    try:
+        assert wait_for(lambda: a.result is not None or a.error, timeout), "no first result"
+        assert a.error is None, a.error
+        assert a.wait_idle(timeout)
+        yield a
+    finally:
+        a.stop()
 
 
 def settle(app, timeout: float = 60.0) -> None:

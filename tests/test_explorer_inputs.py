@@ -25,7 +25,7 @@ import pytest
 pytest.importorskip("viser")
 pytest.importorskip("trimesh")
 
-from explorer_helpers import WsClient, free_port, settle, start_explorer, wait_for
+from explorer_helpers import WsClient, free_port, running_explorer, settle, wait_for
 
 from explorer.app import SYNC_QUIET_SECONDS, ExplorerApp
 from explorer.state import PARAM_FIELDS, InputError, validate
@@ -39,11 +39,8 @@ RING_TOML = (ROOT / "assets" / "models" / "tyre-ring.toml").read_bytes()
 
 @pytest.fixture(scope="module")
 def app():
-    a = start_explorer(n_modes=N_MODES)
-    assert a.error is None, a.error
-    assert a.wait_idle(120)
-    yield a
-    a.stop()
+    with running_explorer(n_modes=N_MODES) as a:
+        yield a
 
 
 def quiet(app):

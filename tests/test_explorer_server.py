@@ -18,7 +18,7 @@ import pytest
 pytest.importorskip("viser")
 pytest.importorskip("trimesh")
 
-from explorer_helpers import settle, start_explorer, wait_for
+from explorer_helpers import running_explorer, settle, wait_for
 
 from explorer.app import Panel
 from explorer.state import Check, Params, RequestSlot, Superseded, Worker
@@ -32,11 +32,8 @@ ARTIFACTS = Path(__file__).resolve().parent.parent / "artifacts"
 
 @pytest.fixture(scope="module")
 def app():
-    a = start_explorer(n_modes=N_MODES)
-    assert a.error is None, a.error
-    assert a.wait_idle(120)
-    yield a
-    a.stop()
+    with running_explorer(n_modes=N_MODES) as a:
+        yield a
 
 
 def test_first_result_is_the_solver_result(app):

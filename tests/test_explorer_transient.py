@@ -18,7 +18,7 @@ pytest.importorskip("viser")
 pytest.importorskip("trimesh")
 pytest.importorskip("rerun")
 
-from explorer_helpers import start_explorer, wait_for
+from explorer_helpers import running_explorer, wait_for
 from rerun.chunk import RrdReader
 
 from explorer.recording import (
@@ -48,12 +48,11 @@ CHROMIUM = Path("/usr/bin/chromium")
 
 @pytest.fixture(scope="module")
 def app():
-    a = start_explorer(n_modes=N_MODES)
-    a.load.value = LOAD
-    assert a.wait_idle(120) and a.error is None, a.error
-    assert a.result.bundle.basis.load == pytest.approx(LOAD, rel=1e-6)
-    yield a
-    a.stop()
+    with running_explorer(n_modes=N_MODES) as a:
+        a.load.value = LOAD
+        assert a.wait_idle(120) and a.error is None, a.error
+        assert a.result.bundle.basis.load == pytest.approx(LOAD, rel=1e-6)
+        yield a
 
 
 @pytest.fixture(scope="module")
