@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import numpy as np
+from explorer_helpers import run_cli
 from numpy.testing import assert_allclose
 
 from solver.cache import cache_dir, cache_key
@@ -44,14 +43,8 @@ def test_corrupt_entry_is_detected_and_recomputed():
     assert modal_basis("tyre-ring", n_modes=6).info["cache_hit"]
 
 
-def _run(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "explorer.cli", *args], capture_output=True, text=True, timeout=300
-    )
-
-
 def test_modes_json_is_one_object_with_the_documented_fields():
-    run = _run("modes", "seed-ring", "--modes", "12", "--json")
+    run = run_cli("modes", "seed-ring", "--modes", "12", "--json")
     assert run.returncode == 0, run.stderr
     out = json.loads(run.stdout)  # exactly one JSON document on stdout
     assert set(out) == {"model", "dof", "rigid_body_modes", "frequencies_hz", "n", "direction"}
@@ -64,9 +57,9 @@ def test_modes_json_is_one_object_with_the_documented_fields():
 
 
 def test_modes_table_and_help():
-    run = _run("modes", "tyre-ring", "--modes", "6")
+    run = run_cli("modes", "tyre-ring", "--modes", "6")
     assert run.returncode == 0, run.stderr
     assert "f (Hz)" in run.stdout and "tangential" in run.stdout
     assert "computing" in run.stderr  # progress goes to stderr
-    helptext = _run("--help").stdout
+    helptext = run_cli("--help").stdout
     assert "modes" in helptext and "presets" in helptext

@@ -5,11 +5,10 @@ from __future__ import annotations
 
 import itertools
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from explorer_helpers import run_cli
 from numpy.testing import assert_allclose
 from ring_theory import ring_vertical_compliance, winkler_contact
 
@@ -206,14 +205,8 @@ def test_unphysical_requests_are_refused(ring):
         solve_loaded(m, deflection=0.02, steps=1, max_iter=2)
 
 
-def _cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "explorer.cli", *args], capture_output=True, text=True, timeout=300
-    )
-
-
 def test_static_cli_json():
-    run = _cli("static", "tyre-ring", "--deflection", "0.01", "--json")
+    run = run_cli("static", "tyre-ring", "--deflection", "0.01", "--json")
     assert run.returncode == 0, run.stderr
     out = json.loads(run.stdout)
     assert set(out) == {
@@ -226,12 +219,12 @@ def test_static_cli_json():
     }
     assert out["converged"] and out["deflection_m"] == 0.01
     assert 2000 < out["force_n"] < 2400  # golden: 2212 N (this model, this mesh)
-    bad = _cli("static", "tyre-ring", "--deflection", "0.5")
+    bad = run_cli("static", "tyre-ring", "--deflection", "0.5")
     assert bad.returncode == 2 and "out of range" in bad.stderr and "Traceback" not in bad.stderr
 
 
 def test_load_sweep_cli_reports_trend():
-    run = _cli("load-sweep", "tyre-ring", "--loads", "0,2000,4500", "--modes", "10", "--json")
+    run = run_cli("load-sweep", "tyre-ring", "--loads", "0,2000,4500", "--modes", "10", "--json")
     assert run.returncode == 0, run.stderr
     out = json.loads(run.stdout)
     assert out["loads_n"] == [0.0, 2000.0, 4500.0]

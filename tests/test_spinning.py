@@ -7,11 +7,10 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from explorer_helpers import run_cli
 from numpy.testing import assert_allclose
 
 from solver import build_model, compute_modes, load_preset, solve_inflation
@@ -170,40 +169,19 @@ def test_pipeline_basis_carries_its_range_through_the_cache(tmp_path, monkeypatc
 
 def test_cli_says_which_model_and_refuses_outside_its_range(tmp_path):
     env = dict(os.environ, TYREMODAL_CACHE=str(tmp_path), PYTHONPATH=ROOT)
-    cmd = [sys.executable, "-m", "explorer.cli", "campbell", "tyre-ring", "--modes", "12"]
+    cmd = ["campbell", "tyre-ring", "--modes", "12"]
     # default: the linear model at every speed, no range measured, nothing refused
-    plain = subprocess.run(
-        [*cmd, "--speeds", "0:400:3", "--json"],
-        cwd=ROOT,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    plain = run_cli(*cmd, "--speeds", "0:400:3", "--json", cwd=ROOT, env=env)
     assert plain.returncode == 0, plain.stderr
     out = json.loads(plain.stdout)
     assert out["prestress_model"] == ["linear"] * 3 and out["prestress_range_rad_s"] is None
-    run = subprocess.run(
-        [*cmd, "--speeds", "0:100:5", "--json", "--prestress", "auto"],
-        cwd=ROOT,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    run = run_cli(*cmd, "--speeds", "0:100:5", "--json", "--prestress", "auto", cwd=ROOT, env=env)
     assert run.returncode == 0, run.stderr
     out = json.loads(run.stdout)
     assert out["prestress_model"] == ["linear"] * 5
     lo, hi = out["prestress_range_rad_s"]
     assert out["prestress_state_speed_rad_s"] == 0.0 and lo == 0.0 and hi > 100.0
-    bad = subprocess.run(
-        [*cmd, "--speeds", "0:400:3", "--prestress", "auto"],
-        cwd=ROOT,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    bad = run_cli(*cmd, "--speeds", "0:400:3", "--prestress", "auto", cwd=ROOT, env=env)
     assert bad.returncode == 2
     assert "Traceback" not in bad.stderr and "--speeds" in bad.stderr.splitlines()[-1]
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from explorer_helpers import run_cli
 from numpy.testing import assert_allclose
 
 from solver import build_model, load_preset, solve_inflation
@@ -33,15 +34,6 @@ def test_inflation_converges_at_low_pressure(name):
 
 
 # --------------------------------------------------------------------------- unstable speeds
-
-
-def _run(*args):
-    import subprocess
-    import sys
-
-    return subprocess.run(
-        [sys.executable, "-m", "explorer.cli", *args], capture_output=True, text=True, timeout=300
-    )
 
 
 @pytest.fixture(scope="module")
@@ -109,29 +101,29 @@ def test_unstable_cli_refuses_and_allow_unstable_reports():
 
     args = ("simulate", "tyre-ring", "--load", "3000", "--modes", "20", "--speed", "600")
     args += ("--duration", "0.05", "--json")
-    ok = _run(*args)
+    ok = run_cli(*args)
     assert ok.returncode == 0, ok.stderr
     out = json.loads(ok.stdout)
     assert out["unstable"] is False and out["centrifugal"] is True
     assert out["growth_rate_1_s"] < 0 and out["first_unstable_speed_rad_s"] is None
-    bad = _run(*args, "--no-centrifugal")
+    bad = run_cli(*args, "--no-centrifugal")
     assert bad.returncode == 2 and bad.stdout == "" and "Traceback" not in bad.stderr
     line = bad.stderr.strip().splitlines()[-1]
     assert "speed 600 rad/s is unstable" in line and "unstable from" in line and "1/s" in line
-    forced = _run(*args, "--no-centrifugal", "--allow-unstable")
+    forced = run_cli(*args, "--no-centrifugal", "--allow-unstable")
     assert forced.returncode == 0, forced.stderr
     out = json.loads(forced.stdout)
     assert out["unstable"] is True and out["growth_rate_1_s"] > 0
     assert 0 < out["first_unstable_speed_rad_s"] < 600 and out["first_unstable_speed_rad_s"] == (
         pytest.approx(float(line.split("unstable from ")[1].split(" rad/s")[0]), rel=1e-3)
     )
-    frf = _run(
+    frf = run_cli(
         "frf", "tyre-ring", "--load", "3000", "--modes", "20", "--speed", "600",
         "--no-centrifugal", "--drive", "-90", "--response", "-90",
         "--fmin", "10", "--fmax", "20", "--df", "5", "--json",
     )  # fmt: skip
     assert frf.returncode == 2 and "speed 600 rad/s is unstable" in frf.stderr
-    camp = _run(
+    camp = run_cli(
         "campbell", "tyre-ring", "--load", "3000", "--modes", "20", "--no-centrifugal",
         "--damping", "0.02", "--speeds", "0:600:7", "--json",
     )  # fmt: skip
@@ -154,10 +146,10 @@ def test_free_seed_ring_is_stable_with_the_centrifugal_default():
 
     args = ("campbell", "seed-ring", "--modes", "20", "--damping", "0.02", "--kmh")
     args += ("--speeds", "0:150:151", "--json")
-    on = json.loads(_run(*args).stdout)
+    on = json.loads(run_cli(*args).stdout)
     assert on["centrifugal"] is True and on["first_unstable_speed_kmh"] is None
     assert all(all(b["stable"]) for b in on["branches"])
-    off = _run(*args, "--no-centrifugal")
+    off = run_cli(*args, "--no-centrifugal")
     assert off.returncode == 0, off.stderr
     off = json.loads(off.stdout)
     assert off["centrifugal"] is False
@@ -177,13 +169,13 @@ def test_kmh_is_the_same_omega_for_campbell_frf_and_simulate():
     r = float(np.mean(np.hypot(*basis.coords[basis.tread_nodes].T)))
     omega = 60.0 / 3.6 / (r - basis.deflection / 3.0)
     common = ("tyre-ring", "--load", "3000", "--modes", "20", "--kmh")
-    camp = json.loads(_run("campbell", *common, "--speeds", "60", "--json").stdout)
-    frf = _run(
+    camp = json.loads(run_cli("campbell", *common, "--speeds", "60", "--json").stdout)
+    frf = run_cli(
         "frf", *common, "--speed", "60", "--drive", "-90", "--response", "-90",
         "--fmin", "10", "--fmax", "20", "--df", "5", "--json",
     )  # fmt: skip
     frf = json.loads(frf.stdout)
-    sim = _run("simulate", *common, "--speed", "60", "--duration", "0.01", "--json")
+    sim = run_cli("simulate", *common, "--speed", "60", "--duration", "0.01", "--json")
     sim = json.loads(sim.stdout)
     assert_allclose(camp["speeds_rad_s"], [omega], rtol=1e-12)
     assert_allclose([frf["speed_rad_s"], sim["speed_rad_s"]], omega, rtol=1e-12)
@@ -201,7 +193,7 @@ def test_non_finite_results_are_errors_not_json():
         check_finite({"a": 1.0, "branches": [{"f": [1.0]}, {"f": [1.0, 2.0, float("nan")]}]})
     with pytest.raises(NonFiniteResultError, match="rms_hub_force_n"):
         print_json({"rms_hub_force_n": float("inf")})
-    run = _run("simulate", "tyre-ring", "--load", "3000", "--modes", "20", "--speed", "30",
+    run = run_cli("simulate", "tyre-ring", "--load", "3000", "--modes", "20", "--speed", "30",
                "--dt", "1e308", "--json")  # fmt: skip
     assert run.returncode == 2 and run.stdout == "" and "Traceback" not in run.stderr
     # refused by the CLI's range check (or, past it, by the solver's overflow check): either way
@@ -272,8 +264,8 @@ def test_strain_limit_and_valid_states_pass(tyre_ring):
 
 def test_static_cli_refuses_invalid_states():
     for args in (("--load", "1e6"), ("--load", "1e5"), ("--deflection", "0.1")):
-        run = _run("static", "tyre-ring", *args, "--json")
+        run = run_cli("static", "tyre-ring", *args, "--json")
         assert run.returncode == 2 and run.stdout == "" and "Traceback" not in run.stderr
         assert "section height" in run.stderr.strip().splitlines()[-1]
-    run = _run("modes", "tyre-ring", "--pressure", "2e6", "--no-cache")
+    run = run_cli("modes", "tyre-ring", "--pressure", "2e6", "--no-cache")
     assert run.returncode == 2 and "strain" in run.stderr and "Traceback" not in run.stderr
