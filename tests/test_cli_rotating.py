@@ -8,11 +8,10 @@ from __future__ import annotations
 
 import csv
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from explorer_helpers import run_cli
 from numpy.testing import assert_allclose
 
 from solver.presets import load_preset
@@ -21,9 +20,7 @@ MODES = ("--modes", "20")
 
 
 def _run(*args, ok: bool = True):
-    run = subprocess.run(
-        [sys.executable, "-m", "explorer.cli", *args], capture_output=True, text=True, timeout=300
-    )
+    run = run_cli(*args)
     if ok:
         assert run.returncode == 0, run.stderr
         assert "Traceback" not in run.stderr
