@@ -18,6 +18,7 @@ from .argtypes import count, number
 __all__ = [
     "MAX_FREQUENCY_HZ",
     "MAX_PRESSURE_PA",
+    "damping_ratio_arg",
     "load_model",
     "nonneg_float",
     "positive_int",
@@ -45,6 +46,15 @@ def nonneg_float(name: str):
 def pressure_arg(name: str = "--pressure"):
     """Argument type: an inflation pressure (Pa) in [0, :data:`MAX_PRESSURE_PA`]."""
     return number(name, nonneg=True, high=MAX_PRESSURE_PA, unit="Pa")
+
+
+MAX_DAMPING_RATIO = 10.0
+"""Modal damping ratios ζ must stay below this (dimensionless; 1 is critical damping)."""
+
+
+def damping_ratio_arg(name: str = "--damping"):
+    """Argument type: a modal damping ratio ζ in [0, :data:`MAX_DAMPING_RATIO`)."""
+    return number(name, nonneg=True, below=MAX_DAMPING_RATIO)
 
 
 def load_model(args: argparse.Namespace) -> RingPreset | TorusPreset:

@@ -31,7 +31,7 @@ import time
 import numpy as np
 
 from .argtypes import count, number, output_file
-from .cli_common import MAX_FREQUENCY_HZ, MAX_PRESSURE_PA
+from .cli_common import MAX_FREQUENCY_HZ, damping_ratio_arg, pressure_arg
 from .cli_json import print_json
 
 __all__ = ["add_rotating_commands", "parse_speeds"]
@@ -239,14 +239,14 @@ def add_common_options(p: argparse.ArgumentParser, *, damping_default: float) ->
     )
     p.add_argument(
         "--damping",
-        type=_number("--damping", nonneg=True, below=10.0),
+        type=damping_ratio_arg(),
         default=damping_default,
         metavar="ZETA",
         help=f"modal damping ratio ζ of every mode (default {damping_default:g})",
     )
     p.add_argument(
         "--pressure",
-        type=_number("--pressure", nonneg=True, high=MAX_PRESSURE_PA, unit="Pa"),
+        type=pressure_arg(),
         default=None,
         help="inflation pressure in Pa (default: the preset's)",
     )

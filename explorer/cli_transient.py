@@ -139,7 +139,7 @@ def cmd_simulate(args) -> int:
 
 def add_transient_command(sub) -> None:
     """Register ``simulate``."""
-    from .cli_common import positive_int, pressure_arg
+    from .cli_common import damping_ratio_arg, positive_int, pressure_arg
     from .cli_loaded import add_load_arguments
 
     def positive(name):
@@ -190,7 +190,7 @@ def add_transient_command(sub) -> None:
     p.add_argument("--modes", type=positive_int("--modes"), default=100)
     p.add_argument(
         "--damping",
-        type=number("--damping", nonneg=True, below=10.0),
+        type=damping_ratio_arg(),
         default=0.02,
         help="modal damping ratio ζ (default 0.02)",
     )
