@@ -17,7 +17,7 @@ import scipy.linalg as sla
 from .assembly import factor_spd
 from .equilibrium import Equilibrium
 from .model import FEModel
-from .modes import ModalBasis, label_modes, node_masses, project_rotating_operators
+from .modes import ModalBasis, label_model_modes, project_rotating_operators
 
 __all__ = ["static_shapes", "with_static_correction"]
 
@@ -63,9 +63,7 @@ def with_static_correction(
     vecs = Q @ y
     vecs = vecs / np.sqrt(np.einsum("ij,ij->j", vecs, M @ vecs))
     shapes = model.expand(vecs)
-    n, direction = label_modes(
-        model.coords, shapes, model.tread_nodes, model.tread_beta, node_masses(model)
-    )
+    n, direction = label_model_modes(model, shapes)
     ops = project_rotating_operators(model, state, shapes)
     omega = np.sqrt(np.clip(lam, 0.0, None))
     return dataclasses.replace(

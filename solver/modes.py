@@ -294,9 +294,7 @@ class ModalBasis:
             rolling_load=np.asarray(a["rolling_load"]) if "rolling_load" in a else None,
             centrifugal=np.asarray(a["centrifugal"]) if "centrifugal" in a else None,
             state_speed=float(a["state_speed"]) if "state_speed" in a else 0.0,
-            spin_range=(
-                tuple(float(x) for x in a["spin_range"]) if "spin_range" in a else None
-            ),
+            spin_range=(tuple(float(x) for x in a["spin_range"]) if "spin_range" in a else None),
             static_displacement=(
                 np.asarray(a["static_displacement"]) if "static_displacement" in a else None
             ),
@@ -381,6 +379,26 @@ def label_modes(
     coef = np.einsum("kb,cbm->ckm", basis, tread)
     spectrum = (np.abs(coef) ** 2).sum(axis=0)  # (nk, nmodes)
     return np.argmax(spectrum, axis=0), direction
+
+
+def label_model_modes(model: FEModel, shapes: np.ndarray) -> tuple[np.ndarray, tuple]:
+    """:func:`label_modes` on the model's own geometry: its node coordinates (m), tread line
+    and lumped node masses (kg, :func:`node_masses`).
+
+    Parameters
+    ----------
+    model : FEModel
+    shapes : ndarray, shape (ndof, nmodes)
+        Mode shapes on all DOFs of ``model``.
+
+    Returns
+    -------
+    n : ndarray of int, shape (nmodes,)
+    direction : tuple of str
+    """
+    return label_modes(
+        model.coords, shapes, model.tread_nodes, model.tread_beta, node_masses(model)
+    )
 
 
 def component_sum(dim: int, ndof: int, rows: np.ndarray) -> sp.csr_matrix:
@@ -585,8 +603,7 @@ def compute_modes(
     omega = np.sqrt(np.clip(vals, 0.0, None))
     rigid = omega / (2 * np.pi) < RIGID_BODY_HZ
     shapes = model.expand(vecs)
-    node_mass = node_masses(model)
-    n, direction = label_modes(model.coords, shapes, model.tread_nodes, model.tread_beta, node_mass)
+    n, direction = label_model_modes(model, shapes)
     ops = project_rotating_operators(model, state, shapes, static_solve=sol.static_solve)
     log.info("modes of %s: %d DOF, eigen %.2f s", model.name, nfree, t_eig)
     return ModalBasis(

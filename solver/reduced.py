@@ -53,8 +53,7 @@ from .modes import (
     centrifugal_geometric,
     component_sum,
     compute_modes,
-    label_modes,
-    node_masses,
+    label_model_modes,
 )
 from .presets import RingPreset, TorusPreset, load_preset
 from .threads import one_blas_thread
@@ -771,9 +770,7 @@ def _reduced_basis(rm: ReducedModel, *, load: float, pressure: float | None, n_m
         footprint_area=float((road.area * width)[g > 0].sum()),
         max_pressure=float(pressures.max()) if pressures.size else 0.0,
     )
-    n_lab, direction = label_modes(
-        model.coords, shapes, model.tread_nodes, model.tread_beta, node_masses(model)
-    )
+    n_lab, direction = label_model_modes(model, shapes)
     trusted = not reasons
     seconds = time.perf_counter() - t_start
     basis = ModalBasis(
