@@ -308,6 +308,18 @@ def _print_json_of(basis, out: dict) -> int:
     return 0
 
 
+def _model_options(basis, args) -> dict:
+    """The rotating model's options from the command line, as ``campbell`` and
+    ``rotating_model`` take them: modal damping ζ, the basis's road springs (N/m, none when
+    unloaded), the centrifugal prestress switch and the prestress model."""
+    return {
+        "damping": damping_arg(args.damping),
+        "extra_stiffness": basis.road_stiffness(),
+        "centrifugal": args.centrifugal,
+        "prestress": args.prestress,
+    }
+
+
 def _check_prestress_range(basis, omega, args) -> None:
     """With ``--prestress auto``, refuse before the sweep a speed outside the basis's certified
     prestress range (measured by :func:`_basis` for that option)."""
@@ -389,15 +401,7 @@ def cmd_campbell(args) -> int:
         f"{omega.min():.4g}..{omega.max():.4g} rad/s ...",
         file=sys.stderr,
     )
-    res = campbell(
-        basis,
-        omega,
-        damping=damping_arg(args.damping),
-        extra_stiffness=basis.road_stiffness(),
-        centrifugal=args.centrifugal,
-        prestress=args.prestress,
-        progress=_progress_bar(),
-    )
+    res = campbell(basis, omega, **_model_options(basis, args), progress=_progress_bar())
     print(f"done in {time.perf_counter() - t0:.2f} s", file=sys.stderr)
     if args.plot:
         from .figures import campbell_figure
@@ -563,14 +567,7 @@ def cmd_frf(args) -> int:
     drive["direction"] = args.direction
     f_in = probe_vector(basis, drive["node"], args.direction, "--direction")
     _check_prestress_range(basis, [speed], args)
-    rot = rotating_model(
-        basis,
-        speed,
-        damping=damping_arg(args.damping),
-        extra_stiffness=basis.road_stiffness(),
-        centrifugal=args.centrifugal,
-        prestress=args.prestress,
-    )
+    rot = rotating_model(basis, speed, **_model_options(basis, args))
     omega = 2 * np.pi * freqs
     t0 = time.perf_counter()
     _prime(rot)
@@ -691,14 +688,7 @@ def cmd_dispersion(args) -> int:
             f"--max-order {max_order}: the tread line has {nbeta} nodes, so at most {nbeta // 2}"
         )
     _check_prestress_range(basis, [speed], args)
-    rot = rotating_model(
-        basis,
-        speed,
-        damping=damping_arg(args.damping),
-        extra_stiffness=basis.road_stiffness(),
-        centrifugal=args.centrifugal,
-        prestress=args.prestress,
-    )
+    rot = rotating_model(basis, speed, **_model_options(basis, args))
     t0 = time.perf_counter()
     _prime(rot)
     res = dispersion(
