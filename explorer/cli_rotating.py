@@ -31,7 +31,7 @@ import time
 import numpy as np
 
 from .argtypes import count, number, output_file
-from .cli_common import MAX_FREQUENCY_HZ, MAX_PRESSURE_PA
+from .cli_common import MAX_FREQUENCY_HZ, damping_ratio_arg, pressure_arg
 from .cli_json import print_json
 
 __all__ = ["add_rotating_commands", "parse_speeds"]
@@ -239,14 +239,14 @@ def add_common_options(p: argparse.ArgumentParser, *, damping_default: float) ->
     )
     p.add_argument(
         "--damping",
-        type=_number("--damping", nonneg=True, below=10.0),
+        type=damping_ratio_arg(),
         default=damping_default,
         metavar="ZETA",
         help=f"modal damping ratio ζ of every mode (default {damping_default:g})",
     )
     p.add_argument(
         "--pressure",
-        type=_number("--pressure", nonneg=True, high=MAX_PRESSURE_PA, unit="Pa"),
+        type=pressure_arg(),
         default=None,
         help="inflation pressure in Pa (default: the preset's)",
     )
@@ -296,6 +296,27 @@ def _prestress_limits(basis) -> dict:
     return {
         "prestress_state_speed_rad_s": float(basis.state_speed),
         "prestress_range_rad_s": None if basis.spin_range is None else list(basis.spin_range),
+    }
+
+
+def _print_json_of(basis, out: dict) -> int:
+    """Print ``out`` as one JSON object, with the reduced model's indicators under ``reduced``
+    when ``basis`` is a reduced answer; returns the exit status 0."""
+    if "reduced_indicators" in basis.info:
+        out["reduced"] = basis.info["reduced_indicators"]
+    print_json(out)
+    return 0
+
+
+def _model_options(basis, args) -> dict:
+    """The rotating model's options from the command line, as ``campbell`` and
+    ``rotating_model`` take them: modal damping ζ, the basis's road springs (N/m, none when
+    unloaded), the centrifugal prestress switch and the prestress model."""
+    return {
+        "damping": damping_arg(args.damping),
+        "extra_stiffness": basis.road_stiffness(),
+        "centrifugal": args.centrifugal,
+        "prestress": args.prestress,
     }
 
 
@@ -380,15 +401,7 @@ def cmd_campbell(args) -> int:
         f"{omega.min():.4g}..{omega.max():.4g} rad/s ...",
         file=sys.stderr,
     )
-    res = campbell(
-        basis,
-        omega,
-        damping=damping_arg(args.damping),
-        extra_stiffness=basis.road_stiffness(),
-        centrifugal=args.centrifugal,
-        prestress=args.prestress,
-        progress=_progress_bar(),
-    )
+    res = campbell(basis, omega, **_model_options(basis, args), progress=_progress_bar())
     print(f"done in {time.perf_counter() - t0:.2f} s", file=sys.stderr)
     if args.plot:
         from .figures import campbell_figure
@@ -419,10 +432,7 @@ def cmd_campbell(args) -> int:
             "first_unstable_speed_kmh": crit_kmh,
             "n2_pair": pair,
         }
-        if "reduced_indicators" in basis.info:
-            out["reduced"] = basis.info["reduced_indicators"]
-        print_json(out)
-        return 0
+        return _print_json_of(basis, out)
     f = res.frequencies_hz
     unit = "km/h" if args.kmh else "rad/s"
     first, last = (speeds[0], speeds[-1])
@@ -557,14 +567,7 @@ def cmd_frf(args) -> int:
     drive["direction"] = args.direction
     f_in = probe_vector(basis, drive["node"], args.direction, "--direction")
     _check_prestress_range(basis, [speed], args)
-    rot = rotating_model(
-        basis,
-        speed,
-        damping=damping_arg(args.damping),
-        extra_stiffness=basis.road_stiffness(),
-        centrifugal=args.centrifugal,
-        prestress=args.prestress,
-    )
+    rot = rotating_model(basis, speed, **_model_options(basis, args))
     omega = 2 * np.pi * freqs
     t0 = time.perf_counter()
     _prime(rot)
@@ -635,10 +638,7 @@ def cmd_frf(args) -> int:
             "response": response,
             "outputs": outputs,
         }
-        if "reduced_indicators" in basis.info:
-            out["reduced"] = basis.info["reduced_indicators"]
-        print_json(out)
-        return 0
+        return _print_json_of(basis, out)
     unit = _UNITS.get(res.kind, "")
     kmh = _speed_fields(speed, rolling)["speed_kmh"]
     print(
@@ -688,14 +688,7 @@ def cmd_dispersion(args) -> int:
             f"--max-order {max_order}: the tread line has {nbeta} nodes, so at most {nbeta // 2}"
         )
     _check_prestress_range(basis, [speed], args)
-    rot = rotating_model(
-        basis,
-        speed,
-        damping=damping_arg(args.damping),
-        extra_stiffness=basis.road_stiffness(),
-        centrifugal=args.centrifugal,
-        prestress=args.prestress,
-    )
+    rot = rotating_model(basis, speed, **_model_options(basis, args))
     t0 = time.perf_counter()
     _prime(rot)
     res = dispersion(
