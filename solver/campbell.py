@@ -456,7 +456,7 @@ def track_pair(
     n: int = 2,
     damping: Damping | None = None,
     extra_stiffness: np.ndarray | None = None,
-    centrifugal: bool = False,
+    centrifugal: bool = True,
     prestress: str = "linear",
 ) -> PairTrack:
     """Continue the unloaded, non-rotating n-wave pair of ``basis`` to the state at ``speed``.

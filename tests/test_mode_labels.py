@@ -131,7 +131,7 @@ def test_loaded_signed_labels_are_unique_above_the_threshold(loaded):
 def _pair_path(basis, road, radius, kmh):
     out = []
     for v in kmh:
-        tr = track_pair(basis, v / 3.6 / radius, extra_stiffness=road)
+        tr = track_pair(basis, v / 3.6 / radius, extra_stiffness=road, centrifugal=False)
         out.append((tr.frequencies_hz.copy(), tr.problem()))
     return np.array([f for f, _ in out]), [p for _, p in out]
 
@@ -150,7 +150,7 @@ def test_loaded_pair_is_continuous_and_its_split_grows_while_tracked(loaded):
     # path independence (cross-method): a fresh basis object (empty cache) asked directly for
     # 150 km/h gives the pair the walk through every 5 km/h gave
     fresh = basis.select(np.arange(basis.nmodes))
-    direct = track_pair(fresh, om[-1], extra_stiffness=road)
+    direct = track_pair(fresh, om[-1], extra_stiffness=road, centrifugal=False)
     assert_allclose(direct.frequencies_hz, f[-1], rtol=1e-10)
     tracked = np.array([p is None for p in problems])
     # measured: a clean ±2 pair from rest to 35 km/h; from 40 km/h its forward member holds
@@ -171,7 +171,7 @@ def test_seed_ring_pair_split_is_bryans(seed_ring, speed):
     ring is S ± nΩ(n²−1)/(n²+1), so the split is 2nΩ(n²−1)/(n²+1) whatever S is."""
     basis, _ = seed_ring
     n = 2
-    pair = track_pair(basis, speed)
+    pair = track_pair(basis, speed, centrifugal=False)
     bryan = 2 * n * speed * (n**2 - 1) / (n**2 + 1) / (2 * np.pi)
     assert pair.modes.harmonic.tolist() == [-2, 2]
     assert pair.modes.direction == ("backward", "forward")
@@ -185,7 +185,7 @@ def test_seed_ring_at_100_kmh(seed_ring):
     # without the centrifugal prestress the free ring passes its n = 2 critical speed
     # (analytic: S² = ω₂² + γ² − Ω² < 0 from Ω ≈ ω₂) long before 100 km/h: refuse, say where
     with pytest.raises(TrackingError, match=r"n = 2 pair not tracked: at Ω .* critical speed"):
-        track_pair(basis, om)
+        track_pair(basis, om, centrifugal=False)
     # with it the ring is stable; the hoop tension changes S only, so the split stays Bryan's
     pair = track_pair(basis, om, centrifugal=True)
     n = 2
@@ -218,7 +218,7 @@ def test_split_summary_headline(unloaded, loaded):
     # damped, at rest: the pair is the basis's n = 2 pair with its damped eigenvalues
     # (cross-method: the rotating model's own modes)
     damped = rotating_model(basis, 0.0, damping=Damping.modal(0.02))
-    pair = track_pair(basis, 0.0, damping=damped.damping)
+    pair = track_pair(basis, 0.0, damping=damped.damping, centrifugal=False)
     ref = damped.modes().eigenvalues[pair.index]
     assert_allclose(pair.modes.eigenvalues, ref, rtol=1e-12)
     # analytic: a modally damped mode rings at ω √(1 − ζ²)
@@ -264,8 +264,8 @@ def test_the_explorer_follows_the_selected_mode_by_shape(loaded, kmh):
     a, b = (v / 3.6 / radius for v in kmh)
     before = rotating_model(basis, a, extra_stiffness=road).modes()
     after = rotating_model(basis, b, extra_stiffness=road).modes()
-    pa = track_pair(basis, a, extra_stiffness=road)
-    pb = track_pair(basis, b, extra_stiffness=road)
+    pa = track_pair(basis, a, extra_stiffness=road, centrifugal=False)
+    pb = track_pair(basis, b, extra_stiffness=road, centrifugal=False)
     for k in range(2):
         assert follow_mode(before, after, int(pa.index[k])) == int(pb.index[k])
 
@@ -278,11 +278,13 @@ def test_campbell_substeps_follow_the_continued_pair(loaded, monkeypatch):
 
     basis, road, radius = loaded
     om = np.arange(0.0, 151.0, 15.0) / 3.6 / radius
-    ref = np.array([track_pair(basis, w, extra_stiffness=road).frequencies_hz for w in om])
-    start = track_pair(basis, 0.0, extra_stiffness=road).index
+    ref = np.array(
+        [track_pair(basis, w, extra_stiffness=road, centrifugal=False).frequencies_hz for w in om]
+    )
+    start = track_pair(basis, 0.0, extra_stiffness=road, centrifugal=False).index
 
     def branch_error() -> float:
-        # track_pair's default is the thesis's model (no prestress): ask campbell for the same
+        # the pair continued in the thesis's model (no prestress): ask campbell for the same
         got = sc.campbell(basis, om, extra_stiffness=road, centrifugal=False).frequencies_hz
         got = got[:, start]
         return float(np.abs(np.sort(got, axis=1) - np.sort(ref, axis=1)).max())
