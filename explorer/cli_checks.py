@@ -30,6 +30,7 @@ import math
 
 from solver.memory import ModelTooLargeError, check_fits, mesh_counts
 from solver.presets import PresetError, RingPreset, TorusPreset, load_preset
+from solver.speed import KMH_PER_M_S, omega_from_kmh
 from solver.validity import deflection_limit, section_height
 
 from .cli_common import MAX_FREQUENCY_HZ, MAX_PRESSURE_PA
@@ -224,7 +225,7 @@ def _check_loading(args, preset) -> None:
 def _speed_range_text(preset, kmh: bool) -> tuple[float, str]:
     c = wave_speed(preset)
     if kmh:
-        lim = 3.6 * c
+        lim = KMH_PER_M_S * c
         return lim, f"[-{lim:.4g}, {lim:.4g}] km/h"
     lim = speed_limit(preset)
     return lim, f"[-{lim:.4g}, {lim:.4g}] rad/s"
@@ -315,7 +316,8 @@ def _check_transient(args, preset) -> None:
         )
     from solver.road import parse_road
 
-    omega = args.speed / 3.6 / _tread_radius(preset) if args.kmh else args.speed
+    # before the solve δ is unknown: the road's speed uses R_e = R (it only sets its timing)
+    omega = omega_from_kmh(args.speed, radius_m=_tread_radius(preset)) if args.kmh else args.speed
     try:
         road = parse_road(args.road, speed_rad_s=omega)
     except ValueError as exc:

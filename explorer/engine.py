@@ -40,7 +40,7 @@ from solver.model import build_model
 from solver.modes import ModalBasis
 from solver.pipeline import modal_basis
 from solver.rotating import ComplexModes, RotatingModel, rotating_model
-from solver.speed import omega_from_kmh, rolling_radius_of
+from solver.speed import KMH_PER_M_S, omega_from_kmh, rolling_radius_of
 
 from .scene import ContactGeometry, TyreSurface, surface_for
 from .state import Check, Params, Superseded
@@ -150,7 +150,7 @@ class FastResult:
 
     @property
     def speed_ms(self) -> float:
-        return self.params.speed_kmh / 3.6
+        return self.params.speed_kmh / KMH_PER_M_S
 
     @property
     def frequencies_hz(self) -> np.ndarray:

@@ -46,6 +46,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from solver.speed import KMH_PER_M_S
+
 __all__ = [
     "APP_LIVE",
     "APP_MODE",
@@ -723,7 +725,7 @@ def transient_properties(res, basis, *, exaggeration: float, damping=None) -> di
         "kind": "transient",
         "preset": str(basis.model),
         "speed_rad_s": float(res.speed),
-        "speed_kmh": float(res.belt_speed) * 3.6,
+        "speed_kmh": float(res.belt_speed) * KMH_PER_M_S,
         "belt_speed_m_s": float(res.belt_speed),
         "rolling_radius_m": float(res.rolling_radius),
         "load_n": float(basis.load),
