@@ -167,3 +167,15 @@ def test_long_docstring_lines_are_carried_over():
     assert " ".join(out.split()) == " ".join(text.split())  # the same words, in order
     code = "x = '" + "y" * 80 + "'\n"
     assert relayout.wrap_long_prose(code, limit=60) == code  # code is left alone
+
+
+def test_string_literals_inside_expressions_are_not_wrapped():
+    # a long part of an implicitly joined message: a line of its own, but not a docstring
+    text = 'raise ValueError(\n    "' + "word " * 15 + '"\n    "use a smaller load"\n)\n'
+    assert relayout.wrap_long_prose(text, limit=60) == text
+    one_quote = 'def f():\n    "' + "word " * 15 + 'end."\n'  # cannot span lines: left alone
+    assert relayout.wrap_long_prose(one_quote, limit=60) == one_quote
+    doc = 'def f():\n    """' + "word " * 15 + 'end."""\n'
+    out = relayout.wrap_long_prose(doc, limit=60)
+    assert all(len(line) <= 60 for line in out.splitlines())  # a docstring still is wrapped
+    compile(out, "doc", "exec")

@@ -411,14 +411,31 @@ def _prose_rows(text: str) -> tuple[set[int], set[int]]:
     """1-based rows of docstrings (multi-line strings, one-line string statements) and comments."""
     strings: set[int] = set()
     comments: set[int] = set()
-    for tok in tokenize.generate_tokens(StringIO(text).readline):
-        if tok.type == tokenize.STRING and tok.end[0] > tok.start[0]:
+    tokens = list(tokenize.generate_tokens(StringIO(text).readline))
+    for i, tok in enumerate(tokens):
+        triple = tok.type == tokenize.STRING and tok.string.lstrip("rRbBuU")[:3] in {'"""', "'''"}
+        if triple and _is_statement(tokens, i):
+            # a docstring: a string that is a statement of its own, not a literal inside an
+            # expression (the parts of an implicitly joined message must keep their quotes)
             strings.update(range(tok.start[0], tok.end[0] + 1))
-        elif tok.type == tokenize.STRING and tok.line.strip() == tok.string:
-            strings.add(tok.start[0])  # a one-line docstring
         elif tok.type == tokenize.COMMENT and not tok.line[: tok.start[1]].strip():
             comments.add(tok.start[0])
     return strings, comments
+
+
+_STATEMENT_START = {tokenize.NEWLINE, tokenize.NL, tokenize.INDENT, tokenize.DEDENT}
+_SKIP = {tokenize.NL, tokenize.COMMENT}
+
+
+def _is_statement(tokens: list[tokenize.TokenInfo], i: int) -> bool:
+    """Whether the string token ``tokens[i]`` is an expression statement by itself."""
+    before = next(
+        (t for t in reversed(tokens[:i]) if t.type not in {tokenize.NL, tokenize.COMMENT}), None
+    )
+    after = next((t for t in tokens[i + 1 :] if t.type not in _SKIP), None)
+    starts = before is None or before.type in _STATEMENT_START
+    ends = after is None or after.type in {tokenize.NEWLINE, tokenize.ENDMARKER}
+    return starts and ends
 
 
 def _comment_prefix(line: str) -> str:
