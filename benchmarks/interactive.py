@@ -23,8 +23,8 @@ import time
 import numpy as np
 
 from solver import compute_modes, load_preset, mac
-from solver.equilibrium import solve_loaded
-from solver.reduced import build_reduced, reduced_basis
+from solver.eigen.reduced import build_reduced, reduced_basis
+from solver.static.equilibrium import solve_loaded
 
 TEST_LOADS = (700.0, 2300.0, 3900.0)
 

@@ -63,8 +63,8 @@ def child(preset_name: str, method: str, n_modes: int) -> dict:
     sys.path.insert(0, str(ROOT))
     import numpy as np
 
-    from solver.model import build_model
-    from solver.modes import compute_modes
+    from solver.eigen.modes import compute_modes
+    from solver.fe.model import build_model
     from solver.presets import load_preset
 
     preset = load_preset(preset_name)
@@ -164,8 +164,8 @@ def ncv_study(n_modes: int = 200, ncvs=(None, 250, 300, 350)) -> None:
     import numpy as np
     import scipy.sparse.linalg as spla
 
-    from solver.eigensolvers import shift_invert_operator
-    from solver.model import build_model
+    from solver.eigen.eigensolvers import shift_invert_operator
+    from solver.fe.model import build_model
     from solver.presets import load_preset
 
     model = build_model(load_preset("seed-torus"))

@@ -31,12 +31,12 @@ def main(argv=None) -> int:
     ap.add_argument("--road", default="iso8608:class=C,seed=1")
     args = ap.parse_args(argv)
 
-    from solver.damping import Damping
     from solver.pipeline import modal_basis
     from solver.presets import load_preset
-    from solver.road import parse_road
-    from solver.rotating import rotating_model
-    from solver.transient import simulate
+    from solver.rolling.damping import Damping
+    from solver.rolling.rotating import rotating_model
+    from solver.transient.road_profiles import parse_road
+    from solver.transient.stepping import simulate
 
     basis = modal_basis(load_preset(args.model), n_modes=args.modes, load=3000.0).elastic()
     road = parse_road(args.road, speed_rad_s=30.0)

@@ -13,7 +13,7 @@ import argparse
 import time
 
 from solver import build_model, compute_modes, load_preset
-from solver.equilibrium import solve_loaded
+from solver.static.equilibrium import solve_loaded
 
 
 def run(name: str, load: float, modes: int) -> dict:

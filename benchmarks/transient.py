@@ -38,13 +38,13 @@ import numpy as np
 
 import solver
 from solver import build_model, load_preset
-from solver.damping import Damping
-from solver.equilibrium import solve_loaded
-from solver.fullorder import fullorder_transient
 from solver.pipeline import modal_basis
-from solver.road import iso8608
-from solver.rotating import rotating_model
-from solver.transient import simulate, simulate_ivp
+from solver.rolling.damping import Damping
+from solver.rolling.rotating import rotating_model
+from solver.static.equilibrium import solve_loaded
+from solver.transient.full_order import fullorder_transient
+from solver.transient.road_profiles import iso8608
+from solver.transient.stepping import simulate, simulate_ivp
 from timing import busy_neighbour, load_average, timed
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -275,7 +275,7 @@ t0 = now()
 import numba
 t1 = now()
 import numpy as np
-from solver.transient_kernel import step_chunk
+from solver.transient.kernel import step_chunk
 t2 = now()
 z = np.zeros(4)
 step_chunk(1, z, z.copy(), z + 1, z, z, np.zeros((2, 4)), np.zeros((1, 1)), np.zeros((1, 4)),

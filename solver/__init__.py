@@ -5,10 +5,10 @@ preset -> :func:`build_model` -> :func:`solve_inflation` (static state) -> :func
 (:class:`ModalBasis`) -> rotating model and responses.
 """
 
-from .equilibrium import ConvergenceError, Equilibrium, solve_inflation
-from .model import FEModel, build_model
-from .modes import ModalBasis, compute_modes, mac
+from .eigen.modes import ModalBasis, compute_modes, mac
+from .fe.model import FEModel, build_model
 from .presets import PresetError, RingPreset, TorusPreset, list_presets, load_preset
+from .static.equilibrium import ConvergenceError, Equilibrium, solve_inflation
 
 __all__ = [
     "ConvergenceError",

@@ -12,12 +12,12 @@ import logging
 import time
 
 from .cache import cache_key, cached_arrays, store_entry
-from .equilibrium import solve_inflation, solve_loaded
-from .model import build_model
-from .modes import ModalBasis, compute_modes
+from .eigen.modes import ModalBasis, compute_modes
+from .fe.model import build_model
 from .presets import RingPreset, TorusPreset, load_preset
-from .speed import KMH_PER_M_S, tread_radius
-from .spinning import solve_spinning, with_certified_range
+from .rolling.speed import KMH_PER_M_S, tread_radius
+from .rolling.spinning import solve_spinning, with_certified_range
+from .static.equilibrium import solve_inflation, solve_loaded
 
 __all__ = ["SPIN_TOP_KMH", "modal_basis", "preset_inputs"]
 
@@ -62,25 +62,26 @@ def modal_basis(
     pressure : float, optional
         Inflation pressure (Pa); default the preset's.
     deflection, load : float, optional
-        Loaded state: road rise δ (m) or hub load F (N) (:func:`solver.equilibrium.solve_loaded`);
-        neither gives the inflated, unloaded state.
+        Loaded state: road rise δ (m) or hub load F (N)
+        (:func:`solver.static.equilibrium.solve_loaded`); neither gives the inflated, unloaded
+        state.
     with_road : bool
         Include the linearised road springs in the eigenproblem (loaded states only).
     centrifugal_speed : float
         Ω (rad/s) of a spinning static state: unloaded, the consistent nonlinear spinning state
-        (:func:`solver.spinning.solve_spinning`); loaded, the centrifugal load of
-        :func:`solver.equilibrium.solve_loaded`.
+        (:func:`solver.rolling.spinning.solve_spinning`); loaded, the centrifugal load of
+        :func:`solver.static.equilibrium.solve_loaded`.
     spin_checks : int
         0 (default): no checks, ``spin_range`` is None (the linear prestress model is used
         unchecked; ``prestress="auto"`` refuses such an unloaded basis). > 0 (e.g.
-        :data:`solver.spinning.CHECK_STEPS` = 8): an unloaded basis's linear prestress model is
-        checked against the consistent spinning state (modes re-solved about it) in steps of
+        :data:`solver.rolling.spinning.CHECK_STEPS` = 8): an unloaded basis's linear prestress model
+        is checked against the consistent spinning state (modes re-solved about it) in steps of
         :data:`SPIN_TOP_KMH` / ``spin_checks`` until it is more than 0.5 % off
-        (:func:`solver.spinning.with_certified_range`), and the range is cached with the basis;
-        the basis itself comes from the ``spin_checks=0`` entry (cached as well). Costly: the
+        (:func:`solver.rolling.spinning.with_certified_range`), and the range is cached with the
+        basis; the basis itself comes from the ``spin_checks=0`` entry (cached as well). Costly: the
         seed-torus takes about two CPU minutes.
     method : str
-        Eigen-solver (see :func:`solver.modes.compute_modes`).
+        Eigen-solver (see :func:`solver.eigen.modes.compute_modes`).
     use_cache : bool
         Read and write the on-disk cache.
     """

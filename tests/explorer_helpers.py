@@ -39,7 +39,7 @@ def running_explorer(*, n_modes: int, timeout: float = 120.0) -> Iterator:
 
     The old start is unloaded at 60 km/h: the explorer tests build on it.
     """
-    from explorer.app import ExplorerApp
+    from explorer.gui.app import ExplorerApp
 
     a = ExplorerApp(
         "tyre-ring",

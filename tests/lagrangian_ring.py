@@ -1,4 +1,5 @@
-"""Reference solutions for the rotating-model tests, written independently of ``solver.rotating``.
+"""Reference solutions for the rotating-model tests, written independently of
+``solver.rolling.rotating``.
 
 Two things live here:
 
@@ -40,8 +41,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from solver.convection import convective_matrices, spin_operator
-from solver.shape1d import lagrange2
+from solver.fe.shape1d import lagrange2
+from solver.rolling.convection import convective_matrices, spin_operator
 
 
 def full_order_eigenvalues(
@@ -58,8 +59,8 @@ def full_order_eigenvalues(
         [ −K₀  −Ĉ   −Ω g2 K ] x = λ [ 0  M  0 ] x ,
         [ B    0    −M     ]       [ 0  0  0 ]
 
-    with K₀ = K − Ω²W̃ + Ω g1 (B − M E) − Ω g2 K E and Ĉ = C + 2ΩB; the singular right-hand side only
-    adds infinite eigenvalues, which shift-invert maps to 0.
+    with K₀ = K − Ω²W̃ + Ω g1 (B − M E) − Ω g2 K E and Ĉ = C + 2ΩB; the singular right-hand side
+    only adds infinite eigenvalues, which shift-invert maps to 0.
     """
     K = model.restrict(tangent)
     M = model.restrict(model.mass)

@@ -11,12 +11,12 @@ from pathlib import Path
 
 import pytest
 
-import solver.equilibrium
+import solver.fe.model
 import solver.memory
-import solver.model
 import solver.pipeline
+import solver.static.equilibrium
 from explorer.cli import build_parser, main
-from explorer.cli_checks import (
+from explorer.cli.checks import (
     check_args,
     free_dofs,
     largest_deflection,
@@ -41,8 +41,8 @@ def no_computation(monkeypatch):
         raise ComputationStarted
 
     monkeypatch.setattr(solver.pipeline, "modal_basis", refuse)
-    monkeypatch.setattr(solver.model, "build_model", refuse)
-    monkeypatch.setattr(solver.equilibrium, "solve_loaded", refuse)
+    monkeypatch.setattr(solver.fe.model, "build_model", refuse)
+    monkeypatch.setattr(solver.static.equilibrium, "solve_loaded", refuse)
     # the memory limit as on a 16 GiB machine, whatever this one has
     monkeypatch.setattr(solver.memory, "physical_memory_bytes", lambda: 16 * 2**30)
 
@@ -216,7 +216,7 @@ def test_good_input_passes_the_checks(argv, tmp_path, no_computation):
 
 
 def test_physical_limits_of_the_presets():
-    from solver.validity import deflection_limit, section_height
+    from solver.static.validity import deflection_limit, section_height
 
     ring = load_preset("tyre-ring")
     # analytic: c_L = sqrt(EA/ρA) = sqrt(1.3e6/3) m/s over the tread radius a + h/2
@@ -225,8 +225,8 @@ def test_physical_limits_of_the_presets():
         p = load_preset(name).with_options(circumferential_elements=8)  # δ_max: geometry only
         if p.kind == "torus":
             p = p.with_options(section_elements=4)
-        fe = solver.model.build_model(p)
-        # cross-method: the same limits as the solver's own checks (solver.validity)
+        fe = solver.fe.model.build_model(p)
+        # cross-method: the same limits as the solver's own checks (solver.static.validity)
         assert largest_road_rise(p) == pytest.approx(section_height(fe), rel=1e-12)
         assert largest_deflection(p) == pytest.approx(deflection_limit(fe), rel=1e-12)
         assert free_dofs(p) == fe.free_dofs.size  # analytic count = the built model's

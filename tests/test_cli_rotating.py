@@ -94,10 +94,10 @@ def test_campbell_kmh_plot_and_table(tmp_path):
 
 
 def test_frf_json_matches_a_direct_solve_and_csv(tmp_path):
-    from solver.damping import Damping
-    from solver.frf import probe, tread_node_at
     from solver.pipeline import modal_basis
-    from solver.rotating import rotating_model
+    from solver.rolling.damping import Damping
+    from solver.rolling.frf import probe, tread_node_at
+    from solver.rolling.rotating import rotating_model
 
     args = ("frf", "tyre-ring", *MODES, "--speed", "30", "--drive", "-90", "--response", "45")
     args += ("--response-direction", "tangential", "--fmin", "0", "--fmax", "300", "--df", "2")

@@ -37,7 +37,7 @@ def shot(page, name: str) -> Path:
 
 @pytest.fixture(scope="module")
 def app():
-    from explorer.app import ExplorerApp
+    from explorer.gui.app import ExplorerApp
 
     a = ExplorerApp("tyre-ring", port=free_port(), n_modes=N_MODES, light=True)
     try:
@@ -117,7 +117,7 @@ def test_pause_is_described(app, page):
 
 
 def test_scene_loads_its_operating_point_and_text(app, page):
-    from explorer.scenes import bryan_split_hz, get_scene
+    from explorer.gui.scenes import bryan_split_hz, get_scene
 
     scene = get_scene("bryan")
     choose(page, app.scene_dd, scene.title)
@@ -133,7 +133,7 @@ def test_scene_loads_its_operating_point_and_text(app, page):
     assert "A free ring: no foundation, no road" in page.inner_text("body")
     assert app.tyre_view._spokes is None  # the free ring is drawn without foundation spokes
     # the model's n = 2 split against Bryan's first-order value, both on screen
-    from explorer.engine import split_summary
+    from explorer.gui.engine import split_summary
 
     split = split_summary(app.result, 2)
     assert split["tracked"]

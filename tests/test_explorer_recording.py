@@ -19,7 +19,8 @@ pytest.importorskip("trimesh")
 
 from rerun.chunk import RrdReader  # noqa: E402
 
-from explorer.engine import Engine  # noqa: E402
+from explorer.gui.engine import Engine  # noqa: E402
+from explorer.gui.state import Check, Params, RequestSlot  # noqa: E402
 from explorer.recording import (  # noqa: E402
     MESH_PATH,
     MODAL_PATH,
@@ -34,7 +35,6 @@ from explorer.recording import (  # noqa: E402
     record_mode,
     save_rrd,
 )
-from explorer.state import Check, Params, RequestSlot  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -327,8 +327,9 @@ def test_simulate_recording_explains_itself(simulated):
     _, hub = read_series(path, TRANSIENT_SERIES[0])
     _, dyn = read_series(path, TRANSIENT_SERIES[4])
     np.testing.assert_allclose(dyn, hub - hub.mean(axis=0), atol=1e-9 * np.abs(hub).max())
-    # the road under the patch: the ISO 8608 profile at x = 0 (cross-method: solver.road)
-    from solver.road import heights, parse_road
+    # the road under the patch: the ISO 8608 profile at x = 0 (cross-method:
+    # solver.transient.road_profiles)
+    from solver.transient.road_profiles import heights, parse_road
 
     t, h = read_series(path, TRANSIENT_SERIES[5])
     prof = parse_road("iso8608:class=C,seed=1", speed_rad_s=30.0)
@@ -374,7 +375,7 @@ def test_turbo_table_matches_matplotlib():
     mpl = pytest.importorskip("matplotlib")
     from explorer.recording import turbo_colours
 
-    # the same scalar -> colour mapping as explorer.scene.vertex_colours (matplotlib), at the
+    # the same scalar -> colour mapping as explorer.gui.scene.vertex_colours (matplotlib), at the
     # centres of matplotlib's 256 colour bins (where its table is exact)
     t = (np.arange(256) + 0.5) / 256
     t = t[(t >= 0.08) & (t <= 0.95)]
@@ -454,7 +455,7 @@ def test_explorer_app_download_and_live_stream(tmp_path):
     stream fed by the animation loop (with the loaded model's road and patch)."""
     from explorer_helpers import free_port, wait_for
 
-    from explorer.app import ExplorerApp
+    from explorer.gui.app import ExplorerApp
     from explorer.recording import APP_LIVE, APP_MODE, live_blueprint, new_recording
 
     app = ExplorerApp(

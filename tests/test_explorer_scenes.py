@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from explorer_helpers import free_port, wait_for
 
-from explorer.scenes import SCENES, bryan_split_hz, get_scene, scene_names
+from explorer.gui.scenes import SCENES, bryan_split_hz, get_scene, scene_names
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -52,7 +52,7 @@ def test_bryan_split_formula():
 
 @pytest.fixture(scope="module")
 def app():
-    from explorer.app import ExplorerApp
+    from explorer.gui.app import ExplorerApp
 
     a = ExplorerApp("tyre-ring", port=free_port(), n_modes=24, light=True)
     try:

@@ -20,10 +20,10 @@ pytest.importorskip("trimesh")
 
 from explorer_helpers import running_explorer, settle, wait_for
 
-from explorer.app import Panel
-from explorer.state import Check, Params, RequestSlot, Superseded, Worker
-from solver.damping import Damping
-from solver.rotating import rotating_model
+from explorer.gui.panels.base import Panel
+from explorer.gui.state import Check, Params, RequestSlot, Superseded, Worker
+from solver.rolling.damping import Damping
+from solver.rolling.rotating import rotating_model
 
 N_MODES = 24
 LATENCY_BUDGET = 0.150  # s, issue 6: slider -> eigenvalues, table and animation
@@ -184,7 +184,7 @@ def test_loaded_tyre_uses_the_road_springs(app):
     res = app.result
     b = res.bundle
     assert b.basis.load == pytest.approx(2000.0, rel=1e-6)
-    # Ω = v / R_e with R_e = R − δ/3 (solver.speed; analytic from the basis's own δ)
+    # Ω = v / R_e with R_e = R − δ/3 (solver.rolling.speed; analytic from the basis's own δ)
     r = np.mean(np.hypot(*b.basis.coords[b.basis.tread_nodes].T))
     r_e = r - b.basis.deflection / 3
     assert b.basis.deflection > 1e-3
@@ -305,7 +305,7 @@ def test_check_lets_a_basis_finish_for_the_same_key():
 
 def test_explore_command_is_registered():
     from explorer.cli import build_parser
-    from explorer.cli_explore import check_port
+    from explorer.cli.explore import check_port
 
     args = build_parser().parse_args(["explore"])
     assert args.model == "tyre-ring" and args.port == 8080 and args.host == "127.0.0.1"
@@ -325,7 +325,7 @@ def test_basis_in_a_child_process_and_cancel():
     """The slow-model path (a child process filling the disk cache), run on the ring."""
     import threading as th
 
-    from explorer.engine import Engine
+    from explorer.gui.engine import Engine
 
     eng = Engine(subprocess_kinds=("ring",))
     slot = RequestSlot()

@@ -127,16 +127,16 @@ def test_cholespy_is_optional(monkeypatch, caplog):
 
     from numpy.testing import assert_allclose
 
-    from solver.equilibrium import solve_inflation
-    from solver.model import build_model
-    from solver.modes import compute_modes
+    from solver.eigen.modes import compute_modes
+    from solver.fe.model import build_model
     from solver.presets import load_preset
+    from solver.static.equilibrium import solve_inflation
 
     fe = build_model(load_preset("tyre-ring").with_options(circumferential_elements=40))
     state = solve_inflation(fe)
     ref = compute_modes(fe, state, n_modes=8, method="splu")
     monkeypatch.setitem(sys.modules, "cholespy", None)  # import cholespy -> ImportError
-    with caplog.at_level(logging.WARNING, logger="solver.eigensolvers"):
+    with caplog.at_level(logging.WARNING, logger="solver.eigen.eigensolvers"):
         got = compute_modes(fe, state, n_modes=8, method="cholespy")
     assert any("bench" in r.getMessage() for r in caplog.records)
     assert_allclose(got.omega, ref.omega, rtol=1e-9)  # cross-method: the splu result

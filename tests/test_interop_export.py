@@ -15,11 +15,12 @@ import pytest
 import pyuff
 from numpy.testing import assert_allclose
 
-import solver.equilibrium
-import solver.model
+import solver.fe.model
 import solver.pipeline
+import solver.static.equilibrium
 from explorer.cli import main
-from solver.frf import frf, probe, tread_node_at
+from solver.fe.mesh import ring_mesh, torus_mesh
+from solver.fe.model import build_model
 from solver.interop.uff import write_uff55, write_uff58
 from solver.interop.vtk import (
     complex_mode_frames,
@@ -28,11 +29,10 @@ from solver.interop.vtk import (
     write_mode_vtus,
     write_xdmf_series,
 )
-from solver.mesh import ring_mesh, torus_mesh
-from solver.model import build_model
 from solver.pipeline import modal_basis
 from solver.presets import load_preset
-from solver.rotating import rotating_model
+from solver.rolling.frf import frf, probe, tread_node_at
+from solver.rolling.rotating import rotating_model
 
 UFF_RTOL = 1e-5  # pyuff ASCII: E13.5, six significant digits
 
@@ -252,8 +252,8 @@ def no_computation(monkeypatch):
         raise ComputationStarted
 
     monkeypatch.setattr(solver.pipeline, "modal_basis", refuse)
-    monkeypatch.setattr(solver.model, "build_model", refuse)
-    monkeypatch.setattr(solver.equilibrium, "solve_loaded", refuse)
+    monkeypatch.setattr(solver.fe.model, "build_model", refuse)
+    monkeypatch.setattr(solver.static.equilibrium, "solve_loaded", refuse)
 
 
 @pytest.mark.parametrize(

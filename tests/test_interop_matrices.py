@@ -13,7 +13,8 @@ import scipy.io
 import scipy.sparse as sp
 from numpy.testing import assert_allclose
 
-from solver.equilibrium import solve_inflation
+from solver.eigen.modes import compute_modes
+from solver.fe.model import build_model
 from solver.interop.matrices import (
     InteropError,
     NodeTable,
@@ -24,10 +25,9 @@ from solver.interop.matrices import (
     read_node_csv,
     write_abaqus_mtx,
 )
-from solver.model import build_model
-from solver.modes import compute_modes
 from solver.presets import load_preset
-from solver.rotating import rotating_model
+from solver.rolling.rotating import rotating_model
+from solver.static.equilibrium import solve_inflation
 
 N_MODES = 21  # the tyre-ring's n = 0 singleton and ten complete pairs n = 1..10
 

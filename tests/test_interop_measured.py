@@ -11,13 +11,13 @@ import pytest
 import pyuff
 from numpy.testing import assert_allclose
 
+from solver.fe.model import build_model
 from solver.interop.matrices import InteropError
 from solver.interop.measured import read_uff_modes
 from solver.interop.uff import write_uff55
-from solver.model import build_model
 from solver.pipeline import modal_basis
 from solver.presets import load_preset
-from solver.rotating import rotating_model
+from solver.rolling.rotating import rotating_model
 
 UFF_RTOL = 1e-5  # pyuff ASCII: six significant digits
 

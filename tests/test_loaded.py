@@ -13,9 +13,9 @@ from numpy.testing import assert_allclose
 from ring_theory import ring_vertical_compliance, winkler_contact
 
 from solver import build_model, compute_modes, load_preset, mac, solve_inflation
-from solver.contact import road_for
-from solver.equilibrium import ConvergenceError, solve_loaded
-from solver.modal_contact import modal_static_contact, residual_flexibility
+from solver.static.equilibrium import ConvergenceError, solve_loaded
+from solver.static.road_contact import road_for
+from solver.transient.modal_contact import modal_static_contact, residual_flexibility
 
 
 @pytest.fixture(scope="module")

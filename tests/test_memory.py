@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from solver.fe.model import build_model
 from solver.memory import (
     DEFAULT_MEMORY_FRACTION,
     ModelTooLargeError,
@@ -20,7 +21,6 @@ from solver.memory import (
     mesh_counts,
     physical_memory_bytes,
 )
-from solver.model import build_model
 from solver.presets import load_preset
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -102,7 +102,7 @@ def test_estimate_against_a_live_measurement():
         "            return int(line.split()[1])\n"
         "from solver.presets import load_preset\n"
         "from solver.pipeline import modal_basis\n"
-        "import solver.model, solver.equilibrium, solver.modes\n"
+        "import solver.fe.model, solver.static.equilibrium, solver.eigen.modes\n"
         "p = load_preset('tyre-ring').with_options(circumferential_elements=1000)\n"
         "b0 = kb('VmRSS:')\n"
         "modal_basis(p, n_modes=30, load=3000.0, use_cache=False)\n"

@@ -2,7 +2,7 @@
 
 Complex modes are labelled by their dominant signed harmonic (+n forward, −n backward) and its
 purity; the explorer's "n = 2 split" headline is the unloaded pair at rest continued to the shown
-state (``solver.campbell.track_pair``), or a refusal that says why. Every pinned number says
+state (``solver.rolling.campbell.track_pair``), or a refusal that says why. Every pinned number says
 where it comes from: analytic, cross-method (another computation in this package) or measured.
 """
 
@@ -18,11 +18,11 @@ import pytest
 from numpy.testing import assert_allclose
 
 from solver import build_model, compute_modes, load_preset
-from solver.campbell import TrackingError, track_pair
-from solver.damping import Damping
 from solver.pipeline import modal_basis
-from solver.rotating import PURITY_THRESHOLD, rotating_model, travelling_wave_labels
-from solver.speed import tread_radius
+from solver.rolling.campbell import TrackingError, track_pair
+from solver.rolling.damping import Damping
+from solver.rolling.rotating import PURITY_THRESHOLD, rotating_model, travelling_wave_labels
+from solver.rolling.speed import tread_radius
 
 LOAD = 3000.0  # N
 KMH = np.arange(0.0, 151.0, 5.0)  # the review's range, 0..150 km/h
@@ -201,7 +201,7 @@ def test_seed_ring_at_100_kmh(seed_ring):
 
 
 def test_split_summary_headline(unloaded, loaded):
-    from explorer.engine import split_summary, split_text
+    from explorer.gui.engine import split_summary, split_text
 
     basis, radius = unloaded
     om = 100 / 3.6 / radius
@@ -258,7 +258,7 @@ def test_the_explorer_follows_the_selected_mode_by_shape(loaded, kmh):
     """Cross-method: the GUI's selected-mode follower (largest MAC to the shown mode) stays on
     the branches the continuation tracks across a slider step, also at 100 km/h where both
     are "mixed" −3 / −4 and labels cannot tell."""
-    from explorer.engine import follow_mode
+    from explorer.gui.engine import follow_mode
 
     basis, road, radius = loaded
     a, b = (v / 3.6 / radius for v in kmh)
@@ -274,7 +274,7 @@ def test_campbell_substeps_follow_the_continued_pair(loaded, monkeypatch):
     """Cross-method: on a coarse 15 km/h grid the Campbell branches that start at the pair
     at rest are the pair ``track_pair`` continues, thanks to the sub-steps where a match is
     ambiguous; without them (MAX_SUBSTEPS = 0) a branch jumps (measured 2.7 Hz off)."""
-    import solver.campbell as sc
+    import solver.rolling.campbell as sc
 
     basis, road, radius = loaded
     om = np.arange(0.0, 151.0, 15.0) / 3.6 / radius

@@ -27,9 +27,12 @@ from ring_theory import ring_frequencies
 from scipy.spatial.transform import Rotation
 from skfem import MeshHex2
 
-from solver.assembly import SparsePattern, element_dofs, quadrature
-from solver.elasticity import Material, internal_force_and_tangent, mass_matrices
-from solver.equilibrium import solve_inflation
+from solver.eigen.modes import compute_modes
+from solver.fe.assembly import SparsePattern, element_dofs, quadrature
+from solver.fe.elasticity import Material, internal_force_and_tangent, mass_matrices
+from solver.fe.mesh import StructuredMesh
+from solver.fe.model import build_model
+from solver.fe.pressure import PressureSurface, pressure_force_and_stiffness
 from solver.interop.calculix import (
     C3D20_LOCAL,
     CalculixError,
@@ -40,11 +43,8 @@ from solver.interop.calculix import (
     solid_deck,
     torus_deck,
 )
-from solver.mesh import StructuredMesh
-from solver.model import build_model
-from solver.modes import compute_modes
 from solver.presets import load_preset
-from solver.pressure import PressureSurface, pressure_force_and_stiffness
+from solver.static.equilibrium import solve_inflation
 
 P = 2e5  # Pa, the inflation of the issue
 needs_ccx = pytest.mark.skipif(ccx_available() is None, reason="CalculiX ccx is not installed")

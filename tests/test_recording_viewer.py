@@ -163,8 +163,8 @@ def test_live_rejects_an_unknown_mode():
 
 @pytest.fixture(scope="module")
 def fast_surface():
-    from explorer.scene import surface_for
-    from solver.mesh import ring_mesh
+    from explorer.gui.scene import surface_for
+    from solver.fe.mesh import ring_mesh
     from solver.presets import load_preset
 
     preset = load_preset("tyre-ring")

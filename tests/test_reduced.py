@@ -16,15 +16,15 @@ import pytest
 from numpy.testing import assert_allclose
 
 from solver import build_model, compute_modes, load_preset, mac
-from solver.equilibrium import solve_loaded
-from solver.reduced import (
+from solver.eigen.reduced import (
     EIGEN_RESIDUAL_LIMIT,
     STATIC_RESIDUAL_LIMIT,
     build_reduced,
     default_sample_loads,
     reduced_basis,
 )
-from solver.rotating import rotating_model
+from solver.rolling.rotating import rotating_model
+from solver.static.equilibrium import solve_loaded
 
 RING = dict(circumferential_elements=96)
 TORUS = dict(circumferential_elements=12, section_elements=12, wall_elements=1)
@@ -203,8 +203,8 @@ def test_cli_reduced_refuses_bad_options(args, message):
 def test_simulate_runs_on_the_reduced_basis(ring):
     # the transient of the reduced basis follows the full basis's (cross-method, both 40 modes):
     # total contact force on a sine road at 20 rad/s
-    from solver.road import sine
-    from solver.transient import simulate
+    from solver.transient.road_profiles import sine
+    from solver.transient.stepping import simulate
 
     ans = reduced_basis(ring, load=2300.0, n_modes=N_MODES)
     _, full = _full(ring, 2300.0)

@@ -7,7 +7,14 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.signal import welch
 
-from solver.road import ISO8608_CLASSES, cleat, heights, iso8608, parse_road, profile_from_csv
+from solver.transient.road_profiles import (
+    ISO8608_CLASSES,
+    cleat,
+    heights,
+    iso8608,
+    parse_road,
+    profile_from_csv,
+)
 
 
 def test_iso8608_profile_has_the_class_psd():

@@ -1,4 +1,5 @@
-"""The consistent spinning state (solver.spinning) and the certified prestress model ("auto").
+"""The consistent spinning state (solver.rolling.spinning) and the certified prestress model
+("auto").
 
 The default prestress model is "linear" (unchecked, no range computed); "auto" is asked for
 explicitly here."""
@@ -14,10 +15,10 @@ from explorer_helpers import run_cli
 from numpy.testing import assert_allclose
 
 from solver import build_model, compute_modes, load_preset, solve_inflation
-from solver.campbell import campbell
 from solver.pipeline import modal_basis
-from solver.rotating import rotating_model
-from solver.spinning import (
+from solver.rolling.campbell import campbell
+from solver.rolling.rotating import rotating_model
+from solver.rolling.spinning import (
     LINEAR_TOLERANCE,
     certify_linear,
     frequency_error,
@@ -187,7 +188,7 @@ def test_cli_says_which_model_and_refuses_outside_its_range(tmp_path):
 
 
 def test_loaded_solver_at_speed_is_the_same_spinning_state(tyre_ring):
-    from solver.equilibrium import solve_loaded
+    from solver.static.equilibrium import solve_loaded
 
     _, m, inf, _ = tyre_ring
     a = solve_loaded(m, deflection=0.0, speed=150.0, contact=False)

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from solver import build_model, elasticity, load_preset
+from solver import build_model, load_preset
+from solver.fe import elasticity
 from solver.threads import map_chunks
 
 

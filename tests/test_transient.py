@@ -7,17 +7,17 @@ import pytest
 from numpy.testing import assert_allclose
 
 from solver import build_model, compute_modes, load_preset
-from solver.correction import with_static_correction
-from solver.damping import Damping
-from solver.equilibrium import solve_loaded
-from solver.excitation import PointForce, half_sine_impulse
-from solver.frf import frf, probe, tread_node_at
-from solver.fullorder import fullorder_transient
-from solver.modal_contact import stationary_rolling_contact
 from solver.pipeline import modal_basis
-from solver.road import iso8608, parse_road
-from solver.rotating import rotating_model
-from solver.transient import simulate, simulate_ivp
+from solver.rolling.damping import Damping
+from solver.rolling.frf import frf, probe, tread_node_at
+from solver.rolling.rotating import rotating_model
+from solver.static.equilibrium import solve_loaded
+from solver.transient.correction_vectors import with_static_correction
+from solver.transient.excitation import PointForce, half_sine_impulse
+from solver.transient.full_order import fullorder_transient
+from solver.transient.modal_contact import stationary_rolling_contact
+from solver.transient.road_profiles import iso8608, parse_road
+from solver.transient.stepping import simulate, simulate_ivp
 
 
 @pytest.fixture(scope="module")

@@ -5,13 +5,13 @@
 has no C3D27 and its errors name neither line nor set, which this module must.
 
 :func:`solid_model` turns the deck into matrices on scikit-fem's ``MeshHex2`` (the element our
-seed-torus uses, so the same quadrature and element code of :mod:`solver.elasticity`):
+seed-torus uses, so the same quadrature and element code of :mod:`solver.fe.elasticity`):
 
 * element type C3D27 (Abaqus node order: corners 1-8, edges 9-20 as C3D20, face nodes 21-26
   on faces 1-2-3-4, 5-6-7-8, 1-2-6-5, 2-3-7-6, 3-4-8-7, 4-1-5-8, centre 27); an element whose
   isoparametric map folds (det J changing sign inside it, the mark of a wrong node order) is
   refused, and neighbouring elements must share their edge and face nodes;
-* ``materials``: element set name -> :class:`solver.elasticity.Material`; every element in
+* ``materials``: element set name -> :class:`solver.fe.elasticity.Material`; every element in
   exactly one of them;
 * ``rim``: the node set clamped (all three components);
 * ``axis``, ``centre``: the axle; coordinates are turned into our frame (axle +z through the
@@ -34,10 +34,10 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
-from ..assembly import SparsePattern, element_dofs, quadrature
-from ..elasticity import Material, internal_force_and_tangent, mass_matrices
-from ..mesh import StructuredMesh
-from ..modes import ModalBasis
+from ..eigen.modes import ModalBasis
+from ..fe.assembly import SparsePattern, element_dofs, quadrature
+from ..fe.elasticity import Material, internal_force_and_tangent, mass_matrices
+from ..fe.mesh import StructuredMesh
 from .matrices import (
     InteropError,
     NodeTable,

@@ -24,8 +24,8 @@ what is wrong; nothing is half-loaded.
 The modal basis
 ---------------
 :func:`basis_from_matrices` solves ``K φ = ω² M φ`` on the free DOFs by shift-invert Lanczos
-(SuperLU, the project's ``splu`` path of :mod:`solver.eigensolvers`), mass-normalises the shapes
-(ΦᵀMΦ = I) and labels them (wave number n along the tread line, dominant direction) in the
+(SuperLU, the project's ``splu`` path of :mod:`solver.eigen.eigensolvers`), mass-normalises the
+shapes (ΦᵀMΦ = I) and labels them (wave number n along the tread line, dominant direction) in the
 axle frame given by ``axis`` and ``centre``. Node positions and the axle also give the spin
 operator ΦᵀM(e_z×)Φ exactly; the convective operators ΦᵀBΦ and ΦᵀW̃Φ need the element shape
 functions, which a matrix file does not carry, so such a basis is for the standing tyre
@@ -45,9 +45,9 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..convection import spin_operator
-from ..eigensolvers import mass_operator, shift_invert_operator
-from ..modes import RIGID_BODY_HZ, ModalBasis, label_modes
+from ..eigen.eigensolvers import mass_operator, shift_invert_operator
+from ..eigen.modes import RIGID_BODY_HZ, ModalBasis, label_modes
+from ..rolling.convection import spin_operator
 
 __all__ = [
     "InteropError",

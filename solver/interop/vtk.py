@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..mesh import StructuredMesh
+from ..fe.mesh import StructuredMesh
 
 __all__ = [
     "complex_mode_frames",
@@ -174,7 +174,7 @@ def modal_frames(
     shapes : ndarray, shape (ndof, nmodes)
         The basis the transient ran on.
     modal : ndarray, shape (nmodes, nt)
-        Modal coordinates η (e.g. :attr:`solver.transient.TransientResult.modal`).
+        Modal coordinates η (e.g. :attr:`solver.transient.stepping.TransientResult.modal`).
     time : ndarray, shape (nt,)
         Times (s).
 

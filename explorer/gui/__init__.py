@@ -1,0 +1,1 @@
+"""The explorer's viser web GUI: app, state, engine, scene and panels."""

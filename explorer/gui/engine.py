@@ -1,0 +1,703 @@
+"""The explorer's calls into the solver, with in-memory caches; no physics of its own.
+
+Everything here runs on the explorer's single worker thread (:mod:`explorer.gui.state`). A request
+(:class:`~explorer.gui.state.Params`) becomes, in stages:
+
+1. a :class:`BasisBundle`: the modal basis about the (loaded) state
+   (``solver.pipeline.modal_basis``, disk-cached), the display surface, the static deformed
+   shape and the contact patch;
+2. a :class:`FastResult`: the rotating model at the requested speed and its complex modes (this is
+   the part that must follow a slider within 150 ms);
+3. the slower plots' data: Campbell diagram, point FRF at the contact patch, dispersion map.
+
+A basis of the 3D torus takes minutes; it is computed in a child process so that it can be
+cancelled (the child fills the disk cache; the worker then loads it from there).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import json
+import logging
+import subprocess
+import sys
+import threading
+import time
+from collections import OrderedDict
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from solver.eigen.modes import ModalBasis
+from solver.fe.mesh import ring_mesh, torus_mesh
+from solver.fe.model import build_model
+from solver.memory import check_fits
+from solver.pipeline import modal_basis
+from solver.rolling.campbell import CampbellResult, TrackingError, campbell, track_pair
+from solver.rolling.damping import Damping
+from solver.rolling.frf import DispersionResult, FRFResult, dispersion, frf, probe, tread_node_at
+from solver.rolling.rotating import ComplexModes, RotatingModel, rotating_model
+from solver.rolling.speed import KMH_PER_M_S, omega_from_kmh, rolling_radius_of
+from solver.static.equilibrium import solve_inflation, solve_loaded
+
+from .scene import ContactGeometry, TyreSurface, surface_for
+from .state import Check, Params, Superseded
+from .userfiles import Catalogue
+
+__all__ = [
+    "SPEED_OF_SOUND",
+    "BasisBundle",
+    "Engine",
+    "FastResult",
+    "follow_mode",
+    "mode_rows",
+    "split_summary",
+    "split_text",
+]
+
+log = logging.getLogger(__name__)
+
+SPEED_OF_SOUND = 343.0
+"""c (m/s) of the cavity-resonance marker f = c / l_cav."""
+
+RING_CAVITY_FRACTION = 0.8
+"""A ring preset has no cavity geometry: its default mean cavity radius is this share of the
+tread radius (a passenger tyre's cavity centre sits at about 0.8 R); the GUI can override it."""
+
+Progress = Callable[[float | None, str], None]
+
+
+def _no_progress(fraction: float | None, text: str) -> None:
+    pass
+
+
+@dataclass(frozen=True, eq=False)
+class BasisBundle:
+    """A modal basis with what the display needs.
+
+    Attributes
+    ----------
+    key : tuple
+        :meth:`Params.basis_key` it was made for.
+    preset : RingPreset | TorusPreset
+        The preset (pressure override applied).
+    basis : ModalBasis
+        Elastic modes (rigid-body modes removed), about the (loaded) state.
+    road_stiffness : ndarray or None
+        Reduced linearised road springs for a loaded basis (added to the rotating model).
+    surface : TyreSurface
+    static_u : ndarray, (ns, 3)
+        Static displacement of the surface nodes from the reference (m).
+    static_exact : bool
+        False when the static shape is a visual approximation (torus: contact flattening only).
+    contact : ContactGeometry
+    radius : float
+        Mean tread radius R (m) (the display's length scale).
+    rolling_radius : float
+        Effective rolling radius R_e = R − δ/3 (m): Ω = v / R_e (``solver.rolling.speed``).
+    inflatable : bool
+        The model's own preset is inflated (p > 0): the pressure control applies, also when
+        it is set to 0.
+    surface_shapes : ndarray, (ns, 3, m)
+        Mode shapes at the surface nodes.
+    cavity_radius : float
+        Default mean cavity radius (m).
+    info : dict
+        Timings and cache provenance.
+    """
+
+    key: tuple
+    preset: object
+    basis: ModalBasis
+    road_stiffness: np.ndarray | None
+    surface: TyreSurface
+    static_u: np.ndarray
+    static_exact: bool
+    contact: ContactGeometry
+    radius: float
+    rolling_radius: float
+    inflatable: bool
+    surface_shapes: np.ndarray
+    cavity_radius: float
+    info: dict = field(default_factory=dict)
+
+    @property
+    def has_pressure(self) -> bool:
+        return bool(getattr(self.preset, "pressure", 0.0) > 0)
+
+    @property
+    def deflection_mm(self) -> float:
+        return 1e3 * float(self.basis.deflection)
+
+    def mode_shape(self, modes: ComplexModes, index: int) -> np.ndarray:
+        """Complex shape of one complex mode at the surface nodes, (ns, 3): Φ_s · z."""
+        return np.einsum("ncm,m->nc", self.surface_shapes, modes.vectors[:, index])
+
+
+@dataclass(frozen=True, eq=False)
+class FastResult:
+    """The rotating model at one speed and its complex modes."""
+
+    params: Params
+    generation: int
+    bundle: BasisBundle
+    speed: float  # Ω (rad/s)
+    rot: RotatingModel
+    modes: ComplexModes
+    seconds: float
+
+    @property
+    def speed_ms(self) -> float:
+        return self.params.speed_kmh / KMH_PER_M_S
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return self.modes.frequencies_hz
+
+
+def mode_rows(modes: ComplexModes) -> list[dict]:
+    """One row per complex mode: frequency, signed harmonic, wave kind and purity, ζ, stability.
+
+    ``harmonic`` is the dominant signed harmonic (+n forward, −n backward,
+    :func:`solver.rolling.rotating.travelling_wave_labels`), ``purity`` its energy share and
+    ``label`` "forward" / "backward" / "standing", or "mixed" below :data:`PURITY_THRESHOLD`.
+    """
+    rows = []
+    labels = modes.labels
+    for j in range(modes.eigenvalues.size):
+        rows.append(
+            {
+                "index": j,
+                "frequency_hz": float(modes.frequencies_hz[j]),
+                "n": int(modes.n[j]),
+                "harmonic": int(modes.harmonic[j]),
+                "direction": modes.direction[j],
+                "purity": float(modes.purity[j]),
+                "label": labels[j],
+                "damping_ratio": float(modes.damping_ratio[j]),
+                "stable": bool(modes.stable[j]),
+            }
+        )
+    return rows
+
+
+def follow_mode(prev: ComplexModes, new: ComplexModes, index: int) -> int:
+    """The mode of ``new`` that continues mode ``index`` of ``prev`` (same basis): the largest
+    MAC of their modal vectors, |z_oldᴴ z_new|² / (|z_old|² |z_new|²). Labels are no guide under
+    load (several modes may share one), the shape is."""
+    z = prev.vectors[:, index]
+    w = new.vectors
+    mac = np.abs(z.conj() @ w) ** 2 / (np.vdot(z, z).real * np.einsum("ij,ij->j", w.conj(), w).real)
+    return int(np.argmax(mac))
+
+
+def split_summary(fast: FastResult, n: int = 2) -> dict:
+    """The n-wave pair of the unloaded tyre at rest, continued to the shown state, and its split.
+
+    The pair comes from :func:`solver.rolling.campbell.track_pair` on the shown basis with the shown
+    model's damping, road springs and centrifugal option (continued in load at rest, then in
+    speed; cached per basis). It is reported as ``tracked`` only while its members are still
+    n-waves: the backward member's dominant part −n (or a standing n wave) and the forward
+    member's +n (or standing n); their purities are part of the answer. Otherwise, or when the
+    continuation itself fails, ``tracked`` is False and ``reason`` says why; there is no
+    fallback pair.
+
+    Returns
+    -------
+    dict
+        ``n``, ``tracked``; when tracked ``backward_hz``, ``forward_hz``, ``split_hz``
+        (f_forward − f_backward), ``labels``, ``harmonic``, ``purity`` and ``index`` (the members'
+        rows in :func:`mode_rows`); else ``reason``.
+    """
+    rot = fast.rot
+    try:
+        pair = track_pair(
+            rot.basis,
+            rot.speed,
+            n=n,
+            damping=rot.damping,
+            extra_stiffness=rot.extra_stiffness,
+            centrifugal=rot.centrifugal,
+        )
+    except TrackingError as exc:
+        return {"n": n, "tracked": False, "reason": str(exc)}
+    problem = pair.problem()
+    if problem is not None:
+        return {"n": n, "tracked": False, "reason": problem}
+    m = pair.modes
+    labels = m.labels
+    f = m.frequencies_hz
+    return {
+        "n": n,
+        "tracked": True,
+        "backward_hz": float(f[0]),
+        "forward_hz": float(f[1]),
+        "split_hz": float(f[1] - f[0]),
+        "labels": labels,
+        "harmonic": (int(m.harmonic[0]), int(m.harmonic[1])),
+        "purity": (float(m.purity[0]), float(m.purity[1])),
+        "index": (int(pair.index[0]), int(pair.index[1])),
+    }
+
+
+def split_text(split: dict) -> str:
+    """One headline line of :func:`split_summary`."""
+    if not split["tracked"]:
+        return split["reason"]
+    marks = [
+        "" if lab != "mixed" else f" mixed {100 * p:.0f} %"
+        for lab, p in zip(split["labels"], split["purity"], strict=True)
+    ]
+    return (
+        f"n = {split['n']} split: {split['backward_hz']:.2f} / {split['forward_hz']:.2f} Hz "
+        f"(Δ = {split['split_hz']:.2f} Hz"
+        + (f"; {marks[0].strip() or 'clean'} / {marks[1].strip() or 'clean'}" if any(marks) else "")
+        + ")"
+    )
+
+
+def _basis_child(spec: dict) -> None:  # pragma: no cover - runs in the child process
+    """Child process body: compute a basis into the disk cache, report one JSON line."""
+    try:
+        from solver.presets import RingPreset, TorusPreset
+
+        cls = {"ring": RingPreset, "torus": TorusPreset}[spec["kind"]]
+        preset = cls(**spec["preset"])  # exactly the parent's preset: the same cache key
+        modal_basis(preset, n_modes=spec["n_modes"], pressure=spec["pressure"], load=spec["load"])
+        print(json.dumps({"status": "ok"}), flush=True)
+    except Exception as exc:
+        print(
+            json.dumps({"status": "error", "message": f"{type(exc).__name__}: {exc}"}), flush=True
+        )
+
+
+class Engine:
+    """Solver calls with small in-memory caches (bases, meshes, static shapes, Campbell)."""
+
+    def __init__(
+        self,
+        *,
+        max_bases: int = 6,
+        subprocess_kinds: tuple[str, ...] = ("torus",),
+        catalogue: Catalogue | None = None,
+        memory_limit_bytes: int | None = None,
+    ):
+        self.catalogue = catalogue if catalogue is not None else Catalogue()
+        self.memory_limit_bytes = memory_limit_bytes  # None: solver.memory's default share
+        self._bases: OrderedDict[tuple, BasisBundle] = OrderedDict()
+        self._max_bases = max_bases
+        self._campbell: OrderedDict[tuple, CampbellResult] = OrderedDict()
+        self._frf: OrderedDict[tuple, FRFResult] = OrderedDict()
+        self._dispersion: OrderedDict[tuple, DispersionResult] = OrderedDict()
+        self.frf_count = 0  # FRFs computed (not served from the cache)
+        self.dispersion_count = 0
+        self._models: dict = {}
+        self._lock = threading.Lock()
+        self.subprocess_kinds = subprocess_kinds
+        self.fast_count = 0
+        self.child: subprocess.Popen | None = None  # the last basis child process
+
+    # ---------------------------------------------------------------- presets and bases
+    def base_preset(self, params: Params):
+        """The catalogue's preset of a request (no override; raises PresetError/ValueError)."""
+        return self.catalogue.preset(params.model)
+
+    def preset(self, params: Params):
+        """The preset of a request, pressure override applied (raises PresetError/ValueError)."""
+        preset = self.base_preset(params)
+        if params.pressure_kpa is not None and preset.pressure > 0:
+            preset = preset.with_options(pressure=float(params.pressure_kpa) * 1e3)
+        return preset
+
+    def bundle(self, params: Params, check: Check, progress: Progress = _no_progress):
+        key = params.basis_key()
+        with self._lock:
+            if key in self._bases:
+                self._bases.move_to_end(key)
+                return self._bases[key]
+        t0 = time.perf_counter()
+        base = self.base_preset(params)
+        preset = self.preset(params)
+        # refuse, before any allocation, a model whose estimated peak memory does not fit
+        check_fits(preset, n_modes=int(params.n_modes), limit_bytes=self.memory_limit_bytes)
+        load = float(params.load_n) if params.load_n > 0 else None
+        if (
+            load is not None
+            and preset.kind == "ring"
+            and not (preset.foundation_radial > 0 or preset.foundation_tangential > 0)
+        ):
+            raise ValueError(
+                f"model {preset.name!r} is a free ring (no foundation): it cannot carry a road "
+                "load; set the load to 0 or choose a ring on a foundation (tyre-ring)"
+            )
+        pressure = preset.pressure if preset.pressure > 0 else None
+        progress(
+            None,
+            f"modal basis of {preset.name} ({params.n_modes} modes"
+            + (f", {load:g} N" if load else "")
+            + ")",
+        )
+        if preset.kind in self.subprocess_kinds:
+            self._basis_in_child(params, preset, pressure, load, check, progress)
+        full = modal_basis(preset, n_modes=int(params.n_modes), pressure=pressure, load=load)
+        t1 = time.perf_counter()
+        if check.basis_stale(key):
+            raise Superseded()
+        basis = full.elastic()
+        mesh = self._mesh(preset)
+        if not np.allclose(mesh.coords, basis.coords, atol=1e-9):
+            raise RuntimeError("the basis's nodes do not match the preset's mesh")
+        surface = surface_for(preset, mesh)
+        progress(None, "static deformed shape")
+        static_u, exact, road_y = self._static(preset, basis, surface, pressure, load, check, key)
+        contact = self._contact(basis, surface, static_u, road_y, load is not None)
+        dim = basis.dim
+        shapes = basis.shapes.reshape(-1, dim, basis.nmodes)[surface.nodes]
+        if dim == 2:
+            shapes = np.concatenate([shapes, np.zeros((shapes.shape[0], 1, shapes.shape[2]))], 1)
+        radius = float(np.mean(np.hypot(*basis.coords[basis.tread_nodes, :2].T)))
+        cavity = (
+            float(preset.tube_centre_radius)
+            if preset.kind == "torus"
+            else RING_CAVITY_FRACTION * radius
+        )
+        k_road = basis.road_stiffness() if load is not None else None
+        bundle = BasisBundle(
+            key=key,
+            preset=preset,
+            basis=basis,
+            road_stiffness=k_road,
+            surface=surface,
+            static_u=static_u,
+            static_exact=exact,
+            contact=contact,
+            radius=radius,
+            rolling_radius=rolling_radius_of(basis),
+            inflatable=bool(base.pressure > 0),
+            surface_shapes=shapes,
+            cavity_radius=cavity,
+            info={
+                "basis_seconds": t1 - t0,
+                "total_seconds": time.perf_counter() - t0,
+                "cache_hit": bool(full.info.get("cache_hit")),
+                "dof": int(full.free_dofs.size),
+            },
+        )
+        with self._lock:
+            self._bases[key] = bundle
+            while len(self._bases) > self._max_bases:
+                self._bases.popitem(last=False)
+        return bundle
+
+    def _basis_in_child(self, params, preset, pressure, load, check: Check, progress) -> None:
+        """Fill the disk cache from a child process; terminate it when the request goes stale.
+
+        A plain ``python -c`` child (not multiprocessing): it does not re-import the caller's
+        main module, and it can be killed at any point without harm (cache writes are atomic).
+        """
+        key = params.basis_key()
+        spec = {
+            "kind": preset.kind,
+            "preset": dataclasses.asdict(preset),
+            "n_modes": int(params.n_modes),
+            "pressure": pressure,
+            "load": load,
+        }
+        code = (
+            "import json, sys; from explorer.gui.engine import _basis_child; "
+            "_basis_child(json.loads(sys.argv[1]))"
+        )
+        proc = subprocess.Popen(
+            [sys.executable, "-c", code, json.dumps(spec)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        self.child = proc
+        t0 = time.monotonic()
+        try:
+            while proc.poll() is None:
+                try:
+                    proc.wait(0.25)
+                except subprocess.TimeoutExpired:
+                    pass
+                if check.basis_stale(key):
+                    raise Superseded()
+                progress(
+                    None,
+                    f"computing the modal basis of {preset.name}: "
+                    f"{time.monotonic() - t0:.0f} s (Cancel stops it)",
+                )
+            out, err = proc.communicate(timeout=10)
+        finally:
+            if proc.poll() is None:
+                proc.terminate()
+                try:
+                    proc.wait(5)
+                except subprocess.TimeoutExpired:  # pragma: no cover - defensive
+                    proc.kill()
+                    proc.wait()
+        report = {}
+        for line in out.splitlines()[::-1]:
+            with contextlib.suppress(ValueError):
+                report = json.loads(line)
+                break
+        if report.get("status") != "ok":
+            tail = err.strip().splitlines()[-1:] if err else []
+            raise RuntimeError(
+                report.get("message")
+                or (tail[0] if tail else f"the basis computation ended with code {proc.returncode}")
+            )
+
+    def _mesh(self, preset):
+        k = ("mesh", preset.kind, preset.source or preset.name, repr(preset))
+        if k not in self._models:
+            self._models[k] = ring_mesh(preset) if preset.kind == "ring" else torus_mesh(preset)
+        return self._models[k]
+
+    def _static(self, preset, basis, surface, pressure, load, check: Check, key):
+        """Static displacement of the surface nodes, whether it is exact, and the road height."""
+        carried = getattr(basis, "static_displacement", None)
+        if carried is not None:  # a basis that carries its equilibrium (future solver versions)
+            u = surface.node_rows(np.asarray(carried).reshape(-1, basis.dim))
+            road_y = getattr(basis, "road_height", None)
+            if road_y is None:
+                road_y = self._touch_height(basis, surface, u) + basis.deflection
+            return u, True, float(road_y)
+        if preset.kind == "ring":
+            mk = ("fe", preset.source or preset.name, repr(preset))
+            if mk not in self._models:
+                self._models[mk] = build_model(preset)
+            model = self._models[mk]
+
+            def cb(step, steps, it, res):
+                if check.basis_stale(key):
+                    raise Superseded()
+
+            if load is not None:
+                eq = solve_loaded(model, load=load, pressure=pressure, progress=cb)
+                u = surface.node_rows(eq.displacement)
+                return u, True, float(eq.contact.road_height)
+            eq = solve_inflation(model, pressure=pressure)
+            u = surface.node_rows(eq.displacement)
+            return u, True, self._touch_height(basis, surface, u)
+        # torus: the basis does not carry its equilibrium; draw the contact flattening only
+        u = np.zeros((surface.nodes.size, 3))
+        y_touch = self._touch_height(basis, surface, u)
+        road_y = y_touch + (basis.deflection if load is not None else 0.0)
+        if load is not None:
+            y = basis.coords[surface.nodes, 1]
+            u[:, 1] = np.maximum(road_y - y, 0.0)
+        return u, load is None, float(road_y)
+
+    @staticmethod
+    def _touch_height(basis: ModalBasis, surface: TyreSurface, u: np.ndarray) -> float:
+        y = basis.coords[surface.nodes, 1] + u[:, 1]
+        return float(y.min())
+
+    @staticmethod
+    def _contact(basis, surface: TyreSurface, static_u, road_y: float, loaded: bool):
+        if not loaded or basis.road_nodes is None or basis.road_nodes.size == 0:
+            return ContactGeometry(road_y=road_y, loaded=False, patch_points=np.zeros((0, 3)))
+        nodes = basis.road_nodes[basis.road_springs > 0]
+        c = np.zeros((nodes.size, 3))
+        c[:, : basis.dim] = basis.coords[nodes]
+        idx = np.searchsorted(surface.nodes, nodes)
+        ok = (idx < surface.nodes.size) & (
+            surface.nodes[np.minimum(idx, surface.nodes.size - 1)] == nodes
+        )
+        c[ok] += static_u[idx[ok]]
+        if basis.dim == 2:  # spread the line contact of the ring across its width
+            zs = np.linspace(-0.45, 0.45, 7) * surface.width
+            c = np.concatenate([c + np.array([0.0, 0.0, z]) for z in zs])
+        c[:, 1] = np.maximum(c[:, 1], road_y) + 1e-4
+        return ContactGeometry(road_y=road_y, loaded=True, patch_points=c)
+
+    # ---------------------------------------------------------------- fast stage
+    @staticmethod
+    def damping(params: Params) -> Damping:
+        return Damping.modal(float(params.damping_pct) / 100.0)
+
+    def fast(self, params: Params, generation: int, check: Check, progress=_no_progress):
+        """Complex modes at the requested speed (the bundle is computed first if needed)."""
+        bundle = self.bundle(params, check, progress)
+        t0 = time.perf_counter()
+        speed = omega_from_kmh(float(params.speed_kmh), radius_m=bundle.rolling_radius)
+        rot = rotating_model(
+            bundle.basis,
+            speed,
+            damping=self.damping(params),
+            extra_stiffness=bundle.road_stiffness,
+            centrifugal=bool(params.centrifugal),
+            prestress="linear",  # the unchecked Ω²K_σ model: the range check is a CLI option
+        )
+        modes = rot.modes()
+        self.fast_count += 1
+        return FastResult(
+            params=params,
+            generation=generation,
+            bundle=bundle,
+            speed=speed,
+            rot=rot,
+            modes=modes,
+            seconds=time.perf_counter() - t0,
+        )
+
+    # ---------------------------------------------------------------- plots' data
+    def campbell(self, fast: FastResult, check: Check, n_speeds: int = 41) -> CampbellResult:
+        p = fast.params
+        key = (
+            fast.bundle.key,
+            float(p.damping_pct),
+            float(p.max_speed_kmh),
+            n_speeds,
+            bool(p.centrifugal),
+        )
+        if key in self._campbell:
+            return self._campbell[key]
+        top = omega_from_kmh(float(p.max_speed_kmh), radius_m=fast.bundle.rolling_radius)
+        speeds = np.linspace(0.0, top, n_speeds)
+        res = campbell(
+            fast.bundle.basis,
+            speeds,
+            damping=self.damping(p),
+            extra_stiffness=fast.bundle.road_stiffness,
+            centrifugal=bool(p.centrifugal),
+            prestress="linear",
+            progress=lambda i, n: check(),
+        )
+        self._campbell[key] = res
+        while len(self._campbell) > 8:
+            self._campbell.popitem(last=False)
+        return res
+
+    @staticmethod
+    def frequency_grid(fast: FastResult, n: int) -> np.ndarray:
+        """Analysis frequencies (rad/s): up to the basis's top mode (≤ 500 Hz)."""
+        fmax = min(float(fast.bundle.basis.frequencies_hz.max()) * 1.02, 500.0)
+        return 2 * np.pi * np.linspace(max(fmax / n, 1.0), fmax, n)
+
+    @staticmethod
+    def _operating_key(fast: FastResult) -> tuple:
+        """What the rotating model of a result depends on: basis, speed, damping, prestress."""
+        p = fast.params
+        return (fast.bundle.key, float(fast.speed), float(p.damping_pct), bool(p.centrifugal))
+
+    @staticmethod
+    def _remember(cache: OrderedDict, key: tuple, value, size: int = 8):
+        cache[key] = value
+        while len(cache) > size:
+            cache.popitem(last=False)
+        return value
+
+    def point_frf(
+        self,
+        fast: FastResult,
+        n: int = 900,
+        *,
+        drive_beta: float = -np.pi / 2,
+        response_beta: float | None = None,
+        direction: str = "radial",
+    ) -> FRFResult:
+        """Point or transfer FRF H(ω) = eᵣᵀ (−ω²M + iωG + K)⁻¹ e_d of the rotating model.
+
+        Parameters
+        ----------
+        drive_beta, response_beta : float
+            Angles (rad) of the drive and response tread nodes (−π/2: the contact patch);
+            ``response_beta=None`` is the point FRF.
+        direction : {"radial", "tangential", "axial"}
+            Direction of both the force and the response.
+
+        Served from a cache when the rotating model and the options have not changed (a
+        transient run resubmits the same operating point).
+        """
+        p = fast.params
+        response_beta = drive_beta if response_beta is None else response_beta
+        key = (
+            *self._operating_key(fast),
+            p.frf_kind,
+            n,
+            float(drive_beta),
+            float(response_beta),
+            direction,
+        )
+        with self._lock:
+            hit = self._frf.get(key)
+        if hit is not None:
+            return hit
+        b = fast.bundle.basis
+        e_in = probe(b, tread_node_at(b, drive_beta), direction)
+        e_out = probe(b, tread_node_at(b, response_beta), direction)
+        # at an unstable speed frf refuses (UnstableSpeedError): the FRF panel says why in its
+        # tab, and the other panels still run
+        res = frf(
+            fast.rot, self.frequency_grid(fast, n), outputs=e_out, inputs=e_in, kind=p.frf_kind
+        )
+        self.frf_count += 1
+        with self._lock:
+            return self._remember(self._frf, key, res)
+
+    def dispersion(self, fast: FastResult, n: int = 180) -> DispersionResult:
+        """Dispersion map of the tread's radial FRFs (cached per operating point)."""
+        key = (*self._operating_key(fast), n)
+        with self._lock:
+            hit = self._dispersion.get(key)
+        if hit is not None:
+            return hit
+        b = fast.bundle.basis
+        order = int(min(max(int(b.n.max()) + 1, 8), b.tread_beta.size // 2))
+        res = dispersion(
+            fast.rot, self.frequency_grid(fast, n), drive_beta=-np.pi / 2, max_order=order
+        )
+        self.dispersion_count += 1
+        with self._lock:
+            return self._remember(self._dispersion, key, res)
+
+    @staticmethod
+    def markers(fast: FastResult) -> dict:
+        """Mechanism frequencies (Hz): tread impact v/λ and cavity resonance c/(2π r_cav)."""
+        p = fast.params
+        r_cav = p.cavity_radius_m if p.cavity_radius_m else fast.bundle.cavity_radius
+        lam = max(float(p.block_length_m), 1e-6)
+        return {
+            "tread_impact_hz": fast.speed_ms / lam,
+            "cavity_hz": SPEED_OF_SOUND / (2 * np.pi * r_cav),
+            "cavity_radius_m": float(r_cav),
+            "block_length_m": lam,
+        }
+
+
+def instability_text(fast: FastResult) -> str | None:
+    """Why the rotating model is unstable at this speed, in words (None when it is stable).
+
+    A mode with Re λ > 0 grows as exp(Re λ · t); the text names the fastest-growing mode (its
+    frequency, n, direction), its growth rate and doubling time ln 2 / Re λ, and the cause.
+    """
+    lam = np.asarray(fast.modes.eigenvalues)
+    grow = np.flatnonzero(lam.real > 0)
+    if grow.size == 0:
+        return None
+    m = fast.modes
+    j = int(grow[np.argmax(lam.real[grow])])
+    rate = float(lam.real[j])
+    p = fast.params
+    text = (
+        f"**⚠ Unstable at {p.speed_kmh:.0f} km/h:** {grow.size} mode(s) grow instead of "
+        f"decaying; the fastest, #{j + 1} ({m.frequencies_hz[j]:.2f} Hz, n = {int(m.n[j])}, "
+        f"{m.direction[j]}), grows at Re λ = {rate:.3g} 1/s (amplitude doubles every "
+        f"{np.log(2) / rate:.3g} s). "
+    )
+    if not p.centrifugal:
+        text += (
+            "Without the centrifugal prestress the spin softening −Ω²W outgrows the stiffness "
+            "(the thesis's model): switch *Centrifugal prestress* on, or lower the speed."
+        )
+    else:
+        text += (
+            "Even with the centrifugal prestress the gyroscopic and convective terms of this "
+            "model overcome its stiffness at this speed: lower the speed."
+        )
+    return text

@@ -1,0 +1,1 @@
+"""The result panels of the explorer's web GUI."""

@@ -1,0 +1,118 @@
+"""The interface between the explorer and its result panels.
+
+:class:`Panel` is one tab of the results window; :class:`PanelHost` is what a panel may use of
+the app that hosts it (:class:`explorer.gui.app.ExplorerApp` is one): the viser server, the engine
+and worker, the tyre view, and the two rules a panel must follow — GUI values it sets go inside
+``host.muted()`` (so they do not count as user input), and a panel drawing the tyre itself sets
+``host.scene_owner`` to itself (the mode animation then waits). Panels import this module, never
+the app, so the app can import its panels without an import cycle.
+"""
+
+from __future__ import annotations
+
+from contextlib import AbstractContextManager
+from typing import TYPE_CHECKING, Any, Protocol
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..engine import Engine, FastResult
+    from ..scene import ViserTyreView
+    from ..state import Check, Worker
+
+__all__ = ["Panel", "PanelHost", "resend"]
+
+
+def resend(handle) -> None:
+    """Send a control's current server value to every client again (viser's own setter
+    sends only a change; this repairs a client that shows a stale value).
+
+    Uses viser's internal message queue: viser 1.1 has no public way to force a re-send."""
+    from viser._messages import GuiUpdateMessage
+
+    impl = handle._impl
+    if impl.is_button:
+        return
+    impl.gui_api._websock_interface.queue_message(
+        GuiUpdateMessage(impl.uuid, {"value": impl.value})
+    )
+
+
+class PanelHost(Protocol):
+    """What a :class:`Panel` may use of the app that hosts it."""
+
+    server: Any
+    """The ``viser.ViserServer`` (GUI elements and the 3D scene)."""
+    engine: Engine
+    worker: Worker
+    tyre_view: ViserTyreView
+    legend: Any
+    """The colour-legend HTML element of the Animation folder."""
+    mode_dd: Any
+    play_button: Any
+    live: Any
+    """The live rerun logger (``explorer.recording.LiveLogger``) or None."""
+    scene_owner: Panel | None
+    """The panel drawing the tyre, or None (then the mode animation does)."""
+    catalogue: Any
+    """The models and roads a client may pick by name (``explorer.gui.userfiles.Catalogue``)."""
+    refused: int
+    """How many GUI values were refused (a panel counts its own refusals here too)."""
+
+    def muted(self) -> AbstractContextManager[None]:
+        """GUI values set by the server in this block do not count as user input."""
+        ...
+
+    def is_muted(self) -> bool:
+        """Whether the calling thread is inside :meth:`muted`."""
+        ...
+
+    def set_params(self, **changes) -> int:
+        """Submit the current parameters with ``changes`` to the worker; the request number."""
+        ...
+
+
+class Panel:
+    """One tab of the results window.
+
+    Subclasses set ``title`` and implement ``build`` (GUI elements, called inside the tab),
+    ``compute`` (on the worker thread, solver calls only; call ``check()`` between long steps)
+    and ``show`` (push the data to the GUI). ``fast`` panels run right after the complex modes, in
+    the 150 ms budget; the others once the sliders rest.
+
+    A transient panel looks like this (``solver.transient.stepping.simulate`` polls ``cancel``, so a
+    slider moved during a long run stops it at once; the full one, with a Run button, playback
+    and rerun logging, is :class:`explorer.gui.panels.transient.TransientPanel`)::
+
+        class TransientPanel(Panel):
+            title = "Transient"
+
+            def build(self, app):
+                self.image = app.server.gui.add_image(plots.text_image("…"))
+
+            def compute(self, app, fast, check):
+                rot = rotating_model(fast.bundle.basis, fast.speed,
+                                     damping=app.engine.damping(fast.params))  # no road springs
+                return simulate(rot, duration=0.2, cancel=check.stale)
+
+            def show(self, app, fast, res):
+                self.image.image = ...  # a figure of res.hub_force, res.total_contact_force
+
+        app.add_panel(TransientPanel())
+
+    and ``explorer.recording.record_transient`` logs its series to rerun.
+    """
+
+    title = "Panel"
+    icon = None
+    fast = False
+
+    def build(self, app: PanelHost) -> None:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def compute(self, app: PanelHost, fast: FastResult, check: Check):
+        return None
+
+    def show(self, app: PanelHost, fast: FastResult, data) -> None:  # pragma: no cover
+        raise NotImplementedError
+
+    def clear(self, app: PanelHost, message: str) -> None:
+        """Show that the panel has no data (e.g. after an error)."""

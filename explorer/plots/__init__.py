@@ -1,0 +1,1 @@
+"""matplotlib plots: images for the GUI, figures for the command line."""

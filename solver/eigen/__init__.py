@@ -1,0 +1,1 @@
+"""Modes about the static state: eigen-solvers by symmetry, the modal basis."""

@@ -1,0 +1,1 @@
+"""The finite-element model of a preset: mesh, shapes, assembly, materials, loads."""

@@ -1,0 +1,203 @@
+"""Solid elasticity: St Venant–Kirchhoff in total Lagrangian form, plane stress (2D) or 3D.
+
+Green–Lagrange strain ``E = (FᵀF − I)/2 = (H + Hᵀ + HᵀH)/2`` with ``H = ∇₀u``, ``F = I + H``
+(evaluated in the second form, free of cancellation at small strain), second Piola–Kirchhoff stress
+``S = λ tr(E) I + 2 μ E`` (plane stress: λ* = 2λμ/(λ + 2μ)), internal force and consistent tangent
+
+    f_int = ∫ Bᵀ S dV₀,      K_T = ∫ Bᵀ D B dV₀ + ∫ ∇₀Nᵀ S ∇₀N dV₀ ⊗ I,
+
+with ``B`` the variation of E (Voigt, engineering shear) at the current F. Adequate for the large
+rotations and small strains of a loaded tyre. With u = 0 the tangent is the linear stiffness.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..threads import map_chunks
+from .assembly import Quadrature
+
+__all__ = [
+    "Material",
+    "geometric_matrices",
+    "internal_force_and_tangent",
+    "lame_matrix",
+    "mass_matrices",
+]
+
+# Voigt pairs: 3D [11, 22, 33, 23, 13, 12]; 2D [11, 22, 12]
+_VOIGT = {3: [(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)], 2: [(0, 0), (1, 1), (0, 1)]}
+
+
+@dataclass(frozen=True)
+class Material:
+    """Isotropic linear material (Pa, -, kg/m³); ``thickness`` (m): out-of-plane size in 2D."""
+
+    youngs_modulus: float
+    poisson_ratio: float
+    density: float
+    thickness: float = 1.0
+
+
+def lame_matrix(mat: Material, dim: int) -> np.ndarray:
+    """The Voigt elasticity matrix D (3D, or plane stress in 2D), engineering shear strains."""
+    e, nu = mat.youngs_modulus, mat.poisson_ratio
+    mu = e / (2 * (1 + nu))
+    if dim == 3:
+        lam = e * nu / ((1 + nu) * (1 - 2 * nu))
+        d = np.zeros((6, 6))
+        d[:3, :3] = lam
+        d[np.arange(3), np.arange(3)] += 2 * mu
+        d[np.arange(3, 6), np.arange(3, 6)] = mu
+        return d
+    lam = e * nu / (1 - nu**2)  # plane stress λ*
+    return np.array([[lam + 2 * mu, lam, 0.0], [lam, lam + 2 * mu, 0.0], [0.0, 0.0, mu]])
+
+
+def _strain_operator(F: np.ndarray, dN: np.ndarray) -> np.ndarray:
+    """B[e, q, v, a*dim+i]: δE_v per δu_{a i} (Voigt, engineering shear)."""
+    dim = dN.shape[-1]
+    nel, nqp, nen, _ = dN.shape
+    pairs = _VOIGT[dim]
+    B = np.empty((nel, nqp, len(pairs), nen, dim))
+    for v, (p, q) in enumerate(pairs):
+        # δE_pq = ½(F_ip N_a,q + F_iq N_a,p) δu_ai; engineering: factor 2 for p ≠ q
+        if p == q:
+            B[:, :, v] = dN[:, :, :, None, p] * F[:, :, None, :, p]
+        else:
+            B[:, :, v] = (
+                dN[:, :, :, None, q] * F[:, :, None, :, p]
+                + dN[:, :, :, None, p] * F[:, :, None, :, q]
+            )
+    return B.reshape(nel, nqp, len(pairs), nen * dim)
+
+
+CHUNK = 32
+"""Elements per chunk of :func:`internal_force_and_tangent` (cache-sized work, in parallel)."""
+
+
+def internal_force_and_tangent(
+    quad: Quadrature, mat: Material, u_nodes: np.ndarray | None, *, tangent: bool = True
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
+    """Element internal forces and tangents of the SVK solid.
+
+    Evaluated in chunks of :data:`CHUNK` elements over the worker threads of
+    :mod:`solver.threads` (the chunks' temporaries stay in cache: about 3x faster than one pass
+    over all elements on two cores).
+
+    Parameters
+    ----------
+    quad : Quadrature
+        Reference quadrature data.
+    mat : Material
+        Material; in 2D ``mat.thickness`` scales the integrals (plane stress).
+    u_nodes : ndarray, shape (nnodes, dim), or None
+        Nodal displacements (m); None means the reference state (linear stiffness).
+    tangent : bool
+        False: forces and stresses only (``ke`` is None), a third of the cost.
+
+    Returns
+    -------
+    fe : ndarray, shape (nel, nen*dim)
+        Element internal forces (N).
+    ke : ndarray, shape (nel, nen*dim, nen*dim)
+        Element tangent stiffness, material + geometric (N/m).
+    stress : ndarray, shape (nel, nqp, nvoigt)
+        Second Piola–Kirchhoff stress at the quadrature points (Pa).
+    strain : ndarray, shape (nel, nqp, nvoigt)
+        Green–Lagrange strain (Voigt, engineering shear).
+    """
+    nel = quad.dN.shape[0]
+    parts = [slice(a, min(a + CHUNK, nel)) for a in range(0, nel, CHUNK)]
+
+    def run(part: slice):
+        sub = Quadrature(
+            N=quad.N[part],
+            dN=quad.dN[part],
+            weight=quad.weight[part],
+            X=quad.X[part],
+            nodes=quad.nodes[part],
+        )
+        return _svk_elements(sub, mat, u_nodes, tangent=tangent)
+
+    out = map_chunks(run, parts)
+    fe, ke, stress, strain = (
+        None if out[0][k] is None else np.concatenate([o[k] for o in out]) for k in range(4)
+    )
+    return fe, ke, stress, strain
+
+
+def _svk_elements(
+    quad: Quadrature, mat: Material, u_nodes: np.ndarray | None, *, tangent: bool
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
+    """:func:`internal_force_and_tangent` on one set of elements."""
+    dim = quad.dim
+    nel, nqp, nen, _ = quad.dN.shape
+    w = quad.weight * (mat.thickness if dim == 2 else 1.0)
+    D = lame_matrix(mat, dim)
+    eye = np.eye(dim)
+    if u_nodes is None:
+        H = np.zeros((nel, nqp, dim, dim))
+    else:
+        ue = u_nodes[quad.nodes]  # (nel, nen, dim)
+        H = np.einsum("eqaj,eai->eqij", quad.dN, ue)
+    F = H + eye
+    # E = (H + Hᵀ + HᵀH)/2, not (FᵀF − I)/2: the latter cancels to an absolute round-off of ε,
+    # a relative error ε/|E| that stalls Newton at low strain (inflation below ~5 kPa)
+    Egl = 0.5 * (H + np.swapaxes(H, 2, 3) + np.einsum("eqki,eqkj->eqij", H, H))
+    pairs = _VOIGT[dim]
+    strain = np.stack([Egl[:, :, p, q] * (1.0 if p == q else 2.0) for (p, q) in pairs], axis=-1)
+    stress = strain @ D  # D symmetric
+    B = _strain_operator(F, quad.dN)  # (nel, nqp, nv, nloc)
+    fe = np.einsum("eqvl,eqv->el", B, stress * w[..., None], optimize=True)
+    if not tangent:
+        return fe, None, stress, strain
+    # material part: Σ_q w Bᵀ D B = Σ_q (Lᵀ B √w)ᵀ (Lᵀ B √w) with D = L Lᵀ, one contraction per
+    # element (einsum's optimised path: a batched matmul through many small BLAS calls with
+    # threads thrashes on two shared cores, 30x slower)
+    L = np.linalg.cholesky(D)
+    BL = np.swapaxes(np.swapaxes(B, 2, 3) @ L, 2, 3) * np.sqrt(w)[:, :, None, None]
+    BL = BL.reshape(nel, nqp * len(pairs), nen * dim)
+    ke = np.einsum("ekl,ekm->elm", BL, BL, optimize=True)
+    # geometric part: ∫ N_a,j S_jl N_b,l δ_ik
+    S = np.zeros((nel, nqp, dim, dim))
+    for v, (p, q) in enumerate(pairs):
+        S[:, :, p, q] = stress[:, :, v]
+        S[:, :, q, p] = stress[:, :, v]
+    if u_nodes is not None and np.any(stress):
+        SdN = np.einsum("eqjl,eqbl->eqbj", S, quad.dN, optimize=True)
+        kg = np.einsum("eqaj,eqbj->eab", quad.dN * w[..., None, None], SdN, optimize=True)
+        ke = ke.reshape(nel, nen, dim, nen, dim)
+        ke += kg[:, :, None, :, None] * eye[None, None, :, None, :]
+        ke = ke.reshape(nel, nen * dim, nen * dim)
+    return fe, ke, stress, strain
+
+
+def mass_matrices(quad: Quadrature, mat: Material) -> np.ndarray:
+    """Consistent element mass matrices ρ ∫ NᵀN dV ⊗ I, shape (nel, nen*dim, nen*dim) (kg)."""
+    dim = quad.dim
+    w = quad.weight * (mat.thickness if dim == 2 else 1.0) * mat.density
+    me = np.einsum("eq,eqa,eqb->eab", w, quad.N, quad.N)
+    nel, nen, _ = me.shape
+    out = me[:, :, None, :, None] * np.eye(dim)[None, None, :, None, :]
+    return out.reshape(nel, nen * dim, nen * dim)
+
+
+def geometric_matrices(quad: Quadrature, mat: Material, stress: np.ndarray) -> np.ndarray:
+    """Element geometric (stress) stiffness ∫ ∇N S ∇Nᵀ dV ⊗ I of a given stress field.
+
+    ``stress`` is (nel, nqp, nvoigt) in Pa (second Piola–Kirchhoff, Voigt order of this module).
+    """
+    dim = quad.dim
+    nel, nqp, nen, _ = quad.dN.shape
+    w = quad.weight * (mat.thickness if dim == 2 else 1.0)
+    S = np.zeros((nel, nqp, dim, dim))
+    for v, (p, q) in enumerate(_VOIGT[dim]):
+        S[:, :, p, q] = stress[:, :, v]
+        S[:, :, q, p] = stress[:, :, v]
+    SdN = np.einsum("eqjl,eqbl->eqbj", S, quad.dN, optimize=True)
+    kg = np.einsum("eqaj,eqbj->eab", quad.dN * w[..., None, None], SdN, optimize=True)
+    out = kg[:, :, None, :, None] * np.eye(dim)[None, None, :, None, :]
+    return out.reshape(nel, nen * dim, nen * dim)

@@ -1,0 +1,1 @@
+"""The rolling tyre in the axle-fixed frame: rotating model and responses."""

@@ -1,0 +1,1 @@
+"""The static state: inflation and the loaded tyre on the road (Newton)."""

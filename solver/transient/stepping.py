@@ -1,0 +1,1001 @@
+"""Transient response of the rolling tyre on a road: exact discrete-time modal integration.
+
+The reduced rotating model (:mod:`solver.rolling.rotating`) in first-order form, ẋ = A x + [0;
+F(t)], is diagonalised once (A = V Λ V⁻¹) and stepped exactly in complex modal coordinates z = V⁻¹x
+with a first-order hold on the generalised force:
+
+    z_{k+1} = e^{λΔt} z_k + γ₀ q_k + γ₁ (q_{k+1} − q_k),   q = (V⁻¹)₂ F,
+    γ₀ = (e^{λΔt} − 1)/λ,   γ₁ = (e^{λΔt} − 1 − λΔt)/(λ²Δt).
+
+Road contact: Winkler springs k_j at candidate tread nodes near the patch (preselected by their
+static gap, thesis recommendation), compression only. The force F contains the *change* of the
+contact force from the static state the basis is about, ``Φ_cᵀ (f_c(t) − f_c0)``: the road springs
+are not in the basis, so they are counted once. The springs of the static patch are linear as
+long as their nodes stay in contact, so they join the linear system (K̃ + Φ_cᵀK_AΦ_c, stepped
+exactly) and only the residual r = k(max(g, 0) − s g) of nodes that leave or join the patch
+remains nonlinear. Because z_{k+1} depends on r_{k+1} only through γ₁, the contact displacement
+is ``u_c = u_c* + D r`` with the small one-step compliance D, and each step solves its contact
+consistently with that step's response by an active-set iteration (thesis recommendation 4)
+instead of lagging it one step.
+
+What depends on neither the road nor the duration (the discrete-time operators, the output
+projections, the hub rows) is a :class:`TransientOperators`, built once per rotating model,
+candidate set and step (:func:`transient_operators`, memoised on the model). The step loop is
+compiled (:mod:`solver.transient.kernel`, numba) with this module's numpy loop as the fallback
+(same result to round-off); the displacements and the hub force are projected inside the loop,
+and η, η̇ of all modes are built from the saved state only when asked for
+(:class:`ModalHistory`). Every product runs with BLAS at one thread.
+
+Also here: the thesis's own approach as a baseline and cross-check, the same reduced equations
+integrated by ``scipy.integrate.solve_ivp`` (RK45 as Matlab's ode45) with the contact force
+evaluated explicitly inside the right-hand side, and ``atol`` scaled to the response size.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..rolling.rotating import RotatingModel, rotating_model
+from ..rolling.speed import kmh_from_omega, rolling_radius_of
+from ..rolling.stability import StabilityReport, check_stable
+from ..rolling.steady_load import steady_rolling_force
+from ..threads import one_blas_thread
+from .excitation import PointForce
+from .road_profiles import RoadProfile, flat, heights
+
+__all__ = [
+    "ModalHistory",
+    "TransientOperators",
+    "TransientResult",
+    "simulate",
+    "simulate_ivp",
+    "spectrum",
+    "transient_operators",
+]
+
+
+class Cancelled(RuntimeError):
+    """The simulation was cancelled by its caller."""
+
+
+@dataclass(frozen=True, eq=False)
+class TransientResult:
+    """Time histories of a transient simulation (SI units).
+
+    Attributes
+    ----------
+    time : ndarray, (nt,)
+        s.
+    modal : ndarray, (nmodes, nt)
+        Modal coordinates η (√kg·m); a property, built on first access from ``history``.
+    modal_velocity : ndarray, (nmodes, nt)
+        η̇ (likewise).
+    history : ModalHistory
+        The saved stepped state, from which η and η̇ are built in one product when asked for.
+    displacement : ndarray, (nout, dim, nt)
+        Dynamic displacement of the requested nodes from the static state (m).
+    output_nodes : ndarray of int
+    contact_nodes : ndarray of int
+        Candidate contact nodes.
+    contact_force : ndarray, (ncand, nt)
+        Total (static + dynamic) contact force per candidate node (N).
+    total_contact_force : ndarray, (nt,)
+        N.
+    patch_length : ndarray, (nt,)
+        Contact length along the tread centre line (m).
+    hub_force : ndarray, (dim, nt)
+        Force of the tyre on the hub, static load included (N).
+    speed : float
+        Ω (rad/s).
+    belt_speed : float
+        v = Ω R (m/s), with R the rolling radius.
+    rolling_radius : float
+        R_e = R − δ/3 (m), :func:`solver.rolling.speed.rolling_radius_of`.
+    dt : float
+        Time step (s).
+    steps : int
+    wall_time : float
+        s.
+    road : str
+        Road description.
+    info : dict
+    stability : StabilityReport or None
+        Stability of the stepped linear system at Ω (:mod:`solver.rolling.stability`).
+    """
+
+    time: np.ndarray
+    history: ModalHistory = field(repr=False)
+    displacement: np.ndarray
+    output_nodes: np.ndarray
+    contact_nodes: np.ndarray
+    contact_force: np.ndarray
+    total_contact_force: np.ndarray
+    patch_length: np.ndarray
+    hub_force: np.ndarray
+    speed: float
+    belt_speed: float
+    rolling_radius: float
+    dt: float
+    steps: int
+    wall_time: float
+    road: str
+    info: dict = field(default_factory=dict)
+    stability: StabilityReport | None = None
+
+    @property
+    def modal(self) -> np.ndarray:
+        """η (nmodes, nt), built from the saved state on first access."""
+        return self.history.part(0)
+
+    @property
+    def modal_velocity(self) -> np.ndarray:
+        """η̇ (nmodes, nt), built with :attr:`modal`."""
+        return self.history.part(1)
+
+    def summary(self) -> dict:
+        """The CLI's ``--json`` summary: speed as Ω (rad/s) and v = 3.6 Ω R_e (km/h), the
+        stability fields of :meth:`solver.rolling.stability.StabilityReport.to_dict`, and the
+        outputs."""
+        hub = self.hub_force[1] - self.hub_force[1].mean()
+        out = {
+            "speed_rad_s": float(self.speed),
+            "speed_kmh": float(kmh_from_omega(self.speed, radius_m=self.rolling_radius)),
+            "rolling_radius_m": float(self.rolling_radius),
+        }
+        if self.stability is not None:
+            out.update(self.stability.to_dict())
+        return out | {
+            "duration_s": float(self.time[-1] - self.time[0]),
+            "steps": int(self.steps),
+            "modes": int(self.history.nmodes),
+            "max_contact_force_n": float(self.total_contact_force.max()),
+            "mean_contact_force_n": float(self.total_contact_force.mean()),
+            "rms_hub_force_n": float(np.sqrt(np.mean(hub**2))),
+            "wall_time_s": float(self.wall_time),
+        }
+
+
+def spectrum(signal: np.ndarray, dt: float, *, method: str = "welch", nperseg: int | None = None):
+    """One-sided spectrum of a sampled output: Welch PSD (units²/Hz) or FFT amplitude.
+
+    Returns (frequencies in Hz, values).
+    """
+    from scipy.signal import welch
+
+    x = np.asarray(signal, dtype=float)
+    if method == "welch":
+        return welch(x, fs=1.0 / dt, nperseg=nperseg or min(x.size, 4096))
+    if method == "fft":
+        amp = np.abs(np.fft.rfft(x)) * 2.0 / x.size
+        return np.fft.rfftfreq(x.size, dt), amp
+    raise ValueError(f"spectrum method {method!r} must be 'welch' or 'fft'")
+
+
+def _foh(lam: np.ndarray, dt: float):
+    """e^{λΔt}, γ₀, γ₁ of the first-order hold; ValueError naming ``dt`` when they overflow
+    (|λ|Δt far beyond any meaningful step: the exact step is then not representable)."""
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        x = lam * dt
+        e = np.exp(x)
+        small = np.abs(x) < 1e-4
+        g0 = np.where(small, dt * (1 + x / 2 + x**2 / 6), (e - 1) / np.where(small, 1, lam))
+        g1 = np.where(
+            small, dt * (0.5 + x / 6 + x**2 / 24), (e - 1 - x) / np.where(small, 1, lam**2 * dt)
+        )
+    if not (np.all(np.isfinite(e)) and np.all(np.isfinite(g0)) and np.all(np.isfinite(g1))):
+        raise ValueError(
+            f"dt = {dt:g} s: the exact step operators e^(λ dt) overflow for the fastest mode "
+            f"(|λ| = {np.abs(lam).max():.4g} 1/s); use a smaller time step"
+        )
+    return e, g0, g1
+
+
+def _candidates(basis, margin: float, road: RoadProfile | None):
+    if basis.road_nodes is None or basis.road_nodes.size == 0 or road is None:
+        return np.zeros(0, dtype=int)
+    return np.flatnonzero(basis.road_penetration > -margin)
+
+
+def solve_contact(
+    k: np.ndarray, gstar: np.ndarray, D: np.ndarray, active: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Contact forces f (N) with f = k max(g* − D f, 0), by active-set iteration.
+
+    ``k`` (N/m) the road springs, ``gstar`` (m) the gaps with no contact force, ``D`` (m/N) the
+    dense compliance of the candidate nodes, ``active`` the first guess of the nodes in contact.
+    Returns the forces and the final active set.
+    """
+    f, _, active = _ContactSolver(k, D).solve(gstar, active)
+    return f, active
+
+
+class _ContactSolver:
+    """Per-step contact residual r = k (max(g, 0) − s g), g = g* − D r, by active sets.
+
+    ``s`` flags the nodes whose springs k are already inside the linear system (the static
+    patch); with s = 0 this is the plain contact force f = k max(g* − D f, 0). For a set A of
+    nodes in contact, r = K_d g with K_d = diag(k (1_A − s)), so (I + K_d D) r = K_d g*. The
+    operator of each set is computed once and cached (the set changes only when a node enters
+    or leaves the patch); when A equals the static patch, r = 0 and nothing is solved.
+    """
+
+    def __init__(
+        self,
+        k: np.ndarray,
+        D: np.ndarray,
+        s: np.ndarray | None = None,
+        P: np.ndarray | None = None,
+        max_cache: int = 4096,
+    ):
+        self.k, self.D, self.cache, self.max_cache = k, D, {}, max_cache
+        self.s = np.zeros(k.size, dtype=bool) if s is None else s.astype(bool)
+        self.P = np.zeros((0, k.size)) if P is None else P
+        self.zero = np.zeros(k.size)
+
+    def _operator(self, active):
+        key = active.tobytes()
+        op = self.cache.get(key)
+        if op is None:
+            kd = self.k * (active.astype(float) - self.s)
+            a = np.flatnonzero(kd)
+            A = np.eye(a.size) + kd[a, None] * self.D[np.ix_(a, a)]
+            # only the columns of the nodes off their static state are ever needed
+            op = (
+                a,
+                np.linalg.solve(A, np.diag(kd[a])),
+                np.ascontiguousarray(self.D[:, a]),
+                self.P[:, a],
+            )
+            if len(self.cache) < self.max_cache:
+                self.cache[key] = op
+        return op
+
+    def stepper(self, beta: np.ndarray):
+        """Prepare :meth:`step` for the stepping loop: ``beta`` (nz,) weighs the modal force of
+        a contact residual in the next step's state (see :func:`simulate`)."""
+        self.s_key = self.s.tobytes()
+        self.p_beta = beta[:, None] * self.P
+        self.steps = {}
+
+    def step(self, gstar):
+        """One time step's contact: (g, a, g*_a, op), with a = None when no node is off its
+        static state (then r = 0 and g = g*). For a set a: r_a = op[1] @ g*_a and the next
+        step's modal force β ⊙ P r = op[3] @ g*_a.
+
+        The hot path of :func:`simulate`: a set that holds over several steps costs one lookup.
+        """
+        active = gstar > 0
+        key = active.tobytes()
+        if key == self.s_key:
+            return gstar, None, None, None
+        for _ in range(50):
+            op = self.steps.get(key)
+            if op is None:
+                a, inv, d_a, _ = self._operator(active)
+                # g = g* - D_a r_a and β P r with r_a = inv g*_a folded into one product each
+                op = (a, inv, d_a @ inv, self.p_beta[:, a] @ inv)
+                if len(self.steps) < self.max_cache:
+                    self.steps[key] = op
+            a = op[0]
+            if not a.size:
+                return gstar, None, None, None
+            ga = gstar[a]
+            g = gstar - op[2] @ ga
+            new_key = (g > 0).tobytes()
+            if new_key == key:
+                break
+            key = new_key
+            active = g > 0
+        return g, a, ga, op
+
+    def solve(self, gstar, active):
+        """Returns (r, g, active)."""
+        r, g, active, _ = self.solve_projected(gstar, active)
+        return r, g, active
+
+    def solve_projected(self, gstar, active):
+        """Returns (r, g, active, P r) with P r None when r = 0."""
+        new = gstar > 0
+        if not np.any(new ^ self.s):  # the static patch, unchanged: nothing to solve
+            return self.zero, gstar, new, None
+        active = new
+        r, g, pr = self.zero, gstar, None
+        for _ in range(50):
+            a, op, d_a, p_a = self._operator(active)
+            if a.size:
+                ra = op @ gstar[a]
+                g = gstar - d_a @ ra
+                r = np.zeros(self.k.size)
+                r[a] = ra
+                pr = p_a @ ra if p_a.shape[0] else None
+            else:
+                r, g, pr = self.zero, gstar, None
+            new = g > 0
+            if np.array_equal(new, active):
+                return r, g, active, pr
+            active = new
+        return r, g, active, pr
+
+
+@dataclass(frozen=True, eq=False)
+class TransientOperators:
+    """What :func:`simulate` needs that depends on neither the road nor the duration: the
+    discrete-time operators of one rotating model, candidate set and time step, and the output
+    projections. Built by :func:`transient_operators`, once per model, set and step.
+
+    With λ the eigenvalues of the linear system (the static patch's road springs included) and
+    z = V⁻¹x its complex modal state (one of each conjugate pair), a step is
+    z*_{k+1} = E ⊙ z*_k + b₀ ⊙ q_k + γ₁ ⊙ q_{k+1} + β ⊙ P_c r_k (see :func:`simulate`).
+
+    Attributes
+    ----------
+    dt : float
+        Time step Δt (s).
+    candidates : ndarray of int
+        Indices into ``basis.road_nodes`` of the contact candidates (nc of them).
+    nodes, stiffness, gap0, static_on, x, on_line, segment : ndarray, (nc,)
+        Their nodes, road spring k_j (N/m), static gap (m, > 0 in contact), static contact flag,
+        x coordinate (m), whether on the tread centre line, and tributary length (m).
+    phi_c : ndarray, (nc, m)
+        Vertical rows of the mode shapes at the candidates.
+    E, gamma1, b0, beta : ndarray, (nz,) complex
+        e^{λΔt}, γ₁, γ₀ − γ₁ and β = e^{λΔt}γ₁ + γ₀ − γ₁.
+    V1, V2 : ndarray, (m, nz) complex
+        [η; η̇] = Re([V1; V2] z) (doubled for the conjugate pairs).
+    Vinv : ndarray, (nz, 2m) complex
+        z = V⁻¹ x.
+    W2 : ndarray, (nz, m) complex
+        Modal force of a generalised force: q = W2 F.
+    Pc : ndarray, (nz, nc) complex
+        W2 Φ_cᵀ.
+    ac_ri, pbt_ri : ndarray, (nc, 2nz)
+        The gap rows (Re(A_c z) = ac_ri @ z_ri) and (β ⊙ P_c)ᵀ on the interleaved (re, im)
+        view of z.
+    lin : ndarray of int
+        The candidates in the static patch (their springs are in the linear system).
+    pct_lin_ri : ndarray, (nlin, 2nz)
+        P_cᵀ of those on the interleaved view: the road moves the linear springs' ends.
+    D : ndarray, (nc, nc)
+        One-step compliance Re(A_c γ₁ P_c) (m/N).
+    q_static : ndarray, (nz,) complex
+        Modal force of the steady rolling load.
+    f_roll : ndarray, (m,)
+        The steady rolling load (generalised, N·m/√kg).
+    v_ri : ndarray, (2m, 2nz)
+        [η; η̇] of z* on its interleaved view.
+    v_g1p : ndarray, (2m, nc)
+        [η; η̇] of a contact residual r through z = z* + γ₁ P_c r.
+    hub_z, hub_r, hub_f : ndarray, (dim, 2nz), (dim, nc), (dim, nc)
+        Hub force = hub_z z*_ri + hub_r r + hub_f f_c + hub_0 (rows of the basis's hub).
+    hub_0 : ndarray, (dim,)
+    """
+
+    dt: float
+    candidates: np.ndarray
+    nodes: np.ndarray
+    stiffness: np.ndarray
+    gap0: np.ndarray
+    static_on: np.ndarray
+    x: np.ndarray
+    on_line: np.ndarray
+    segment: np.ndarray
+    phi_c: np.ndarray
+    E: np.ndarray
+    gamma1: np.ndarray
+    b0: np.ndarray
+    beta: np.ndarray
+    V1: np.ndarray
+    V2: np.ndarray
+    Vinv: np.ndarray
+    W2: np.ndarray
+    Pc: np.ndarray
+    ac_ri: np.ndarray
+    lin: np.ndarray
+    pct_lin_ri: np.ndarray
+    pbt_ri: np.ndarray
+    D: np.ndarray
+    q_static: np.ndarray
+    f_roll: np.ndarray
+    v_ri: np.ndarray
+    v_g1p: np.ndarray
+    hub_z: np.ndarray
+    hub_r: np.ndarray
+    hub_f: np.ndarray
+    hub_0: np.ndarray
+    system: RotatingModel | None = None
+    """The stepped linear system (the model with the static patch's road springs), whose
+    stability :func:`simulate` checks before stepping."""
+
+    @property
+    def nz(self) -> int:
+        return self.E.size
+
+
+def _interleaved(a: np.ndarray) -> np.ndarray:
+    """Real matrix R with Re(a @ z) = R @ z.view(float) (columns re, im, re, im, …)."""
+    out = np.empty((a.shape[0], 2 * a.shape[1]))
+    out[:, 0::2] = a.real
+    out[:, 1::2] = -a.imag
+    return out
+
+
+def transient_operators(rot: RotatingModel, *, candidates: np.ndarray, dt: float):
+    """The :class:`TransientOperators` of a model, candidate set and step, built once.
+
+    Memoised on the model (``rot._cache``, so they live exactly as long as the model): a second
+    simulation at the same speed, candidate set and step does no set-up at all. The first call
+    diagonalises the linear system: the reduced model plus the static patch's road springs
+    Φ_cᵀ K_A Φ_c (a second rotating model, also kept on ``rot``).
+
+    Parameters
+    ----------
+    rot : RotatingModel
+    candidates : ndarray of int
+        Indices into ``rot.basis.road_nodes`` (from the static gap and ``margin``).
+    dt : float
+        Time step (s).
+    """
+    cand = np.asarray(candidates, dtype=int)
+    key = ("transient-ops", cand.tobytes(), float(dt))
+    ops = rot._cache.get(key)
+    if ops is None:
+        ops = _build_operators(rot, cand, float(dt))
+        rot._cache[key] = ops
+    return ops
+
+
+def _build_operators(rot: RotatingModel, cand: np.ndarray, dt: float) -> TransientOperators:
+    b = rot.basis
+    m, dim = rot.nmodes, b.dim
+    nodes_c = b.road_nodes[cand] if cand.size else np.zeros(0, dtype=int)
+    k_c = b.road_bed[cand] if cand.size else np.zeros(0)
+    gap0 = b.road_penetration[cand] if cand.size else np.zeros(0)
+    static_on = gap0 > 0
+    phi_c = b.shapes[dim * nodes_c + 1] if cand.size else np.zeros((0, m))
+    k_lin = k_c * static_on
+    with one_blas_thread():
+        # the static patch's road springs go into the linear system, integrated exactly; only
+        # the nodes that leave or join the patch are left to the per-step contact solve
+        lin = rot
+        if np.any(static_on):
+            key = ("transient-linear", cand.tobytes())
+            lin = rot._cache.get(key)
+            if lin is None:
+                k_road = phi_c.T @ (k_lin[:, None] * phi_c)
+                lin = rotating_model(
+                    b,
+                    rot.speed,
+                    damping=rot.damping,
+                    extra_stiffness=k_road,
+                    centrifugal=rot.centrifugal,
+                )
+                rot._cache[key] = lin
+        lam, V, Vinv = lin.diagonalise()
+        # a real system's modes come in conjugate pairs: step one of each and double its real
+        # part (exact, half the work); with real eigenvalues (overdamped modes) keep them all
+        upper = np.flatnonzero(lam.imag > 0)
+        lower = np.flatnonzero(lam.imag < 0)
+        paired = upper.size == lower.size and upper.size * 2 == lam.size
+        keep = upper if paired else np.arange(lam.size)
+        twice = 2.0 if paired else 1.0
+        lam = lam[keep]
+        V1 = twice * V[:m, keep]
+        V2 = twice * V[m:, keep]
+        W2 = Vinv[keep, m:]
+        E, g0, g1 = _foh(lam, dt)
+        f_roll = steady_rolling_force(rot)
+        Pc = W2 @ phi_c.T  # (nz, nc)
+        Ac = phi_c @ V1  # (nc, nz)
+        v12 = np.vstack([V1, V2])
+        v_ri = _interleaved(v12)
+        v_g1p = np.real(v12 @ (g1[:, None] * Pc))
+        beta = E * g1 + (g0 - g1)
+        hub_z, hub_r, hub_f, hub_0 = _hub_rows(
+            rot, v_ri, v_g1p, phi_c, k_c * np.maximum(gap0, 0.0), f_roll
+        )
+    return TransientOperators(
+        dt=dt,
+        candidates=cand,
+        nodes=nodes_c,
+        stiffness=k_c,
+        gap0=gap0,
+        static_on=static_on,
+        x=b.coords[nodes_c, 0] if cand.size else np.zeros(0),
+        on_line=np.isin(nodes_c, b.tread_nodes),
+        segment=b.road_area[cand] if cand.size and b.road_area is not None else np.zeros(cand.size),
+        phi_c=phi_c,
+        E=E,
+        gamma1=g1,
+        b0=g0 - g1,
+        beta=beta,
+        V1=V1,
+        V2=V2,
+        Vinv=Vinv[keep],
+        W2=W2,
+        Pc=Pc,
+        ac_ri=_interleaved(Ac),
+        lin=np.flatnonzero(static_on),
+        pct_lin_ri=np.ascontiguousarray(Pc.T[static_on]).view(float),
+        pbt_ri=np.ascontiguousarray((beta[:, None] * Pc).T).view(float),
+        D=np.ascontiguousarray(np.real(Ac @ (g1[:, None] * Pc))),
+        q_static=W2 @ f_roll,  # the rolling static deformation
+        f_roll=f_roll,
+        v_ri=v_ri,
+        v_g1p=v_g1p,
+        hub_z=hub_z,
+        hub_r=hub_r,
+        hub_f=hub_f,
+        hub_0=hub_0,
+        system=lin,
+    )
+
+
+def _hub_rows(rot, v_ri, v_g1p, phi_c, f_static, f_roll):
+    """Hub force as rows on the saved state: k_eff η + c_eff η̇ + m_h η̈-forcing + static load,
+
+        η̈ = −K̃η − C̃η̇ + f_roll + Φ_cᵀ(f_c − f_c0)
+
+    (point forces are left out of the hub's inertia term), with [η; η̇] = v_ri z*_ri + v_g1p r.
+    Returns (hub_z, hub_r, hub_f, hub_0)."""
+    b = rot.basis
+    dim, nc = b.dim, phi_c.shape[0]
+    static = np.zeros(dim)
+    static[1] = b.load
+    if b.hub is None:
+        return np.zeros((dim, v_ri.shape[1])), np.zeros((dim, nc)), np.zeros((dim, nc)), static
+    k_h, m_h, b_h, w_h = b.hub
+    om = rot.speed
+    # m_h η̈ without forming η̈ (dim rows instead of nmodes)
+    k_eff = k_h - om**2 * w_h - m_h @ rot.stiffness
+    c_eff = 2 * om * b_h - m_h @ rot.damping_matrix
+    h = np.hstack([k_eff, c_eff])
+    hub_f = m_h @ phi_c.T
+    return h @ v_ri, h @ v_g1p, hub_f, static + m_h @ f_roll - hub_f @ f_static
+
+
+def _one_blas_thread(fn):
+    """Run ``fn`` with BLAS at one thread: every product of a simulation is small or skinny,
+    and BLAS threads that wait on a busy core (then spin) slowed short runs 5-6x."""
+
+    @functools.wraps(fn)
+    def call(*args, **kwargs):
+        with one_blas_thread():
+            return fn(*args, **kwargs)
+
+    return call
+
+
+@_one_blas_thread
+def simulate(
+    rot: RotatingModel,
+    *,
+    duration: float,
+    dt: float | None = None,
+    road: RoadProfile | None = None,
+    forces: Sequence[PointForce] = (),
+    output_nodes: Sequence[int] = (),
+    contact: bool = True,
+    margin: float = 0.01,
+    save_every: int | None = None,
+    initial_modal: np.ndarray | None = None,
+    initial_velocity: np.ndarray | None = None,
+    progress: Callable[[float], None] | None = None,
+    cancel: Callable[[], bool] | None = None,
+    allow_unstable: bool = False,
+) -> TransientResult:
+    """Transient of the rotating reduced model with road contact and point forces.
+
+    Parameters
+    ----------
+    rot : RotatingModel
+        The reduced model at speed Ω (without road springs in its stiffness: the contact here is
+        the nonlinear road itself).
+    duration : float
+        Simulated time (s).
+    dt : float, optional
+        Time step (s), default 1e-4 s. The linear part (including the static patch's road
+        springs) is exact at any step; the error is second order, from nodes entering and leaving
+        the patch within a step: halving 1e-4 s changes contact forces by < 0.1 % of their
+        dynamic peak on a sine road (tests/test_transient.py).
+    road : RoadProfile, optional
+        Road under the tyre (default flat when the basis is loaded, none otherwise).
+    forces : sequence of PointForce
+        External point forces.
+    output_nodes : sequence of int
+        Nodes whose displacement is returned (the contact-patch centre is always added).
+    contact : bool
+        Include the road contact.
+    margin : float
+        Candidate contact nodes are those with static gap below ``margin`` (m).
+    save_every : int, optional
+        Keep every n-th step (default: a 10 kHz output rate, or every step if dt is longer).
+    initial_modal, initial_velocity : ndarray, optional
+        Initial η, η̇ (default rest at the static state).
+    progress : callable, optional
+        ``progress(fraction)`` about every 2 % of the run (after each block of steps, at
+        least 128 of them).
+    cancel : callable, optional
+        Returns True to stop; raises :class:`Cancelled` (polled with ``progress``).
+    allow_unstable : bool
+        Run even when the stepped linear system (the model plus the static patch's road
+        springs) is unstable at Ω; by default that raises
+        :class:`solver.rolling.stability.UnstableSpeedError` before any stepping (its free response
+        grows as e^{max Re λ t}: a result the model cannot stand behind).
+
+    Notes
+    -----
+    The set-up of a model, candidate set and step (:func:`transient_operators`) is paid by the
+    first call only. ``TYREMODAL_NUMBA`` chooses the step loop (``info["kernel"]``): ``auto``
+    (default), ``1`` compiled, ``0`` numpy; see :func:`_kernel`.
+    """
+    if rot.extra_stiffness is not None and np.any(rot.extra_stiffness):
+        raise ValueError(
+            "the rotating model already contains road springs (extra_stiffness): the transient "
+            "adds the nonlinear road itself, build the model without them"
+        )
+    b = rot.basis
+    if not (np.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration = {duration!r} s must be > 0")
+    fmax = float(b.frequencies_hz.max())
+    if road is None and b.load > 0:
+        road = flat()
+    if not contact:
+        road = None
+    del fmax  # the linear part is exact at any step: no stability or resolution limit from it
+    dt = float(dt) if dt is not None else 1e-4
+    if not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt = {dt!r} s must be > 0")
+    nsteps = int(np.ceil(duration / dt - 1e-9))
+    if nsteps > 20_000_000:
+        raise ValueError(f"{nsteps} steps is too many: raise dt or shorten the duration")
+    if save_every is None:
+        save_every = max(1, round(1e-4 / dt))
+    if save_every < 1:
+        raise ValueError(f"save_every = {save_every} must be >= 1")
+    t0 = time.perf_counter()
+    kernel = _kernel(nsteps)  # the compiled loop, or None for the numpy loop
+    m = rot.nmodes
+    phi = b.shapes
+    dim = b.dim
+    radius = rolling_radius_of(rot)
+    v_belt = rot.speed * radius
+    cand = _candidates(b, margin, road)
+    ops = transient_operators(rot, candidates=cand, dt=dt)
+    nz, nc = ops.nz, cand.size
+    k_c, gap0, static_on, x_c = ops.stiffness, ops.gap0, ops.static_on, ops.x
+    W2, q_static, lin, pct_lin = ops.W2, ops.q_static, ops.lin, ops.pct_lin_ri
+    k_road = k_c[lin]
+    stability = check_stable(ops.system, allow_unstable=allow_unstable)
+
+    centre = int(
+        b.tread_nodes[np.argmin(np.abs(np.angle(np.exp(1j * (b.tread_beta + np.pi / 2)))))]
+    )
+    outs = np.unique(np.concatenate([[centre], np.asarray(output_nodes, dtype=int)]))
+    out_dofs = (dim * outs[:, None] + np.arange(dim)).ravel()
+
+    space = [f for f in forces if f.fixed_to == "space"]
+    moving = [f for f in forces if f.fixed_to == "material"]
+    p_space = [W2 @ (phi.T @ f.distribution(b, 0.0, rot.speed)) for f in space]
+
+    def forcing(ts, q_ch):
+        """All that does not depend on the response, for many steps at once: returns the gaps
+        under the road, and writes the generalised force (rolling load, road on the linear
+        springs, forces) into ``q_ch`` (len(ts), nz)."""
+        if nc and road is not None:
+            r_ch = heights(road, x_c, ts, v_belt)
+            gap_ch = np.ascontiguousarray(gap0[None, :] + r_ch)
+            # the road under the static patch's springs, as a real product on the interleaved
+            # (re, im) view of P_cᵀ: no complex upcast
+            np.matmul(k_road[None, :] * r_ch[:, lin], pct_lin, out=q_ch.view(float))
+            q_ch += q_static[None, :]
+        else:
+            gap_ch = np.ascontiguousarray(np.broadcast_to(gap0, (ts.size, nc)))
+            q_ch[:] = q_static[None, :]
+        for f, p in zip(space, p_space, strict=True):
+            q_ch += np.array([f.signal(t) for t in ts])[:, None] * p[None, :]
+        for f in moving:
+            q_ch += np.array(
+                [(W2 @ (phi.T @ f.distribution(b, t, rot.speed))) * f.signal(t) for t in ts]
+            )
+        return gap_ch
+
+    z = np.zeros(nz, dtype=complex)
+    if initial_modal is not None or initial_velocity is not None:
+        x0 = np.concatenate(
+            [
+                np.zeros(m) if initial_modal is None else np.asarray(initial_modal, float),
+                np.zeros(m) if initial_velocity is None else np.asarray(initial_velocity, float),
+            ]
+        )
+        z = ops.Vinv @ x0
+    nsave = nsteps // save_every + 1
+    zs_out = np.empty((nsave, nz), dtype=complex)  # a row per saved step: contiguous writes
+    fc_out = np.empty((nsave, nc))  # contact force (N)
+    r_out = np.empty((nsave, nc))  # residual of the springs outside the linear system (N)
+
+    # start: the road as it is at t = 0 (explicit, no step taken yet)
+    q_start = np.empty((1, nz), dtype=complex)
+    gap_start = forcing(np.zeros(1), q_start)
+    g = gap_start[0] - ops.ac_ri @ z.view(float) if nc else np.zeros(0)
+    r = k_c * (np.maximum(g, 0.0) - static_on * g)  # the springs not in the linear system
+    # The state stepped is z* = z - γ₁ P r (z before this step's contact residual r): then
+    #   z*_{k+1} = e^{λΔt} z*_k + u_k + β P r_k,  u_k = (γ₀-γ₁) q^e_k + γ₁ q^e_{k+1},
+    #   β = e^{λΔt} γ₁ + γ₀ - γ₁,
+    # with q^e the response-independent force, computed for a whole chunk at once; and the
+    # contact's free gap g* = gap - Re(A_c z*). z itself is rebuilt for the saved steps only.
+    zs = z.copy()
+    pb = np.zeros(nz, dtype=complex)  # β P r of the previous step
+    q = q_start[0]
+    if nc and np.any(r):
+        zs = z - ops.gamma1 * (ops.Pc @ r)
+        pb = ops.beta * (ops.Pc @ r)
+    zs_out[0] = zs  # z* of the start (z = z* + γ₁ P r is rebuilt below)
+    compiled = kernel is not None
+    if kernel is None:
+        kernel = _numpy_kernel(ops)
+    zs_ri, pb_ri, zs_out_ri = zs.view(float), pb.view(float), zs_out.view(float)
+    e_ri, b0_ri, g1_ri = ops.E.view(float), ops.b0.view(float), ops.gamma1.view(float)
+    s_f = static_on.astype(float)
+    # outputs as rows on z*, projected by the loop at the saved steps: the displacement of the
+    # output nodes and the hub force; η and η̇ of all modes only when asked for (lazily)
+    v_o = np.hstack([phi[out_dofs], np.zeros((out_dofs.size, m))])
+    proj = np.ascontiguousarray(np.vstack([v_o @ ops.v_ri, ops.hub_z]))
+    proj_r = np.ascontiguousarray(np.vstack([v_o @ ops.v_g1p, ops.hub_r]))
+    proj_f = np.ascontiguousarray(np.vstack([np.zeros((out_dofs.size, nc)), ops.hub_f]))
+    y_out = np.empty((nsave, proj.shape[0]))
+    _save_rows(
+        slice(0, 1), g[None, :], k_c, s_f, proj, proj_r, proj_f, zs_out_ri, fc_out, r_out, y_out
+    )
+    report = max(min(nsteps // 50, 1000), 1)  # progress and cancel checks
+    chunk = max(report, 128)  # steps per block of response-independent terms (cache-sized)
+    q_ch = np.empty((chunk + 1, nz), dtype=complex)
+    t_loop = time.perf_counter()
+    for c0 in range(1, nsteps + 1, chunk):
+        c1 = min(c0 + chunk, nsteps + 1)
+        n = c1 - c0
+        q_ch[0] = q
+        gap_ch = forcing(np.arange(c0, c1) * dt, q_ch[1 : n + 1])
+        kernel(
+            c0,
+            zs_ri,
+            pb_ri,
+            e_ri,
+            b0_ri,
+            g1_ri,
+            q_ch[: n + 1].view(float),
+            gap_ch,
+            ops.ac_ri,
+            k_c,
+            s_f,
+            ops.D,
+            ops.pbt_ri,
+            save_every,
+            proj,
+            proj_r,
+            proj_f,
+            zs_out_ri,
+            fc_out,
+            r_out,
+            y_out,
+        )
+        q = q_ch[n].copy()
+        if progress is not None:
+            progress((c1 - 1) / nsteps)
+        if cancel is not None and cancel():
+            raise Cancelled(f"simulation cancelled at t = {(c1 - 1) * dt:.4g} s")
+    t_loop = time.perf_counter() - t_loop
+    t_out = np.arange(nsave) * (save_every * dt)
+    patch_out = (fc_out > 0) @ (ops.on_line * ops.segment) if nc else np.zeros(nsave)
+    ndo = out_dofs.size
+    disp = np.ascontiguousarray(y_out[:, :ndo].T).reshape(outs.size, dim, nsave)
+    hub = y_out[:, ndo:].T + ops.hub_0[:, None]
+    fc_out = fc_out.T  # (nc, nsave)
+    wall = time.perf_counter() - t0
+    return TransientResult(
+        time=t_out,
+        history=ModalHistory(zs_out_ri, r_out, ops.v_ri, ops.v_g1p),
+        displacement=disp,
+        output_nodes=outs,
+        contact_nodes=ops.nodes,
+        contact_force=fc_out,
+        total_contact_force=fc_out.sum(axis=0),
+        patch_length=patch_out,
+        hub_force=hub,
+        speed=rot.speed,
+        belt_speed=v_belt,
+        rolling_radius=radius,
+        dt=dt,
+        steps=nsteps,
+        wall_time=wall,
+        road=road.name if road is not None else "none",
+        info={
+            "candidates": int(nc),
+            "centre_node": centre,
+            "stepping_seconds": t_loop,
+            "kernel": "numba" if compiled else "numpy",
+        },
+        stability=stability,
+    )
+
+
+JIT_MIN_STEPS = 40_000
+"""Runs of at least this many steps load the compiled loop in a process that has not loaded
+numba yet: importing numba and loading its cached machine code cost 0.45-0.6 s CPU once per
+process, and the numpy loop costs 12-13 µs per step more than the compiled one (200 modes,
+benchmarks/transient.py): the break-even is near 40 000 steps."""
+
+
+def _kernel(nsteps: int):
+    """The compiled step loop (:func:`solver.transient.kernel.step_chunk`), or None for the
+    numpy loop. ``TYREMODAL_NUMBA`` chooses: ``1`` compiled whenever numba is installed, ``0``
+    numpy, ``auto`` (default) compiled once numba is loaded in this process or for runs of at
+    least :data:`JIT_MIN_STEPS` steps (so that a short command-line run does not pay for it)."""
+    mode = os.environ.get("TYREMODAL_NUMBA", "auto").strip().lower()
+    if mode not in ("0", "1", "auto"):
+        raise ValueError(f"TYREMODAL_NUMBA = {mode!r} must be 0, 1 or auto")
+    if mode == "0":
+        return None
+    if mode == "auto" and "numba" not in sys.modules and nsteps < JIT_MIN_STEPS:
+        return None
+    try:
+        from .kernel import step_chunk
+    except ImportError:  # numba not installed: the numpy loop
+        return None
+    return step_chunk
+
+
+def _numpy_kernel(ops: TransientOperators):
+    """The step loop in numpy, with :func:`solver.transient.kernel.step_chunk`'s arguments:
+    used without numba. Each active set's contact operator is computed once per call and
+    cached (the set changes only when a node enters or leaves the patch)."""
+    solver = _ContactSolver(ops.stiffness, ops.D, ops.static_on, ops.Pc)
+    solver.stepper(ops.beta)
+    E, b0, g1 = ops.E, ops.b0, ops.gamma1
+    ac_ri, step = ops.ac_ri, solver.step
+    nc = ops.stiffness.size
+
+    def run(k0, zs_ri, pb_ri, e, b0_, g1_, q_ri, gap, ac, k, s, D, pbt, save_every, *out):
+        proj, proj_r, proj_f, zs_out = out[:4]
+        zs, pb = zs_ri.view(complex), pb_ri.view(complex)
+        q = q_ri.view(complex)
+        u = b0[None, :] * q[:-1] + g1[None, :] * q[1:]
+        g = np.zeros(nc)
+        rows, gaps = [], []
+        for i in range(u.shape[0]):
+            zs *= E
+            zs += u[i]
+            zs += pb
+            if nc:
+                gstar = ac_ri @ zs_ri
+                np.subtract(gap[i], gstar, out=gstar)
+                g, a, ga, op = step(gstar)
+                if a is None:
+                    pb[:] = 0.0
+                else:
+                    pb[:] = op[3] @ ga
+            kk = k0 + i
+            if kk % save_every == 0:
+                j = kk // save_every
+                zs_out[j] = zs_ri
+                rows.append(j)
+                gaps.append(g)
+        if rows:
+            g_rows = np.array(gaps).reshape(len(rows), nc)
+            _save_rows(np.array(rows), g_rows, k, s, proj, proj_r, proj_f, zs_out, *out[4:])
+
+    return run
+
+
+def _save_rows(rows, g, k, s, proj, proj_r, proj_f, zs_out, fc_out, r_out, y_out):
+    """The saved outputs of the steps in ``rows`` from their gaps g (len(rows), nc), as
+    :func:`solver.transient.kernel.step_chunk` computes them: f = k max(g, 0),
+    r = f − k s g, y = proj z* + proj_r r + proj_f f."""
+    f = k[None, :] * np.maximum(g, 0.0)
+    r = f - (k * s)[None, :] * g
+    fc_out[rows] = f
+    r_out[rows] = r
+    y_out[rows] = zs_out[rows] @ proj.T + r @ proj_r.T + f @ proj_f.T
+
+
+class ModalHistory:
+    """η and η̇ of all modes at the saved steps, each built on first use from the saved stepped
+    state, [η; η̇] = v_ri z*_ri + v_g1p r (one product each, BLAS at one thread)."""
+
+    def __init__(self, zs_ri, r, v_ri, v_g1p):
+        self._parts = (zs_ri, r, v_ri, v_g1p)
+        self._built: dict[int, np.ndarray] = {}
+        self.nmodes = v_ri.shape[0] // 2
+
+    def part(self, which: int) -> np.ndarray:
+        """η (``which`` = 0) or η̇ (1), shape (nmodes, nsave)."""
+        out = self._built.get(which)
+        if out is None:
+            zs_ri, r, v_ri, v_g1p = self._parts
+            rows = slice(which * self.nmodes, (which + 1) * self.nmodes)
+            with one_blas_thread():
+                out = v_ri[rows] @ zs_ri.T
+                if r.shape[1]:
+                    out += v_g1p[rows] @ r.T
+            self._built[which] = out
+        return out
+
+    @property
+    def built(self) -> bool:
+        """Whether η or η̇ has been built."""
+        return bool(self._built)
+
+
+def simulate_ivp(
+    rot: RotatingModel,
+    *,
+    duration: float,
+    road: RoadProfile | None = None,
+    forces: Sequence[PointForce] = (),
+    contact: bool = True,
+    margin: float = 0.01,
+    t_eval: np.ndarray | None = None,
+    rtol: float = 1e-6,
+    atol: float | None = None,
+    response_scale: float | None = None,
+    method: str = "RK45",
+):
+    """The thesis's approach: the same reduced equations through ``solve_ivp`` (RK45 ≈ ode45).
+
+    The contact force is evaluated inside the right-hand side from the current state (explicit,
+    compression only), as in the thesis's ``con_force.m``. ``atol`` defaults to ``rtol`` times
+    ``response_scale`` (the expected modal amplitude; default from the static load): the
+    default absolute tolerance of 1e-6 is far too loose for modal coordinates of order 1e-4.
+
+    Returns the ``scipy.integrate`` solution object (``.t``, ``.y`` = [η; η̇]).
+    """
+    from scipy.integrate import solve_ivp
+
+    b = rot.basis
+    m = rot.nmodes
+    dim = b.dim
+    if road is None and b.load > 0:
+        road = flat()
+    if not contact:
+        road = None
+    v_belt = rot.speed * rolling_radius_of(rot)
+    cand = _candidates(b, margin, road)
+    nodes_c = b.road_nodes[cand] if cand.size else np.zeros(0, dtype=int)
+    k_c = b.road_bed[cand] if cand.size else np.zeros(0)
+    gap0 = b.road_penetration[cand] if cand.size else np.zeros(0)
+    f_static = k_c * np.maximum(gap0, 0.0)
+    x_c = b.coords[nodes_c, 0] if cand.size else np.zeros(0)
+    phi_c = b.shapes[dim * nodes_c + 1] if cand.size else np.zeros((0, m))
+    K, C = rot.stiffness, rot.damping_matrix
+    dist = [(f, b.shapes.T @ f.distribution(b, 0.0, rot.speed)) for f in forces]
+    f_steady = steady_rolling_force(rot)
+
+    def rhs(t, y):
+        eta, etad = y[:m], y[m:]
+        force = f_steady.copy()
+        if cand.size:
+            g = gap0 - phi_c @ eta
+            if road is not None:
+                g = g + road.height(x_c, t, v_belt)
+            force += phi_c.T @ (k_c * np.maximum(g, 0.0) - f_static)
+        for f, p in dist:
+            pp = p if f.fixed_to == "space" else b.shapes.T @ f.distribution(b, t, rot.speed)
+            force += pp * f.signal(t)
+        return np.concatenate([etad, force - K @ eta - C @ etad])
+
+    if atol is None:
+        scale = response_scale
+        if scale is None:
+            lam = np.diag(K).clip(min=1e-12)
+            scale = max(float(np.abs(phi_c.T @ f_static / lam).max()) if cand.size else 0.0, 1e-12)
+        atol = rtol * scale
+    t_end = duration if t_eval is None else max(duration, float(np.max(t_eval)))
+    return solve_ivp(
+        rhs, (0.0, t_end), np.zeros(2 * m), method=method, rtol=rtol, atol=atol, t_eval=t_eval
+    )
