@@ -1,11 +1,13 @@
 """Model presets: TOML files that name every parameter with its unit, validated on load.
 
 A preset is addressed by name (``tyre-ring``, looked up in ``assets/models``) or by a path to a
-``.toml`` file. Loading checks every field's type and range and rejects unknown keys, so that a typo
-never silently falls back to a default; a bad file raises :class:`PresetError` naming the file, the
-field and the allowed range.
+``.toml`` file. Each kind of preset has one declarative schema (pydantic models, one per TOML
+table): every field's type, range, unit and default are stated once, there, and both the file
+check and :meth:`RingPreset.with_options` read them from it. Unknown tables and keys are refused
+(a typo never silently falls back to a default); a bad file raises one :class:`PresetError`
+naming the file, the ``table.key``, the value and the allowed range with its unit.
 
-Two kinds of model exist:
+Two kinds of model are built in (further kinds register with :func:`register_preset_kind`):
 
 ``ring``
     A 2D in-plane ring (plane stress), given either by a solid circular section
@@ -20,22 +22,39 @@ Two kinds of model exist:
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 import tomllib
+import types
+import typing
+from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
+
+import annotated_types
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
+from pydantic.fields import FieldInfo
 
 __all__ = [
+    "Inflation",
+    "ModelTable",
     "PresetError",
+    "PresetKind",
     "RingPreset",
+    "Table",
     "TorusPreset",
     "assets_dir",
+    "checked_replace",
     "list_presets",
     "load_preset",
     "preset_from_text",
+    "preset_kinds",
+    "quantity",
+    "register_preset_kind",
+    "resolve_preset_path",
 ]
 
 
@@ -62,9 +81,171 @@ def list_presets() -> list[str]:
     return sorted(p.stem for p in (assets_dir() / "models").glob("*.toml"))
 
 
+# ------------------------------------------------------------------------------- the schema
+
+
+class Table(BaseModel):
+    """Base of one TOML table: frozen, strict types (no "1.0" for a number, no true for 1),
+    finite numbers only, unknown keys refused."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+
+
+def quantity(unit: str, doc: str, **bounds: float) -> Any:
+    """A numeric field's meaning, unit and bounds (``gt``, ``ge``, ``lt``, ``le``), stated once.
+
+    Use it as the metadata of an annotation, ``Annotated[float, quantity("m", "radius", gt=0)]``,
+    and give the default (if any) by assignment. ``unit`` is ``""`` for a pure number.
+    """
+    return Field(
+        description=f"{doc} ({unit})" if unit else doc, json_schema_extra={"unit": unit}, **bounds
+    )
+
+
+_POSITIVE_MODULUS = quantity("Pa", "Young's modulus E", gt=0)
+_POISSON = quantity("", "Poisson's ratio ν", ge=0, lt=0.5)
+_DENSITY = quantity("kg/m³", "density ρ", gt=0)
+_GRADING = quantity(
+    "", "circumferential grading a: element length ratio (1 - a)/(1 + a) at β = -π/2", ge=0, lt=0.9
+)
+
+
+class ModelTable(Table):
+    """``[model]``: what the preset is."""
+
+    name: str
+    kind: str
+    description: str = ""
+
+
+class Inflation(Table):
+    """``[inflation]``: the inflation pressure."""
+
+    pressure_pa: Annotated[float, quantity("Pa", "inflation pressure p", ge=0, le=5.0e6)] = 0.0
+
+
+class RingGeometry(Table):
+    """``[geometry]`` of a ring."""
+
+    radius_m: Annotated[float, quantity("m", "radius a of the centre line", gt=0, le=10)]
+    section: Literal["circular", "resultants"] = "circular"
+    section_radius_m: Annotated[
+        float | None, quantity("m", "radius of the solid circular section", gt=0, le=1)
+    ] = None
+    width_m: Annotated[float | None, quantity("m", "axial width b", gt=0, le=5)] = None
+
+
+class RingResultants(Table):
+    """``[section]`` of a ring given by its resultants (``geometry.section = "resultants"``)."""
+
+    axial_stiffness_n: Annotated[float, quantity("N", "axial stiffness EA", gt=0)]
+    bending_stiffness_n_m2: Annotated[float, quantity("N m²", "bending stiffness EI", gt=0)]
+    mass_per_length_kg_m: Annotated[float, quantity("kg/m", "mass per length ρA", gt=0)]
+
+
+class RingMaterial(Table):
+    """``[material]`` of a ring (E and ρ only with a circular section)."""
+
+    youngs_modulus_pa: Annotated[float | None, _POSITIVE_MODULUS] = None
+    poisson_ratio: Annotated[float, _POISSON] = 0.0
+    density_kg_m3: Annotated[float | None, _DENSITY] = None
+
+
+class RingFoundation(Table):
+    """``[foundation]``: springs from the centre line to the fixed rim, per metre of
+    circumference."""
+
+    radial_stiffness_n_m2: Annotated[float, quantity("N/m²", "radial foundation", ge=0)] = 0.0
+    tangential_stiffness_n_m2: Annotated[float, quantity("N/m²", "tangential foundation", ge=0)] = (
+        0.0
+    )
+
+
+class RingRoad(Table):
+    """``[road]`` of a ring: the Winkler bed per metre of circumference."""
+
+    bed_stiffness_n_m2: Annotated[float, quantity("N/m²", "Winkler road bed", gt=0)] = 1.0e7
+
+
+class RingMesh(Table):
+    """``[mesh]`` of a ring: 9-node quadrilaterals."""
+
+    circumferential_elements: Annotated[int, quantity("", "elements around", ge=8, le=4000)] = 180
+    radial_elements: Annotated[int, quantity("", "elements through", ge=1, le=16)] = 1
+    contact_refinement: Annotated[float, _GRADING] = 0.0
+
+
+class RingFile(Table):
+    """A ``kind = "ring"`` preset file."""
+
+    model: ModelTable
+    geometry: RingGeometry
+    section: RingResultants | None = None
+    material: RingMaterial = RingMaterial()
+    foundation: RingFoundation = RingFoundation()
+    inflation: Inflation = Inflation()
+    road: RingRoad = RingRoad()
+    mesh: RingMesh = RingMesh()
+
+
+class TorusGeometry(Table):
+    """``[geometry]`` of a torus."""
+
+    outer_radius_m: Annotated[float, quantity("m", "outermost (tread) radius", gt=0, le=10)]
+    tube_radius_m: Annotated[float, quantity("m", "outer radius of the tube", gt=0, lt=10)]
+    wall_thickness_m: Annotated[float, quantity("m", "wall thickness", gt=0, lt=10)]
+    rim_half_angle_deg: Annotated[
+        float, quantity("deg", "clamped half-angle about the innermost point", ge=0, le=170)
+    ]
+
+
+class TorusMaterial(Table):
+    """``[material]`` of a torus: isotropic."""
+
+    youngs_modulus_pa: Annotated[float, _POSITIVE_MODULUS]
+    poisson_ratio: Annotated[float, _POISSON]
+    density_kg_m3: Annotated[float, _DENSITY]
+
+
+class TorusRoad(Table):
+    """``[road]`` of a torus: the Winkler bed per m² of footprint."""
+
+    bed_stiffness_n_m3: Annotated[float, quantity("N/m³", "Winkler road bed", gt=0)] = 1.0e8
+
+
+class TorusMesh(Table):
+    """``[mesh]`` of a torus: 27-node hexahedra."""
+
+    circumferential_elements: Annotated[int, quantity("", "elements around", ge=8, le=2000)] = 64
+    section_elements: Annotated[int, quantity("", "elements along the arc", ge=2, le=400)] = 24
+    wall_elements: Annotated[int, quantity("", "elements through the wall", ge=1, le=8)] = 1
+    contact_refinement: Annotated[float, _GRADING] = 0.0
+
+
+class TorusFile(Table):
+    """A ``kind = "torus"`` preset file."""
+
+    model: ModelTable
+    geometry: TorusGeometry
+    material: TorusMaterial
+    inflation: Inflation = Inflation()
+    road: TorusRoad = TorusRoad()
+    mesh: TorusMesh = TorusMesh()
+
+
+# ------------------------------------------------------------------------ the resolved presets
+
+
+def _toml(key: str, *, scale: float = 1.0) -> Any:
+    """A preset attribute that is the file's ``table.key`` times ``scale`` (checked against it)."""
+    return dataclasses.field(metadata={"toml": key, "scale": scale})
+
+
 @dataclass(frozen=True, kw_only=True)
 class RingPreset:
     """A 2D in-plane ring (SI units). The section is the equivalent rectangle ``thickness × width``.
+
+    The defaults and ranges are those of the file schema (:class:`RingFile`).
 
     Attributes
     ----------
@@ -90,19 +271,19 @@ class RingPreset:
     name: str
     description: str = ""
     source: str = ""
-    radius: float
+    radius: float = _toml("geometry.radius_m")
     thickness: float
-    width: float
-    youngs_modulus: float
-    poisson_ratio: float
-    density: float
-    pressure: float = 0.0
-    foundation_radial: float = 0.0
-    foundation_tangential: float = 0.0
-    road_stiffness: float = 1.0e7
-    circumferential_elements: int = 180
-    radial_elements: int = 1
-    contact_refinement: float = 0.0
+    width: float = _toml("geometry.width_m")
+    youngs_modulus: float = _toml("material.youngs_modulus_pa")
+    poisson_ratio: float = _toml("material.poisson_ratio")
+    density: float = _toml("material.density_kg_m3")
+    pressure: float = _toml("inflation.pressure_pa")
+    foundation_radial: float = _toml("foundation.radial_stiffness_n_m2")
+    foundation_tangential: float = _toml("foundation.tangential_stiffness_n_m2")
+    road_stiffness: float = _toml("road.bed_stiffness_n_m2")
+    circumferential_elements: int = _toml("mesh.circumferential_elements")
+    radial_elements: int = _toml("mesh.radial_elements")
+    contact_refinement: float = _toml("mesh.contact_refinement")
 
     kind = "ring"
 
@@ -132,15 +313,15 @@ class RingPreset:
         return self.pressure * self.width * self.radius
 
     def with_options(self, **changes: Any) -> RingPreset:
-        """A copy with some fields changed (re-validated)."""
-        new = dataclasses.replace(self, **changes)
-        _validate_ring(new, self.source or self.name)
-        return new
+        """A copy with some fields changed, checked against the file schema's ranges."""
+        return checked_replace(self, **changes)
 
 
 @dataclass(frozen=True, kw_only=True)
 class TorusPreset:
     """A 3D toroidal tyre (SI units): tube of circular section, wall meshed with 27-node hexahedra.
+
+    The defaults and ranges are those of the file schema (:class:`TorusFile`).
 
     Attributes
     ----------
@@ -168,19 +349,19 @@ class TorusPreset:
     name: str
     description: str = ""
     source: str = ""
-    outer_radius: float
-    tube_radius: float
-    wall_thickness: float
-    rim_half_angle: float
-    youngs_modulus: float
-    poisson_ratio: float
-    density: float
-    pressure: float = 0.0
-    road_stiffness: float = 1.0e8
-    circumferential_elements: int = 64
-    section_elements: int = 24
-    wall_elements: int = 1
-    contact_refinement: float = 0.0
+    outer_radius: float = _toml("geometry.outer_radius_m")
+    tube_radius: float = _toml("geometry.tube_radius_m")
+    wall_thickness: float = _toml("geometry.wall_thickness_m")
+    rim_half_angle: float = _toml("geometry.rim_half_angle_deg", scale=math.pi / 180.0)
+    youngs_modulus: float = _toml("material.youngs_modulus_pa")
+    poisson_ratio: float = _toml("material.poisson_ratio")
+    density: float = _toml("material.density_kg_m3")
+    pressure: float = _toml("inflation.pressure_pa")
+    road_stiffness: float = _toml("road.bed_stiffness_n_m3")
+    circumferential_elements: int = _toml("mesh.circumferential_elements")
+    section_elements: int = _toml("mesh.section_elements")
+    wall_elements: int = _toml("mesh.wall_elements")
+    contact_refinement: float = _toml("mesh.contact_refinement")
 
     kind = "torus"
 
@@ -190,213 +371,275 @@ class TorusPreset:
         return self.outer_radius - self.tube_radius
 
     def with_options(self, **changes: Any) -> TorusPreset:
-        """A copy with some fields changed (re-validated)."""
-        new = dataclasses.replace(self, **changes)
-        _validate_torus(new, self.source or self.name)
-        return new
+        """A copy with some fields changed, checked against the file schema's ranges."""
+        return checked_replace(self, **changes)
 
 
 Preset = RingPreset | TorusPreset
 
-# ---------------------------------------------------------------------------------------------
-# schema: section -> key -> (python type, lower bound, upper bound, bound kinds, description)
-# bound kinds: "[]" closed, "()" open, "[)" ...
-_Num = (int, float)
+
+# --------------------------------------------------------------------------- the kinds' registry
 
 
-def _rng(lo: float | None, hi: float | None, kind: str = "[]") -> tuple:
-    return (lo, hi, kind)
+@dataclass(frozen=True, kw_only=True)
+class PresetKind:
+    """What a ``[model] kind`` needs: its file schema, its preset class and the rules between
+    fields that no single field's range can state.
+
+    Attributes
+    ----------
+    schema : type[pydantic.BaseModel]
+        The file: one field per TOML table (each a :class:`Table`); must have ``model``
+        (:class:`ModelTable`).
+    preset : type
+        The resolved preset: a frozen dataclass with a class attribute ``kind``; the attributes
+        that stand for a file key say so by ``metadata={"toml": "table.key", "scale": s}``
+        (value = file value × s), so that :func:`checked_replace` checks them.
+    build : callable
+        ``build(file, where) -> preset`` from a validated file (raises :class:`PresetError`).
+    check : callable
+        ``check(preset, where)``: the rules between fields (raises :class:`PresetError`).
+    """
+
+    schema: type[BaseModel]
+    preset: type
+    build: Callable[[Any, str], Any]
+    check: Callable[[Any, str], None]
 
 
-_COMMON_MODEL = {"name": (str, None), "kind": (str, None), "description": (str, None)}
-
-_RING_SCHEMA: dict[str, dict[str, tuple]] = {
-    "model": _COMMON_MODEL,
-    "geometry": {
-        "radius_m": (_Num, _rng(0.0, 10.0, "(]")),
-        "section": (str, None),
-        "section_radius_m": (_Num, _rng(0.0, 1.0, "(]")),
-        "width_m": (_Num, _rng(0.0, 5.0, "(]")),
-    },
-    "section": {
-        "axial_stiffness_n": (_Num, _rng(0.0, None, "()")),
-        "bending_stiffness_n_m2": (_Num, _rng(0.0, None, "()")),
-        "mass_per_length_kg_m": (_Num, _rng(0.0, None, "()")),
-    },
-    "material": {
-        "youngs_modulus_pa": (_Num, _rng(0.0, None, "()")),
-        "poisson_ratio": (_Num, _rng(0.0, 0.5, "[)")),
-        "density_kg_m3": (_Num, _rng(0.0, None, "()")),
-    },
-    "foundation": {
-        "radial_stiffness_n_m2": (_Num, _rng(0.0, None, "[)")),
-        "tangential_stiffness_n_m2": (_Num, _rng(0.0, None, "[)")),
-    },
-    "inflation": {"pressure_pa": (_Num, _rng(0.0, 5.0e6, "[]"))},
-    "road": {"bed_stiffness_n_m2": (_Num, _rng(0.0, None, "()"))},
-    "mesh": {
-        "circumferential_elements": (int, _rng(8, 4000, "[]")),
-        "radial_elements": (int, _rng(1, 16, "[]")),
-        "contact_refinement": (_Num, _rng(0.0, 0.9, "[)")),
-    },
-}
-
-_TORUS_SCHEMA: dict[str, dict[str, tuple]] = {
-    "model": _COMMON_MODEL,
-    "geometry": {
-        "outer_radius_m": (_Num, _rng(0.0, 10.0, "(]")),
-        "tube_radius_m": (_Num, _rng(0.0, 10.0, "()")),
-        "wall_thickness_m": (_Num, _rng(0.0, 10.0, "()")),
-        "rim_half_angle_deg": (_Num, _rng(0.0, 170.0, "[]")),
-    },
-    "material": {
-        "youngs_modulus_pa": (_Num, _rng(0.0, None, "()")),
-        "poisson_ratio": (_Num, _rng(0.0, 0.5, "[)")),
-        "density_kg_m3": (_Num, _rng(0.0, None, "()")),
-    },
-    "inflation": {"pressure_pa": (_Num, _rng(0.0, 5.0e6, "[]"))},
-    "road": {"bed_stiffness_n_m3": (_Num, _rng(0.0, None, "()"))},
-    "mesh": {
-        "circumferential_elements": (int, _rng(8, 2000, "[]")),
-        "section_elements": (int, _rng(2, 400, "[]")),
-        "wall_elements": (int, _rng(1, 8, "[]")),
-        "contact_refinement": (_Num, _rng(0.0, 0.9, "[)")),
-    },
-}
+_KINDS: dict[str, PresetKind] = {}
 
 
-def _range_text(rng: tuple) -> str:
-    lo, hi, kind = rng
-    left = "-inf" if lo is None else f"{lo:g}"
-    right = "inf" if hi is None else f"{hi:g}"
-    return f"{kind[0]}{left}, {right}{kind[1]}"
+def register_preset_kind(kind: str, entry: PresetKind) -> None:
+    """Make ``[model] kind = "<kind>"`` loadable (a kind is registered once)."""
+    if kind in _KINDS and _KINDS[kind] != entry:
+        raise ValueError(f"preset kind {kind!r} is registered already")
+    _KINDS[kind] = entry
 
 
-def _in_range(v: float, rng: tuple) -> bool:
-    """Whether ``v`` lies in the range; exact for integers of any size (no float conversion)."""
-    lo, hi, kind = rng
-    if lo is not None and (v < lo or (kind[0] == "(" and v == lo)):
-        return False
-    return not (hi is not None and (v > hi or (kind[1] == ")" and v == hi)))
+def preset_kinds() -> dict[str, PresetKind]:
+    """The registered kinds (a copy)."""
+    return dict(_KINDS)
 
 
-def _check_schema(data: dict, schema: dict, where: str) -> dict[str, Any]:
-    """Type- and range-check ``data`` against ``schema``; return a flat ``section.key`` dict."""
-    flat: dict[str, Any] = {}
-    for section, body in data.items():
-        if section not in schema:
-            raise PresetError(
-                f"{where}: unknown section [{section}] (allowed: {', '.join(sorted(schema))})"
-            )
-        if not isinstance(body, dict):
-            raise PresetError(f"{where}: [{section}] must be a table")
-        for key, value in body.items():
-            field = f"{section}.{key}"
-            if key not in schema[section]:
-                allowed = ", ".join(sorted(schema[section]))
-                raise PresetError(
-                    f"{where}: unknown field {field} (allowed in [{section}]: {allowed})"
-                )
-            typ, rng = schema[section][key]
-            if isinstance(value, bool) or not isinstance(value, typ):
-                tname = "integer" if typ is int else "number" if typ == _Num else "string"
-                raise PresetError(
-                    f"{where}: field {field} must be a {tname}, "
-                    f"got {type(value).__name__} {value!r}"
-                )
-            if rng is not None:
-                finite = isinstance(value, int) or math.isfinite(value)
-                if not finite or not _in_range(value, rng):
-                    raise PresetError(
-                        f"{where}: field {field} = {value!r} is out of range {_range_text(rng)}"
-                    )
-            flat[field] = value
-    return flat
+# ------------------------------------------------------------------------------------ messages
 
 
-def _require(flat: dict, field: str, where: str) -> Any:
-    if field not in flat:
-        raise PresetError(f"{where}: missing required field {field}")
-    return flat[field]
+def _table_class(schema: type[BaseModel], name: str) -> type[BaseModel] | None:
+    """The :class:`Table` class of the file field ``name`` (``X | None`` unwrapped)."""
+    ann = schema.model_fields[name].annotation
+    for t in (ann, *typing.get_args(ann)):
+        if isinstance(t, type) and issubclass(t, BaseModel):
+            return t
+    return None
 
 
-# dataclass field -> schema field, for the fields :meth:`with_options` may change directly
-_RING_FIELDS = {
-    "radius": "geometry.radius_m",
-    "pressure": "inflation.pressure_pa",
-    "circumferential_elements": "mesh.circumferential_elements",
-    "radial_elements": "mesh.radial_elements",
-    "contact_refinement": "mesh.contact_refinement",
-    "poisson_ratio": "material.poisson_ratio",
-    "youngs_modulus": "material.youngs_modulus_pa",
-    "density": "material.density_kg_m3",
-    "width": "geometry.width_m",
-    "foundation_radial": "foundation.radial_stiffness_n_m2",
-    "foundation_tangential": "foundation.tangential_stiffness_n_m2",
-    "road_stiffness": "road.bed_stiffness_n_m2",
-}
-_TORUS_FIELDS = {
-    "outer_radius": "geometry.outer_radius_m",
-    "tube_radius": "geometry.tube_radius_m",
-    "wall_thickness": "geometry.wall_thickness_m",
-    "pressure": "inflation.pressure_pa",
-    "circumferential_elements": "mesh.circumferential_elements",
-    "section_elements": "mesh.section_elements",
-    "wall_elements": "mesh.wall_elements",
-    "contact_refinement": "mesh.contact_refinement",
-    "poisson_ratio": "material.poisson_ratio",
-    "youngs_modulus": "material.youngs_modulus_pa",
-    "density": "material.density_kg_m3",
-    "road_stiffness": "road.bed_stiffness_n_m3",
-}
+def _field(schema: type[BaseModel], dotted: str) -> FieldInfo:
+    table, key = dotted.split(".")
+    return _table_class(schema, table).model_fields[key]
 
 
-def _check_fields(p: Any, fields: dict[str, str], schema: dict, where: str) -> None:
-    """Type and range of a preset's dataclass fields against the file schema (the same limits a
-    file gets, so an override cannot skip them)."""
-    for attr, dotted in fields.items():
-        section, key = dotted.split(".")
-        typ, rng = schema[section][key]
-        value = getattr(p, attr)
-        if typ is int and (isinstance(value, bool) or not isinstance(value, int)):
-            raise PresetError(
-                f"{where}: field {dotted} must be an integer, got {type(value).__name__} {value!r}"
-            )
-        if isinstance(value, bool) or not isinstance(value, _Num):
-            raise PresetError(
-                f"{where}: field {dotted} must be a number, got {type(value).__name__} {value!r}"
-            )
-        finite = isinstance(value, int) or math.isfinite(value)
-        if rng is not None and (not finite or not _in_range(value, rng)):
-            raise PresetError(
-                f"{where}: field {dotted} = {value!r} is out of range {_range_text(rng)}"
-            )
+def _range_text(info: FieldInfo) -> str:
+    """``[0, 0.5)`` and the unit, from the field's own bounds."""
+    lo, hi = "(-inf", "inf)"
+    for m in info.metadata:
+        if isinstance(m, annotated_types.Gt):
+            lo = f"({m.gt:g}"
+        elif isinstance(m, annotated_types.Ge):
+            lo = f"[{m.ge:g}"
+        elif isinstance(m, annotated_types.Lt):
+            hi = f"{m.lt:g})"
+        elif isinstance(m, annotated_types.Le):
+            hi = f"{m.le:g}]"
+    unit = (info.json_schema_extra or {}).get("unit", "")
+    return f"{lo}, {hi}" + (f" {unit}" if unit else "")
 
 
-def _validate_ring(p: RingPreset, where: str) -> None:
-    _check_fields(p, _RING_FIELDS, _RING_SCHEMA, where)
-    if p.thickness >= p.radius:
-        raise PresetError(
-            f"{where}: section thickness h = {p.thickness:g} m must be smaller than the radius "
-            f"a = {p.radius:g} m (geometry.radius_m / section)"
+def _show(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:20]}…{text[-8:]} ({len(text)} characters)"
+
+
+def _message(err: dict, schema: type[BaseModel], where: str) -> str:
+    """One line for one pydantic error: the file, the ``table.key``, the value, what is allowed."""
+    loc, kind, value = tuple(str(x) for x in err["loc"]), err["type"], err.get("input")
+    dotted = ".".join(loc)
+    if kind == "extra_forbidden" and len(loc) == 1:
+        return f"{where}: unknown section [{loc[0]}] (allowed: {', '.join(schema.model_fields)})"
+    if kind == "extra_forbidden":
+        allowed = ", ".join(_table_class(schema, loc[0]).model_fields)
+        return f"{where}: unknown field {dotted} (allowed in [{loc[0]}]: {allowed})"
+    if kind == "missing":
+        what = "section" if len(loc) == 1 else "field"
+        return f"{where}: missing required {what} {f'[{dotted}]' if len(loc) == 1 else dotted}"
+    if len(loc) == 1:  # a table given as a value
+        return f"{where}: [{loc[0]}] must be a table, got {type(value).__name__} {_show(value)}"
+    info = _field(schema, dotted)
+    if kind == "literal_error":
+        choices = " or ".join(f'"{c}"' for c in typing.get_args(info.annotation))
+        return f"{where}: field {dotted} = {_show(value)} must be {choices}"
+    out_of_range = kind in {"greater_than", "greater_than_equal", "less_than", "less_than_equal"}
+    if out_of_range or kind == "finite_number" or (kind == "float_type" and _is_int(value)):
+        finite = " (must be finite)" if kind == "finite_number" else ""
+        return (
+            f"{where}: field {dotted} = {_show(value)} is out of range {_range_text(info)}{finite}"
         )
-    for name in ("radius", "thickness", "width", "youngs_modulus", "density"):
-        if not getattr(p, name) > 0:
-            raise PresetError(f"{where}: {name} must be > 0")
-    if not 0.0 <= p.poisson_ratio < 0.5:
-        raise PresetError(f"{where}: poisson_ratio = {p.poisson_ratio} is out of range [0, 0.5)")
-    if p.pressure < 0:
-        raise PresetError(f"{where}: pressure = {p.pressure} Pa is out of range [0, 5e6]")
-    if not 0.0 <= p.contact_refinement < 0.9:
-        raise PresetError(f"{where}: contact_refinement = {p.contact_refinement} not in [0, 0.9)")
-    if p.circumferential_elements < 8 or p.radial_elements < 1:
+    expected = {"int_type": "an integer", "float_type": "a number", "string_type": "a string"}
+    if kind in expected:
+        return (
+            f"{where}: field {dotted} must be {expected[kind]}, "
+            f"got {type(value).__name__} {_show(value)}"
+        )
+    return f"{where}: field {dotted} = {_show(value)}: {err['msg']}"
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _first_error(exc: ValidationError, schema: type[BaseModel], where: str) -> PresetError:
+    """The error to report: an unknown key first (a misspelt key also makes its intended key
+    look missing), else pydantic's first."""
+    errors = sorted(exc.errors(), key=lambda e: e["type"] != "extra_forbidden")
+    return PresetError(_message(errors[0], schema, where))
+
+
+# ------------------------------------------------------------------------ overrides (with_options)
+
+
+@functools.cache
+def _adapter(schema: type[BaseModel], dotted: str) -> TypeAdapter:
+    """A validator of one value of the file field ``dotted`` (its type without None)."""
+    info = _field(schema, dotted)
+    base = info.annotation
+    if isinstance(base, types.UnionType) or typing.get_origin(base) is typing.Union:
+        base = next(t for t in typing.get_args(base) if t is not type(None))
+    return TypeAdapter(Annotated[base, *info.metadata], config=Table.model_config)
+
+
+def checked_replace(preset: Any, **changes: Any) -> Any:
+    """A copy of ``preset`` with ``changes``, every file-backed attribute checked against its
+    kind's schema (the limits a file gets, so an override cannot skip them) and the kind's rules
+    between fields.
+
+    Raises
+    ------
+    PresetError
+        Naming the preset, the ``table.key`` and the allowed range.
+    """
+    entry = _KINDS[preset.kind]
+    where = preset.source or preset.name
+    new = dataclasses.replace(preset, **changes)
+    checked = {}
+    for f in dataclasses.fields(new):
+        if "toml" not in f.metadata:
+            continue
+        dotted, scale = f.metadata["toml"], f.metadata["scale"]
+        value = getattr(new, f.name)
+        # a float attribute in file units; an integer one as it is (no float conversion)
+        scaled = scale != 1.0 and isinstance(value, int | float) and not isinstance(value, bool)
+        probe = value / scale if scaled else value
+        try:
+            ok = _adapter(entry.schema, dotted).validate_python(probe)
+        except ValidationError as exc:
+            err = {**exc.errors()[0], "loc": tuple(dotted.split("."))}
+            raise PresetError(_message(err, entry.schema, where)) from None
+        checked[f.name] = value if scale != 1.0 else ok
+    new = dataclasses.replace(new, **checked)
+    entry.check(new, where)
+    return new
+
+
+# ------------------------------------------------------------------------ building, per kind
+
+
+def _need(value: Any, dotted: str, where: str) -> Any:
+    if value is None:
+        raise PresetError(f"{where}: missing required field {dotted}")
+    return value
+
+
+def _build_ring(f: RingFile, where: str) -> RingPreset:
+    g, mat = f.geometry, f.material
+    common: dict[str, Any] = dict(
+        name=f.model.name,
+        description=f.model.description,
+        source=where,
+        radius=g.radius_m,
+        pressure=f.inflation.pressure_pa,
+        foundation_radial=f.foundation.radial_stiffness_n_m2,
+        foundation_tangential=f.foundation.tangential_stiffness_n_m2,
+        road_stiffness=f.road.bed_stiffness_n_m2,
+        circumferential_elements=f.mesh.circumferential_elements,
+        radial_elements=f.mesh.radial_elements,
+        contact_refinement=f.mesh.contact_refinement,
+        poisson_ratio=mat.poisson_ratio,
+    )
+    if g.section == "circular":
+        for given, dotted in ((g.width_m, "geometry.width_m"), (f.section, "[section]")):
+            if given is not None:
+                raise PresetError(
+                    f'{where}: {dotted} conflicts with geometry.section = "circular" (the width '
+                    "and the resultants follow from section_radius_m, E and ρ)"
+                )
+        r = _need(g.section_radius_m, "geometry.section_radius_m", where)
+        e = _need(mat.youngs_modulus_pa, "material.youngs_modulus_pa", where)
+        rho = _need(mat.density_kg_m3, "material.density_kg_m3", where)
+        area, inertia = math.pi * r**2, math.pi * r**4 / 4.0
+        h = math.sqrt(12.0 * inertia / area)
+        return RingPreset(**common, thickness=h, width=area / h, youngs_modulus=e, density=rho)
+    if f.section is None:
+        raise PresetError(f'{where}: missing required section [section] (section = "resultants")')
+    res = f.section
+    b = _need(g.width_m, "geometry.width_m", where)
+    for given, dotted in (
+        (g.section_radius_m, "geometry.section_radius_m"),
+        (mat.youngs_modulus_pa, "material.youngs_modulus_pa"),
+        (mat.density_kg_m3, "material.density_kg_m3"),
+    ):
+        if given is not None:
+            raise PresetError(
+                f'{where}: field {dotted} conflicts with section = "resultants" '
+                "(E and ρ follow from EA, EI, ρA and the width)"
+            )
+    ea, ei, rho_a = res.axial_stiffness_n, res.bending_stiffness_n_m2, res.mass_per_length_kg_m
+    h = math.sqrt(12.0 * ei / ea)
+    return RingPreset(
+        **common, thickness=h, width=b, youngs_modulus=ea / (b * h), density=rho_a / (b * h)
+    )
+
+
+def _check_ring(p: RingPreset, where: str) -> None:
+    if not 0.0 < p.thickness < p.radius:
         raise PresetError(
-            f"{where}: mesh needs circumferential_elements >= 8, radial_elements >= 1"
+            f"{where}: section thickness h = {p.thickness:g} m must be positive and smaller than "
+            f"the radius a = {p.radius:g} m (geometry.radius_m / section)"
         )
 
 
-def _validate_torus(p: TorusPreset, where: str) -> None:
-    _check_fields(p, _TORUS_FIELDS, _TORUS_SCHEMA, where)
+def _build_torus(f: TorusFile, where: str) -> TorusPreset:
+    g, mat = f.geometry, f.material
+    return TorusPreset(
+        name=f.model.name,
+        description=f.model.description,
+        source=where,
+        outer_radius=g.outer_radius_m,
+        tube_radius=g.tube_radius_m,
+        wall_thickness=g.wall_thickness_m,
+        rim_half_angle=math.radians(g.rim_half_angle_deg),
+        youngs_modulus=mat.youngs_modulus_pa,
+        poisson_ratio=mat.poisson_ratio,
+        density=mat.density_kg_m3,
+        pressure=f.inflation.pressure_pa,
+        road_stiffness=f.road.bed_stiffness_n_m3,
+        circumferential_elements=f.mesh.circumferential_elements,
+        section_elements=f.mesh.section_elements,
+        wall_elements=f.mesh.wall_elements,
+        contact_refinement=f.mesh.contact_refinement,
+    )
+
+
+def _check_torus(p: TorusPreset, where: str) -> None:
     if p.tube_radius >= p.outer_radius:
         raise PresetError(
             f"{where}: geometry.tube_radius_m = {p.tube_radius:g} must be smaller than "
@@ -407,83 +650,18 @@ def _validate_torus(p: TorusPreset, where: str) -> None:
             f"{where}: geometry.wall_thickness_m = {p.wall_thickness:g} must be smaller than "
             f"geometry.tube_radius_m = {p.tube_radius:g}"
         )
-    if p.pressure < 0:
-        raise PresetError(f"{where}: pressure = {p.pressure} Pa is out of range [0, 5e6]")
-    if not 0.0 <= p.poisson_ratio < 0.5:
-        raise PresetError(f"{where}: poisson_ratio = {p.poisson_ratio} is out of range [0, 0.5)")
-    if not 0.0 <= p.contact_refinement < 0.9:
-        raise PresetError(f"{where}: contact_refinement = {p.contact_refinement} not in [0, 0.9)")
-    if p.circumferential_elements < 8 or p.section_elements < 2 or p.wall_elements < 1:
-        raise PresetError(f"{where}: mesh too coarse (need >= 8 around, >= 2 along the section)")
 
 
-def _ring_from_flat(flat: dict, where: str, source: str) -> RingPreset:
-    section = flat.get("geometry.section", "circular")
-    common: dict[str, Any] = dict(
-        name=_require(flat, "model.name", where),
-        description=flat.get("model.description", ""),
-        source=source,
-        radius=float(_require(flat, "geometry.radius_m", where)),
-        pressure=float(flat.get("inflation.pressure_pa", 0.0)),
-        foundation_radial=float(flat.get("foundation.radial_stiffness_n_m2", 0.0)),
-        foundation_tangential=float(flat.get("foundation.tangential_stiffness_n_m2", 0.0)),
-        road_stiffness=float(flat.get("road.bed_stiffness_n_m2", 1.0e7)),
-        circumferential_elements=int(flat.get("mesh.circumferential_elements", 180)),
-        radial_elements=int(flat.get("mesh.radial_elements", 1)),
-        contact_refinement=float(flat.get("mesh.contact_refinement", 0.0)),
-        poisson_ratio=float(flat.get("material.poisson_ratio", 0.0)),
-    )
-    if section == "circular":
-        r = float(_require(flat, "geometry.section_radius_m", where))
-        e = float(_require(flat, "material.youngs_modulus_pa", where))
-        rho = float(_require(flat, "material.density_kg_m3", where))
-        area, inertia = math.pi * r**2, math.pi * r**4 / 4.0
-        h = math.sqrt(12.0 * inertia / area)
-        p = RingPreset(**common, thickness=h, width=area / h, youngs_modulus=e, density=rho)
-    elif section == "resultants":
-        ea = float(_require(flat, "section.axial_stiffness_n", where))
-        ei = float(_require(flat, "section.bending_stiffness_n_m2", where))
-        rho_a = float(_require(flat, "section.mass_per_length_kg_m", where))
-        b = float(_require(flat, "geometry.width_m", where))
-        for extra in ("material.youngs_modulus_pa", "material.density_kg_m3"):
-            if extra in flat:
-                raise PresetError(
-                    f'{where}: field {extra} conflicts with section = "resultants" '
-                    "(E and ρ follow from EA, EI, ρA and the width)"
-                )
-        h = math.sqrt(12.0 * ei / ea)
-        p = RingPreset(
-            **common, thickness=h, width=b, youngs_modulus=ea / (b * h), density=rho_a / (b * h)
-        )
-    else:
-        raise PresetError(
-            f'{where}: field geometry.section = {section!r} must be "circular" or "resultants"'
-        )
-    _validate_ring(p, where)
-    return p
+register_preset_kind(
+    "ring", PresetKind(schema=RingFile, preset=RingPreset, build=_build_ring, check=_check_ring)
+)
+register_preset_kind(
+    "torus",
+    PresetKind(schema=TorusFile, preset=TorusPreset, build=_build_torus, check=_check_torus),
+)
 
 
-def _torus_from_flat(flat: dict, where: str, source: str) -> TorusPreset:
-    p = TorusPreset(
-        name=_require(flat, "model.name", where),
-        description=flat.get("model.description", ""),
-        source=source,
-        outer_radius=float(_require(flat, "geometry.outer_radius_m", where)),
-        tube_radius=float(_require(flat, "geometry.tube_radius_m", where)),
-        wall_thickness=float(_require(flat, "geometry.wall_thickness_m", where)),
-        rim_half_angle=math.radians(float(_require(flat, "geometry.rim_half_angle_deg", where))),
-        youngs_modulus=float(_require(flat, "material.youngs_modulus_pa", where)),
-        poisson_ratio=float(_require(flat, "material.poisson_ratio", where)),
-        density=float(_require(flat, "material.density_kg_m3", where)),
-        pressure=float(flat.get("inflation.pressure_pa", 0.0)),
-        road_stiffness=float(flat.get("road.bed_stiffness_n_m3", 1.0e8)),
-        circumferential_elements=int(flat.get("mesh.circumferential_elements", 64)),
-        section_elements=int(flat.get("mesh.section_elements", 24)),
-        wall_elements=int(flat.get("mesh.wall_elements", 1)),
-        contact_refinement=float(flat.get("mesh.contact_refinement", 0.0)),
-    )
-    _validate_torus(p, where)
-    return p
+# ------------------------------------------------------------------------------------ loading
 
 
 def resolve_preset_path(name_or_path: str | os.PathLike) -> Path:
@@ -542,10 +720,13 @@ def preset_from_text(text: str, *, source: str) -> Preset:
     except tomllib.TOMLDecodeError as exc:
         raise PresetError(f"{where}: not valid TOML: {exc}") from None
     kind = data.get("model", {}).get("kind") if isinstance(data.get("model"), dict) else None
-    if kind == "ring":
-        flat = _check_schema(data, _RING_SCHEMA, where)
-        return _ring_from_flat(flat, where, source)
-    if kind == "torus":
-        flat = _check_schema(data, _TORUS_SCHEMA, where)
-        return _torus_from_flat(flat, where, source)
-    raise PresetError(f'{where}: field model.kind = {kind!r} must be "ring" or "torus"')
+    if not isinstance(kind, str) or kind not in _KINDS:
+        choices = " or ".join(f'"{k}"' for k in sorted(_KINDS))
+        raise PresetError(f"{where}: field model.kind = {kind!r} must be {choices}")
+    entry = _KINDS[kind]
+    try:
+        validated = entry.schema.model_validate(data)
+    except ValidationError as exc:
+        raise _first_error(exc, entry.schema, where) from None
+    preset = entry.build(validated, where)
+    return checked_replace(preset)
