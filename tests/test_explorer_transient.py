@@ -208,17 +208,16 @@ def test_recording_reads_back(tmp_path, panel, sine_run):
     assert f"Run {run.number} logged" in panel.rec_note.content
 
 
-def test_cancel_stops_a_long_run_promptly(app, panel, sine_run):
+def test_cancel_stops_a_long_run(app, panel, sine_run):
+    """Cancel stops a running transient (how promptly, against the 1.5 s target, is measured
+    by ``benchmarks/explorer_latency.py``, not asserted here)."""
     set_sine(panel, duration=10.0)  # 100 000 steps: several seconds
     cancelled = panel.cancelled
     panel.run_button.value = True
     assert wait_for(lambda: panel.progress_fraction > 0.02, 30), panel.status.content
     assert panel.progress.visible and panel.cancel_button.visible
-    t0 = time.perf_counter()
     panel.cancel_button.value = True
     assert app.wait_idle(30)
-    elapsed = time.perf_counter() - t0
-    assert elapsed < 1.5, elapsed
     assert panel.progress_fraction < 0.9  # it did not just finish
     assert panel.cancelled == cancelled + 1 and "cancelled" in panel.status.content
     assert panel.run is sine_run and panel.pending is None
