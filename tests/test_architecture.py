@@ -7,6 +7,7 @@ also inside functions and under ``if TYPE_CHECKING:``.
 
 from __future__ import annotations
 
+import ast
 import json
 import subprocess
 import sys
@@ -22,6 +23,7 @@ from importgraph import (  # noqa: E402
     count_cycles,
     find_cycle,
     import_edges,
+    import_name,
     module_files,
     private_imports,
 )
@@ -51,7 +53,7 @@ def test_solver_never_imports_explorer(edges):
 WALK = """
 import importlib, json, pkgutil, sys
 reached = {}
-for name in ("solver", "explorer"):
+for name in NAMES:
     pkg = importlib.import_module(name)
     reached[name] = pkg.__file__
     for info in pkgutil.walk_packages(pkg.__path__, prefix=name + "."):
@@ -63,11 +65,15 @@ print(json.dumps(reached))
 
 def _reached(root: Path) -> dict[str, str]:
     """Dotted name -> file of every module a fresh ``import`` + walk of the packages loads."""
+    names = [import_name(pkg, root) for pkg in ("solver", "explorer")]
+    code = f"NAMES = {names!r}\n" + WALK
     run = subprocess.run(
-        [sys.executable, "-c", WALK], cwd=root, capture_output=True, text=True, timeout=300
+        [sys.executable, "-c", code], cwd=root, capture_output=True, text=True, timeout=300
     )
     assert run.returncode == 0, run.stderr
-    return json.loads(run.stdout.strip().splitlines()[-1])
+    prefix = import_name("", root)  # the namespace ("tyremodal.") or ""
+    reached = json.loads(run.stdout.strip().splitlines()[-1])
+    return {name.removeprefix(prefix): file for name, file in reached.items()}
 
 
 def test_every_module_is_loaded_by_importing_the_package():
@@ -85,6 +91,67 @@ def test_every_module_is_loaded_by_importing_the_package():
     assert set(reached) - on_disk == set()
     for name, file in reached.items():
         assert Path(file).resolve() == files[name].resolve()  # this checkout's code
+
+
+CODEMODS = {"relayout.py", "test_relayout.py", "namespace.py", "test_namespace.py"}
+
+
+def first_party_imports_by_folder_name(root: Path) -> list[str]:
+    """Absolute imports that name a package by its folder where it imports under a namespace,
+    or by the namespace where it does not: ``import solver`` beside ``tyremodal.solver`` would
+    load a second copy of every module (the folder is importable from the checkout's root)."""
+    heads = {pkg: import_name(pkg, root) for pkg in ("solver", "explorer")}
+    prefix = import_name("", root).rstrip(".")
+    bad = []
+    for folder in ("solver", "explorer", "tests", "benchmarks", "examples", "tools"):
+        for path in sorted((root / folder).rglob("*.py")):
+            if path.name in {
+                "relayout.py",
+                "test_relayout.py",
+                "namespace.py",
+                "test_namespace.py",
+            }:
+                continue  # the codemods and their tests name both on purpose
+            tree = ast.parse(path.read_text(encoding="utf-8"))
+            for node in ast.walk(tree):
+                if isinstance(node, ast.Import):
+                    names = [a.name for a in node.names]
+                elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                    names = [node.module]
+                else:
+                    continue
+                for name in names:
+                    top = name.split(".")[0]
+                    wrong = (top in heads and heads[top] != top) or (
+                        not prefix and top == "tyremodal"
+                    )
+                    if wrong:
+                        bad.append(f"{path.relative_to(root)}:{node.lineno} imports {name}")
+    return bad
+
+
+def test_packages_are_imported_by_their_distribution_name():
+    bad = first_party_imports_by_folder_name(ROOT)
+    assert not bad, "imports by the wrong name:\n" + "\n".join(bad)
+
+
+def test_the_import_name_check_can_fail(tmp_path):
+    (tmp_path / "pyproject.toml").write_text(
+        '[tool.setuptools]\npackage-dir = { "ns.solver" = "solver" }\n', encoding="utf-8"
+    )
+    _write(
+        tmp_path,
+        {
+            "solver/__init__.py": "",
+            "solver/a.py": "import solver.b\n",
+            "solver/b.py": "from ns.solver import a\nfrom ns import solver\n",
+            "tests/t.py": "from ns.solver.a import x\n",
+        },
+    )
+    assert import_name("solver", tmp_path) == "ns.solver"
+    assert first_party_imports_by_folder_name(tmp_path) == ["solver/a.py:1 imports solver.b"]
+    targets = {(e.source, e.target) for e in import_edges(tmp_path)}  # folder names either way
+    assert targets == {("solver.a", "solver.b"), ("solver.b", "solver.a"), ("solver.b", "solver")}
 
 
 # ----------------------------------------------------------------- the checks themselves can fail

@@ -13,6 +13,9 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tools"))
+
+from importgraph import import_name  # noqa: E402
 
 
 def _clean_env(tmp_path: Path) -> dict:
@@ -69,18 +72,20 @@ def test_wheel_installs_into_a_fresh_venv_and_runs(tmp_path):
     )
     (wheel,) = wheels.glob("tyre_modal-*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
+    solver_dir = import_name("solver", ROOT).replace(".", "/")  # tyremodal/solver in the wheel
     for preset in ("seed-ring", "tyre-ring", "seed-torus"):
-        assert f"solver/assets/models/{preset}.toml" in names
+        assert f"{solver_dir}/assets/models/{preset}.toml" in names
     # the deps come from the system site-packages; the wheel goes into the venv itself, so
     # that the venv's own copy shadows any editable install of the checkout
     venv = tmp_path / "venv"
     py = _venv_with(venv, str(wheel))
+    S, E = import_name("solver", ROOT), import_name("explorer", ROOT)
     outside = tmp_path / "elsewhere"
     outside.mkdir()
     env = _clean_env(tmp_path)
     where = subprocess.run(
-        [str(py), "-c", "import solver, explorer, solver.presets as p; "
-         "print(solver.__file__); print(explorer.__file__); print(p.assets_dir())"],
+        [str(py), "-c", f"import {S}, {E}, {S}.presets as p; "
+         f"print({S}.__file__); print({E}.__file__); print(p.assets_dir())"],
         cwd=outside, env=env, capture_output=True, text=True, check=True, timeout=120,
     )  # fmt: skip
     paths = where.stdout.split()

@@ -8,11 +8,17 @@ time, and a type-only import still says which module knows about which.
 An edge ``a -> b`` means module ``a`` names module ``b`` in an import. ``from pkg import name``
 is an edge to ``pkg.name`` when that is a module, otherwise to ``pkg``. The implicit import of a
 module's parent packages is not an edge (``solver.fe.mesh`` does not "import" ``solver``).
+
+Modules are named by their folders (``solver.fe.mesh``), whatever name the distribution imports
+them under: where ``pyproject.toml`` maps the folders into a namespace with setuptools'
+``package-dir`` (``tyremodal.solver`` -> ``solver/``), imports of ``tyremodal.solver.fe.mesh``
+are edges to ``solver.fe.mesh`` (:func:`import_prefix`).
 """
 
 from __future__ import annotations
 
 import ast
+import tomllib
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,6 +50,28 @@ def module_files(root: Path, packages: Iterable[str] = PACKAGES) -> dict[str, Pa
     return out
 
 
+def import_prefix(root: Path, packages: Iterable[str] = PACKAGES) -> str:
+    """The namespace the package folders import under (``"tyremodal."``), or ``""``.
+
+    Read from ``[tool.setuptools] package-dir`` of ``root/pyproject.toml``: an entry
+    ``"<ns>.solver" = "solver"`` puts the folder ``solver`` under ``<ns>.``.
+    """
+    pyproject = root / "pyproject.toml"
+    if not pyproject.is_file():
+        return ""
+    data = tomllib.loads(pyproject.read_text(encoding="utf-8"))
+    mapping = data.get("tool", {}).get("setuptools", {}).get("package-dir", {})
+    for name, folder in mapping.items():
+        if folder in tuple(packages) and name.endswith("." + folder):
+            return name[: -len(folder)]
+    return ""
+
+
+def import_name(package: str, root: Path) -> str:
+    """The name ``package`` (a folder, e.g. ``"solver"``) is imported under."""
+    return import_prefix(root) + package
+
+
 def _package_of(module: str, path: Path) -> str:
     """The package that relative imports in ``module`` are resolved against."""
     return module if path.name == "__init__.py" else module.rpartition(".")[0]
@@ -61,19 +89,32 @@ def import_edges(root: Path, packages: Iterable[str] = PACKAGES) -> list[ImportE
     """Every import of a first-party module by a first-party module, with its line."""
     packages = tuple(packages)
     files = module_files(root, packages)
+    prefix = import_prefix(root, packages)
+
+    def folder_name(name: str) -> str:  # "tyremodal.solver.x" -> "solver.x"
+        if prefix and (name + ".").startswith(prefix):
+            return name[len(prefix) :]
+        return name
+
     edges: list[ImportEdge] = []
     for module, path in files.items():
         tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
         for node in ast.walk(tree):
             if isinstance(node, ast.Import):
                 for alias in node.names:
-                    if alias.name.split(".")[0] in packages:
-                        edges.append(ImportEdge(module, alias.name, (), node.lineno))
+                    name = folder_name(alias.name)
+                    if name.split(".")[0] in packages:
+                        edges.append(ImportEdge(module, name, (), node.lineno))
             elif isinstance(node, ast.ImportFrom):
                 if node.level:
                     base = resolve_relative(module, path, node.level, node.module)
                 else:
-                    base = node.module or ""
+                    base = folder_name(node.module or "")
+                if base == "":  # from tyremodal import solver
+                    for alias in node.names:
+                        if alias.name in packages:
+                            edges.append(ImportEdge(module, alias.name, (), node.lineno))
+                    continue
                 if base.split(".")[0] not in packages:
                     continue
                 plain = []
