@@ -206,7 +206,7 @@ def test_loaded_tyre_uses_the_road_springs(app):
     # the static shape sits on the road: its lowest point is the deepest Winkler-bed
     # penetration below the road plane (cross-method: the basis's own contact state)
     low = (b.surface.node_reference + b.static_u)[:, 1].min()
-    assert low == pytest.approx(b.contact.road_y - b.basis.road_penetration.max(), abs=1e-6)
+    assert low == pytest.approx(b.contact.road_y - b.basis.road.penetration.max(), abs=1e-6)
     app.load.value = 0.0
     settle(app)
     assert app.result.bundle.basis.load == 0.0

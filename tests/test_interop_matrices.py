@@ -69,7 +69,9 @@ def test_mtx_round_trip_gives_our_modes(ring, tmp_path, fmt):
     assert_allclose(q.T @ q, np.eye(N_MODES), atol=1e-9)
     assert_allclose(basis.shapes.T @ (fe.mass @ basis.shapes), np.eye(N_MODES), atol=1e-10)
     assert (basis.n == native.n).all() and basis.direction == native.direction
-    assert_allclose(basis.spin, q.T @ native.spin @ q, atol=1e-9)  # spin operator, same frame
+    assert_allclose(
+        basis.rotating.spin, q.T @ native.rotating.spin @ q, atol=1e-9
+    )  # spin operator, same frame
     with pytest.raises(ValueError, match="no convective operators"):
         rotating_model(basis, 10.0)
 

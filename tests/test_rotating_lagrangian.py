@@ -138,7 +138,7 @@ def test_damping_on_corotational_rate_matches_body_frame(ring60, g1, g2):
     err = np.max(np.abs(radial_l - u_e[:, 0])) / peak
     # the alternative: damping on the Cartesian material rate
     d = damping.modal_coefficients(basis.omega)
-    k_cartesian = rot.stiffness + SPEED * d[:, None] * basis.spin
+    k_cartesian = rot.stiffness + SPEED * d[:, None] * basis.rotating.spin
     _, u_c = _eulerian_response(k_cartesian, rot.damping_matrix, basis, node, DT_OUT, n_out)
     err_c = np.max(np.abs(radial_l - u_c[:, 0])) / peak
     undamped = rotating_model(basis, SPEED, centrifugal=False)

@@ -104,7 +104,7 @@ def test_consistent_model_converges_to_the_linear_one_as_speed_falls(seed_ring):
 def test_auto_stays_within_half_a_percent_of_the_consistent_state_over_a_sweep(tyre_ring):
     _, m, inf, basis = tyre_ring
     el = basis.elastic()
-    lo, hi = basis.spin_range
+    lo, hi = basis.rotating.spin_range
     # measured: 0 … 143.4 rad/s (156 km/h) for tyre-ring, 40 modes
     assert lo == 0.0 and 100.0 < hi < 300.0
     speeds = np.linspace(0.0, hi, 7)
@@ -125,8 +125,8 @@ def test_a_basis_about_the_spinning_state_is_valid_around_its_speed(tyre_ring):
     st = solve_spinning(m, speed=200.0, inflated=inf)
     spun = compute_modes(m, st, n_modes=40)
     spun = with_certified_range(spun, m, st, top_speed=300.0)
-    lo, hi = spun.spin_range
-    assert spun.state_speed == 200.0 and lo < 200.0 < hi
+    lo, hi = spun.rotating.spin_range
+    assert spun.rotating.state_speed == 200.0 and lo < 200.0 < hi
     # measured 189 … 216 rad/s (checks every 37.5 rad/s, then bisection to the 0.5 % point)
     for om in (lo, 0.5 * (lo + hi), hi):
         ref = _consistent(m, inf, om, 40).modes().frequencies_hz
@@ -136,7 +136,7 @@ def test_a_basis_about_the_spinning_state_is_valid_around_its_speed(tyre_ring):
 
 def test_auto_refuses_outside_the_certified_range(tyre_ring):
     basis = tyre_ring[3].elastic()
-    hi = basis.spin_range[1]
+    hi = basis.rotating.spin_range[1]
     with pytest.raises(ValueError, match="outside the spinning model's range"):
         rotating_model(basis, 1.01 * hi, prestress="auto")
     with pytest.raises(ValueError, match="outside the spinning model's range"):
@@ -151,20 +151,23 @@ def test_pipeline_basis_carries_its_range_through_the_cache(tmp_path, monkeypatc
     monkeypatch.setenv("TYREMODAL_CACHE", str(tmp_path))
     # the default measures no range: the linear model, and "auto" refuses to guess one
     plain = modal_basis("tyre-ring", n_modes=12)
-    assert plain.spin_range is None and "spinning_seconds" not in plain.info
+    assert plain.rotating.spin_range is None and "spinning_seconds" not in plain.info
     assert rotating_model(plain.elastic(), 100.0).prestress == "linear"
     with pytest.raises(ValueError, match="was not measured"):
         rotating_model(plain.elastic(), 100.0, prestress="auto")
     a = modal_basis("tyre-ring", n_modes=12, spin_checks=8)
     b = modal_basis("tyre-ring", n_modes=12, spin_checks=8)
     assert b.info["cache_hit"] and not a.info["cache_hit"] and "spinning_seconds" in a.info
-    assert b.spin_range == a.spin_range and b.state_speed == a.state_speed == 0.0
+    assert (
+        b.rotating.spin_range == a.rotating.spin_range
+        and b.rotating.state_speed == a.rotating.state_speed == 0.0
+    )
     # the range is measured on the cached plain basis, not on a second eigen-solve
-    assert a.spin_range[1] > 100.0
+    assert a.rotating.spin_range[1] > 100.0
     assert_allclose(a.omega, plain.omega, rtol=0, atol=0)  # the same arrays
     # a loaded basis has no range: the linear model, said so
     loaded = modal_basis("tyre-ring", n_modes=12, load=3000.0, spin_checks=8)
-    assert loaded.spin_range is None
+    assert loaded.rotating.spin_range is None
     assert rotating_model(loaded.elastic(), 200.0, prestress="auto").prestress == "linear"
 
 

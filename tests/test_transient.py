@@ -115,7 +115,7 @@ def _assert_settles_to_stationary(loaded, rot):
         steady.displacement_modal,
         atol=1e-5 * np.abs(steady.displacement_modal).max(),
     )
-    idx = np.searchsorted(loaded.road_nodes, res.contact_nodes)
+    idx = np.searchsorted(loaded.road.nodes, res.contact_nodes)
     assert_allclose(res.contact_force[:, -1], steady.force[idx], atol=1e-6 * steady.force.max())
     return steady
 
@@ -200,7 +200,7 @@ def test_reduced_transient_converges_to_full_order():
             bb = b
             if corr:
                 bb = with_static_correction(
-                    m, eq, b, 2 * b.road_nodes[b.road_penetration > -0.01] + 1
+                    m, eq, b, 2 * b.road.nodes[b.road.penetration > -0.01] + 1
                 )
             res = simulate(
                 rotating_model(bb, speed, damping=Damping.rayleigh(g1, 0.0), centrifugal=False),

@@ -59,7 +59,7 @@ def test_compiled_loop_equals_numpy_loop(rot, road, monkeypatch):
 
 
 def _cand(rot, res):
-    return np.searchsorted(rot.basis.road_nodes, res.contact_nodes)
+    return np.searchsorted(rot.basis.road.nodes, res.contact_nodes)
 
 
 def test_without_numba_the_numpy_loop_runs(rot, monkeypatch):

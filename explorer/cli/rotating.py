@@ -293,9 +293,11 @@ def _prestress_limits(basis) -> dict:
     """The basis's own spinning speed and the speed range (rad/s) where its linear prestress
     model is within 0.5 % of the consistent spinning state (None: not checked, e.g. a loaded
     basis)."""
+    ops = basis.rotating
+    rng = None if ops is None else ops.spin_range
     return {
-        "prestress_state_speed_rad_s": float(basis.state_speed),
-        "prestress_range_rad_s": None if basis.spin_range is None else list(basis.spin_range),
+        "prestress_state_speed_rad_s": 0.0 if ops is None else float(ops.state_speed),
+        "prestress_range_rad_s": None if rng is None else list(rng),
     }
 
 
@@ -327,9 +329,10 @@ def _check_prestress_range(basis, omega, args) -> None:
 
     if not args.centrifugal or getattr(args, "prestress", "linear") != "auto":
         return
-    if basis.spin_range is None or not np.size(omega):  # a loaded basis: no range to measure
+    rng = None if basis.rotating is None else basis.rotating.spin_range
+    if rng is None or not np.size(omega):  # a loaded basis: no range to measure
         return
-    lo, hi = basis.spin_range
+    lo, hi = rng
     mag = np.abs(np.asarray(omega, dtype=float))
     bad = mag[(mag < lo * (1 - 1e-12)) | (mag > hi * (1 + 1e-12))]
     if bad.size:

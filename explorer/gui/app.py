@@ -1422,9 +1422,7 @@ class ExplorerApp:
             f"{b.rolling_radius * 1e3:.1f} mm, v = {fast.speed_ms:.2f} m/s)"
         )
         if p.load_n > 0:
-            npatch = (
-                int((b.basis.road_springs > 0).sum()) if b.basis.road_springs is not None else 0
-            )
+            npatch = int((b.basis.road.springs > 0).sum()) if b.basis.road is not None else 0
             self.load_note.content = (
                 f"deflection **{b.deflection_mm:.2f} mm** at {b.basis.load:.0f} N, "
                 f"{npatch} contact nodes"

@@ -499,9 +499,10 @@ class Engine:
 
     @staticmethod
     def _contact(basis, surface: TyreSurface, static_u, road_y: float, loaded: bool):
-        if not loaded or basis.road_nodes is None or basis.road_nodes.size == 0:
+        road = basis.road
+        if not loaded or road is None or road.nodes.size == 0:
             return ContactGeometry(road_y=road_y, loaded=False, patch_points=np.zeros((0, 3)))
-        nodes = basis.road_nodes[basis.road_springs > 0]
+        nodes = road.nodes[road.springs > 0]
         c = np.zeros((nodes.size, 3))
         c[:, : basis.dim] = basis.coords[nodes]
         idx = np.searchsorted(surface.nodes, nodes)

@@ -19,7 +19,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -31,9 +31,24 @@ from ..rolling.convection import convective_matrices, spin_operator
 from ..static.equilibrium import Equilibrium, solve_inflation
 from ..static.road_contact import road_for
 from .eigensolvers import mass_operator, solve_eigen
+from .fields import (
+    MODE_COLUMNS,
+    MODE_PAIRS,
+    MODES,
+    dataclass_from_arrays,
+    dataclass_to_arrays,
+    select_modes,
+)
 from .mirror import factor_mirror, split_for_solves
 
-__all__ = ["ModalBasis", "compute_modes", "label_modes", "mac"]
+__all__ = [
+    "ModalBasis",
+    "RoadLinearisation",
+    "RotatingOperators",
+    "compute_modes",
+    "label_modes",
+    "mac",
+]
 
 log = logging.getLogger(__name__)
 
@@ -44,60 +59,26 @@ DIRECTIONS = ("radial", "tangential", "axial")
 
 
 @dataclass(frozen=True, eq=False)
-class ModalBasis:
-    """Modes of a tyre model about a static state.
+class RotatingOperators:
+    """Projected Eulerian operators of a basis and the hub-force rows (see
+    :mod:`solver.rolling.convection`); m is the number of modes, dim the space dimension.
 
     Attributes
     ----------
-    model : str
-        Preset name.
-    omega : ndarray, shape (nmodes,)
-        Natural angular frequencies ω (rad/s), ascending; rigid-body modes ~0.
-    shapes : ndarray, shape (ndof, nmodes)
-        Mass-normalised mode shapes on all DOFs (zeros at clamped DOFs), ``shapes[dof, mode]``.
-    coords : ndarray, shape (nnodes, dim)
-        Reference node coordinates (m); DOF ``dim*node + c`` is component c of that node.
-    free_dofs : ndarray of int
-        Unconstrained DOFs.
-    n : ndarray of int, shape (nmodes,)
-        Circumferential wave number of each mode.
-    direction : tuple of str
-        Dominant direction of each mode: "radial", "tangential" or "axial".
-    rigid : ndarray of bool, shape (nmodes,)
-        Rigid-body flag (f < 0.01 Hz).
-    tread_nodes : ndarray of int
-        The tread-centre line, by angle (``tread_beta``, rad).
-    pressure : float
-        Inflation pressure of the state (Pa).
-    convective, convective2, spin : ndarray, shape (nmodes, nmodes)
-        Projected Eulerian operators ΦᵀBΦ (skew), ΦᵀW̃Φ and ΦᵀM(e_z×)Φ (see
-        :mod:`solver.rolling.convection`); the rotating model builds G = 2Ω ΦᵀBΦ, W = Ω² ΦᵀW̃Φ and
-        the rotating damping from them.
-    hub : ndarray, shape (4, dim, nmodes)
-        Force of the tyre on the hub per unit modal coordinate, split as the coefficients of
-        (u, ü, Ω u̇ ... ) terms: rows [K, M, B, W̃] so that
-        ``F_hub = hub[0] η + hub[1] η̈ + 2Ω hub[2] η̇ - Ω² hub[3] η`` (N).
-    road_nodes : ndarray of int, optional
-        Candidate contact nodes of a loaded state (empty when unloaded).
-    road_springs : ndarray, optional
-        Linearised road spring k_j at each candidate node: the bed spring where the node is in
-        contact in the static state, 0 elsewhere (N/m).
-    road_penetration : ndarray, optional
-        Static penetration g_j of each candidate node (m), positive in contact.
-    road_bed : ndarray, optional
-        Bed spring of each candidate node whether in contact or not (N/m).
-    road_area : ndarray, optional
-        Tributary length (ring, m) or area (torus, m²) of each candidate node.
-    rolling_load : ndarray, shape (4, nmodes), optional
-        Projections [ΦᵀW̃u_d, ΦᵀBu_d, ΦᵀM(e_z×)u_d, ΦᵀK_σu_d] of the road's static deformation
-        u_d (loaded minus inflated state), K_σ the centrifugal prestress stiffness per unit Ω²:
-        the steady convective load on a rolling loaded tyre (see
-        :func:`solver.rolling.steady_load.steady_rolling_force`).
-    deflection, load : float
-        Road rise δ (m) and contact force F (N) of the state (0 when unloaded).
-    centrifugal : ndarray, shape (nmodes, nmodes), optional
-        Projected geometric stiffness of the centrifugal prestress per unit Ω² (see
+    spin : ndarray, shape (m, m)
+        ΦᵀM(e_z×)Φ (kg), the spin operator (Cartesian-frame damping term).
+    convective : ndarray, shape (m, m), optional
+        ΦᵀBΦ (kg/rad, skew); the gyroscopic matrix is G = 2Ω ΦᵀBΦ. None: not projected (an
+        imported basis without the model's geometry).
+    convective2 : ndarray, shape (m, m), optional
+        ΦᵀW̃Φ (kg/rad², symmetric); the convective stiffness is W = Ω² ΦᵀW̃Φ.
+    centrifugal : ndarray, shape (m, m), optional
+        Projected geometric stiffness ΦᵀK_σΦ of the centrifugal prestress per unit Ω² (kg) (see
         :func:`centrifugal_stiffness`); the rotating model adds Ω² times it on request.
+    hub_stiffness, hub_mass, hub_convective, hub_w : ndarray, shape (dim, m), optional
+        Force of the tyre on the hub per unit modal coordinate, by term:
+        ``F_hub = hub_stiffness η + hub_mass η̈ + 2Ω hub_convective η̇ − Ω² hub_w η`` (N per
+        unit η; units N, kg, kg/rad and kg/rad² per unit η respectively).
     state_speed : float
         Ω_s (rad/s) of the spinning state the basis is about (0: not spinning); the linear
         prestress model is ``Λ + (Ω² − Ω_s²) ΦᵀK_σΦ``.
@@ -105,69 +86,141 @@ class ModalBasis:
         Speeds (rad/s) between which that linear model is within 0.5 % of the consistent
         spinning state (:func:`solver.rolling.spinning.with_certified_range`);
         ``rotating_model(prestress="auto")`` refuses outside. None: not measured.
+    """
+
+    spin: np.ndarray = field(metadata=MODE_PAIRS)
+    convective: np.ndarray | None = field(default=None, metadata=MODE_PAIRS)
+    convective2: np.ndarray | None = field(default=None, metadata=MODE_PAIRS)
+    centrifugal: np.ndarray | None = field(default=None, metadata=MODE_PAIRS)
+    hub_stiffness: np.ndarray | None = field(default=None, metadata=MODE_COLUMNS)
+    hub_mass: np.ndarray | None = field(default=None, metadata=MODE_COLUMNS)
+    hub_convective: np.ndarray | None = field(default=None, metadata=MODE_COLUMNS)
+    hub_w: np.ndarray | None = field(default=None, metadata=MODE_COLUMNS)
+    state_speed: float = 0.0
+    spin_range: tuple | None = None
+
+    @property
+    def has_hub(self) -> bool:
+        """True when the four hub-force rows are there."""
+        return self.hub_stiffness is not None
+
+
+@dataclass(frozen=True, eq=False)
+class RoadLinearisation:
+    """Road contact candidates of a basis, linearised about its static state (nc candidates).
+
+    Attributes
+    ----------
+    nodes : ndarray of int, shape (nc,)
+        Candidate contact nodes.
+    springs : ndarray, shape (nc,)
+        Linearised road spring k_j at each candidate: the bed spring where the node is in contact
+        in the static state, 0 elsewhere (ring: N/m per unit width·length, torus: N/m per unit
+        area, i.e. the bed stiffness times :attr:`area`'s measure).
+    penetration : ndarray, shape (nc,)
+        Static penetration g_j of each candidate (m), positive in contact; for an unloaded state
+        the gap to a road touching the lowest tread node (≤ 0).
+    bed : ndarray, shape (nc,)
+        Bed spring of each candidate whether in contact or not (same units as :attr:`springs`).
+    area : ndarray, shape (nc,)
+        Tributary length (ring, m) or area (torus, m²) of each candidate.
+    rolling_load : ndarray, shape (4, m), optional
+        Projections [ΦᵀW̃u_d, ΦᵀBu_d, ΦᵀM(e_z×)u_d, ΦᵀK_σu_d] of the road's static deformation
+        u_d (loaded minus inflated state, m), K_σ the centrifugal prestress stiffness per unit
+        Ω²: the steady convective load on a rolling loaded tyre (see
+        :func:`solver.rolling.steady_load.steady_rolling_force`). None for an unloaded state.
+    """
+
+    nodes: np.ndarray
+    springs: np.ndarray
+    penetration: np.ndarray
+    bed: np.ndarray
+    area: np.ndarray
+    rolling_load: np.ndarray | None = field(default=None, metadata=MODE_COLUMNS)
+
+
+@dataclass(frozen=True, eq=False)
+class ModalBasis:
+    """Modes of a tyre model about a static state (m modes).
+
+    The per-mode arrays are declared with their mode axes (field metadata), from which
+    :meth:`select` and the storage (:meth:`arrays`, :meth:`from_arrays`) are derived.
+
+    Attributes
+    ----------
+    model : str
+        Preset name.
+    omega : ndarray, shape (m,)
+        Natural angular frequencies ω (rad/s), ascending; rigid-body modes ~0.
+    shapes : ndarray, shape (ndof, m)
+        Mass-normalised mode shapes on all DOFs (zeros at clamped DOFs), ``shapes[dof, mode]``
+        (m per unit modal coordinate, ΦᵀMΦ = I with M in kg).
+    coords : ndarray, shape (nnodes, dim)
+        Reference node coordinates (m); DOF ``dim*node + c`` is component c of that node.
+    free_dofs : ndarray of int
+        Unconstrained DOFs.
+    n : ndarray of int, shape (m,)
+        Circumferential wave number of each mode.
+    direction : tuple of str
+        Dominant direction of each mode: "radial", "tangential" or "axial".
+    rigid : ndarray of bool, shape (m,)
+        Rigid-body flag (f < 0.01 Hz).
+    tread_nodes : ndarray of int
+        The tread-centre line, by angle (``tread_beta``, rad).
+    tread_beta : ndarray
+        Angle (rad) of each tread-centre node.
+    pressure : float
+        Inflation pressure of the state (Pa).
     static_displacement : ndarray, shape (nnodes, dim), optional
         Displacement of the static state the basis is about, from the reference mesh (m).
     road_height : float or None
         Road plane y = h of a loaded state (m).
+    deflection, load : float
+        Road rise δ (m) and contact force F (N) of the state (0 when unloaded).
     includes_road : bool
         True when the road springs are inside the eigenproblem (the "tyre on the road" modes).
+    rotating : RotatingOperators or None
+        Projected Eulerian operators and hub rows; None for a basis without them (measured).
+    road : RoadLinearisation or None
+        Road contact candidates; None when the basis has none (a free ring has no hub to push
+        against; imported bases). An unloaded state has candidates with zero springs.
     info : dict
-        Provenance: DOF count, timings, solver, state summary.
+        Provenance: DOF count, timings, solver, state summary (not stored with the arrays).
     """
 
     model: str
-    omega: np.ndarray
-    shapes: np.ndarray
+    omega: np.ndarray = field(metadata=MODES)
+    shapes: np.ndarray = field(metadata=MODE_COLUMNS)
     coords: np.ndarray
     free_dofs: np.ndarray
-    n: np.ndarray
-    direction: tuple
-    rigid: np.ndarray
+    n: np.ndarray = field(metadata=MODES)
+    direction: tuple = field(metadata=MODES)
+    rigid: np.ndarray = field(metadata=MODES)
     tread_nodes: np.ndarray
     tread_beta: np.ndarray
     pressure: float = 0.0
-    convective: np.ndarray | None = None
-    convective2: np.ndarray | None = None
-    spin: np.ndarray | None = None
-    hub: np.ndarray | None = None
-    road_nodes: np.ndarray | None = None
-    road_springs: np.ndarray | None = None
-    road_penetration: np.ndarray | None = None
-    road_bed: np.ndarray | None = None
-    road_area: np.ndarray | None = None
-    rolling_load: np.ndarray | None = None
-    centrifugal: np.ndarray | None = None
-    state_speed: float = 0.0
-    spin_range: tuple | None = None
     static_displacement: np.ndarray | None = None
     road_height: float | None = None
     deflection: float = 0.0
     load: float = 0.0
     includes_road: bool = False
+    rotating: RotatingOperators | None = None
+    road: RoadLinearisation | None = None
     info: dict = field(default_factory=dict)
 
-    _OPERATORS = (
-        "convective",
-        "convective2",
-        "spin",
-        "hub",
-        "rolling_load",
-        "static_displacement",
-        "centrifugal",
-    )
-    _ROAD = ("road_nodes", "road_springs", "road_penetration", "road_bed", "road_area")
-
     def road_stiffness(self) -> np.ndarray:
-        """Reduced linearised road stiffness Φ_yᵀ diag(k_j) Φ_y at the active nodes (m×m).
+        """Reduced linearised road stiffness Φ_yᵀ diag(k_j) Φ_y at the active nodes (m×m, N/m
+        per unit modal coordinate squared).
 
-        Zero for an unloaded basis, and zero when the road is already inside the basis's own
-        eigenproblem (never count the road springs twice).
+        Zero for a basis without road candidates, and zero when the road is already inside the
+        basis's own eigenproblem (never count the road springs twice).
         """
         m = self.nmodes
-        if self.road_nodes is None or self.road_nodes.size == 0 or self.includes_road:
+        road = self.road
+        if road is None or road.nodes.size == 0 or self.includes_road:
             return np.zeros((m, m))
-        rows = self.shapes[self.dim * self.road_nodes + 1]
-        return rows.T @ (self.road_springs[:, None] * rows)
+        rows = self.shapes[self.dim * road.nodes + 1]
+        return rows.T @ (road.springs[:, None] * rows)
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -191,44 +244,9 @@ class ModalBasis:
         return int(self.rigid.sum())
 
     def select(self, index) -> ModalBasis:
-        """A basis with a subset of the modes (index array or boolean mask)."""
-        idx = np.arange(self.nmodes)[index]
-
-        def sub2(a):
-            return None if a is None else a[np.ix_(idx, idx)]
-
-        return ModalBasis(
-            model=self.model,
-            omega=self.omega[idx],
-            shapes=self.shapes[:, idx],
-            coords=self.coords,
-            free_dofs=self.free_dofs,
-            n=self.n[idx],
-            direction=tuple(self.direction[i] for i in idx),
-            rigid=self.rigid[idx],
-            tread_nodes=self.tread_nodes,
-            tread_beta=self.tread_beta,
-            pressure=self.pressure,
-            convective=sub2(self.convective),
-            convective2=sub2(self.convective2),
-            spin=sub2(self.spin),
-            hub=None if self.hub is None else self.hub[:, :, idx],
-            road_nodes=self.road_nodes,
-            road_springs=self.road_springs,
-            road_penetration=self.road_penetration,
-            road_bed=self.road_bed,
-            road_area=self.road_area,
-            rolling_load=None if self.rolling_load is None else self.rolling_load[:, idx],
-            centrifugal=sub2(self.centrifugal),
-            state_speed=self.state_speed,
-            spin_range=self.spin_range,
-            static_displacement=self.static_displacement,
-            road_height=self.road_height,
-            deflection=self.deflection,
-            load=self.load,
-            includes_road=self.includes_road,
-            info=dict(self.info),
-        )
+        """A basis with a subset of the modes (index array or boolean mask); every field
+        declared with mode axes (see :mod:`solver.eigen.fields`) is indexed."""
+        return select_modes(self, np.arange(self.nmodes)[index])
 
     def elastic(self) -> ModalBasis:
         """The basis without its rigid-body modes (the default for rotating models)."""
@@ -247,64 +265,20 @@ class ModalBasis:
         }
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The arrays to store (``.npz``), with the scalars and labels."""
-        return {
-            "model": np.array(self.model),
-            "omega": self.omega,
-            "shapes": self.shapes,
-            "coords": self.coords,
-            "free_dofs": self.free_dofs,
-            "n": self.n,
-            "direction": np.array(self.direction),
-            "rigid": self.rigid,
-            "tread_nodes": self.tread_nodes,
-            "tread_beta": self.tread_beta,
-            "pressure": np.array(self.pressure),
-            **{
-                k: getattr(self, k)
-                for k in (*self._OPERATORS, *self._ROAD)
-                if getattr(self, k) is not None
-            },
-            **({} if self.road_height is None else {"road_height": np.array(self.road_height)}),
-            "state_speed": np.array(self.state_speed),
-            **({} if self.spin_range is None else {"spin_range": np.array(self.spin_range)}),
-            "deflection": np.array(self.deflection),
-            "load": np.array(self.load),
-            "includes_road": np.array(self.includes_road),
-        }
+        """The arrays to store (``.npz``): every field but ``info``, nested parts as
+        ``rotating.convective``, ``road.nodes``, ... (None fields left out)."""
+        return dataclass_to_arrays(self)
 
     @classmethod
     def from_arrays(cls, a, info: dict | None = None) -> ModalBasis:
-        return cls(
-            model=str(a["model"]),
-            omega=np.asarray(a["omega"]),
-            shapes=np.asarray(a["shapes"]),
-            coords=np.asarray(a["coords"]),
-            free_dofs=np.asarray(a["free_dofs"]),
-            n=np.asarray(a["n"]),
-            direction=tuple(str(d) for d in a["direction"]),
-            rigid=np.asarray(a["rigid"], dtype=bool),
-            tread_nodes=np.asarray(a["tread_nodes"]),
-            tread_beta=np.asarray(a["tread_beta"]),
-            pressure=float(a["pressure"]),
-            convective=np.asarray(a["convective"]) if "convective" in a else None,
-            convective2=np.asarray(a["convective2"]) if "convective2" in a else None,
-            spin=np.asarray(a["spin"]) if "spin" in a else None,
-            hub=np.asarray(a["hub"]) if "hub" in a else None,
-            rolling_load=np.asarray(a["rolling_load"]) if "rolling_load" in a else None,
-            centrifugal=np.asarray(a["centrifugal"]) if "centrifugal" in a else None,
-            state_speed=float(a["state_speed"]) if "state_speed" in a else 0.0,
-            spin_range=(tuple(float(x) for x in a["spin_range"]) if "spin_range" in a else None),
-            static_displacement=(
-                np.asarray(a["static_displacement"]) if "static_displacement" in a else None
-            ),
-            road_height=float(a["road_height"]) if "road_height" in a else None,
-            **{k: (np.asarray(a[k]) if k in a else None) for k in cls._ROAD},
-            deflection=float(a["deflection"]) if "deflection" in a else 0.0,
-            load=float(a["load"]) if "load" in a else 0.0,
-            includes_road=bool(a["includes_road"]) if "includes_road" in a else False,
-            info={} if info is None else info,
-        )
+        """The basis stored by :meth:`arrays`.
+
+        Raises
+        ------
+        TypeError
+            When a required field is missing (an entry of another layout).
+        """
+        return dataclass_from_arrays(cls, a, info={} if info is None else info)
 
 
 def mac(a: np.ndarray, b: np.ndarray, m: sp.spmatrix | np.ndarray | None = None) -> np.ndarray:
@@ -468,19 +442,32 @@ def project_rotating_operators(
     shapes: np.ndarray,
     *,
     static_solve: Callable[[np.ndarray], np.ndarray] | None = None,
-) -> dict:
-    """Projected Eulerian operators and hub-force rows of a basis (see :class:`ModalBasis`)."""
+) -> tuple[RotatingOperators, np.ndarray | None]:
+    """Projected Eulerian operators and hub-force rows of a basis, and its rolling load.
+
+    Parameters
+    ----------
+    model : FEModel
+    state : Equilibrium
+        The static state of the basis.
+    shapes : ndarray, shape (ndof, m)
+        Mode shapes on all DOFs.
+    static_solve : callable, optional
+        See :func:`centrifugal_geometric`.
+
+    Returns
+    -------
+    operators : RotatingOperators
+        With ``state_speed`` 0 and no ``spin_range`` (the caller sets them).
+    rolling_load : ndarray, shape (4, m) or None
+        :attr:`RoadLinearisation.rolling_load` of a loaded state; None when unloaded.
+    """
     B, Wt = convective_matrices(model)
     E = spin_operator(model.ndof, model.dim)
     M = model.mass
     phi = shapes
-    out = {
-        "convective": phi.T @ (B @ phi),
-        "convective2": phi.T @ (Wt @ phi),
-        "spin": phi.T @ (mass_operator(M, model.dim) @ (E @ phi)),
-    }
-    out["convective"] = 0.5 * (out["convective"] - out["convective"].T)
-    out["convective2"] = 0.5 * (out["convective2"] + out["convective2"].T)
+    convective = phi.T @ (B @ phi)
+    convective2 = phi.T @ (Wt @ phi)
     if model.fixed_dofs.size:  # clamped rim: minus the reactions at the clamped DOFs
         S = component_sum(model.dim, model.ndof, model.fixed_dofs)
         rows = [-((S @ A) @ phi) for A in (state.tangent, M, B, Wt)]  # S A: a few rows
@@ -488,43 +475,68 @@ def project_rotating_operators(
         S = component_sum(model.dim, model.ndof, np.arange(model.ndof))
         zero = np.zeros((model.dim, phi.shape[1]))
         rows = [S @ (model.foundation @ phi), zero, zero, zero]
-    out["hub"] = np.stack(rows)
     kg = centrifugal_geometric(model, state, static_solve=static_solve)
     cent = phi.T @ (kg @ phi)
-    out["centrifugal"] = 0.5 * (cent + cent.T)
+    operators = RotatingOperators(
+        spin=phi.T @ (mass_operator(M, model.dim) @ (E @ phi)),
+        convective=0.5 * (convective - convective.T),
+        convective2=0.5 * (convective2 + convective2.T),
+        centrifugal=0.5 * (cent + cent.T),
+        hub_stiffness=rows[0],
+        hub_mass=rows[1],
+        hub_convective=rows[2],
+        hub_w=rows[3],
+    )
+    rolling_load = None
     if state.reference_displacement is not None:
         ud = (state.displacement - state.reference_displacement).ravel()
-        out["rolling_load"] = np.stack(
+        rolling_load = np.stack(
             [phi.T @ (Wt @ ud), phi.T @ (B @ ud), phi.T @ (M @ (E @ ud)), phi.T @ (kg @ ud)]
         )
-    return out
+    return operators, rolling_load
 
 
-def _road_fields(model: FEModel, state: Equilibrium) -> dict:
-    """Road candidates of the basis: the loaded state's contact, or for an unloaded state the
-    candidates with their gap to a road touching the lowest tread node (negative penetration)."""
+def road_linearisation(
+    model: FEModel, state: Equilibrium, *, rolling_load: np.ndarray | None = None
+) -> RoadLinearisation | None:
+    """Road candidates of a basis about ``state``: the loaded state's contact, or for an unloaded
+    state the candidates with their gap to a road touching the lowest tread node (negative
+    penetration, zero springs).
+
+    Parameters
+    ----------
+    model : FEModel
+    state : Equilibrium
+    rolling_load : ndarray, shape (4, m), optional
+        From :func:`project_rotating_operators`.
+
+    Returns
+    -------
+    RoadLinearisation or None
+        None for a free ring (no hub to push against).
+    """
     c = state.contact
     if c is None:
         if model.dim == 2 and model.fixed_dofs.size == 0 and model.foundation.nnz == 0:
-            return {}  # a free ring has no hub to push against
+            return None
         road = road_for(model)
         y = model.coords[road.nodes, 1] + state.displacement[road.nodes, 1]
-        return {
-            "road_nodes": road.nodes,
-            "road_springs": np.zeros(road.nodes.size),
-            "road_penetration": y.min() - y,
-            "road_bed": road.stiffness,
-            "road_area": road.area,
-        }
-    return {
-        "road_nodes": c.road.nodes,
-        "road_springs": np.where(c.active, c.road.stiffness, 0.0),
-        "road_penetration": c.penetration,
-        "road_bed": c.road.stiffness,
-        "road_area": c.road.area,
-        "deflection": c.deflection,
-        "load": c.total_force,
-    }
+        return RoadLinearisation(
+            nodes=road.nodes,
+            springs=np.zeros(road.nodes.size),
+            penetration=y.min() - y,
+            bed=road.stiffness,
+            area=road.area,
+            rolling_load=rolling_load,
+        )
+    return RoadLinearisation(
+        nodes=c.road.nodes,
+        springs=np.where(c.active, c.road.stiffness, 0.0),
+        penetration=c.penetration,
+        bed=c.road.stiffness,
+        area=c.road.area,
+        rolling_load=rolling_load,
+    )
 
 
 def compute_modes(
@@ -604,7 +616,9 @@ def compute_modes(
     rigid = omega / (2 * np.pi) < RIGID_BODY_HZ
     shapes = model.expand(vecs)
     n, direction = label_model_modes(model, shapes)
-    ops = project_rotating_operators(model, state, shapes, static_solve=sol.static_solve)
+    ops, rolling_load = project_rotating_operators(
+        model, state, shapes, static_solve=sol.static_solve
+    )
     log.info("modes of %s: %d DOF, eigen %.2f s", model.name, nfree, t_eig)
     return ModalBasis(
         model=model.name,
@@ -618,11 +632,12 @@ def compute_modes(
         tread_nodes=model.tread_nodes,
         tread_beta=model.tread_beta,
         pressure=state.pressure,
-        **ops,
-        **_road_fields(model, state),
         static_displacement=state.displacement.copy(),
-        state_speed=float(state.speed),
         road_height=None if state.contact is None else float(state.contact.road_height),
+        deflection=0.0 if state.contact is None else float(state.contact.deflection),
+        load=0.0 if state.contact is None else float(state.contact.total_force),
+        rotating=replace(ops, state_speed=float(state.speed)),
+        road=road_linearisation(model, state, rolling_load=rolling_load),
         includes_road=bool(with_road and state.contact is not None),
         info={
             "dof": int(nfree),

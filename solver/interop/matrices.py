@@ -46,7 +46,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..eigen.eigensolvers import mass_operator, shift_invert_operator
-from ..eigen.modes import RIGID_BODY_HZ, ModalBasis, label_modes
+from ..eigen.modes import RIGID_BODY_HZ, ModalBasis, RotatingOperators, label_modes
 from ..rolling.convection import spin_operator
 
 __all__ = [
@@ -503,7 +503,7 @@ def basis_from_matrices(
         rigid=omega / (2 * np.pi) < RIGID_BODY_HZ,
         tread_nodes=tread,
         tread_beta=beta,
-        spin=spin,
+        rotating=RotatingOperators(spin=spin),
         info={
             "dof": int(free.size),
             "method": "splu",

@@ -214,7 +214,7 @@ def campbell(
     prestress : {"linear", "auto", "none"}
         The prestress model (see :func:`solver.rolling.rotating.rotating_model`): "linear" (default)
         Λ + (Ω² − Ω_s²) ΦᵀK_σΦ at every speed, unchecked; "auto" the same, but every speed is
-        first checked against ``basis.spin_range`` (where that model is within 0.5 % of the
+        first checked against ``basis.rotating.spin_range`` (where that model is within 0.5 % of the
         consistent spinning state) and the sweep is refused, before it starts, when one is
         outside it or the range was not measured.
     extra_stiffness : ndarray, optional
@@ -486,9 +486,9 @@ def track_pair(
     n : int
         Wave number of the pair.
     damping, extra_stiffness, centrifugal, prestress
-        As for :func:`solver.rolling.rotating.rotating_model`; "auto": the whole path 0 … ``speed``
-        must lie in ``basis.spin_range`` (checked first), and is then followed with the linear
-        model.
+        As for :func:`solver.rolling.rotating.rotating_model`; "auto": the whole path 0 …
+        ``speed`` must lie in ``basis.rotating.spin_range`` (checked first), and is then followed
+        with the linear model.
 
     Raises
     ------

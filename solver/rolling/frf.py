@@ -231,11 +231,12 @@ def hub_frf(
     stability = check_stable(rot, allow_unstable=allow_unstable)
     inputs = np.atleast_2d(inputs)
     b = rot.basis
-    if b.hub is None:
+    ops = b.rotating
+    if ops is None or not ops.has_hub:
         raise ValueError("the basis has no hub-force rows")
     eta = _modal_response(rot, omega, b.shapes.T @ inputs.T)  # (m, nin, nf)
     om = rot.speed
-    k_h, m_h, b_h, w_h = b.hub
+    k_h, m_h, b_h, w_h = ops.hub_stiffness, ops.hub_mass, ops.hub_convective, ops.hub_w
     iw = 1j * omega
     h = (
         np.einsum("dm,mif->dif", k_h - om**2 * w_h, eta)

@@ -540,13 +540,14 @@ def rotating_model(
     prestress : {"linear", "auto", "none"}
         ``"linear"`` (default): Λ + (Ω² − Ω_s²) ΦᵀK_σΦ, the stress stiffness of the *linear*
         centrifugal stress scaled with Ω², expanded about the basis's own state (Ω_s =
-        ``basis.state_speed``: 0, or the speed of a basis computed about the consistent
+        ``basis.rotating.state_speed``: 0, or the speed of a basis computed about the consistent
         spinning state, ``modal_basis(centrifugal_speed=Ω_s)``), unchecked. ``"auto"``: the
-        same inside ``basis.spin_range`` (where it is within 0.5 % of the consistent spinning
-        state, :mod:`solver.rolling.spinning`; measured by ``modal_basis(spin_checks=...)`` or
-        :func:`solver.rolling.spinning.with_certified_range`), an error outside it that names the
-        range and an error on an unloaded basis whose range was not measured; a loaded basis (road
-        contact, no range can be measured) gets the linear model. ``"none"``: no prestress (as
+        same inside ``basis.rotating.spin_range`` (where it is within 0.5 % of the consistent
+        spinning state, :mod:`solver.rolling.spinning`; measured by
+        ``modal_basis(spin_checks=...)`` or :func:`solver.rolling.spinning.with_certified_range`),
+        an error outside it that names the range and an error on an unloaded basis whose range
+        was not measured; a loaded basis (road contact, no range can be measured) gets the linear
+        model. ``"none"``: no prestress (as
         ``centrifugal=False``). ``RotatingModel.prestress`` says which model was used.
     extra_stiffness : ndarray, shape (m, m), optional
         Added reduced stiffness, e.g. linearised road springs ΦᵀK_roadΦ.
@@ -557,7 +558,8 @@ def rotating_model(
         A non-finite speed, an unknown ``prestress``, a basis without the operators asked for,
         or (``"auto"``) a speed outside the basis's certified range.
     """
-    if basis.convective is None:
+    ops = basis.rotating
+    if ops is None or ops.convective is None:
         raise ValueError("the basis has no convective operators (compute it with compute_modes)")
     if not np.isfinite(speed):
         raise ValueError(f"speed = {speed!r} rad/s must be finite")
@@ -570,16 +572,16 @@ def rotating_model(
         check_spin_range(basis, om)
         model = "linear"
     d = damping.modal_coefficients(basis.omega)
-    b = basis.convective
-    k = np.diag(basis.omega**2) - om**2 * basis.convective2 + om * d[:, None] * (b - basis.spin)
+    b = ops.convective
+    k = np.diag(basis.omega**2) - om**2 * ops.convective2 + om * d[:, None] * (b - ops.spin)
     if model == "linear":
-        if basis.centrifugal is None:
+        if ops.centrifugal is None:
             raise ValueError("the basis has no centrifugal prestress operator")
-        k = k + (om**2 - basis.state_speed**2) * basis.centrifugal
-    elif basis.state_speed:  # its Λ holds the prestress of Ω_s: taking it out is not offered
+        k = k + (om**2 - ops.state_speed**2) * ops.centrifugal
+    elif ops.state_speed:  # its Λ holds the prestress of Ω_s: taking it out is not offered
         raise ValueError(
             f"prestress = 'none' needs a basis about a non-spinning state (this one spins at "
-            f"{basis.state_speed:.6g} rad/s)"
+            f"{ops.state_speed:.6g} rad/s)"
         )
     if extra_stiffness is not None:
         k = k + extra_stiffness
@@ -599,7 +601,8 @@ def rotating_model(
 def check_spin_range(basis: ModalBasis, speed: float) -> None:
     """ValueError when |Ω| is outside the basis's certified prestress range (``spin_range``),
     or when an unloaded basis has no measured range (a loaded one has none to measure)."""
-    rng = basis.spin_range
+    ops = basis.rotating
+    rng = None if ops is None else ops.spin_range
     if rng is None:
         if basis.road_height is None:
             raise ValueError(
@@ -612,7 +615,7 @@ def check_spin_range(basis: ModalBasis, speed: float) -> None:
     if not (lo * (1 - 1e-12) <= abs(speed) <= hi * (1 + 1e-12)):
         raise ValueError(
             f"speed = {speed:.6g} rad/s is outside the spinning model's range: the centrifugal "
-            f"prestress of this basis (about Ω_s = {basis.state_speed:.6g} rad/s) is within "
+            f"prestress of this basis (about Ω_s = {ops.state_speed:.6g} rad/s) is within "
             f"0.5 % of the consistent spinning state only for {lo:.6g} ≤ |Ω| ≤ {hi:.6g} rad/s "
             "(solver.rolling.spinning); use a basis about the spinning state "
             "(modal_basis(centrifugal_speed=Ω)), or prestress='linear' (the default, unchecked)"

@@ -306,8 +306,9 @@ def with_certified_range(
     Returns
     -------
     ModalBasis
-        With ``state_speed``, ``spin_range`` = (low, high) (rad/s) and ``info["spinning"]``:
-        the speeds checked, their errors and the tread's radial growth there (m).
+        With ``rotating.state_speed``, ``rotating.spin_range`` = (low, high) (rad/s) and
+        ``info["spinning"]``: the speeds checked, their errors and the tread's radial growth
+        there (m).
     """
     import dataclasses
 
@@ -337,7 +338,9 @@ def with_certified_range(
         return float(np.mean(np.hypot(x[:, 0], x[:, 1]) - r0))
 
     out = dataclasses.replace(
-        basis, state_speed=base, spin_range=(low, high), info=dict(basis.info)
+        basis,
+        rotating=dataclasses.replace(basis.rotating, state_speed=base, spin_range=(low, high)),
+        info=dict(basis.info),
     )
     out.info["spinning"] = {
         "state_speed_rad_s": base,

@@ -33,15 +33,16 @@ def steady_rolling_force(rot: RotatingModel) -> np.ndarray:
     Units of a modal force, N/√kg.
     """
     b = rot.basis
-    if b.rolling_load is None or rot.speed == 0.0:
+    load = None if b.road is None else b.road.rolling_load
+    if load is None or rot.speed == 0.0:
         return np.zeros(rot.nmodes)
-    w, bb, e = b.rolling_load[:3]
+    w, bb, e = load[:3]
     d = rot.damping.modal_coefficients(b.omega)
     om = rot.speed
     if rot.centrifugal:
-        if b.rolling_load.shape[0] < 4:
+        if load.shape[0] < 4:
             raise ValueError(
                 "the basis has no prestress row in rolling_load (an older layout): recompute it"
             )
-        w = w - b.rolling_load[3]
+        w = w - load[3]
     return om**2 * w - om * d * (bb - e)

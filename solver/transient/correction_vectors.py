@@ -64,7 +64,10 @@ def with_static_correction(
     vecs = vecs / np.sqrt(np.einsum("ij,ij->j", vecs, M @ vecs))
     shapes = model.expand(vecs)
     n, direction = label_model_modes(model, shapes)
-    ops = project_rotating_operators(model, state, shapes)
+    ops, rolling_load = project_rotating_operators(model, state, shapes)
+    road = basis.road
+    if road is not None:
+        road = dataclasses.replace(road, rolling_load=rolling_load)
     omega = np.sqrt(np.clip(lam, 0.0, None))
     return dataclasses.replace(
         basis,
@@ -73,6 +76,11 @@ def with_static_correction(
         n=n,
         direction=direction,
         rigid=np.zeros(omega.size, dtype=bool),
-        **ops,
+        rotating=dataclasses.replace(
+            ops,
+            state_speed=basis.rotating.state_speed if basis.rotating else 0.0,
+            spin_range=basis.rotating.spin_range if basis.rotating else None,
+        ),
+        road=road,
         info={**basis.info, "static_corrections": int(q.shape[1])},
     )

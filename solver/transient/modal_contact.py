@@ -119,9 +119,10 @@ def modal_static_contact(
     phi = basis.shapes[dofs][:, el]
     lam = basis.omega[el] ** 2
     if speed:
-        if basis.convective2 is None:
+        ops = basis.rotating
+        if ops is None or ops.convective2 is None:
             raise ValueError("stationary rolling needs the basis's convective operators")
-        kr = np.diag(lam) - speed**2 * basis.convective2[np.ix_(el, el)]
+        kr = np.diag(lam) - speed**2 * ops.convective2[np.ix_(el, el)]
         H = phi @ np.linalg.solve(kr, phi.T)
     else:
         H = phi @ (phi.T / lam[:, None])
@@ -152,13 +153,13 @@ def stationary_rolling_contact(rot, *, max_iter: int = 100) -> ModalContactResul
     state.
     """
     b = rot.basis
-    if b.road_nodes is None or b.road_nodes.size == 0:
+    if b.road is None or b.road.nodes.size == 0:
         raise ValueError("the basis has no road (compute it about a loaded state)")
-    dofs = b.dim * b.road_nodes + 1
+    dofs = b.dim * b.road.nodes + 1
     phi = b.shapes[dofs]
     H = phi @ np.linalg.solve(rot.stiffness, phi.T)
-    k = b.road_bed
-    g0 = b.road_penetration
+    k = b.road.bed
+    g0 = b.road.penetration
     f0 = k * np.maximum(g0, 0.0)
     fs = steady_rolling_force(rot)
     u_fs = phi @ np.linalg.solve(rot.stiffness, fs)  # the rolling deformation's own share

@@ -198,9 +198,9 @@ def _foh(lam: np.ndarray, dt: float):
 
 
 def _candidates(basis, margin: float, road: RoadProfile | None):
-    if basis.road_nodes is None or basis.road_nodes.size == 0 or road is None:
+    if basis.road is None or basis.road.nodes.size == 0 or road is None:
         return np.zeros(0, dtype=int)
-    return np.flatnonzero(basis.road_penetration > -margin)
+    return np.flatnonzero(basis.road.penetration > -margin)
 
 
 def solve_contact(
@@ -339,7 +339,7 @@ class TransientOperators:
     dt : float
         Time step Δt (s).
     candidates : ndarray of int
-        Indices into ``basis.road_nodes`` of the contact candidates (nc of them).
+        Indices into ``basis.road.nodes`` of the contact candidates (nc of them).
     nodes, stiffness, gap0, static_on, x, on_line, segment : ndarray, (nc,)
         Their nodes, road spring k_j (N/m), static gap (m, > 0 in contact), static contact flag,
         x coordinate (m), whether on the tread centre line, and tributary length (m).
@@ -438,7 +438,7 @@ def transient_operators(rot: RotatingModel, *, candidates: np.ndarray, dt: float
     ----------
     rot : RotatingModel
     candidates : ndarray of int
-        Indices into ``rot.basis.road_nodes`` (from the static gap and ``margin``).
+        Indices into ``rot.basis.road.nodes`` (from the static gap and ``margin``).
     dt : float
         Time step (s).
     """
@@ -454,9 +454,9 @@ def transient_operators(rot: RotatingModel, *, candidates: np.ndarray, dt: float
 def _build_operators(rot: RotatingModel, cand: np.ndarray, dt: float) -> TransientOperators:
     b = rot.basis
     m, dim = rot.nmodes, b.dim
-    nodes_c = b.road_nodes[cand] if cand.size else np.zeros(0, dtype=int)
-    k_c = b.road_bed[cand] if cand.size else np.zeros(0)
-    gap0 = b.road_penetration[cand] if cand.size else np.zeros(0)
+    nodes_c = b.road.nodes[cand] if cand.size else np.zeros(0, dtype=int)
+    k_c = b.road.bed[cand] if cand.size else np.zeros(0)
+    gap0 = b.road.penetration[cand] if cand.size else np.zeros(0)
     static_on = gap0 > 0
     phi_c = b.shapes[dim * nodes_c + 1] if cand.size else np.zeros((0, m))
     k_lin = k_c * static_on
@@ -509,7 +509,7 @@ def _build_operators(rot: RotatingModel, cand: np.ndarray, dt: float) -> Transie
         static_on=static_on,
         x=b.coords[nodes_c, 0] if cand.size else np.zeros(0),
         on_line=np.isin(nodes_c, b.tread_nodes),
-        segment=b.road_area[cand] if cand.size and b.road_area is not None else np.zeros(cand.size),
+        segment=b.road.area[cand] if cand.size else np.zeros(cand.size),
         phi_c=phi_c,
         E=E,
         gamma1=g1,
@@ -548,9 +548,10 @@ def _hub_rows(rot, v_ri, v_g1p, phi_c, f_static, f_roll):
     dim, nc = b.dim, phi_c.shape[0]
     static = np.zeros(dim)
     static[1] = b.load
-    if b.hub is None:
+    ops = b.rotating
+    if ops is None or not ops.has_hub:
         return np.zeros((dim, v_ri.shape[1])), np.zeros((dim, nc)), np.zeros((dim, nc)), static
-    k_h, m_h, b_h, w_h = b.hub
+    k_h, m_h, b_h, w_h = ops.hub_stiffness, ops.hub_mass, ops.hub_convective, ops.hub_w
     om = rot.speed
     # m_h η̈ without forming η̈ (dim rows instead of nmodes)
     k_eff = k_h - om**2 * w_h - m_h @ rot.stiffness
@@ -966,9 +967,9 @@ def simulate_ivp(
         road = None
     v_belt = rot.speed * rolling_radius_of(rot)
     cand = _candidates(b, margin, road)
-    nodes_c = b.road_nodes[cand] if cand.size else np.zeros(0, dtype=int)
-    k_c = b.road_bed[cand] if cand.size else np.zeros(0)
-    gap0 = b.road_penetration[cand] if cand.size else np.zeros(0)
+    nodes_c = b.road.nodes[cand] if cand.size else np.zeros(0, dtype=int)
+    k_c = b.road.bed[cand] if cand.size else np.zeros(0)
+    gap0 = b.road.penetration[cand] if cand.size else np.zeros(0)
     f_static = k_c * np.maximum(gap0, 0.0)
     x_c = b.coords[nodes_c, 0] if cand.size else np.zeros(0)
     phi_c = b.shapes[dim * nodes_c + 1] if cand.size else np.zeros((0, m))
