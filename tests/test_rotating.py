@@ -456,7 +456,9 @@ def test_centrifugal_prestress_is_the_hoop_tension_of_a_spinning_ring():
     el = basis.elastic()
     speed = 15.0
     w = np.sqrt(
-        np.clip(np.linalg.eigvalsh(np.diag(el.omega**2) + speed**2 * el.centrifugal), 0, None)
+        np.clip(
+            np.linalg.eigvalsh(np.diag(el.omega**2) + speed**2 * el.rotating.centrifugal), 0, None
+        )
     )
     tension = p.mass_per_length * speed**2 * p.radius**2
     for n in (2, 3, 4):
