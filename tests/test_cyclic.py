@@ -39,6 +39,7 @@ def _compare(model, n_modes, state=None, *, rtol=1e-8):
     return cyc, ref
 
 
+@pytest.mark.slow  # 91 s wall in the quick run at load 16-19 (2 shared cores)
 def test_torus_cyclic_equals_full_lanczos():
     model = build_model(load_preset("seed-torus").with_options(**COARSE_TORUS))
     cyc, _ = _compare(model, 60)
@@ -68,6 +69,7 @@ def test_ring_cyclic_equals_full_lanczos(name):
     assert cyc.rigid_body_modes == ref.rigid_body_modes == (3 if name == "seed-ring" else 0)
 
 
+@pytest.mark.slow  # 181 s wall in the quick run at load 16-19 (2 shared cores)
 def test_harmonics_are_refined_until_none_is_missing():
     """Starting from one eigenvalue per harmonic, the solve doubles the short harmonics until
     every harmonic's highest computed eigenvalue is above the cut-off."""

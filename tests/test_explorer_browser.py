@@ -98,6 +98,7 @@ def test_explore_command_serves_the_page():
     assert rc == 0
 
 
+@pytest.mark.slow  # 186 s wall in the quick run at load 16-19 (2 shared cores)
 def test_explorer_in_chromium():
     sync_api = pytest.importorskip("playwright.sync_api")
     from explorer.gui.app import ExplorerApp

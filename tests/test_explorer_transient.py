@@ -302,6 +302,7 @@ def test_an_uploaded_road_csv_is_run(app, panel):
     panel.road_dd.value = "sine"
 
 
+@pytest.mark.slow  # 37 s wall in the quick run at load 16-19 (2 shared cores)
 @pytest.mark.skipif(not CHROMIUM.exists(), reason="needs Debian's chromium at /usr/bin/chromium")
 def test_run_button_in_chromium(app, panel):
     sync_api = pytest.importorskip("playwright.sync_api")

@@ -40,6 +40,7 @@ def torus(tmp_path_factory):
     return fe, path
 
 
+@pytest.mark.slow  # 48 s wall in the quick run at load 16-19 (2 shared cores)
 def test_deck_of_our_torus_gives_our_modes(torus):
     fe, path = torus
     native = compute_modes(fe, n_modes=N_MODES)  # its own pipeline (cyclic solver)

@@ -27,6 +27,7 @@ def loaded_torus():
     return model, solve_loaded(model, load=2000.0)
 
 
+@pytest.mark.slow  # 57 s wall in the quick run at load 16-19 (2 shared cores)
 def test_bases_are_orthonormal_and_complete(loaded_torus):
     model, _ = loaded_torus
     split = mirror_split(model)

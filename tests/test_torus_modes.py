@@ -48,6 +48,7 @@ def torus_modes(torus_model):
     return compute_modes(model, n_modes=N_MODES, method="splu")
 
 
+@pytest.mark.slow  # 146 s with its fixture wall in the quick run at load 16-19 (2 shared cores)
 def test_default_cyclic_solve_equals_full_lanczos(torus_modes, torus_model):
     _, model = torus_model
     cyc = compute_modes(model, n_modes=N_MODES)
