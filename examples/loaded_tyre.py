@@ -26,6 +26,7 @@ for load in (0.0, 3000.0):
     modes = zip(basis.frequencies_hz, basis.n, basis.direction, strict=True)
     pair = [float(hz) for hz, n, d in modes if n == 2 and d == "radial"][:2]
     result[f"{load:g} N"] = {"deflection_mm": 1e3 * basis.deflection, "n2_radial_hz": pair}
-    print(f"{load:4.0f} N: δ = {1e3 * basis.deflection:5.2f} mm, n = 2 radial pair {pair} Hz")
+    text = " / ".join(f"{hz:.2f}" for hz in pair)
+    print(f"{load:4.0f} N: δ = {1e3 * basis.deflection:5.2f} mm, n = 2 radial pair {text} Hz")
 (out / "loaded.json").write_text(json.dumps(result, indent=1))
 print(f"wrote {out / 'loaded.json'}")
