@@ -33,6 +33,9 @@ __all__ = [
     "RingPreset",
     "TorusPreset",
     "assets_dir",
+    "has_foundation",
+    "is_free_ring",
+    "is_mounted",
     "list_presets",
     "load_preset",
     "preset_from_text",
@@ -197,6 +200,33 @@ class TorusPreset:
 
 
 Preset = RingPreset | TorusPreset
+
+
+def has_foundation(preset: Preset) -> bool:
+    """Whether the preset is a ring on an elastic foundation to its rim (spokes).
+
+    A torus is clamped at its beads and has no foundation; a ring has one when either of its
+    foundation stiffnesses (N/m²) is positive.
+    """
+    return getattr(preset, "kind", "") == "ring" and (
+        getattr(preset, "foundation_radial", 0.0) > 0
+        or getattr(preset, "foundation_tangential", 0.0) > 0
+    )
+
+
+def is_free_ring(preset: Preset) -> bool:
+    """Whether the preset is a free ring: a ring without foundation, held by nothing.
+
+    A free ring cannot carry a road load (its rigid-body translation is unrestrained), so the
+    explorer drops the load of a free ring instead of failing.
+    """
+    return getattr(preset, "kind", "") == "ring" and not has_foundation(preset)
+
+
+def is_mounted(preset: Preset) -> bool:
+    """Whether the tyre sits on a rim: a torus (clamped at its beads) or a ring on a foundation."""
+    return not is_free_ring(preset)
+
 
 # ---------------------------------------------------------------------------------------------
 # schema: section -> key -> (python type, lower bound, upper bound, bound kinds, description)

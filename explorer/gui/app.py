@@ -31,24 +31,21 @@ from collections.abc import Iterator
 import numpy as np
 import viser
 
-from solver.presets import load_preset
-from solver.rolling.speed import kmh_from_omega
+from solver.presets import is_free_ring, load_preset
 from solver.rolling.stability import UnstableSpeedError
 
-from ..plots import gui_images as plots
 from ..recording import APP_MODE, LiveLogger, mode_blueprint, record_mode, rrd_bytes, start_live
-from .engine import (
-    Engine,
-    FastResult,
-    follow_mode,
-    instability_text,
-    mode_rows,
-    split_summary,
-    split_text,
-)
+from . import describe, export
+from .animation import AnimationLoop
+from .engine import Engine, FastResult, follow_mode, mode_rows, split_summary
 from .panels.base import Panel, resend
-from .scene import ViserTyreView, band_of_faces
-from .scenes import SCENES, Scene, bryan_split_hz, get_scene
+from .panels.campbell import CampbellPanel
+from .panels.dispersion import DispersionPanel
+from .panels.frf import FRFPanel
+from .panels.modes import ModesPanel
+from .renderer import Renderer
+from .scene import ViserTyreView
+from .scenes import SCENES, Scene, get_scene
 from .state import (
     FRF_KINDS,
     PARAM_FIELDS,
@@ -90,456 +87,6 @@ DEFAULT_CAMERA = ((0.46, 0.26, 0.80), (0.0, -0.05, 0.0))
 """Camera position and look-at point (m, y up) a client starts with."""
 
 COLOUR_MODES = {"instantaneous |u(t)|": "instantaneous", "amplitude |shape|": "amplitude"}
-
-
-# ---------------------------------------------------------------------------------------------
-# panels of the results window
-
-
-def _fmt_pct(ratio: float) -> str:
-    """A ratio as a percentage with two decimals, never "-0.00" (ζ = 0 of an undamped mode
-    comes out of the eigen-solver as ±1e-17)."""
-    text = f"{100 * ratio:.2f}"
-    return "0.00" if text == "-0.00" else text
-
-
-def has_foundation(preset) -> bool:
-    """The preset's ring sits on a foundation (spokes): a free ring has none, a torus none."""
-    return getattr(preset, "kind", "") == "ring" and (
-        getattr(preset, "foundation_radial", 0) > 0
-        or getattr(preset, "foundation_tangential", 0) > 0
-    )
-
-
-def mounted(preset) -> bool:
-    """The tyre sits on a rim: a torus (clamped at its beads) or a ring on a foundation."""
-    return getattr(preset, "kind", "") != "ring" or has_foundation(preset)
-
-
-def _fmt_harmonic(h: int, direction: str) -> str:
-    """Signed harmonic of a mode row: +n forward, −n backward, n standing (by the dominant
-    part's direction, also for a mode labelled "mixed")."""
-    return f"{h:d}" if direction == "standing" or h == 0 else f"{h:+d}".replace("-", "−")
-
-
-class ModesPanel(Panel):
-    """The complex modes at the current speed: f, n, travel direction, ζ, stability."""
-
-    title = "Modes"
-    icon = viser.Icon.TABLE
-    fast = True
-
-    def build(self, app):
-        self.head = app.server.gui.add_markdown("*computing…*")
-        self.table = app.server.gui.add_markdown("")
-
-    def show(self, app, fast, data):
-        rows = mode_rows(fast.modes)
-        sel = app.view.mode_index
-        unstable = sum(not r["stable"] for r in rows)
-        p = fast.params
-        head = (
-            f"**{len(rows)} complex modes** at {p.speed_kmh:.0f} km/h "
-            f"(Ω = {fast.speed:.2f} rad/s), ζ = {p.damping_pct:.1f} %"
-            + (f", load {p.load_n:.0f} N" if p.load_n > 0 else ", unloaded")
-            + (f" — **⚠ {unstable} unstable**" if unstable else " — all stable")
-        )
-        lines = [
-            "| # | f (Hz) | n | wave | purity (%) | ζ (%) | stable |",
-            "|--:|--:|:-:|:-:|--:|--:|:-:|",
-        ]
-        for r in rows:
-            mark = "✓" if r["stable"] else "**⚠ unstable**"
-            cells = [
-                f"{r['index'] + 1}",
-                f"{r['frequency_hz']:.2f}",
-                _fmt_harmonic(r["harmonic"], r["direction"]),
-                r["label"],
-                f"{100 * r['purity']:.0f}",
-                _fmt_pct(r["damping_ratio"]),
-                mark,
-            ]
-            if r["index"] == sel:
-                cells = [f"**{c}**" if not c.startswith("**") else c for c in cells]
-                cells[0] = "▶ " + cells[0]
-            lines.append("| " + " | ".join(cells) + " |")
-        why = instability_text(fast)
-        self.head.content = head + (f"  \n{why}" if why else "")
-        self.table.content = "\n".join(lines)
-
-    def clear(self, app, message):
-        self.head.content = message
-        self.table.content = ""
-
-
-class _ImagePanel(Panel):
-    placeholder = "computing…"
-    shown_image: np.ndarray | None = None  # the figure on screen (exported as PNG)
-    _shown: tuple | None = None  # (data object, options) of the figure on screen
-    drawn = 0  # figures drawn (a reused result is not drawn again)
-
-    def put(self, data, options: tuple, draw) -> None:
-        """Show ``draw()`` unless the figure of this very ``data`` object with these
-        ``options`` is on screen already (a result reused from the cache is not redrawn)."""
-        if self._shown is not None and self._shown[0] is data and self._shown[1] == options:
-            return
-        image = draw()
-        self.image.image = image
-        self.shown_image = image
-        self._shown = (data, options)
-        self.drawn += 1
-
-    def build(self, app):
-        self.note = app.server.gui.add_markdown("")
-        self.image = app.server.gui.add_image(plots.text_image(self.placeholder), format="png")
-
-    def clear(self, app, message):
-        self.note.content = message
-
-
-def _param_control(app: ExplorerApp, handle, name: str) -> None:
-    """Wire a panel's control to the physics input ``name`` (checked like every input)."""
-
-    def apply(value):
-        if isinstance(value, int | float) and not isinstance(value, bool):
-            value = float(value)
-        app.set_params(**{name: value})
-
-    def cb(event):
-        if not app.is_muted():
-            app.user_input(handle, apply, handle.value)
-
-    handle.on_update(cb)
-    app.extra_controls.append((handle, name))
-
-
-class CampbellPanel(_ImagePanel):
-    title = "Campbell"
-    icon = viser.Icon.CHART_LINE
-    follows_selection = True  # the animated mode's branch is highlighted
-
-    def build(self, app):
-        super().build(app)
-        gui = app.server.gui
-        fs, ff = PARAM_FIELD["max_speed_kmh"], PARAM_FIELD["campbell_fmax_hz"]
-        p = app.params
-        self.top_speed = gui.add_slider(fs.label, fs.lo, fs.hi, 10.0, p.max_speed_kmh)
-        self.top_freq = gui.add_number(
-            ff.label,
-            p.campbell_fmax_hz,
-            min=ff.lo,
-            max=ff.hi,
-            step=1.0,
-            hint="e.g. 30 Hz for the free ring's n = 2 pair; 0: 1.25 × the top standing mode",
-        )
-        _param_control(app, self.top_speed, "max_speed_kmh")
-        _param_control(app, self.top_freq, "campbell_fmax_hz")
-
-    def compute(self, app, fast, check):
-        return app.engine.campbell(fast, check)
-
-    def show(self, app, fast, data):
-        m = fast.modes
-        selected = float(m.frequencies_hz[min(app.view.mode_index, m.n.size - 1)])
-        self.put(
-            data,
-            (fast.params.speed_kmh, selected, fast.params.campbell_fmax_hz),
-            lambda: plots.campbell_image(
-                data,
-                fast.params.speed_kmh,
-                fast.bundle.rolling_radius,
-                title=fast.bundle.preset.name,
-                selected_hz=selected,
-                fmax_hz=fast.params.campbell_fmax_hz or None,
-            ),
-        )
-        crit = data.critical_speed
-        self.note.content = (
-            "Branches tracked by MAC over 0–"
-            f"{fast.params.max_speed_kmh:.0f} km/h, labelled n and F(orward) / B(ackward) / "
-            "S(tanding) at the right; green line: current speed; yellow band and dot: "
-            "the animated mode. "
-            + (
-                f"**⚠ unstable from "
-                f"{kmh_from_omega(crit, radius_m=fast.bundle.rolling_radius):.0f} km/h.**"
-                if crit is not None
-                else "Stable over the whole range."
-            )
-        )
-
-
-class FRFPanel(_ImagePanel):
-    title = "FRF"
-    icon = viser.Icon.WAVE_SINE
-
-    def build(self, app):
-        super().build(app)
-        gui = app.server.gui
-        p = app.params
-        fd, fr, fx = (
-            PARAM_FIELD[k] for k in ("frf_drive_deg", "frf_response_deg", "frf_direction")
-        )
-        self.drive = gui.add_slider(fd.label, fd.lo, fd.hi, 5.0, p.frf_drive_deg)
-        self.response = gui.add_slider(fr.label, fr.lo, fr.hi, 5.0, p.frf_response_deg)
-        self.direction = gui.add_dropdown(fx.label, fx.choices, initial_value=p.frf_direction)
-        self.live_note = gui.add_markdown(
-            "**Interactive:** hover for values, drag to zoom, double-click to reset."
-        )
-        x0 = np.array([1.0, 2.0])
-        self.magnitude = gui.add_uplot(
-            (x0, np.array([1.0, 1.0])),
-            ({"label": "f (Hz)"}, {"label": "|H|", "stroke": "#1f3b73", "width": 1.5}),
-            scales={"x": {"time": False}, "y": {"distr": 3}},
-            aspect=1.9,
-        )
-        self.phase = gui.add_uplot(
-            (x0, np.array([0.0, 0.0])),
-            ({"label": "f (Hz)"}, {"label": "phase (°)", "stroke": "#8c4a00", "width": 1.2}),
-            scales={"x": {"time": False}, "y": {"range": [-180.0, 180.0]}},
-            aspect=3.2,
-        )
-        _param_control(app, self.drive, "frf_drive_deg")
-        _param_control(app, self.response, "frf_response_deg")
-        _param_control(app, self.direction, "frf_direction")
-
-    def compute(self, app, fast, check):
-        p = fast.params
-        res = app.engine.point_frf(
-            fast,
-            drive_beta=float(np.radians(p.frf_drive_deg)),
-            response_beta=float(np.radians(p.frf_response_deg)),
-            direction=p.frf_direction,
-        )
-        return res, app.engine.markers(fast)
-
-    def show(self, app, fast, data):
-        res, markers = data
-        p = fast.params
-        title = f"{p.speed_kmh:.0f} km/h"
-        kind = "Point" if p.frf_drive_deg == p.frf_response_deg else "Transfer"
-        where = (
-            f"{kind} {res.kind}, {p.frf_direction}, drive β = {p.frf_drive_deg:.0f}°"
-            + (f" → β = {p.frf_response_deg:.0f}°" if kind == "Transfer" else "")
-        ).replace("-", "−")
-
-        def draw():
-            f = np.asarray(res.frequencies_hz, dtype=float)
-            h = res.frf[0, 0]
-            unit = plots.FRF_UNITS.get(res.kind, "")
-            mag = np.abs(h)
-            self.magnitude.data = (f, np.where(mag > 0, mag, np.nan))
-            self.magnitude.series = (
-                {"label": "f (Hz)"},
-                {"label": f"|H| ({unit})", "stroke": "#1f3b73", "width": 1.5},
-            )
-            self.magnitude.title = where
-            self.phase.data = (f, np.degrees(np.angle(h)))
-            return plots.frf_image(res, markers, title=title, where=where)
-
-        self.put(res, (tuple(sorted(markers.items())), title, where), draw)
-        self.note.content = (
-            "β is the angle about the axle, −90° the contact patch. "
-            f"Tread impact v/λ = **{markers['tread_impact_hz']:.0f} Hz**, "
-            f"cavity resonance c/(2π r) = **{markers['cavity_hz']:.0f} Hz** "
-            f"(c = 343 m/s, r = {markers['cavity_radius_m'] * 1e3:.0f} mm)."
-        )
-
-
-class DispersionPanel(_ImagePanel):
-    title = "Dispersion"
-    icon = viser.Icon.GRID_DOTS
-
-    def compute(self, app, fast, check):
-        return app.engine.dispersion(fast)
-
-    def show(self, app, fast, data):
-        title = f"{fast.params.speed_kmh:.0f} km/h"
-        self.put(data, (title,), lambda: plots.dispersion_image(data, title=title))
-        self.note.content = (
-            "Spatial Fourier transform of the tread's radial FRFs; circles: the Kim–Bolton "
-            "pure-transport reference f_s + nΩ/2π (not the model)."
-        )
-
-
-# ---------------------------------------------------------------------------------------------
-# the animation loop
-
-
-def colour_legend(colours: np.ndarray, vmax_mm: float, colour_by: str) -> str:
-    """HTML colour bar of the displacement-magnitude bands (0 .. the animation amplitude)."""
-    stops = ", ".join(f"rgb({r},{g},{b})" for r, g, b in colours)
-    what = "|u(t)|" if colour_by == "instantaneous" else "|shape| (amplitude)"
-    return (
-        '<div style="font-size:0.75rem;padding:0 0.75rem 0.25rem 0.75rem">'
-        '<div style="height:0.6rem;border-radius:3px;'
-        f'background:linear-gradient(to right, {stops})"></div>'
-        '<div style="display:flex;justify-content:space-between;opacity:0.8">'
-        f"<span>0</span><span>{what}, mm</span><span>{vmax_mm:.1f}</span></div></div>"
-    )
-
-
-class AnimationLoop(threading.Thread):
-    """Sends the animated tyre to the clients at ``fps`` (vertex updates only, paced)."""
-
-    def __init__(self, app: ExplorerApp, fps: float = 30.0):
-        super().__init__(name="tyremodal-explorer-animation", daemon=True)
-        self.app = app
-        self.period = 1.0 / fps
-        self.phase = 0.0
-        self.time = 0.0
-        self.frames = 0
-        self.shown_generation = 0
-        self.shown_at: dict[int, float] = {}
-        self._halt = threading.Event()
-        self._key = None
-        self._arrow_key = None
-        self._bundle = None
-        self._shape = None
-
-    def stop(self) -> None:
-        self._halt.set()
-
-    def run(self) -> None:
-        last = time.monotonic()
-        while not self._halt.is_set():
-            t0 = time.monotonic()
-            try:
-                self.step(t0 - last)
-            except Exception:  # the loop must survive a bad frame
-                log.exception("animation frame failed")
-            last = t0
-            self._halt.wait(max(0.0, self.period - (time.monotonic() - t0)))
-
-    def step(self, dt: float) -> None:
-        app = self.app
-        res = app.result
-        if res is None:
-            return
-        if app.scene_owner is not None:  # a panel draws the tyre (the transient playback)
-            self._bundle = None  # redraw everything once it hands the view back
-            return
-        view = app.view.snapshot()
-        b = res.bundle
-        scene = app.tyre_view
-        if self._bundle is not b:
-            static_nodes = b.surface.node_reference + b.static_u
-            scene.set_surface(b.surface, b.contact, static_nodes, foundation=mounted(b.preset))
-            self._bundle = b
-            self._key = None
-            self._arrow_key = None
-        nmodes = res.modes.eigenvalues.size
-        index = min(max(int(view.mode_index), 0), nmodes - 1)
-        key = (id(res), index, view.colour_by, view.amplitude_pct)
-        changed = key != self._key
-        standing = res.modes.direction[index] == "standing"
-        wave = 0 if standing else int(np.sign(res.modes.harmonic[index]))
-        arrow_key = (id(b), float(np.sign(res.speed)), wave)
-        if arrow_key != self._arrow_key:
-            scene.set_arrows(b.radius, b.surface.width, spin=res.speed, wave=wave)
-            self._arrow_key = arrow_key
-        if changed:
-            shape = b.mode_shape(res.modes, index)
-            peak = float(np.linalg.norm(np.abs(shape), axis=1).max()) or 1.0
-            self._shape = shape / peak
-            self._key = key
-            app.legend.content = colour_legend(
-                scene.colours, view.amplitude_pct / 100.0 * b.radius * 1e3, view.colour_by
-            )
-        if view.playing:
-            phase = (self.phase + 2 * np.pi * view.rate_hz * dt) % (2 * np.pi)
-            self.phase = phase if np.isfinite(phase) else 0.0  # never stuck at NaN
-            self.time += dt
-        elif not changed:
-            return
-        amp = view.amplitude_pct / 100.0 * b.radius
-        u_mode = amp * np.real(self._shape * np.exp(1j * self.phase))  # (ns, 3)
-        u = b.static_u + u_mode
-        positions = b.surface.positions(u)
-        if view.colour_by == "amplitude":
-            mag = amp * np.linalg.norm(np.abs(self._shape), axis=1)
-        else:
-            mag = np.linalg.norm(u_mode, axis=1)
-        scalar = mag[b.surface.node_of_vertex]
-        bands = band_of_faces(b.surface.faces, scalar, max(amp, 1e-12), scene.n_bands)
-        scene.show(positions, bands, b.surface.node_reference + u)
-        self.frames += 1
-        if res.generation > self.shown_generation:
-            self.shown_generation = res.generation
-            self.shown_at[res.generation] = time.perf_counter()
-        if app.live is not None:
-            from .scene import vertex_colours
-
-            z = res.modes.vectors[:, index]
-            eta = np.real(z * np.exp(1j * self.phase)) * amp
-            app.live.push(
-                self.time,
-                b.surface,
-                positions,
-                vertex_colours(scalar, max(amp, 1e-12)),
-                {"series/modal_amplitudes": eta},
-                basis=b.basis,
-                contact=b.contact,
-            )
-
-
-class Renderer(threading.Thread):
-    """Draws the slower panels' figures off the worker (presentation only, latest data wins).
-
-    The worker hands over ``(panel, fast, data)``; a job whose result is older than the one on
-    screen is dropped, so a fast slider drag never queues figures.
-    """
-
-    def __init__(self, app: ExplorerApp):
-        super().__init__(name="tyremodal-explorer-renderer", daemon=True)
-        self.app = app
-        self._cond = threading.Condition()
-        self._jobs: dict[int, tuple] = {}
-        self._order: list[int] = []
-        self._closed = False
-        self._busy = False
-        self.rendered = 0
-        self.dropped = 0
-
-    def submit(self, panel: Panel, fast: FastResult, data) -> None:
-        with self._cond:
-            key = id(panel)
-            if key not in self._jobs:
-                self._order.append(key)
-            self._jobs[key] = (panel, fast, data)
-            self._cond.notify_all()
-
-    def close(self) -> None:
-        with self._cond:
-            self._closed = True
-            self._cond.notify_all()
-
-    def idle(self) -> bool:
-        with self._cond:
-            return not self._jobs and not self._busy
-
-    def run(self) -> None:
-        while True:
-            with self._cond:
-                while not self._jobs and not self._closed:
-                    self._cond.wait()
-                if self._closed:
-                    return
-                key = self._order.pop(0)
-                panel, fast, data = self._jobs.pop(key)
-                self._busy = True
-            try:
-                shown = self.app.result
-                if shown is not None and fast.generation < shown.generation:
-                    self.dropped += 1
-                else:
-                    panel.show(self.app, fast, data)
-                    self.rendered += 1
-            except Exception:
-                log.exception("panel %s failed to draw", panel.title)
-            finally:
-                with self._cond:
-                    self._busy = False
-                    self._cond.notify_all()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -675,7 +222,7 @@ class ExplorerApp:
             if panel is not None and res is not None:  # no wave arrow over another picture
                 b = res.bundle
                 self.tyre_view.set_arrows(b.radius, b.surface.width, spin=res.speed, wave=0)
-                self.animation._arrow_key = None  # redrawn when the view comes back
+                self.animation.forget_arrows()  # redrawn when the view comes back
             self.refresh_texts()
 
     def refresh_texts(self) -> None:
@@ -695,40 +242,32 @@ class ExplorerApp:
         for panel in self.panels:
             if panel.fast:
                 panel.show(self, fast, None)
-            elif getattr(panel, "follows_selection", False) and panel._shown is not None:
-                self.renderer.submit(panel, fast, panel._shown[0])  # redraw its highlight
+            elif getattr(panel, "follows_selection", False) and panel.shown_data is not None:
+                self.renderer.submit(panel, fast, panel.shown_data)  # redraw its highlight
+
+    def _owner_title(self) -> str | None:
+        owner = self._scene_owner
+        return None if owner is None else owner.title
+
+    def _status_text(self, fast: FastResult) -> str:
+        cached = self._split
+        if cached is not None and cached[0] is fast:
+            split = cached[1]
+        else:
+            split = split_summary(fast, 2)
+            self._split = (fast, split)
+        return describe.status_text(
+            fast,
+            mode_index=self.view.mode_index,
+            playing=self.view.playing,
+            owner_title=self._owner_title(),
+            split=split,
+        )
 
     def _view_text(self, fast: FastResult) -> str:
-        """What the 3D view shows, in words."""
-        if self._scene_owner is not None:
-            return (
-                f"**The 3D view shows the {self._scene_owner.title.lower()} playback** (see its "
-                "tab; untick *Show in 3D* there to return to the mode animation)."
-            )
-        m = fast.modes
-        j = min(self.view.mode_index, m.n.size - 1)
-        d = m.direction[j]
-        travel = {
-            "forward": "travels **with** the rotation (forward wave)",
-            "backward": "travels **against** the rotation (backward wave)",
-        }.get(d, "does not travel (standing wave)")
-        b = fast.bundle
-        parts = [
-            "**What am I looking at.** The axle-fixed (Eulerian) frame: the axle stays put, the "
-            "material flows round at Ω (grey arrow: direction of rotation)"
-            + (", the road stays still under it" if b.contact.loaded else "")
-            + f". The animated mode (n = {int(m.n[j])}) {travel}"
-            + ("; black arrow: its travel." if d != "standing" else ".")
-            + " Colours: displacement magnitude of the mode, blue = 0 to red = the largest "
-            "(scale below); the shape is exaggerated to the *Amplitude* slider.",
-        ]
-        if b.contact.loaded:
-            parts.append("Magenta dots and outline: the contact patch on the road.")
-        if has_foundation(b.preset):
-            parts.append("Grey spokes: the ring's elastic foundation (sidewall springs).")
-        elif b.preset.kind == "ring":
-            parts.append("A free ring: no foundation, no road; inflated only.")
-        return " ".join(parts)
+        return describe.view_text(
+            fast, mode_index=self.view.mode_index, owner_title=self._owner_title()
+        )
 
     # ------------------------------------------------------------------ life cycle
     @property
@@ -797,6 +336,22 @@ class ExplorerApp:
             p = self.params
         self._schedule_sync()
         return self.submit(p)
+
+    def bind_param(self, handle, name: str) -> None:
+        """Make a panel's control ``handle`` set the physics input ``name`` (checked like every
+        input; a refused value is undone on every client) and sync it with the server's value."""
+
+        def apply(value):
+            if isinstance(value, int | float) and not isinstance(value, bool):
+                value = float(value)
+            self.set_params(**{name: value})
+
+        def cb(event):
+            if not self.is_muted():
+                self.user_input(handle, apply, handle.value)
+
+        handle.on_update(cb)
+        self.extra_controls.append((handle, name))
 
     def _check_model(self, model) -> str:
         names = self.catalogue.model_names()
@@ -890,71 +445,16 @@ class ExplorerApp:
     # ------------------------------------------------------------------ exports
     def table_csv(self) -> str:
         """The mode table on screen as CSV (one row per complex mode)."""
-        import csv
-        import io
-
-        fast = self.result
-        if fast is None:
-            raise ValueError("no result yet: nothing to export")
-        out = io.StringIO()
-        w = csv.writer(out)
-        p = fast.params
-        w.writerow(
-            [
-                f"# {fast.bundle.preset.name}",
-                f"v = {p.speed_kmh:g} km/h",
-                f"F = {p.load_n:g} N",
-                f"zeta = {p.damping_pct:g} %",
-                f"centrifugal = {p.centrifugal}",
-            ]
-        )
-        w.writerow(
-            [
-                "index",
-                "frequency_hz",
-                "n",
-                "harmonic",
-                "direction",
-                "label",
-                "purity",
-                "damping_ratio_pct",
-                "stable",
-            ]
-        )
-        for r in mode_rows(fast.modes):
-            w.writerow(
-                [
-                    r["index"] + 1,
-                    f"{r['frequency_hz']:.6g}",
-                    r["n"],
-                    r["harmonic"],
-                    r["direction"],
-                    r["label"],
-                    f"{r['purity']:.4f}",
-                    _fmt_pct(r["damping_ratio"]),
-                    r["stable"],
-                ]
-            )
-        return out.getvalue()
+        return export.table_csv(self.result)
 
     def plots_zip(self) -> bytes:
         """The mode table (CSV) and every plot on screen (PNG) in one .zip."""
-        import io
-        import zipfile
-
-        buf = io.BytesIO()
-        with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
-            z.writestr("modes.csv", self.table_csv())
-            for panel in self.panels:
-                image = getattr(panel, "shown_image", None)
-                if image is not None:
-                    z.writestr(f"{panel.title.lower()}.png", _png(image))
-        return buf.getvalue()
+        return export.plots_zip(self.result, self.panels)
 
     def screenshot_png(self, client, *, width: int = 1280, height: int = 800) -> bytes:
         """A PNG of the 3D view as ``client`` renders it (viser's ``get_render``)."""
         img = client.get_render(height=height, width=width, transport_format="png", timeout=20.0)
-        return _png(np.asarray(img))
+        return export.png_bytes(np.asarray(img))
 
     def user_input(self, handle, apply, value) -> bool:
         """Apply one client's value; refuse it (nothing changes) when it is out of range.
@@ -1381,9 +881,7 @@ class ExplorerApp:
         if params.load_n <= 0:
             return params
         preset = self.engine.preset(params)
-        if preset.kind == "ring" and not (
-            preset.foundation_radial > 0 or preset.foundation_tangential > 0
-        ):
+        if is_free_ring(preset):
             with self._params_lock:
                 if self.params.load_n == params.load_n:
                     self.params = self.params.replace(load_n=0.0)
@@ -1397,107 +895,27 @@ class ExplorerApp:
         panels; ``self.result`` is set last, once every text describes it."""
         prev = self.result
         b = fast.bundle
-        p = fast.params
         index = self._track_mode(prev, fast)
         self.view.update(mode_index=index)
         self.error = None
         with self.muted():
             if prev is None or prev.bundle is not b:
                 self._sync_model_controls(fast)
-            labels = {}
-            for r in mode_rows(fast.modes):
-                flag = "" if r["stable"] else "  ⚠ unstable"
-                lab = (
-                    f"#{r['index'] + 1}  {r['frequency_hz']:.2f} Hz  "
-                    f"n={_fmt_harmonic(r['harmonic'], r['direction'])}  "
-                    f"{r['label']} {100 * r['purity']:.0f} %{flag}"
-                )
-                labels[lab] = r["index"]
+            labels = {describe.mode_label(r): r["index"] for r in mode_rows(fast.modes)}
             self._mode_labels = labels
             names = list(labels)
             self.mode_dd.options = names
             self.mode_dd.value = names[index]
-        self.speed_note.content = (
-            f"Ω = v/R_e = **{fast.speed:.2f} rad/s** (R_e = R − δ/3 = "
-            f"{b.rolling_radius * 1e3:.1f} mm, v = {fast.speed_ms:.2f} m/s)"
-        )
-        if p.load_n > 0:
-            npatch = (
-                int((b.basis.road_springs > 0).sum()) if b.basis.road_springs is not None else 0
-            )
-            self.load_note.content = (
-                f"deflection **{b.deflection_mm:.2f} mm** at {b.basis.load:.0f} N, "
-                f"{npatch} contact nodes"
-                + ("" if b.static_exact else " (static shape drawn approximately)")
-            )
-        else:
-            self.load_note.content = (
-                "a free ring: no road, no foundation"
-                if b.preset.kind == "ring" and not has_foundation(b.preset)
-                else "unloaded: no road contact"
-            ) + (", inflated" if b.has_pressure else ", not inflated")
+        self.speed_note.content = describe.speed_note(fast)
+        self.load_note.content = describe.load_note(fast)
         self.status.content = self._status_text(fast)
         self.view_note.content = self._view_text(fast)
-        self.model_note.content = self._model_text(fast)
+        self.model_note.content = describe.model_text(fast)
         for panel in self.panels:
             if panel.fast:
                 panel.show(self, fast, panel.compute(self, fast, check))
         self.result = fast
         self._schedule_sync()  # once input rests, every client shows these accepted values
-
-    def _status_text(self, fast: FastResult) -> str:
-        b = fast.bundle
-        rows = mode_rows(fast.modes)
-        unstable = sum(not r["stable"] for r in rows)
-        cached = self._split
-        if cached is not None and cached[0] is fast:
-            split = cached[1]
-        else:
-            split = split_summary(fast, 2)
-            self._split = (fast, split)
-        sel = rows[min(self.view.mode_index, len(rows) - 1)]
-        owner = self._scene_owner
-        p = fast.params
-        lines = [
-            f"**{b.preset.name}** · {b.preset.kind} · {b.info.get('dof', 0)} DOF · "
-            f"{b.basis.nmodes} modes",
-            f"v = **{p.speed_kmh:.0f} km/h** · "
-            + (
-                f"F = **{p.load_n:.0f} N** ({b.deflection_mm:.1f} mm)"
-                if p.load_n > 0
-                else "unloaded"
-            )
-            + f" · ζ = {p.damping_pct:.1f} %",
-            (
-                f"3D view: **{owner.title.lower()} playback**; the mode animation waits "
-                f"(selected #{sel['index'] + 1}): "
-                if owner is not None
-                else f"Animating #{sel['index'] + 1}"
-                + ("" if self.view.playing else " (paused)")
-                + ": "
-            )
-            + f"**{sel['frequency_hz']:.2f} Hz**, "
-            f"n = {_fmt_harmonic(sel['harmonic'], sel['direction'])}, "
-            f"{sel['label']} ({100 * sel['purity']:.0f} %), ζ = {_fmt_pct(sel['damping_ratio'])} %"
-            + ("" if sel["stable"] else " **⚠ unstable**"),
-        ]
-        lines.append(split_text(split))
-        if split["tracked"] and b.preset.kind == "ring" and not has_foundation(b.preset):
-            lines.append(
-                f"Bryan (thin ring, first order in Ω): Δ = 2nΩ(n²−1)/((n²+1)2π) = "
-                f"{bryan_split_hz(2, fast.speed):.2f} Hz"
-            )
-        lines.append(f"**⚠ {unstable} unstable mode(s)**" if unstable else "all modes stable")
-        return "  \n".join(lines)
-
-    def _model_text(self, fast: FastResult) -> str:
-        b = fast.bundle
-        src = "read from the cache" if b.info.get("cache_hit") else "computed for this model"
-        pr = b.preset
-        text = f"{pr.description or pr.name}  \nmodal basis {src}"
-        if b.has_pressure:
-            text += f", p = {pr.pressure / 1e3:.0f} kPa"
-        return text
 
     def _sync_model_controls(self, fast: FastResult) -> None:
         """Controls that depend on the model (called muted, when the basis changes)."""
@@ -1511,9 +929,7 @@ class ExplorerApp:
         self.pressure.visible = b.inflatable
         if b.inflatable:
             self.pressure.value = pr.pressure / 1e3
-        free_ring = pr.kind == "ring" and not (
-            pr.foundation_radial > 0 or pr.foundation_tangential > 0
-        )
+        free_ring = is_free_ring(pr)
         self.load.disabled = free_ring
         self.load.hint = "a free ring cannot carry a road load" if free_ring else None
         if fast.params.cavity_radius_m is None:
@@ -1671,17 +1087,6 @@ class ExplorerApp:
             ),
             application_id=APP_MODE,
         )
-
-
-def _png(image: np.ndarray) -> bytes:
-    """PNG bytes of an RGB(A) uint8 image."""
-    import io
-
-    from PIL import Image
-
-    out = io.BytesIO()
-    Image.fromarray(np.asarray(image)).save(out, format="PNG")
-    return out.getvalue()
 
 
 def _is_operator_file(model: str) -> bool:

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 if TYPE_CHECKING:  # pragma: no cover
     from ..engine import Engine, FastResult
     from ..scene import ViserTyreView
-    from ..state import Check, Worker
+    from ..state import Check, Params, ViewState, Worker
 
 __all__ = ["Panel", "PanelHost", "resend"]
 
@@ -56,6 +56,12 @@ class PanelHost(Protocol):
     """The models and roads a client may pick by name (``explorer.gui.userfiles.Catalogue``)."""
     refused: int
     """How many GUI values were refused (a panel counts its own refusals here too)."""
+    params: Params
+    """The physics inputs last accepted (read only: change them with :meth:`set_params`)."""
+    view: ViewState
+    """The animation inputs (selected mode, amplitude, rate, colouring, playing)."""
+    result: FastResult | None
+    """The fast result on screen, or None before the first one."""
 
     def muted(self) -> AbstractContextManager[None]:
         """GUI values set by the server in this block do not count as user input."""
@@ -67,6 +73,11 @@ class PanelHost(Protocol):
 
     def set_params(self, **changes) -> int:
         """Submit the current parameters with ``changes`` to the worker; the request number."""
+        ...
+
+    def bind_param(self, handle, name: str) -> None:
+        """Make the panel's control ``handle`` set the physics input ``name`` (checked like
+        every input) and show the server's value on every client."""
         ...
 
 
