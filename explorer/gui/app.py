@@ -34,20 +34,29 @@ import viser
 from solver.presets import is_free_ring, load_preset
 from solver.rolling.stability import UnstableSpeedError
 
-from ..recording import APP_MODE, LiveLogger, mode_blueprint, record_mode, rrd_bytes, start_live
+from ..recording import LiveLogger, start_live
 from . import describe, export
 from .animation import AnimationLoop
-from .engine import Engine, FastResult, follow_mode, mode_rows, split_summary
+from .engine import Engine, FastResult, mode_rows, split_summary
+from .panels import (
+    animation_folder,
+    lecture,
+    markers_folder,
+    model_folder,
+    operating_point,
+    rerun_folder,
+)
 from .panels.base import Panel, resend
 from .panels.campbell import CampbellPanel
 from .panels.dispersion import DispersionPanel
 from .panels.frf import FRFPanel
 from .panels.modes import ModesPanel
+from .panels.transient import TransientPanel
 from .renderer import Renderer
 from .scene import ViserTyreView
-from .scenes import SCENES, Scene, get_scene
+from .scenes import Scene
+from .selection import track_mode
 from .state import (
-    FRF_KINDS,
     PARAM_FIELDS,
     VIEW_FIELDS,
     Check,
@@ -59,6 +68,7 @@ from .state import (
     Worker,
     validate,
 )
+from .uploads import limit_uploads
 from .userfiles import (
     DIR_PREFIX,
     MAX_UPLOAD_BYTES,
@@ -78,15 +88,6 @@ SETTLE_SECONDS = 0.12
 
 SYNC_QUIET_SECONDS = 0.3
 """Once no input has come for this long (s), the server's values are pushed to every client."""
-
-PARAM_FIELD = {f.name: f for f in PARAM_FIELDS}
-VIEW_FIELD = {f.name: f for f in VIEW_FIELDS}
-
-NO_SCENE = "— choose a demo —"
-DEFAULT_CAMERA = ((0.46, 0.26, 0.80), (0.0, -0.05, 0.0))
-"""Camera position and look-at point (m, y up) a client starts with."""
-
-COLOUR_MODES = {"instantaneous |u(t)|": "instantaneous", "amplitude |shape|": "amplitude"}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -173,28 +174,13 @@ class ExplorerApp:
         self._split: tuple | None = None  # (result, its split_summary)
         self.pending_mode = None  # (n, direction) a scene asks to animate on its next result
         self.current_scene: Scene | None = None
-        self.live: LiveLogger | None = None
-        self.rerun_message = ""
-        if rerun != "off":
-            try:
-                rec, self.rerun_message = start_live(rerun, host=host)
-                self.live = LiveLogger(rec)
-            except Exception as exc:  # a missing viewer must not stop the explorer
-                self.rerun_message = f"rerun {rerun} failed: {exc}"
-                log.warning(self.rerun_message)
+        self.live, self.rerun_message = _live_logger(rerun, host)
         self._configure_scene()
-        self._limit_uploads(MAX_UPLOAD_BYTES)
+        limit_uploads(self.server, MAX_UPLOAD_BYTES, self._upload_refused)
         self._build_gui()
         self.tyre_view = ViserTyreView(self.server, light=light)
-        from .panels.transient import TransientPanel  # viser GUI elements, built on demand
-
-        for panel in (
-            ModesPanel(),
-            CampbellPanel(),
-            FRFPanel(),
-            DispersionPanel(),
-            TransientPanel(),
-        ):
+        figures = (CampbellPanel(), FRFPanel(), DispersionPanel())
+        for panel in (ModesPanel(), *figures, TransientPanel()):
             self.add_panel(panel)
         self.worker = Worker(
             self.slot, self._compute, on_error=self._on_error, cancel_event=self.cancel_event
@@ -224,6 +210,13 @@ class ExplorerApp:
                 self.tyre_view.set_arrows(b.radius, b.surface.width, spin=res.speed, wave=0)
                 self.animation.forget_arrows()  # redrawn when the view comes back
             self.refresh_texts()
+
+    def hand_back_view(self) -> None:
+        """The panel drawing the 3D view (if any) hands it back to the mode animation."""
+        owner = self._scene_owner
+        release = getattr(owner, "release_view", None)
+        if release is not None:
+            release()
 
     def refresh_texts(self) -> None:
         """Every text that describes what is shown, from the current result and view: the
@@ -334,7 +327,7 @@ class ExplorerApp:
         with self._params_lock:
             self.params = self.params.replace(**checked)
             p = self.params
-        self._schedule_sync()
+        self.schedule_sync()
         return self.submit(p)
 
     def bind_param(self, handle, name: str) -> None:
@@ -383,15 +376,14 @@ class ExplorerApp:
                     with self.muted():
                         self.mode_dd.value = label
             self.refresh_texts()
-        self._schedule_sync()
+        self.schedule_sync()
 
     def step_mode(self, step: int) -> int:
         """Select the next (``step`` = +1) or previous (−1) mode of the table (wrapping)."""
         res = self.result
         if res is None:
             return self.view.mode_index
-        count = res.modes.eigenvalues.size
-        index = (self.view.mode_index + int(step)) % count
+        index = animation_folder.step_index(res.modes.eigenvalues.size, self.view.mode_index, step)
         self.set_view(mode_index=index)
         return index
 
@@ -401,23 +393,15 @@ class ExplorerApp:
         res = self.result
         if res is None:
             return self.view.mode_index
-        m = res.modes
-        j = min(self.view.mode_index, m.n.size - 1)
-        other = {"forward": "backward", "backward": "forward"}.get(m.direction[j])
-        cand = [k for k in range(m.n.size) if m.n[k] == m.n[j] and m.direction[k] == other]
-        if not cand:
-            return j
-        k = int(min(cand, key=lambda k: abs(m.frequencies_hz[k] - m.frequencies_hz[j])))
-        self.set_view(mode_index=k)
+        k = animation_folder.partner_index(res.modes, self.view.mode_index)
+        if k != min(self.view.mode_index, res.modes.n.size - 1):
+            self.set_view(mode_index=k)
         return k
 
     def reset(self) -> int:
         """Every input back to its start value: the model and operating point the server was
         started on, the animation settings, the 3D view handed back to the mode animation."""
-        for panel in self.panels:
-            release = getattr(panel, "release_view", None)
-            if release is not None and self._scene_owner is panel:
-                release()
+        self.hand_back_view()
         d = ViewState()
         self.view.update(
             amplitude_pct=d.amplitude_pct,
@@ -430,16 +414,13 @@ class ExplorerApp:
         self.current_scene = None
         self.scene_note.content = ""
         with self.muted():
-            self.scene_dd.value = NO_SCENE
-        cam = self.server.initial_camera
-        cam.position, cam.look_at = DEFAULT_CAMERA
-        for client in self.server.get_clients().values():
-            client.camera.position, client.camera.look_at = DEFAULT_CAMERA
+            self.scene_dd.value = lecture.NO_SCENE
+        lecture.set_camera(self, *lecture.DEFAULT_CAMERA)
         with self._params_lock:
             self.params = self.defaults
         self.refresh_texts()
         self.sync_clients()
-        self._schedule_sync()
+        self.schedule_sync()
         return self.submit(self.defaults)
 
     # ------------------------------------------------------------------ exports
@@ -466,14 +447,15 @@ class ExplorerApp:
             apply(value)
         except (InputError, UserFileError) as exc:
             self.refused += 1
-            self._show_error(str(exc))
+            self.show_error(str(exc))
             self.sync_clients()
-            self._schedule_sync()  # and once more when the input rests (crossing echoes)
+            self.schedule_sync()  # and once more when the input rests (crossing echoes)
             return False
         return True
 
     # ------------------------------------------------------------------ every client converges
-    def _schedule_sync(self) -> None:
+    def schedule_sync(self) -> None:
+        """Push the server's values to every client once input has rested."""
         with self._sync_cond:
             self._sync_due = time.monotonic() + SYNC_QUIET_SECONDS
             self._sync_cond.notify_all()
@@ -500,7 +482,7 @@ class ExplorerApp:
         with self._params_lock:
             p = self.params
         v = self.view.snapshot()
-        colour = next(k for k, c in COLOUR_MODES.items() if c == v.colour_by)
+        colour = next(k for k, c in animation_folder.COLOUR_MODES.items() if c == v.colour_by)
         out = [
             (self.model_dd, p.model),
             (self.speed, float(p.speed_kmh)),
@@ -559,34 +541,9 @@ class ExplorerApp:
         """Whether the calling thread is inside :meth:`muted`."""
         return getattr(self._mute, "on", False)
 
-    def _limit_uploads(self, limit: int) -> None:
-        """Drop an upload as soon as its declared or received size exceeds ``limit`` bytes.
-
-        viser buffers every part of an upload in memory until the last one arrives; the upload
-        callbacks check the size too, but that comes too late to protect the server's memory.
-        (viser has no public hook for this: the handlers sit beside its own.)
-        """
-        from viser import _messages as msgs
-
-        gui = self.server.gui
-        states = gui._current_file_upload_states
-
-        def refuse(uuid: str, size: int) -> None:
-            if states.pop(uuid, None) is not None:
-                self.refused += 1
-                self._show_error(f"upload refused: {size:,} bytes, the limit is {limit:,} bytes")
-
-        def on_start(client_id, message) -> None:
-            if message.size_bytes > limit:
-                refuse(message.transfer_uuid, int(message.size_bytes))
-
-        def on_part(client_id, message) -> None:
-            state = states.get(message.transfer_uuid)
-            if state is not None and state["transferred_bytes"] > limit:
-                refuse(message.transfer_uuid, int(state["transferred_bytes"]))
-
-        gui._websock_interface.register_handler(msgs.FileTransferStartUpload, on_start)
-        gui._websock_interface.register_handler(msgs.FileTransferPart, on_part)
+    def _upload_refused(self, size: int) -> None:
+        self.refused += 1
+        self.show_error(f"upload refused: {size:,} bytes, the limit is {MAX_UPLOAD_BYTES:,} bytes")
 
     # ------------------------------------------------------------------ scene and GUI
     def _configure_scene(self) -> None:
@@ -594,7 +551,7 @@ class ExplorerApp:
         scene.set_up_direction("+y")
         self._configure_rendering(self.light)
         cam = self.server.initial_camera
-        cam.position, cam.look_at = DEFAULT_CAMERA
+        cam.position, cam.look_at = lecture.DEFAULT_CAMERA
         with contextlib.suppress(Exception):
             cam.up = (0.0, 1.0, 0.0)
 
@@ -621,109 +578,19 @@ class ExplorerApp:
         )
         gui.set_panel_label("tyre-modal explorer")
         self.status = gui.add_markdown("*starting…*")
-        with gui.add_folder("Lecture"):
-            self.scene_dd = gui.add_dropdown(
-                "Scene",
-                [NO_SCENE, *(s.title for s in SCENES)],
-                initial_value=NO_SCENE,
-                hint="a ready-made demo: model, operating point, mode, camera and a few words",
-            )
-            self.scene_note = gui.add_markdown("")
-            self.reset_button = gui.add_button(
-                "Reset to defaults", icon=viser.Icon.REFRESH, hint="model, operating point, view"
-            )
-            self.screenshot_button = gui.add_button(
-                "Screenshot (PNG)", icon=viser.Icon.CAMERA, hint="the 3D view as you see it"
-            )
-            self.export_button = gui.add_button(
-                "Export table + plots (.zip)",
-                icon=viser.Icon.DOWNLOAD,
-                hint="modes.csv and the Campbell, FRF and dispersion PNGs",
-            )
-        model = self.params.model
-        F = PARAM_FIELD
-        with gui.add_folder("Model"):
-            self.model_dd = gui.add_dropdown(
-                "Preset", self.catalogue.model_names(), initial_value=model
-            )
-            self.upload_preset = gui.add_upload_button(
-                "Upload preset (.toml)",
-                icon=viser.Icon.FILE_UPLOAD,
-                mime_type=".toml",
-                hint="a preset file from your computer, parsed on the server in memory "
-                "(at most 1 MB); it joins the Preset list",
-            )
-            self.model_note = gui.add_markdown("")
-            self.progress = gui.add_progress_bar(0.0, animated=True, visible=False)
-            self.cancel_button = gui.add_button(
-                "Cancel computation", color="red", icon=viser.Icon.X, visible=False
-            )
-        with gui.add_folder("Operating point"):
-
-            def slider(name, step, initial):
-                f = F[name]
-                return gui.add_slider(f.label, f.lo, f.hi, step, initial)
-
-            self.speed = slider("speed_kmh", 1.0, float(self.params.speed_kmh))
-            self.speed_note = gui.add_markdown("")
-            self.load = slider("load_n", 100.0, float(self.params.load_n))
-            self.load_note = gui.add_markdown("")
-            self.pressure = slider("pressure_kpa", 5.0, 200.0)
-            self.damping = slider("damping_pct", 0.1, 2.0)
-            self.n_modes = slider("n_modes", 2, int(self.params.n_modes))
-            self.centrifugal_box = gui.add_checkbox(
-                F["centrifugal"].label,
-                bool(self.params.centrifugal),
-                hint="the hoop stress of a spinning tyre (centrifugal prestress stiffness); "
-                "off = the thesis's spin-softening model, which makes the free ring unstable "
-                "near 45 km/h",
-            )
-        with gui.add_folder("Animation"):
-            self.mode_dd = gui.add_dropdown("Mode", ["—"], initial_value="—")
-            self.play_button = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
-            self.prev_button = gui.add_button("Previous mode", icon=viser.Icon.CHEVRON_LEFT)
-            self.next_button = gui.add_button("Next mode", icon=viser.Icon.CHEVRON_RIGHT)
-            self.partner_button = gui.add_button(
-                "Forward ⇄ backward",
-                icon=viser.Icon.ARROWS_LEFT_RIGHT,
-                hint="the same n travelling the other way",
-            )
-            self.view_note = gui.add_markdown("")
-            va, vr = VIEW_FIELD["amplitude_pct"], VIEW_FIELD["rate_hz"]
-            self.amplitude = gui.add_slider(va.label, va.lo, va.hi, 0.5, 4.0)
-            self.rate = gui.add_slider(vr.label, vr.lo, vr.hi, 0.05, 0.5)
-            self.colour_dd = gui.add_dropdown(
-                "Colour by", list(COLOUR_MODES), initial_value=next(iter(COLOUR_MODES))
-            )
-            self.legend = gui.add_html("")
-            self.light_box = gui.add_checkbox(
-                "Light rendering", self.light, hint="no shadows, no environment map"
-            )
-        with gui.add_folder("FRF markers", expand_by_default=False):
-            fb, fc = F["block_length_m"], F["cavity_radius_m"]
-            self.block = gui.add_number(fb.label, 0.03, min=fb.lo, max=fb.hi, step=0.001)
-            self.cavity = gui.add_number(
-                fc.label,
-                0.24,
-                min=fc.lo,
-                max=fc.hi,
-                step=0.005,
-                hint="l_cav = 2π r; a ring preset has no cavity: 0.8 R by default",
-            )
-            self.frf_kind = gui.add_dropdown(
-                F["frf_kind"].label, FRF_KINDS, initial_value="mobility"
-            )
-        with gui.add_folder("Recording (rerun)", expand_by_default=False):
-            fy = VIEW_FIELD["cycles"]
-            self.cycles = gui.add_slider(fy.label, fy.lo, fy.hi, 1, 3)
-            self.download = gui.add_button("Download .rrd", icon=viser.Icon.DOWNLOAD)
-            self.rerun_note = gui.add_markdown(
-                self.rerun_message
-                or "Records the selected mode in physical time: mesh, modal amplitudes, "
-                "contact-node displacement."
-            )
+        folders = (
+            lecture,
+            model_folder,
+            operating_point,
+            animation_folder,
+            markers_folder,
+            rerun_folder,
+        )
+        for folder in folders:
+            folder.build(self)
         self.results = gui.add_panel()
-        self._wire_callbacks()
+        for folder in folders:
+            folder.wire(self)
         with contextlib.suppress(Exception):
             gui.main_panel.dock_left()
             gui.main_panel.set_width(380)
@@ -737,110 +604,12 @@ class ExplorerApp:
         self.panels.append(panel)
         return panel
 
-    def _wire_callbacks(self) -> None:
-        def on(handle, fn):
-            def cb(event):
-                if self.is_muted():
-                    return
-                self.user_input(handle, fn, handle.value)
-
-            handle.on_update(cb)
-
-        def number(v):
-            """A GUI number as float (a bool or a string is refused by the field check)."""
-            return float(v) if isinstance(v, int | float) and not isinstance(v, bool) else v
-
-        on(
-            self.model_dd,
-            lambda v: self.set_params(model=v, pressure_kpa=None, cavity_radius_m=None),
-        )
-        on(self.speed, lambda v: self.set_params(speed_kmh=number(v)))
-        on(self.load, lambda v: self.set_params(load_n=number(v)))
-        on(self.pressure, lambda v: self.set_params(pressure_kpa=number(v)))
-        on(self.damping, lambda v: self.set_params(damping_pct=number(v)))
-        on(self.n_modes, lambda v: self.set_params(n_modes=v))
-        on(self.centrifugal_box, lambda v: self.set_params(centrifugal=v))
-        on(self.block, lambda v: self.set_params(block_length_m=number(v)))
-        on(self.cavity, lambda v: self.set_params(cavity_radius_m=number(v)))
-        on(self.frf_kind, lambda v: self.set_params(frf_kind=v))
-        on(self.mode_dd, self._select_mode)
-        on(self.amplitude, lambda v: self.set_view(amplitude_pct=number(v)))
-        on(self.rate, lambda v: self.set_view(rate_hz=number(v)))
-        on(self.cycles, lambda v: self.set_view(cycles=v))
-        on(self.light_box, self._set_light_checked)
-        on(self.colour_dd, self._select_colour)
-
-        @self.upload_preset.on_upload
-        def _(event):
-            f = self.upload_preset.value
-            self.user_input(self.upload_preset, self.add_preset_upload, (f.name, f.content))
-
-        @self.play_button.on_click
-        def _(event):
-            self.set_view(playing=not self.view.playing)
-
-        @self.prev_button.on_click
-        def _(event):
-            self.step_mode(-1)
-
-        @self.next_button.on_click
-        def _(event):
-            self.step_mode(+1)
-
-        @self.partner_button.on_click
-        def _(event):
-            self.partner_mode()
-
-        on(self.scene_dd, self._select_scene)
-
-        @self.reset_button.on_click
-        def _(event):
-            self.reset()
-
-        def download(event, name: str, make) -> None:
-            try:
-                data = make(event.client)
-            except (ValueError, TimeoutError) as exc:
-                self._show_error(f"export failed: {exc}")
-                return
-            target = event.client if event.client is not None else self.server
-            target.send_file_download(name, data, save_immediately=True)
-
-        @self.screenshot_button.on_click
-        def _(event):
-            if event.client is None:
-                return
-            download(event, "tyre-modal-view.png", self.screenshot_png)
-
-        @self.export_button.on_click
-        def _(event):
-            download(event, "tyre-modal-export.zip", lambda client: self.plots_zip())
-
-        @self.cancel_button.on_click
-        def _(event):
-            self.cancel_event.set()
-
-        @self.download.on_click
-        def _(event):
-            data = self.recording_bytes()
-            if data is None:
-                return
-            name = f"tyre-modal-{self.result.bundle.preset.name}.rrd"
-            target = event.client if event.client is not None else self.server
-            target.send_file_download(name, data, save_immediately=True)  # one click
-
     # ------------------------------------------------------------------ worker stages
     def _progress(self, fraction, text) -> None:
-        self.progress.visible = True
-        self.progress.animated = fraction is None
-        self.progress.value = 100.0 if fraction is None else float(100 * fraction)
-        self.cancel_button.visible = True
-        self.model_note.content = f"⏳ {text}"
+        model_folder.show_progress(self, fraction, text)
 
     def _end_progress(self) -> None:
-        if self.progress.visible:
-            self.progress.visible = False
-            self.cancel_button.visible = False
+        model_folder.end_progress(self)
 
     def _compute(self, params: Params, check: Check) -> None:
         params = self._admissible(params)
@@ -900,7 +669,7 @@ class ExplorerApp:
         self.error = None
         with self.muted():
             if prev is None or prev.bundle is not b:
-                self._sync_model_controls(fast)
+                operating_point.sync_model_controls(self, fast)
             labels = {describe.mode_label(r): r["index"] for r in mode_rows(fast.modes)}
             self._mode_labels = labels
             names = list(labels)
@@ -915,54 +684,15 @@ class ExplorerApp:
             if panel.fast:
                 panel.show(self, fast, panel.compute(self, fast, check))
         self.result = fast
-        self._schedule_sync()  # once input rests, every client shows these accepted values
-
-    def _sync_model_controls(self, fast: FastResult) -> None:
-        """Controls that depend on the model (called muted, when the basis changes)."""
-        b = fast.bundle
-        pr = b.preset
-        names = self.catalogue.model_names()
-        if list(self.model_dd.options) != names:
-            self.model_dd.options = names
-        self.model_dd.value = fast.params.model
-        # the model's own preset decides: a pressure set to 0 keeps its control
-        self.pressure.visible = b.inflatable
-        if b.inflatable:
-            self.pressure.value = pr.pressure / 1e3
-        free_ring = is_free_ring(pr)
-        self.load.disabled = free_ring
-        self.load.hint = "a free ring cannot carry a road load" if free_ring else None
-        if fast.params.cavity_radius_m is None:
-            self.cavity.value = round(b.cavity_radius, 4)
+        self.schedule_sync()  # once input rests, every client shows these accepted values
 
     def _track_mode(self, prev: FastResult | None, fast: FastResult) -> int:
-        """Keep the selected mode across results: on the same basis the mode of largest MAC
-        (:func:`follow_mode`); on another basis the same n and travel direction, nearest f."""
-        m = fast.modes
         wanted, self.pending_mode = self.pending_mode, None
-        if wanted is not None:  # a scene's mode: order n, travel direction, nearest frequency
-            n_w, d_w = wanted
-            same = [j for j in range(m.n.size) if m.n[j] == n_w and d_w in (None, m.direction[j])]
-            same = same or [j for j in range(m.n.size) if m.n[j] == n_w]
-            if same:
-                return int(min(same, key=lambda j: m.frequencies_hz[j]))
-        if prev is None:
-            n2 = [j for j in range(m.n.size) if m.n[j] == 2]
-            return n2[0] if n2 else 0
-        old = min(self.view.mode_index, prev.modes.n.size - 1)
-        if prev.bundle is fast.bundle:  # same basis: follow the shape, not the label
-            return follow_mode(prev.modes, m, old)
-        n_old, d_old = int(prev.modes.n[old]), prev.modes.direction[old]
-        f_old = float(prev.modes.frequencies_hz[old])
-        same = [j for j in range(m.n.size) if m.n[j] == n_old and m.direction[j] == d_old]
-        if not same:
-            same = [j for j in range(m.n.size) if m.n[j] == n_old]
-        if same:
-            return int(min(same, key=lambda j: abs(m.frequencies_hz[j] - f_old)))
-        return min(old, m.n.size - 1)
+        return track_mode(prev, fast, selected=self.view.mode_index, wanted=wanted)
 
     # ------------------------------------------------------------------ errors
-    def _show_error(self, message: str) -> None:
+    def show_error(self, message: str) -> None:
+        """Show ``message`` as the explorer's error (under the Preset control)."""
         self.error = message
         self.model_note.content = f"**⚠ Error:** {message}"
 
@@ -972,7 +702,7 @@ class ExplorerApp:
         self._end_progress()
         text = str(exc) or type(exc).__name__
         self._revert_to_shown(None, failed=params)
-        self._show_error(text)
+        self.show_error(text)
 
     def _revert_to_shown(self, note: str | None, *, failed: Params | None = None) -> None:
         """Return every physics input to the result on screen (the whole request is undone).
@@ -993,100 +723,37 @@ class ExplorerApp:
             self.model_note.content = note
 
     # ------------------------------------------------------------------ user input
-    def _select_mode(self, label) -> None:
+    def select_mode(self, label) -> None:
+        """The Mode dropdown's choice (raises InputError for an unlisted label)."""
         if label not in self._mode_labels:
             raise InputError("mode_index", f"Mode = {label!r} refused: choose a listed mode")
         self.set_view(mode_index=self._mode_labels[label])
 
-    def _select_scene(self, label) -> None:
-        if label == NO_SCENE:
-            return
-        scene = next((s for s in SCENES if s.title == label), None)
-        if scene is None:
-            raise InputError("scene", f"Scene = {label!r} refused: choose a listed scene")
-        self.load_scene(scene.name)
-
     def load_scene(self, name: str) -> int:
-        """Load the scene ``name`` (:mod:`explorer.gui.scenes`): its model and operating point
-        (validated like any input), the mode to animate, the camera and its text."""
-        scene: Scene = get_scene(name)
-        for panel in self.panels:
-            release = getattr(panel, "release_view", None)
-            if release is not None and self._scene_owner is panel:
-                release()
-        self.pending_mode = (scene.n, scene.direction)
-        self.current_scene = scene
-        with self.muted():
-            self.scene_dd.value = scene.title
-        self.scene_note.content = f"**{scene.title}.** {scene.text}"
-        cam = self.server.initial_camera
-        cam.position, cam.look_at = scene.camera_position, scene.camera_look_at
-        for client in self.server.get_clients().values():
-            client.camera.position = scene.camera_position
-            client.camera.look_at = scene.camera_look_at
-        gen = self.set_params(
-            model=scene.model,
-            speed_kmh=scene.speed_kmh,
-            load_n=scene.load_n,
-            centrifugal=scene.centrifugal,
-            campbell_fmax_hz=scene.campbell_fmax_hz,
-            pressure_kpa=None,
-            cavity_radius_m=None,
-        )
-        if scene.transient is not None:
-            for panel in self.panels:
-                configure = getattr(panel, "configure_run", None)
-                if configure is not None:
-                    gen = configure(scene.transient, run=True) or gen
-        return gen
-
-    def _select_colour(self, label) -> None:
-        if label not in COLOUR_MODES:
-            raise InputError(
-                "colour_by", f"Colour by = {label!r} refused: one of {', '.join(COLOUR_MODES)}"
-            )
-        self.set_view(colour_by=COLOUR_MODES[label])
-
-    def _set_light_checked(self, value) -> None:
-        if not isinstance(value, bool):
-            raise InputError("light", f"Light rendering = {value!r} refused: on or off")
-        self.set_light(value)
-        self._schedule_sync()
+        """Load the scene ``name`` (:func:`explorer.gui.panels.lecture.load_scene`)."""
+        return lecture.load_scene(self, name)
 
     def add_preset_upload(self, upload: tuple[str, bytes]) -> str:
-        """An uploaded preset (file name, bytes): parsed in memory, added to the Preset list
-        and chosen. Raises UserFileError / PresetError (shown; nothing changes)."""
-        name, content = upload
-        try:
-            key = self.catalogue.add_preset_upload(name, content)
-        except ValueError as exc:  # PresetError, UserFileError: the file's own problem
-            raise UserFileError(str(exc)) from None
-        with self.muted():
-            self.model_dd.options = self.catalogue.model_names()
-        self.set_params(model=key, pressure_kpa=None, cavity_radius_m=None)
-        return key
+        """An uploaded preset (:func:`explorer.gui.panels.model_folder.add_preset_upload`)."""
+        return model_folder.add_preset_upload(self, upload)
 
     # ------------------------------------------------------------------ recording
     def recording_bytes(self) -> bytes | None:
         """An ``.rrd`` of the selected mode (physical time), or None before the first result."""
-        fast = self.result
-        if fast is None:
-            return None
-        view = self.view.snapshot()
-        index = min(view.mode_index, fast.modes.eigenvalues.size - 1)
-        return rrd_bytes(
-            lambda rec: record_mode(
-                rec,
-                fast,
-                index,
-                amplitude_fraction=max(view.amplitude_pct, 0.5) / 100.0,
-                cycles=float(view.cycles),
-            ),
-            blueprint=mode_blueprint(
-                radius=fast.bundle.radius, frequency_hz=float(fast.modes.frequencies_hz[index])
-            ),
-            application_id=APP_MODE,
-        )
+        return rerun_folder.mode_recording(self.result, self.view)
+
+
+def _live_logger(rerun: str, host: str) -> tuple[LiveLogger | None, str]:
+    """The live rerun logger for ``rerun`` ("off", "spawn", "serve") and a message about it."""
+    if rerun == "off":
+        return None, ""
+    try:
+        rec, message = start_live(rerun, host=host)
+        return LiveLogger(rec), message
+    except Exception as exc:  # a missing viewer must not stop the explorer
+        message = f"rerun {rerun} failed: {exc}"
+        log.warning(message)
+        return None, message
 
 
 def _is_operator_file(model: str) -> bool:

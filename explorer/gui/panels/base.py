@@ -18,7 +18,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..scene import ViserTyreView
     from ..state import Check, Params, ViewState, Worker
 
-__all__ = ["Panel", "PanelHost", "resend"]
+__all__ = ["Panel", "PanelHost", "as_number", "on_input", "resend"]
 
 
 def resend(handle) -> None:
@@ -36,8 +36,34 @@ def resend(handle) -> None:
     )
 
 
+def as_number(value):
+    """A GUI number as float; anything else (a bool, a string) unchanged, for the field check
+    to refuse."""
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def on_input(host: PanelHost, handle, apply) -> None:
+    """Call ``apply(handle.value)`` for a client's new value of ``handle`` (not for a value the
+    server sets muted), through ``host.user_input``: a refused value changes nothing."""
+
+    def cb(event):
+        if not host.is_muted():
+            host.user_input(handle, apply, handle.value)
+
+    handle.on_update(cb)
+
+
 class PanelHost(Protocol):
-    """What a :class:`Panel` may use of the app that hosts it."""
+    """What a :class:`Panel` may use of the app that hosts it.
+
+    The controls of the side bar are public attributes of the host too, each built by the module
+    of its folder (:mod:`~explorer.gui.panels.lecture`, :mod:`~explorer.gui.panels.model_folder`,
+    :mod:`~explorer.gui.panels.operating_point`, :mod:`~explorer.gui.panels.animation_folder`,
+    :mod:`~explorer.gui.panels.markers_folder`, :mod:`~explorer.gui.panels.rerun_folder`), which
+    names them; a result panel uses only those listed here.
+    """
 
     server: Any
     """The ``viser.ViserServer`` (GUI elements and the 3D scene)."""
@@ -62,6 +88,14 @@ class PanelHost(Protocol):
     """The animation inputs (selected mode, amplitude, rate, colouring, playing)."""
     result: FastResult | None
     """The fast result on screen, or None before the first one."""
+    panels: list[Panel]
+    """The result panels, in tab order."""
+    light: bool
+    """The light render setting (no shadows, no environment map)."""
+    cancel_event: Any
+    """A ``threading.Event`` that cancels the computation under way."""
+    pending_mode: tuple | None
+    """(n, direction) a scene asks to animate on its next result, or None."""
 
     def muted(self) -> AbstractContextManager[None]:
         """GUI values set by the server in this block do not count as user input."""
@@ -73,6 +107,27 @@ class PanelHost(Protocol):
 
     def set_params(self, **changes) -> int:
         """Submit the current parameters with ``changes`` to the worker; the request number."""
+        ...
+
+    def user_input(self, handle, apply, value) -> bool:
+        """Apply one client's ``value`` of ``handle`` with ``apply``; a refused value (an
+        ``InputError``) is shown and undone on every client. Whether it was accepted."""
+        ...
+
+    def show_error(self, message: str) -> None:
+        """Show ``message`` as the explorer's error (under the Preset control)."""
+        ...
+
+    def set_view(self, **changes) -> None:
+        """Record new animation inputs (checked like every input)."""
+        ...
+
+    def schedule_sync(self) -> None:
+        """Push the server's values to every client once input has rested."""
+        ...
+
+    def hand_back_view(self) -> None:
+        """The panel drawing the 3D view (if any) hands it back to the mode animation."""
         ...
 
     def bind_param(self, handle, name: str) -> None:
