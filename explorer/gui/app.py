@@ -52,6 +52,7 @@ from .panels.dispersion import DispersionPanel
 from .panels.frf import FRFPanel
 from .panels.modes import ModesPanel
 from .panels.transient import TransientPanel
+from .quiet import WhenQuiet
 from .renderer import Renderer
 from .scene import ViserTyreView
 from .scenes import Scene
@@ -165,9 +166,9 @@ class ExplorerApp:
         self._mode_labels: dict[str, int] = {}
         self.refused = 0  # GUI values refused (out of range, not finite, unknown)
         self.syncs = 0  # pushes of the server's values to every client
-        self._sync_cond = threading.Condition()
-        self._sync_due: float | None = None
-        self._stopping = False
+        self.syncer = WhenQuiet(
+            self.sync_clients, SYNC_QUIET_SECONDS, name="tyremodal-explorer-sync"
+        )
         self.panels: list[Panel] = []
         self.extra_controls: list[tuple] = []  # (panel control, Params field) pairs
         self._scene_owner: Panel | None = None  # a panel drawing the tyre; the animation waits
@@ -187,9 +188,6 @@ class ExplorerApp:
         )
         self.animation = AnimationLoop(self, fps=fps)
         self.renderer = Renderer(self)
-        self.syncer = threading.Thread(
-            target=self._sync_loop, name="tyremodal-explorer-sync", daemon=True
-        )
         if start:
             self.start()
 
@@ -277,9 +275,7 @@ class ExplorerApp:
         self.submit(self.params)
 
     def stop(self) -> None:
-        with self._sync_cond:
-            self._stopping = True
-            self._sync_cond.notify_all()
+        self.syncer.stop()
         self.animation.stop()
         self.worker.stop()
         self.renderer.close()
@@ -456,26 +452,12 @@ class ExplorerApp:
     # ------------------------------------------------------------------ every client converges
     def schedule_sync(self) -> None:
         """Push the server's values to every client once input has rested."""
-        with self._sync_cond:
-            self._sync_due = time.monotonic() + SYNC_QUIET_SECONDS
-            self._sync_cond.notify_all()
+        self.syncer.schedule()
 
-    def _sync_loop(self) -> None:
-        """Push the server's values once input has been quiet for SYNC_QUIET_SECONDS."""
-        while True:
-            with self._sync_cond:
-                while not self._stopping and (
-                    self._sync_due is None or time.monotonic() < self._sync_due
-                ):
-                    wait = None if self._sync_due is None else self._sync_due - time.monotonic()
-                    self._sync_cond.wait(wait if wait is None else max(wait, 0.0))
-                if self._stopping:
-                    return
-                self._sync_due = None
-            try:
-                self.sync_clients()
-            except Exception:  # a failed push must not end the loop (the next one retries)
-                log.exception("pushing the server's values to the clients failed")
+    @property
+    def _sync_due(self) -> float | None:
+        """When the next push is due (None: none scheduled); the tests wait for it."""
+        return self.syncer.due
 
     def control_values(self) -> list[tuple]:
         """(control, value) pairs every client should show: the server's accepted state."""

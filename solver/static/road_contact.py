@@ -19,7 +19,7 @@ import scipy.sparse as sp
 from ..fe.model import FEModel
 from ..fe.shape1d import gauss, lagrange2, quad9_rule
 
-__all__ = ["ContactState", "Road", "road_for"]
+__all__ = ["ContactState", "Road", "patch_points", "road_for"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -189,3 +189,43 @@ def patch_length(model: FEModel, coords_u: np.ndarray, height: float) -> float:
         else rel[hi] + (rel[hi + 1] - rel[hi]) * g[hi] / (g[hi] - g[hi + 1])
     )
     return float(radius * (right - left))
+
+
+def patch_points(
+    positions: np.ndarray,
+    *,
+    road_height: float | np.ndarray,
+    width: float,
+    dim: int,
+    lines_across: int = 7,
+    lift: float = 1e-4,
+) -> np.ndarray:
+    """Points on the contact patch of contact nodes, for drawing it: on or above the road.
+
+    Parameters
+    ----------
+    positions : (k, 3) array
+        Deformed positions of the nodes in contact (m; z = 0 for a 2D ring).
+    road_height : float or (k,) array
+        Road level y under each node (m; an array for an uneven road).
+    width : float
+        Axial width of the tread (m). A 2D ring's line contact is spread across it.
+    dim : int
+        2 (ring: the points are repeated on ``lines_across`` lines at z from −0.45 to 0.45 times
+        ``width``, one block of k points per line) or 3 (torus: the points themselves).
+    lines_across : int
+        Lines across the width for a ring.
+    lift : float
+        Height above the road (m) so that the points are drawn on top of it.
+
+    Returns
+    -------
+    (k, 3) or (lines_across · k, 3) array
+        The points (m): y = max(y, road height) + ``lift``.
+    """
+    p = np.array(positions, dtype=float).reshape(-1, 3)
+    p[:, 1] = np.maximum(p[:, 1], road_height) + lift
+    if dim != 2:
+        return p
+    zs = np.linspace(-0.45, 0.45, int(lines_across)) * float(width)
+    return np.concatenate([p + np.array([0.0, 0.0, z]) for z in zs])

@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 import viser
 
+from solver.rolling.mechanisms import mechanism_frequencies
+
 from ...plots import gui_images as plots
 from ..state import PARAM_FIELDS
 from .figure import FigurePanel
@@ -57,7 +59,12 @@ class FRFPanel(FigurePanel):
             response_beta=float(np.radians(p.frf_response_deg)),
             direction=p.frf_direction,
         )
-        return res, app.engine.markers(fast)
+        markers = mechanism_frequencies(
+            fast.speed_ms,
+            block_length_m=float(p.block_length_m),
+            cavity_radius_m=p.cavity_radius_m or fast.bundle.cavity_radius,
+        )
+        return res, markers
 
     def show(self, app, fast, data):
         res, markers = data

@@ -16,6 +16,8 @@ import time
 import numpy as np
 import viser
 
+from solver.static.road_contact import patch_points
+
 from ....plots import gui_images as plots
 from ...scene import ContactGeometry, band_of_faces
 from ...state import TRANSIENT_FIELDS, validate
@@ -264,10 +266,7 @@ class Playback:
                 ok = surf.nodes[idx_c] == sel
                 p[ok] += b.static_u[idx_c[ok]]
                 h = run.road.height(p[:, 0], t, res.belt_speed)
-                p[:, 1] = np.maximum(p[:, 1], road_y + scale * h) + 1e-4
-                if basis.dim == 2:
-                    zs = np.linspace(-0.45, 0.45, 7) * surf.width
-                    p = np.concatenate([p + np.array([0.0, 0.0, z]) for z in zs])
+                p = patch_points(p, road_height=road_y + scale * h, width=surf.width, dim=basis.dim)
                 f = np.asarray(res.contact_force[on, index])
                 w = np.clip(f / max(float(f.max()), 1e-12), 0.0, 1.0)
                 w = np.tile(w, p.shape[0] // w.size)
