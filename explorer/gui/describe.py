@@ -175,7 +175,7 @@ def load_note(fast: FastResult) -> str:
     """The note under the load slider: deflection and contact nodes, or why there is no load."""
     b = fast.bundle
     if fast.params.load_n > 0:
-        npatch = int((b.basis.road_springs > 0).sum()) if b.basis.road_springs is not None else 0
+        npatch = int((b.basis.road.springs > 0).sum()) if b.basis.road is not None else 0
         return (
             f"deflection **{b.deflection_mm:.2f} mm** at {b.basis.load:.0f} N, "
             f"{npatch} contact nodes"
