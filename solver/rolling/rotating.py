@@ -17,7 +17,9 @@ and responses (FRF, transient).
 from __future__ import annotations
 
 import weakref
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -346,6 +348,21 @@ class RotatingModel:
     @property
     def nmodes(self) -> int:
         return self.stiffness.shape[0]
+
+    def memo(self, key: tuple, build: Callable[[], Any]) -> Any:
+        """``build()`` computed once per ``key`` and kept as long as this model (e.g. the
+        transient's step operators, :func:`solver.transient.stepping.transient_operators`).
+
+        Parameters
+        ----------
+        key : tuple
+            Hashable; its first element names the kind of object (``"transient-ops"``).
+        build : callable
+            Makes the object on the first call with that key.
+        """
+        if key not in self._cache:
+            self._cache[key] = build()
+        return self._cache[key]
 
     def state_matrix(self) -> np.ndarray:
         """A = [[0, I], [−K̃, −C̃]], shape (2m, 2m)."""

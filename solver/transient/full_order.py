@@ -28,8 +28,8 @@ from ..rolling.speed import rolling_radius as speed_rolling_radius
 from ..rolling.speed import tread_radius
 from ..static.equilibrium import Equilibrium
 from ..static.road_contact import road_for
+from .contact_set import solve_contact
 from .road_profiles import RoadProfile, flat
-from .stepping import solve_contact
 
 __all__ = ["FullOrderResult", "fullorder_transient"]
 

@@ -22,6 +22,7 @@ from ..eigen.modes import ModalBasis
 from ..fe.model import FEModel
 from ..rolling.steady_load import steady_rolling_force
 from ..static.equilibrium import Equilibrium
+from .contact_set import ActiveSetContact
 from .correction_vectors import static_shapes
 
 __all__ = ["ModalContactResult", "modal_static_contact", "residual_flexibility"]
@@ -55,24 +56,14 @@ class ModalContactResult:
 
 
 def _active_set(H: np.ndarray, k: np.ndarray, gap: np.ndarray, max_iter: int):
-    """f = k max(gap − H f, 0) by the active-set iteration of thesis §5.7.1.
+    """f = k max(gap − H f, 0) by the active-set iteration of thesis §5.7.1
+    (:class:`solver.transient.contact_set.ActiveSetContact`, the transient's solver).
 
     Returns (f, iterations, converged): on an active set A, (I + K_A H_AA) f_A = K_A gap_A; the
     set is updated from the new penetration until it reproduces itself.
     """
-    active = gap > 0
-    f = np.zeros(k.size)
-    for iterations in range(1, max_iter + 1):
-        a = np.flatnonzero(active)
-        f = np.zeros(k.size)
-        if a.size:
-            A = np.eye(a.size) + k[a, None] * H[np.ix_(a, a)]
-            f[a] = np.linalg.solve(A, k[a] * gap[a])
-        new_active = (gap - H @ f) > 0
-        if np.array_equal(new_active, active):
-            return f, iterations, True
-        active = new_active
-    return f, max_iter, False
+    sol = ActiveSetContact(k, H).solve(gap, max_iter=max_iter)
+    return sol.r, sol.iterations, sol.converged
 
 
 def residual_flexibility(

@@ -47,6 +47,7 @@ from ..rolling.speed import kmh_from_omega, rolling_radius_of
 from ..rolling.stability import StabilityReport, check_stable
 from ..rolling.steady_load import steady_rolling_force
 from ..threads import one_blas_thread
+from .contact_set import ActiveSetContact
 from .excitation import PointForce
 from .road_profiles import RoadProfile, flat, heights
 
@@ -203,127 +204,6 @@ def _candidates(basis, margin: float, road: RoadProfile | None):
     return np.flatnonzero(basis.road.penetration > -margin)
 
 
-def solve_contact(
-    k: np.ndarray, gstar: np.ndarray, D: np.ndarray, active: np.ndarray | None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Contact forces f (N) with f = k max(g* − D f, 0), by active-set iteration.
-
-    ``k`` (N/m) the road springs, ``gstar`` (m) the gaps with no contact force, ``D`` (m/N) the
-    dense compliance of the candidate nodes, ``active`` the first guess of the nodes in contact.
-    Returns the forces and the final active set.
-    """
-    f, _, active = _ContactSolver(k, D).solve(gstar, active)
-    return f, active
-
-
-class _ContactSolver:
-    """Per-step contact residual r = k (max(g, 0) − s g), g = g* − D r, by active sets.
-
-    ``s`` flags the nodes whose springs k are already inside the linear system (the static
-    patch); with s = 0 this is the plain contact force f = k max(g* − D f, 0). For a set A of
-    nodes in contact, r = K_d g with K_d = diag(k (1_A − s)), so (I + K_d D) r = K_d g*. The
-    operator of each set is computed once and cached (the set changes only when a node enters
-    or leaves the patch); when A equals the static patch, r = 0 and nothing is solved.
-    """
-
-    def __init__(
-        self,
-        k: np.ndarray,
-        D: np.ndarray,
-        s: np.ndarray | None = None,
-        P: np.ndarray | None = None,
-        max_cache: int = 4096,
-    ):
-        self.k, self.D, self.cache, self.max_cache = k, D, {}, max_cache
-        self.s = np.zeros(k.size, dtype=bool) if s is None else s.astype(bool)
-        self.P = np.zeros((0, k.size)) if P is None else P
-        self.zero = np.zeros(k.size)
-
-    def _operator(self, active):
-        key = active.tobytes()
-        op = self.cache.get(key)
-        if op is None:
-            kd = self.k * (active.astype(float) - self.s)
-            a = np.flatnonzero(kd)
-            A = np.eye(a.size) + kd[a, None] * self.D[np.ix_(a, a)]
-            # only the columns of the nodes off their static state are ever needed
-            op = (
-                a,
-                np.linalg.solve(A, np.diag(kd[a])),
-                np.ascontiguousarray(self.D[:, a]),
-                self.P[:, a],
-            )
-            if len(self.cache) < self.max_cache:
-                self.cache[key] = op
-        return op
-
-    def stepper(self, beta: np.ndarray):
-        """Prepare :meth:`step` for the stepping loop: ``beta`` (nz,) weighs the modal force of
-        a contact residual in the next step's state (see :func:`simulate`)."""
-        self.s_key = self.s.tobytes()
-        self.p_beta = beta[:, None] * self.P
-        self.steps = {}
-
-    def step(self, gstar):
-        """One time step's contact: (g, a, g*_a, op), with a = None when no node is off its
-        static state (then r = 0 and g = g*). For a set a: r_a = op[1] @ g*_a and the next
-        step's modal force β ⊙ P r = op[3] @ g*_a.
-
-        The hot path of :func:`simulate`: a set that holds over several steps costs one lookup.
-        """
-        active = gstar > 0
-        key = active.tobytes()
-        if key == self.s_key:
-            return gstar, None, None, None
-        for _ in range(50):
-            op = self.steps.get(key)
-            if op is None:
-                a, inv, d_a, _ = self._operator(active)
-                # g = g* - D_a r_a and β P r with r_a = inv g*_a folded into one product each
-                op = (a, inv, d_a @ inv, self.p_beta[:, a] @ inv)
-                if len(self.steps) < self.max_cache:
-                    self.steps[key] = op
-            a = op[0]
-            if not a.size:
-                return gstar, None, None, None
-            ga = gstar[a]
-            g = gstar - op[2] @ ga
-            new_key = (g > 0).tobytes()
-            if new_key == key:
-                break
-            key = new_key
-            active = g > 0
-        return g, a, ga, op
-
-    def solve(self, gstar, active):
-        """Returns (r, g, active)."""
-        r, g, active, _ = self.solve_projected(gstar, active)
-        return r, g, active
-
-    def solve_projected(self, gstar, active):
-        """Returns (r, g, active, P r) with P r None when r = 0."""
-        new = gstar > 0
-        if not np.any(new ^ self.s):  # the static patch, unchanged: nothing to solve
-            return self.zero, gstar, new, None
-        active = new
-        r, g, pr = self.zero, gstar, None
-        for _ in range(50):
-            a, op, d_a, p_a = self._operator(active)
-            if a.size:
-                ra = op @ gstar[a]
-                g = gstar - d_a @ ra
-                r = np.zeros(self.k.size)
-                r[a] = ra
-                pr = p_a @ ra if p_a.shape[0] else None
-            else:
-                r, g, pr = self.zero, gstar, None
-            new = g > 0
-            if np.array_equal(new, active):
-                return r, g, active, pr
-            active = new
-        return r, g, active, pr
-
-
 @dataclass(frozen=True, eq=False)
 class TransientOperators:
     """What :func:`simulate` needs that depends on neither the road nor the duration: the
@@ -429,10 +309,10 @@ def _interleaved(a: np.ndarray) -> np.ndarray:
 def transient_operators(rot: RotatingModel, *, candidates: np.ndarray, dt: float):
     """The :class:`TransientOperators` of a model, candidate set and step, built once.
 
-    Memoised on the model (``rot._cache``, so they live exactly as long as the model): a second
-    simulation at the same speed, candidate set and step does no set-up at all. The first call
-    diagonalises the linear system: the reduced model plus the static patch's road springs
-    Φ_cᵀ K_A Φ_c (a second rotating model, also kept on ``rot``).
+    Memoised on the model (:meth:`RotatingModel.memo`, so they live exactly as long as the
+    model): a second simulation at the same speed, candidate set and step does no set-up at
+    all. The first call diagonalises the linear system: the reduced model plus the static
+    patch's road springs Φ_cᵀ K_A Φ_c (a second rotating model, also kept on ``rot``).
 
     Parameters
     ----------
@@ -444,11 +324,7 @@ def transient_operators(rot: RotatingModel, *, candidates: np.ndarray, dt: float
     """
     cand = np.asarray(candidates, dtype=int)
     key = ("transient-ops", cand.tobytes(), float(dt))
-    ops = rot._cache.get(key)
-    if ops is None:
-        ops = _build_operators(rot, cand, float(dt))
-        rot._cache[key] = ops
-    return ops
+    return rot.memo(key, lambda: _build_operators(rot, cand, float(dt)))
 
 
 def _build_operators(rot: RotatingModel, cand: np.ndarray, dt: float) -> TransientOperators:
@@ -465,18 +341,16 @@ def _build_operators(rot: RotatingModel, cand: np.ndarray, dt: float) -> Transie
         # the nodes that leave or join the patch are left to the per-step contact solve
         lin = rot
         if np.any(static_on):
-            key = ("transient-linear", cand.tobytes())
-            lin = rot._cache.get(key)
-            if lin is None:
-                k_road = phi_c.T @ (k_lin[:, None] * phi_c)
-                lin = rotating_model(
+            lin = rot.memo(
+                ("transient-linear", cand.tobytes()),
+                lambda: rotating_model(
                     b,
                     rot.speed,
                     damping=rot.damping,
-                    extra_stiffness=k_road,
+                    extra_stiffness=phi_c.T @ (k_lin[:, None] * phi_c),
                     centrifugal=rot.centrifugal,
-                )
-                rot._cache[key] = lin
+                ),
+            )
         lam, V, Vinv = lin.diagonalise()
         # a real system's modes come in conjugate pairs: step one of each and double its real
         # part (exact, half the work); with real eigenvalues (overdamped modes) keep them all
@@ -856,7 +730,7 @@ def _numpy_kernel(ops: TransientOperators):
     """The step loop in numpy, with :func:`solver.transient.kernel.step_chunk`'s arguments:
     used without numba. Each active set's contact operator is computed once per call and
     cached (the set changes only when a node enters or leaves the patch)."""
-    solver = _ContactSolver(ops.stiffness, ops.D, ops.static_on, ops.Pc)
+    solver = ActiveSetContact(ops.stiffness, ops.D, static=ops.static_on, rows=ops.Pc)
     solver.stepper(ops.beta)
     E, b0, g1 = ops.E, ops.b0, ops.gamma1
     ac_ri, step = ops.ac_ri, solver.step
