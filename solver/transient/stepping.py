@@ -510,6 +510,64 @@ def simulate(
     first call only. ``TYREMODAL_NUMBA`` chooses the step loop (``info["kernel"]``): ``auto``
     (default), ``1`` compiled, ``0`` numpy; see :func:`_kernel`.
     """
+    t0 = time.perf_counter()
+    plan = _plan(
+        rot,
+        duration=duration,
+        dt=dt,
+        road=road,
+        contact=contact,
+        margin=margin,
+        save_every=save_every,
+        output_nodes=output_nodes,
+        allow_unstable=allow_unstable,
+    )
+    forcing = _Forcing(rot, plan, forces)
+    state = _initial_state(rot, plan, forcing, initial_modal, initial_velocity)
+    out = _Outputs(rot, plan, state)
+    kernel = _kernel(plan.nsteps)  # the compiled loop, or None for the numpy loop
+    compiled = kernel is not None
+    t_loop = time.perf_counter()
+    _step_all(plan, forcing, state, out, kernel or _numpy_kernel(plan.ops), progress, cancel)
+    t_loop = time.perf_counter() - t_loop
+    return _result(rot, plan, out, wall=time.perf_counter() - t0, t_loop=t_loop, compiled=compiled)
+
+
+@dataclass(frozen=True, eq=False)
+class _Plan:
+    """What one run of :func:`simulate` steps: its validated options, the contact candidates
+    and their :class:`TransientOperators`, and the output nodes."""
+
+    dt: float
+    nsteps: int
+    save_every: int
+    road: RoadProfile | None
+    ops: TransientOperators
+    stability: StabilityReport | None
+    radius: float
+    v_belt: float
+    centre: int
+    outs: np.ndarray
+    out_dofs: np.ndarray
+
+    @property
+    def nsave(self) -> int:
+        return self.nsteps // self.save_every + 1
+
+
+def _plan(
+    rot: RotatingModel,
+    *,
+    duration: float,
+    dt: float | None,
+    road: RoadProfile | None,
+    contact: bool,
+    margin: float,
+    save_every: int | None,
+    output_nodes: Sequence[int],
+    allow_unstable: bool,
+) -> _Plan:
+    """Set-up of :func:`simulate`: validation, candidates, operators, output nodes."""
     if rot.extra_stiffness is not None and np.any(rot.extra_stiffness):
         raise ValueError(
             "the rotating model already contains road springs (extra_stiffness): the transient "
@@ -518,12 +576,11 @@ def simulate(
     b = rot.basis
     if not (np.isfinite(duration) and duration > 0):
         raise ValueError(f"duration = {duration!r} s must be > 0")
-    fmax = float(b.frequencies_hz.max())
     if road is None and b.load > 0:
         road = flat()
     if not contact:
         road = None
-    del fmax  # the linear part is exact at any step: no stability or resolution limit from it
+    # the linear part is exact at any step: no stability or resolution limit from it
     dt = float(dt) if dt is not None else 1e-4
     if not (np.isfinite(dt) and dt > 0):
         raise ValueError(f"dt = {dt!r} s must be > 0")
@@ -534,54 +591,92 @@ def simulate(
         save_every = max(1, round(1e-4 / dt))
     if save_every < 1:
         raise ValueError(f"save_every = {save_every} must be >= 1")
-    t0 = time.perf_counter()
-    kernel = _kernel(nsteps)  # the compiled loop, or None for the numpy loop
-    m = rot.nmodes
-    phi = b.shapes
-    dim = b.dim
     radius = rolling_radius_of(rot)
-    v_belt = rot.speed * radius
-    cand = _candidates(b, margin, road)
-    ops = transient_operators(rot, candidates=cand, dt=dt)
-    nz, nc = ops.nz, cand.size
-    k_c, gap0, static_on, x_c = ops.stiffness, ops.gap0, ops.static_on, ops.x
-    W2, q_static, lin, pct_lin = ops.W2, ops.q_static, ops.lin, ops.pct_lin_ri
-    k_road = k_c[lin]
+    ops = transient_operators(rot, candidates=_candidates(b, margin, road), dt=dt)
     stability = check_stable(ops.system, allow_unstable=allow_unstable)
-
     centre = int(
         b.tread_nodes[np.argmin(np.abs(np.angle(np.exp(1j * (b.tread_beta + np.pi / 2)))))]
     )
     outs = np.unique(np.concatenate([[centre], np.asarray(output_nodes, dtype=int)]))
-    out_dofs = (dim * outs[:, None] + np.arange(dim)).ravel()
+    return _Plan(
+        dt=dt,
+        nsteps=nsteps,
+        save_every=save_every,
+        road=road,
+        ops=ops,
+        stability=stability,
+        radius=radius,
+        v_belt=rot.speed * radius,
+        centre=centre,
+        outs=outs,
+        out_dofs=(b.dim * outs[:, None] + np.arange(b.dim)).ravel(),
+    )
 
-    space = [f for f in forces if f.fixed_to == "space"]
-    moving = [f for f in forces if f.fixed_to == "material"]
-    p_space = [W2 @ (phi.T @ f.distribution(b, 0.0, rot.speed)) for f in space]
 
-    def forcing(ts, q_ch):
-        """All that does not depend on the response, for many steps at once: returns the gaps
-        under the road, and writes the generalised force (rolling load, road on the linear
-        springs, forces) into ``q_ch`` (len(ts), nz)."""
+class _Forcing:
+    """All that does not depend on the response, for many steps at once (:meth:`__call__`)."""
+
+    def __init__(self, rot: RotatingModel, plan: _Plan, forces: Sequence[PointForce]):
+        ops = plan.ops
+        self.rot, self.plan = rot, plan
+        self.space = [f for f in forces if f.fixed_to == "space"]
+        self.moving = [f for f in forces if f.fixed_to == "material"]
+        b = rot.basis
+        self.p_space = [
+            ops.W2 @ (b.shapes.T @ f.distribution(b, 0.0, rot.speed)) for f in self.space
+        ]
+        self.k_road = ops.stiffness[ops.lin]
+
+    def __call__(self, ts: np.ndarray, q_ch: np.ndarray) -> np.ndarray:
+        """The gaps under the road (len(ts), nc); writes the generalised force (rolling load,
+        road on the linear springs, forces) into ``q_ch`` (len(ts), nz)."""
+        ops, road, rot = self.plan.ops, self.plan.road, self.rot
+        b = rot.basis
+        nc = ops.candidates.size
         if nc and road is not None:
-            r_ch = heights(road, x_c, ts, v_belt)
-            gap_ch = np.ascontiguousarray(gap0[None, :] + r_ch)
+            r_ch = heights(road, ops.x, ts, self.plan.v_belt)
+            gap_ch = np.ascontiguousarray(ops.gap0[None, :] + r_ch)
             # the road under the static patch's springs, as a real product on the interleaved
             # (re, im) view of P_cᵀ: no complex upcast
-            np.matmul(k_road[None, :] * r_ch[:, lin], pct_lin, out=q_ch.view(float))
-            q_ch += q_static[None, :]
+            np.matmul(self.k_road[None, :] * r_ch[:, ops.lin], ops.pct_lin_ri, out=q_ch.view(float))
+            q_ch += ops.q_static[None, :]
         else:
-            gap_ch = np.ascontiguousarray(np.broadcast_to(gap0, (ts.size, nc)))
-            q_ch[:] = q_static[None, :]
-        for f, p in zip(space, p_space, strict=True):
+            gap_ch = np.ascontiguousarray(np.broadcast_to(ops.gap0, (ts.size, nc)))
+            q_ch[:] = ops.q_static[None, :]
+        for f, p in zip(self.space, self.p_space, strict=True):
             q_ch += np.array([f.signal(t) for t in ts])[:, None] * p[None, :]
-        for f in moving:
+        for f in self.moving:
             q_ch += np.array(
-                [(W2 @ (phi.T @ f.distribution(b, t, rot.speed))) * f.signal(t) for t in ts]
+                [
+                    (ops.W2 @ (b.shapes.T @ f.distribution(b, t, rot.speed))) * f.signal(t)
+                    for t in ts
+                ]
             )
         return gap_ch
 
-    z = np.zeros(nz, dtype=complex)
+
+@dataclass(eq=False)
+class _State:
+    """The stepped state of :func:`simulate` (updated in place by the loop).
+
+    The state stepped is z* = z − γ₁ P r (z before this step's contact residual r): then
+    z*_{k+1} = e^{λΔt} z*_k + u_k + β P r_k, u_k = (γ₀−γ₁) q^e_k + γ₁ q^e_{k+1},
+    β = e^{λΔt} γ₁ + γ₀ − γ₁, with q^e the response-independent force, computed for a whole
+    chunk at once; and the contact's free gap g* = gap − Re(A_c z*). z itself is rebuilt for
+    the saved steps only.
+    """
+
+    zs: np.ndarray  # z*, complex (nz,)
+    pb: np.ndarray  # β P r of the previous step, complex (nz,)
+    q: np.ndarray  # q^e of the last step taken, complex (nz,)
+    g: np.ndarray  # the start's gaps (nc,)
+
+
+def _initial_state(rot, plan: _Plan, forcing: _Forcing, initial_modal, initial_velocity):
+    """The start: the road as it is at t = 0 (explicit, no step taken yet)."""
+    ops, m = plan.ops, rot.nmodes
+    nc = ops.candidates.size
+    z = np.zeros(ops.nz, dtype=complex)
     if initial_modal is not None or initial_velocity is not None:
         x0 = np.concatenate(
             [
@@ -590,113 +685,133 @@ def simulate(
             ]
         )
         z = ops.Vinv @ x0
-    nsave = nsteps // save_every + 1
-    zs_out = np.empty((nsave, nz), dtype=complex)  # a row per saved step: contiguous writes
-    fc_out = np.empty((nsave, nc))  # contact force (N)
-    r_out = np.empty((nsave, nc))  # residual of the springs outside the linear system (N)
-
-    # start: the road as it is at t = 0 (explicit, no step taken yet)
-    q_start = np.empty((1, nz), dtype=complex)
+    q_start = np.empty((1, ops.nz), dtype=complex)
     gap_start = forcing(np.zeros(1), q_start)
     g = gap_start[0] - ops.ac_ri @ z.view(float) if nc else np.zeros(0)
-    r = k_c * (np.maximum(g, 0.0) - static_on * g)  # the springs not in the linear system
-    # The state stepped is z* = z - γ₁ P r (z before this step's contact residual r): then
-    #   z*_{k+1} = e^{λΔt} z*_k + u_k + β P r_k,  u_k = (γ₀-γ₁) q^e_k + γ₁ q^e_{k+1},
-    #   β = e^{λΔt} γ₁ + γ₀ - γ₁,
-    # with q^e the response-independent force, computed for a whole chunk at once; and the
-    # contact's free gap g* = gap - Re(A_c z*). z itself is rebuilt for the saved steps only.
+    # the springs not in the linear system
+    r = ops.stiffness * (np.maximum(g, 0.0) - ops.static_on * g)
     zs = z.copy()
-    pb = np.zeros(nz, dtype=complex)  # β P r of the previous step
-    q = q_start[0]
+    pb = np.zeros(ops.nz, dtype=complex)
     if nc and np.any(r):
         zs = z - ops.gamma1 * (ops.Pc @ r)
         pb = ops.beta * (ops.Pc @ r)
-    zs_out[0] = zs  # z* of the start (z = z* + γ₁ P r is rebuilt below)
-    compiled = kernel is not None
-    if kernel is None:
-        kernel = _numpy_kernel(ops)
-    zs_ri, pb_ri, zs_out_ri = zs.view(float), pb.view(float), zs_out.view(float)
-    e_ri, b0_ri, g1_ri = ops.E.view(float), ops.b0.view(float), ops.gamma1.view(float)
-    s_f = static_on.astype(float)
-    # outputs as rows on z*, projected by the loop at the saved steps: the displacement of the
-    # output nodes and the hub force; η and η̇ of all modes only when asked for (lazily)
-    v_o = np.hstack([phi[out_dofs], np.zeros((out_dofs.size, m))])
-    proj = np.ascontiguousarray(np.vstack([v_o @ ops.v_ri, ops.hub_z]))
-    proj_r = np.ascontiguousarray(np.vstack([v_o @ ops.v_g1p, ops.hub_r]))
-    proj_f = np.ascontiguousarray(np.vstack([np.zeros((out_dofs.size, nc)), ops.hub_f]))
-    y_out = np.empty((nsave, proj.shape[0]))
-    _save_rows(
-        slice(0, 1), g[None, :], k_c, s_f, proj, proj_r, proj_f, zs_out_ri, fc_out, r_out, y_out
-    )
+    return _State(zs=zs, pb=pb, q=q_start[0], g=g)
+
+
+class _Outputs:
+    """The saved rows of a run: z* (from which η, η̇ are rebuilt), the contact force and
+    residual, and the output rows (node displacements and hub force) projected on z*."""
+
+    def __init__(self, rot: RotatingModel, plan: _Plan, state: _State):
+        ops, nsave = plan.ops, plan.nsave
+        nc, m = ops.candidates.size, rot.nmodes
+        self.zs = np.empty((nsave, ops.nz), dtype=complex)  # a row per saved step
+        self.fc = np.empty((nsave, nc))  # contact force (N)
+        self.r = np.empty((nsave, nc))  # residual of the springs outside the linear system (N)
+        self.zs[0] = state.zs  # z* of the start (z = z* + γ₁ P r is rebuilt below)
+        self.s_f = ops.static_on.astype(float)
+        # outputs as rows on z*, projected by the loop at the saved steps: the displacement of
+        # the output nodes and the hub force; η and η̇ of all modes only when asked for (lazily)
+        phi_o = rot.basis.shapes[plan.out_dofs]
+        v_o = np.hstack([phi_o, np.zeros((plan.out_dofs.size, m))])
+        self.proj = np.ascontiguousarray(np.vstack([v_o @ ops.v_ri, ops.hub_z]))
+        self.proj_r = np.ascontiguousarray(np.vstack([v_o @ ops.v_g1p, ops.hub_r]))
+        self.proj_f = np.ascontiguousarray(
+            np.vstack([np.zeros((plan.out_dofs.size, nc)), ops.hub_f])
+        )
+        self.y = np.empty((nsave, self.proj.shape[0]))
+        self.zs_ri = self.zs.view(float)
+        _save_rows(slice(0, 1), state.g[None, :], ops.stiffness, *self.rows())
+
+    def rows(self) -> tuple:
+        """The kernel's output arguments after k and s."""
+        return (self.s_f, self.proj, self.proj_r, self.proj_f, self.zs_ri, self.fc, self.r, self.y)
+
+
+def _step_all(
+    plan: _Plan, forcing: _Forcing, state: _State, out: _Outputs, kernel, progress, cancel
+):
+    """The loop of :func:`simulate`: the steps in blocks of response-independent terms, each
+    block one kernel call, with progress and cancel checks between blocks."""
+    nsteps, dt = plan.nsteps, plan.dt
     report = max(min(nsteps // 50, 1000), 1)  # progress and cancel checks
     chunk = max(report, 128)  # steps per block of response-independent terms (cache-sized)
-    q_ch = np.empty((chunk + 1, nz), dtype=complex)
-    t_loop = time.perf_counter()
+    q_ch = np.empty((chunk + 1, plan.ops.nz), dtype=complex)
     for c0 in range(1, nsteps + 1, chunk):
         c1 = min(c0 + chunk, nsteps + 1)
-        n = c1 - c0
-        q_ch[0] = q
-        gap_ch = forcing(np.arange(c0, c1) * dt, q_ch[1 : n + 1])
-        kernel(
-            c0,
-            zs_ri,
-            pb_ri,
-            e_ri,
-            b0_ri,
-            g1_ri,
-            q_ch[: n + 1].view(float),
-            gap_ch,
-            ops.ac_ri,
-            k_c,
-            s_f,
-            ops.D,
-            ops.pbt_ri,
-            save_every,
-            proj,
-            proj_r,
-            proj_f,
-            zs_out_ri,
-            fc_out,
-            r_out,
-            y_out,
-        )
-        q = q_ch[n].copy()
+        _step_block(plan, forcing, state, out, kernel, q_ch, c0, c1)
         if progress is not None:
             progress((c1 - 1) / nsteps)
         if cancel is not None and cancel():
             raise Cancelled(f"simulation cancelled at t = {(c1 - 1) * dt:.4g} s")
-    t_loop = time.perf_counter() - t_loop
-    t_out = np.arange(nsave) * (save_every * dt)
-    patch_out = (fc_out > 0) @ (ops.on_line * ops.segment) if nc else np.zeros(nsave)
-    ndo = out_dofs.size
-    disp = np.ascontiguousarray(y_out[:, :ndo].T).reshape(outs.size, dim, nsave)
-    hub = y_out[:, ndo:].T + ops.hub_0[:, None]
-    fc_out = fc_out.T  # (nc, nsave)
-    wall = time.perf_counter() - t0
+
+
+def _step_block(plan, forcing, state, out, kernel, q_ch, c0: int, c1: int) -> None:
+    """Steps c0 … c1 − 1: their forcing, then the kernel (updates ``state`` and ``out``)."""
+    ops, n = plan.ops, c1 - c0
+    q_ch[0] = state.q
+    gap_ch = forcing(np.arange(c0, c1) * plan.dt, q_ch[1 : n + 1])
+    s_f, proj, proj_r, proj_f, zs_out_ri, fc_out, r_out, y_out = out.rows()
+    kernel(
+        c0,
+        state.zs.view(float),
+        state.pb.view(float),
+        ops.E.view(float),
+        ops.b0.view(float),
+        ops.gamma1.view(float),
+        q_ch[: n + 1].view(float),
+        gap_ch,
+        ops.ac_ri,
+        ops.stiffness,
+        s_f,
+        ops.D,
+        ops.pbt_ri,
+        plan.save_every,
+        proj,
+        proj_r,
+        proj_f,
+        zs_out_ri,
+        fc_out,
+        r_out,
+        y_out,
+    )
+    state.q = q_ch[n].copy()
+
+
+def _result(rot, plan: _Plan, out: _Outputs, *, wall: float, t_loop: float, compiled: bool):
+    """The :class:`TransientResult` of a finished run."""
+    ops, nsave, dim = plan.ops, plan.nsave, rot.basis.dim
+    nc = ops.candidates.size
+    t_out = np.arange(nsave) * (plan.save_every * plan.dt)
+    patch_out = (out.fc > 0) @ (ops.on_line * ops.segment) if nc else np.zeros(nsave)
+    ndo = plan.out_dofs.size
+    disp = np.ascontiguousarray(out.y[:, :ndo].T).reshape(plan.outs.size, dim, nsave)
+    hub = out.y[:, ndo:].T + ops.hub_0[:, None]
+    fc_out = out.fc.T  # (nc, nsave)
     return TransientResult(
         time=t_out,
-        history=ModalHistory(zs_out_ri, r_out, ops.v_ri, ops.v_g1p),
+        history=ModalHistory(out.zs_ri, out.r, ops.v_ri, ops.v_g1p),
         displacement=disp,
-        output_nodes=outs,
+        output_nodes=plan.outs,
         contact_nodes=ops.nodes,
         contact_force=fc_out,
         total_contact_force=fc_out.sum(axis=0),
         patch_length=patch_out,
         hub_force=hub,
         speed=rot.speed,
-        belt_speed=v_belt,
-        rolling_radius=radius,
-        dt=dt,
-        steps=nsteps,
+        belt_speed=plan.v_belt,
+        rolling_radius=plan.radius,
+        dt=plan.dt,
+        steps=plan.nsteps,
         wall_time=wall,
-        road=road.name if road is not None else "none",
+        road=plan.road.name if plan.road is not None else "none",
         info={
             "candidates": int(nc),
-            "centre_node": centre,
+            "centre_node": plan.centre,
             "stepping_seconds": t_loop,
             "kernel": "numba" if compiled else "numpy",
         },
-        stability=stability,
+        stability=plan.stability,
     )
 
 
