@@ -14,7 +14,7 @@ linear constraints
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -391,6 +391,82 @@ def solve_loaded(
                 log.info("loaded equilibrium in %d step(s) failed (%s); retrying", n, exc)
     if steps < 1:
         raise ValueError(f"steps = {steps} must be >= 1")
+    run = _loaded_setup(
+        model,
+        deflection=deflection,
+        load=load,
+        pressure=pressure,
+        speed=speed,
+        road=road,
+        contact=contact,
+        limits=limits,
+    )
+    plan = _control_plan(deflection=deflection, load=load, steps=steps, height=run.height_max)
+    done: list[tuple[float, float]] = [(0.0, 0.0)]  # converged (δ, F) pairs for the predictor
+    last = None
+    for step, (mode, target) in enumerate(plan, start=1):
+        if mode in ("deflection", "trial"):
+            run.delta = target
+            f_target = None
+        else:
+            f_target = target
+            run.delta = _predict_deflection(done, f_target)
+        last = _solve_step(
+            run,
+            step=step,
+            steps=len(plan),
+            mode=mode,
+            f_target=f_target,
+            tol=tol,
+            max_iter=max_iter,
+            progress=progress,
+        )
+        done.append((run.delta, float(run.road.force(run.penetration()).sum())))
+    state = _loaded_state(run, last, speed=speed)
+    check_validity(model, state, limits=limits, what="loaded equilibrium")
+    return state
+
+
+@dataclass(eq=False)
+class _LoadedRun:
+    """The loaded equilibrium being solved by :func:`solve_loaded`: fixed data of the model,
+    road and spin, and the unknowns (displacement u, road rise δ) with the Newton history."""
+
+    model: FEModel
+    limits: ValidityLimits
+    pressure: float
+    u_inf: np.ndarray
+    road: Road
+    y_touch: float
+    height_max: float
+    d_max: float
+    load: float | None
+    f_cent: np.ndarray
+    w_spin: sp.spmatrix | None  # Ω² W̃: the centrifugal load's dependence on the displacement
+    split: object
+    u: np.ndarray
+    delta: float = 0.0
+    history: list[float] = field(default_factory=list)
+    iterations: int = 0
+
+    def penetration(self) -> np.ndarray:
+        """Penetration of the road's candidates at the current u and δ (m)."""
+        return self.road.penetration(self.model.coords, self.u, self.y_touch + self.delta)
+
+
+def _loaded_setup(
+    model: FEModel,
+    *,
+    deflection: float | None,
+    load: float | None,
+    pressure: float | None,
+    speed: float,
+    road: Road | None,
+    contact: bool,
+    limits: ValidityLimits,
+) -> _LoadedRun:
+    """Set-up of :func:`solve_loaded`: the request checked, the inflated state, the road and
+    the centrifugal load of the spin."""
     if (deflection is None) == (load is None):
         raise ValueError("give exactly one of deflection (m) or load (N)")
     if not contact and (load is not None or deflection):
@@ -413,7 +489,6 @@ def solve_loaded(
             "(use a preset with a foundation, e.g. tyre-ring)"
         )
     inflated = solve_inflation(model, pressure=pressure, limits=limits)
-    p = inflated.pressure
     u_inf = inflated.displacement.ravel().copy()
     road = road or road_for(model)
     coords = model.coords
@@ -422,147 +497,232 @@ def solve_loaded(
         road = Road(
             nodes=road.nodes[:0], stiffness=road.stiffness[:0], area=road.area[:0], dim=road.dim
         )
-    free = model.free_dofs
-    ndof = model.ndof
-    f_cent = np.zeros(ndof)
-    w_spin = None  # Ω² W̃: the centrifugal load's dependence on the displacement
+    f_cent = np.zeros(model.ndof)
+    w_spin = None
     if speed:
         x_plane = coords.copy()
         if model.dim == 3:
             x_plane[:, 2] = 0.0
         f_cent = speed**2 * (model.mass @ x_plane.ravel())
         w_spin = speed**2 * convective_matrices(model)[1]
-    u = u_inf.copy()
-    delta = float(deflection) if deflection is not None else 0.0
-    history: list[float] = []
-    iterations = 0
-    plan = (
-        [("deflection", deflection * k / steps) for k in range(1, steps + 1)]
-        if load is None
-        else [("trial", 0.02 * height_max)]
-        + [("load", load * k / steps) for k in range(1, steps + 1)]
+    return _LoadedRun(
+        model=model,
+        limits=limits,
+        pressure=inflated.pressure,
+        u_inf=u_inf,
+        road=road,
+        y_touch=y_touch,
+        height_max=height_max,
+        d_max=d_max,
+        load=load,
+        f_cent=f_cent,
+        w_spin=w_spin,
+        split=split_for_solves(model),  # Newton solves on the even half when the state allows
+        u=u_inf.copy(),
+        delta=float(deflection) if deflection is not None else 0.0,
     )
-    done: list[tuple[float, float]] = [(0.0, 0.0)]  # converged (δ, F) pairs for the predictor
-    split = split_for_solves(model)  # Newton solves on the even half when the state allows
-    for step, (mode, target) in enumerate(plan, start=1):
-        d_target = target if mode in ("deflection", "trial") else None
-        f_target = target if mode == "load" else None
-        if d_target is not None:
-            delta = d_target
-        else:
-            # predictor: secant through the last two converged states, or a power law F ∝ δ^1.3
-            (d1, f1), (d2, f2) = done[-2], done[-1]
-            if len(done) > 2 and f2 > f1:
-                delta = d2 + (f_target - f2) * (d2 - d1) / (f2 - f1)
+
+
+def _control_plan(
+    *, deflection: float | None, load: float | None, steps: int, height: float
+) -> list[tuple[str, float]]:
+    """The load steps: (mode, target) with mode "deflection" (δ, m), "trial" (a first δ that
+    gives the load predictor a point) or "load" (F, N)."""
+    if load is None:
+        return [("deflection", deflection * k / steps) for k in range(1, steps + 1)]
+    return [("trial", 0.02 * height)] + [("load", load * k / steps) for k in range(1, steps + 1)]
+
+
+def _predict_deflection(done: list[tuple[float, float]], f_target: float) -> float:
+    """δ predicted for the load F: secant through the last two converged (δ, F), or a power
+    law F ∝ δ^1.3 from the last one."""
+    (d1, f1), (d2, f2) = done[-2], done[-1]
+    if len(done) > 2 and f2 > f1:
+        return d2 + (f_target - f2) * (d2 - d1) / (f2 - f1)
+    return d2 * (f_target / f2) ** (1 / 1.3)
+
+
+@dataclass(eq=False)
+class _Residual:
+    """The loaded residual at the current iterate (:func:`_residual`)."""
+
+    r: np.ndarray  # out-of-balance force on all DOFs (N)
+    stress: np.ndarray
+    g: np.ndarray  # penetration of the candidates (m)
+    K_c: sp.spmatrix  # the road's contact stiffness
+    active: np.ndarray
+    res: float  # relative force residual
+    r_d: float  # load-control residual (N), 0 under deflection control
+    res_d: float
+    touching: bool  # any contact force
+
+
+def _residual(run: _LoadedRun, f_target: float | None) -> _Residual:
+    model, u = run.model, run.u
+    free = model.free_dofs
+    r_int, _, stress, f_p = pressure_state(model, u, run.pressure, tangent=False)
+    g = run.penetration()
+    f_c, K_c = run.road.assemble(g, model.ndof)
+    f_f = model.foundation @ (u - run.u_inf)
+    r = r_int - f_c + f_f - run.f_cent
+    if run.w_spin is not None:
+        r = r - run.w_spin @ u
+    scale = max(np.linalg.norm(f_p[free]), np.linalg.norm(f_c[free]), np.linalg.norm(f_f), 1e-300)
+    r_d = 0.0 if f_target is None else float(run.road.force(g).sum() - f_target)
+    return _Residual(
+        r=r,
+        stress=stress,
+        g=g,
+        K_c=K_c,
+        active=g > 0,
+        res=np.linalg.norm(r[free]) / scale,
+        r_d=r_d,
+        res_d=0.0 if f_target is None else abs(r_d) / f_target,
+        touching=bool(f_c.any()),
+    )
+
+
+def _solve_step(
+    run: _LoadedRun,
+    *,
+    step: int,
+    steps: int,
+    mode: str,
+    f_target: float | None,
+    tol: float,
+    max_iter: int,
+    progress,
+) -> _Residual:
+    """The Newton iterations of one load step (semi-smooth: the active set is updated every
+    iteration); returns the converged residual.
+
+    Raises
+    ------
+    ConvergenceError
+        When ``max_iter`` iterations do not converge.
+    """
+    prev_active = None
+    newton = _Newton(run)
+    # the trial step only gives the load predictor a point: 1e-4 is plenty for it
+    step_tol = max(tol, TRIAL_TOL) if mode == "trial" else tol
+    for it in range(max_iter):
+        res = _residual(run, f_target)
+        run.history.append(max(res.res, res.res_d))
+        if progress is not None:
+            progress(step, steps, it, run.history[-1])
+        same_set = prev_active is not None and np.array_equal(res.active, prev_active)
+        if res.res < step_tol and res.res_d < tol and (same_set or it > 0 or res.touching):
+            return res
+        prev_active = res.active
+        run.iterations += 1
+        newton.update(res, f_target)
+    raise ConvergenceError(
+        f"loaded equilibrium (step {step}/{steps}, "
+        f"{f'δ = {run.delta:.4g} m' if run.load is None else f'F = {f_target:.4g} N'}) did not "
+        f"converge in {max_iter} Newton iterations: last relative residual "
+        f"{run.history[-1]:.3e} (tolerance {tol:g}). Hint: use more load steps (steps=...) "
+        "or a smaller load; check the road stiffness."
+    )
+
+
+class _Newton:
+    """One Newton step of a load step: the tangent factorised (or the last one reused), the
+    displacement update and, under load control, the road's move from the bordered system."""
+
+    def __init__(self, run: _LoadedRun):
+        self.run = run
+        self.lu, self.lu_active, self.res_prev = None, None, np.inf
+
+    def _factor(self, res: _Residual):
+        """The factorised tangent; modified Newton: while the residual falls fast and the
+        contact set holds, the last factorisation is reused (a residual costs a third of a
+        tangent, a tenth of a factorisation)."""
+        run = self.run
+        reuse = (
+            self.lu is not None
+            and np.array_equal(res.active, self.lu_active)
+            and res.res < 0.1 * self.res_prev
+        )
+        self.res_prev = res.res
+        if not reuse:
+            model = run.model
+            _, K_T, _, _ = pressure_state(model, run.u, run.pressure)
+            K_all = K_T + res.K_c + model.foundation
+            A = model.restrict(K_all if run.w_spin is None else K_all - run.w_spin)
+            A = 0.5 * (A + A.T.tocsr())
+            self.lu = factor_mirror(A, run.split)  # the even half when mirror symmetric
+            self.lu_active = res.active.copy()
+        return self.lu
+
+    def update(self, res: _Residual, f_target: float | None) -> None:
+        """u (and δ under load control) moved by one Newton step from ``res``."""
+        run = self.run
+        model, road = run.model, run.road
+        free = model.free_dofs
+        lu = self._factor(res)
+        du0 = lu.solve(-res.r[free])
+        du = du0
+        if f_target is not None:
+            active = res.active
+            c = np.zeros(model.ndof)
+            np.add.at(c, road.dofs()[active], road.stiffness[active])
+            c = c[free]
+            s = float(road.stiffness[active].sum())
+            span = float(np.ptp(model.coords[:, 1]))
+            if s == 0.0:  # not touching yet: move the road up to the lowest node
+                d_delta = max(-float(res.g.max()), 0.0) + 1e-6 * span
             else:
-                delta = d2 * (f_target / f2) ** (1 / 1.3)
-        prev_active = None
-        lu, lu_active, res_prev = None, None, np.inf
-        for it in range(max_iter):
-            r_int, _, stress, f_p = pressure_state(model, u, p, tangent=False)
-            g = road.penetration(coords, u, y_touch + delta)
-            f_c, K_c = road.assemble(g, ndof)
-            f_f = model.foundation @ (u - u_inf)
-            r = r_int - f_c + f_f - f_cent
-            if w_spin is not None:
-                r = r - w_spin @ u
-            active = g > 0
-            scale = max(
-                np.linalg.norm(f_p[free]), np.linalg.norm(f_c[free]), np.linalg.norm(f_f), 1e-300
-            )
-            res = np.linalg.norm(r[free]) / scale
-            r_d = 0.0 if f_target is None else float(road.force(g).sum() - f_target)
-            res_d = 0.0 if f_target is None else abs(r_d) / f_target
-            history.append(max(res, res_d))
-            if progress is not None:
-                progress(step, len(plan), it, history[-1])
-            same_set = prev_active is not None and np.array_equal(active, prev_active)
-            # the trial step only gives the load predictor a point: 1e-4 is plenty for it
-            step_tol = max(tol, TRIAL_TOL) if mode == "trial" else tol
-            if res < step_tol and res_d < tol and (same_set or it > 0 or f_c.any()):
-                break
-            # modified Newton: while the residual falls fast and the contact set holds, the last
-            # factorisation is reused (a residual costs a third of a tangent, a tenth of a
-            # factorisation)
-            reuse = lu is not None and np.array_equal(active, lu_active) and res < 0.1 * res_prev
-            res_prev = res
-            prev_active = active
-            iterations += 1
-            if not reuse:
-                _, K_T, _, _ = pressure_state(model, u, p)
-                K_all = K_T + K_c + model.foundation
-                A = model.restrict(K_all if w_spin is None else K_all - w_spin)
-                A = 0.5 * (A + A.T.tocsr())
-                lu = factor_mirror(A, split)  # the even half when the state is mirror symmetric
-                lu_active = active.copy()
-            du0 = lu.solve(-r[free])
-            if f_target is not None:
-                c = np.zeros(ndof)
-                np.add.at(c, road.dofs()[active], road.stiffness[active])
-                c = c[free]
-                s = float(road.stiffness[active].sum())
-                if s == 0.0:  # not touching yet: move the road up to the lowest node
-                    d_delta = max(-float(g.max()), 0.0) + 1e-6 * float(np.ptp(coords[:, 1]))
-                    du = du0
-                else:
-                    ac = lu.solve(c)
-                    d_delta = (-r_d - c @ du0) / (s - c @ ac)
-                    # the active set may still change: limit the road's move per iteration
-                    limit = 0.25 * abs(delta) + 1e-6 * float(np.ptp(coords[:, 1]))
-                    d_delta = float(np.clip(d_delta, -limit, limit))
-                    du = du0 + ac * d_delta
-                delta += d_delta
-                if delta > height_max:  # the road would pass the rim: no valid state ahead
-                    raise ValidityError(
-                        f"load = {load:.4g} N needs a deflection beyond the section height "
-                        f"{height_max:.4g} m (valid: δ ≤ {d_max:.4g} m, "
-                        f"{limits.deflection_fraction:g} × the section height, "
-                        "solver.static.validity); use a smaller load"
-                    )
-            else:
-                du = du0
-            u[free] += du
-        else:
-            raise ConvergenceError(
-                f"loaded equilibrium (step {step}/{len(plan)}, "
-                f"{f'δ = {delta:.4g} m' if load is None else f'F = {f_target:.4g} N'}) did not "
-                f"converge in {max_iter} Newton iterations: last relative residual "
-                f"{history[-1]:.3e} (tolerance {tol:g}). Hint: use more load steps (steps=...) "
-                "or a smaller load; check the road stiffness."
-            )
-        done.append((delta, float(road.force(road.penetration(coords, u, y_touch + delta)).sum())))
-    _, K_T, _, _ = pressure_state(model, u, p)  # the tangent at the converged state
-    g = road.penetration(coords, u, y_touch + delta)
+                ac = lu.solve(c)
+                d_delta = (-res.r_d - c @ du0) / (s - c @ ac)
+                # the active set may still change: limit the road's move per iteration
+                limit = 0.25 * abs(run.delta) + 1e-6 * span
+                d_delta = float(np.clip(d_delta, -limit, limit))
+                du = du0 + ac * d_delta
+            run.delta += d_delta
+            if run.delta > run.height_max:  # the road would pass the rim: no valid state ahead
+                raise ValidityError(
+                    f"load = {run.load:.4g} N needs a deflection beyond the section height "
+                    f"{run.height_max:.4g} m (valid: δ ≤ {run.d_max:.4g} m, "
+                    f"{run.limits.deflection_fraction:g} × the section height, "
+                    "solver.static.validity); use a smaller load"
+                )
+        run.u[free] += du
+
+
+def _loaded_state(run: _LoadedRun, last: _Residual, *, speed: float) -> Equilibrium:
+    """The :class:`Equilibrium` of the converged loaded state, with its tangent and contact."""
+    model, road, u = run.model, run.road, run.u
+    _, K_T, _, _ = pressure_state(model, u, run.pressure)  # the tangent at the converged state
+    height = run.y_touch + run.delta
+    g = run.penetration()
     fc = road.force(g)
-    x_cur = coords + u.reshape(-1, model.dim)
+    x_cur = model.coords + u.reshape(-1, model.dim)
     width = model.preset.width if model.dim == 2 else 1.0
     pressures = fc / (road.area * width)
     contact = ContactState(
-        deflection=delta,
-        road_height=y_touch + delta,
+        deflection=run.delta,
+        road_height=height,
         road=road,
         penetration=g,
         force=fc,
         total_force=float(fc.sum()),
-        patch_length=patch_length(model, x_cur, y_touch + delta),
+        patch_length=patch_length(model, x_cur, height),
         footprint_area=float((road.area * width)[g > 0].sum()),
         max_pressure=float(pressures.max()) if pressures.size else 0.0,
     )
     tangent, asym = symmetric_tangent(model, K_T, model.foundation)
-    state = Equilibrium(
+    return Equilibrium(
         displacement=u.reshape(-1, model.dim),
-        stress=stress,
+        stress=last.stress,
         tangent=tangent,
         tangent_asymmetry=asym,
-        pressure=p,
+        pressure=run.pressure,
         converged=True,
-        iterations=iterations,
-        residual_history=tuple(history),
-        reaction=r,
+        iterations=run.iterations,
+        residual_history=tuple(run.history),
+        reaction=last.r,
         contact=contact,
-        hub_force=hub_force(model, u, u_inf, r),
+        hub_force=hub_force(model, u, run.u_inf, last.r),
         speed=float(speed),
-        reference_displacement=u_inf.reshape(-1, model.dim),
+        reference_displacement=run.u_inf.reshape(-1, model.dim),
     )
-    check_validity(model, state, limits=limits, what="loaded equilibrium")
-    return state
