@@ -399,6 +399,10 @@ class AnimationLoop(threading.Thread):
     def stop(self) -> None:
         self._halt.set()
 
+    def redraw_arrows(self) -> None:
+        """Draw the spin and wave arrows again at the next frame (another picture hid them)."""
+        self._arrow_key = None
+
     def run(self) -> None:
         last = time.monotonic()
         while not self._halt.is_set():
@@ -675,7 +679,7 @@ class ExplorerApp:
             if panel is not None and res is not None:  # no wave arrow over another picture
                 b = res.bundle
                 self.tyre_view.set_arrows(b.radius, b.surface.width, spin=res.speed, wave=0)
-                self.animation._arrow_key = None  # redrawn when the view comes back
+                self.animation.redraw_arrows()  # when the view comes back
             self.refresh_texts()
 
     def refresh_texts(self) -> None:
