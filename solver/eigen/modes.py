@@ -114,14 +114,13 @@ class RoadLinearisation:
     nodes : ndarray of int, shape (nc,)
         Candidate contact nodes.
     springs : ndarray, shape (nc,)
-        Linearised road spring k_j at each candidate: the bed spring where the node is in contact
-        in the static state, 0 elsewhere (ring: N/m per unit width·length, torus: N/m per unit
-        area, i.e. the bed stiffness times :attr:`area`'s measure).
+        Linearised road spring k_j at each candidate (N/m): the bed spring where the node is in
+        contact in the static state, 0 elsewhere.
     penetration : ndarray, shape (nc,)
         Static penetration g_j of each candidate (m), positive in contact; for an unloaded state
         the gap to a road touching the lowest tread node (≤ 0).
     bed : ndarray, shape (nc,)
-        Bed spring of each candidate whether in contact or not (same units as :attr:`springs`).
+        Bed spring of each candidate whether in contact or not (N/m).
     area : ndarray, shape (nc,)
         Tributary length (ring, m) or area (torus, m²) of each candidate.
     rolling_load : ndarray, shape (4, m), optional
