@@ -44,9 +44,8 @@ class AnimationLoop(threading.Thread):
     def stop(self) -> None:
         self._halt.set()
 
-    def forget_arrows(self) -> None:
-        """Draw the rotation and wave arrows again on the next frame (another picture took
-        the view meanwhile)."""
+    def redraw_arrows(self) -> None:
+        """Draw the spin and wave arrows again at the next frame (another picture hid them)."""
         self._arrow_key = None
 
     def run(self) -> None:

@@ -206,7 +206,7 @@ class ExplorerApp:
             if panel is not None and res is not None:  # no wave arrow over another picture
                 b = res.bundle
                 self.tyre_view.set_arrows(b.radius, b.surface.width, spin=res.speed, wave=0)
-                self.animation.forget_arrows()  # redrawn when the view comes back
+                self.animation.redraw_arrows()  # when the view comes back
             self.refresh_texts()
 
     def hand_back_view(self) -> None:
