@@ -20,13 +20,14 @@ from __future__ import annotations
 
 import dataclasses
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.optimize import linear_sum_assignment
 
 from ..eigen.modes import ModalBasis, mac
+from ..results_io import SavedResult, ordered_dict
 from ..threads import one_blas_thread
 from .damping import Damping
 from .rotating import (
@@ -39,6 +40,7 @@ from .rotating import (
     labels_from_coefficients,
     rotating_model,
 )
+from .speed import kmh_from_omega
 
 __all__ = [
     "MATCH_MAC",
@@ -67,7 +69,7 @@ PAIR_MIN_STEP = 2.0**-14
 
 
 @dataclass(frozen=True, eq=False)
-class CampbellResult:
+class CampbellResult(SavedResult):
     """Tracked complex eigenvalues over speed.
 
     Attributes
@@ -96,6 +98,18 @@ class CampbellResult:
     prestress : tuple of str
         The prestress model of each speed ("linear" or "none", see
         :func:`solver.rolling.rotating.rotating_model`).
+    context : dict
+        Where the result comes from, JSON-ready (:meth:`with_context`): e.g. ``model``,
+        ``tread_radius_m``, ``rolling_radius_m`` (R_e, m: adds the speeds in km/h to
+        :meth:`to_dict`), ``centrifugal``, ``n2_pair``.
+
+    Notes
+    -----
+    :meth:`to_dict` is the ``tyremodal campbell --json`` object; :meth:`save` / :meth:`load`
+    write and read every field as npz (:mod:`solver.results_io`); :meth:`to_csv` writes the
+    table speed × branch (``speed_rad_s``, ``speed_kmh`` with a rolling radius in the context,
+    then ``b{j}_n{n}{F|B|S}_hz`` per branch). Plots: ``explorer.plots.plot_campbell`` (the solver
+    does not draw).
     """
 
     speeds: np.ndarray
@@ -108,6 +122,7 @@ class CampbellResult:
     labels: tuple
     directions: tuple
     prestress: tuple = ()
+    context: dict = field(default_factory=dict)
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -122,9 +137,17 @@ class CampbellResult:
     def stable(self) -> np.ndarray:
         return is_stable(self.eigenvalues)
 
+    @property
+    def speeds_kmh(self) -> np.ndarray | None:
+        """v = 3.6 Ω R_e (km/h) with the context's ``rolling_radius_m``, else None."""
+        radius = self.context.get("rolling_radius_m")
+        return None if radius is None else kmh_from_omega(self.speeds, radius_m=radius)
+
     def to_dict(self) -> dict:
-        """The CLI's ``--json`` object."""
-        return {
+        """The CLI's ``--json`` object: the context's model fields, the speeds (rad/s), the
+        critical speed, one entry per branch, then (with a rolling radius in the context) the
+        speeds and the first unstable speed in km/h, and the rest of the context."""
+        own = {
             "speeds_rad_s": [float(s) for s in self.speeds],
             "critical_speed_rad_s": self.critical_speed,
             "prestress_model": list(self.prestress),
@@ -143,6 +166,49 @@ class CampbellResult:
                 for b in range(self.eigenvalues.shape[1])
             ],
         }
+        context = dict(self.context)
+        radius = context.get("rolling_radius_m")
+        if radius is not None:
+            crit = self.critical_speed
+            context["speeds_kmh"] = [float(v) for v in self.speeds_kmh]
+            context["first_unstable_speed_rad_s"] = crit
+            context["first_unstable_speed_kmh"] = (
+                None if crit is None else float(kmh_from_omega(crit, radius_m=radius))
+            )
+        return ordered_dict(
+            own,
+            context,
+            leading=(
+                "model",
+                "tread_radius_m",
+                "rolling_radius_m",
+                "centrifugal",
+                "prestress_state_speed_rad_s",
+                "prestress_range_rad_s",
+            ),
+            trailing=(
+                "speeds_kmh",
+                "first_unstable_speed_rad_s",
+                "first_unstable_speed_kmh",
+                "n2_pair",
+            ),
+        )
+
+    def branch_names(self) -> list[str]:
+        """``b{j}_n{n}{F|B|S}`` per branch (j from 1): order and travel direction."""
+        return [
+            f"b{b + 1}_n{int(self.n[b])}{self.direction[b][0].upper()}"
+            for b in range(self.eigenvalues.shape[1])
+        ]
+
+    def csv_columns(self) -> list[tuple[str, np.ndarray]]:
+        """Speed (rad/s, and km/h with a rolling radius) and each branch's frequency (Hz)."""
+        cols = [("speed_rad_s", np.asarray(self.speeds, dtype=float))]
+        if self.speeds_kmh is not None:
+            cols.append(("speed_kmh", np.asarray(self.speeds_kmh, dtype=float)))
+        f = self.frequencies_hz
+        cols += [(f"{name}_hz", f[:, b]) for b, name in enumerate(self.branch_names())]
+        return cols
 
 
 def _mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -18,15 +18,18 @@ reference overlay, not as the model.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..eigen.modes import ModalBasis, angle_weights
-from .rotating import RotatingModel
+from ..results_io import SavedResult, ordered_dict
+from .rotating import ComplexModes, RotatingModel
+from .speed import kmh_from_omega
 from .stability import StabilityReport, check_stable
 
 __all__ = [
+    "UNITS",
     "DispersionResult",
     "FRFResult",
     "dispersion",
@@ -35,6 +38,14 @@ __all__ = [
     "probe",
     "tread_node_at",
 ]
+
+UNITS = {
+    "receptance": "m/N",
+    "mobility": "m/s/N",
+    "accelerance": "m/s²/N",
+    "hub force": "N/N",
+}
+"""Unit of an FRF by its kind."""
 
 _DIRS = {"radial": 0, "tangential": 1, "axial": 2}
 _KINDS = {"receptance": 0, "mobility": 1, "accelerance": 2}
@@ -81,7 +92,7 @@ def probe(basis: ModalBasis, node: int, direction: str | np.ndarray) -> np.ndarr
 
 
 @dataclass(frozen=True, eq=False)
-class FRFResult:
+class FRFResult(SavedResult):
     """Frequency response functions.
 
     Attributes
@@ -95,6 +106,17 @@ class FRFResult:
         Ω (rad/s).
     stability : StabilityReport or None
         Stability of the model at Ω (:mod:`solver.rolling.stability`).
+    context : dict
+        Where the result comes from, JSON-ready (:meth:`with_context`): e.g. ``model``,
+        ``rolling_radius_m`` (R_e, m: adds ``speed_kmh`` to :meth:`to_dict`), ``drive``,
+        ``response`` and ``outputs`` (one name per output, used as CSV column prefixes).
+
+    Notes
+    -----
+    :meth:`to_dict` is the ``tyremodal frf --json`` object; :meth:`save` / :meth:`load` write
+    and read every field as npz (:mod:`solver.results_io`); :meth:`to_csv` writes frequency ×
+    (``real``, ``imag``, ``magnitude`` in the unit of :attr:`units`, ``phase_deg``) per output,
+    prefixed by the output's name when there are several. Plots: ``explorer.plots.plot_frf``.
     """
 
     omega: np.ndarray
@@ -102,21 +124,73 @@ class FRFResult:
     kind: str
     speed: float
     stability: StabilityReport | None = None
+    context: dict = field(default_factory=dict)
 
     @property
     def frequencies_hz(self) -> np.ndarray:
         return self.omega / (2 * np.pi)
 
+    @property
+    def units(self) -> str:
+        """Unit of the response per unit input, by :attr:`kind` (:data:`UNITS`)."""
+        return UNITS.get(self.kind, "")
+
     def to_dict(self) -> dict:
-        out = {"speed_rad_s": self.speed}
+        """The CLI's ``--json`` object: the context's model fields, Ω (and v in km/h with a
+        rolling radius in the context), the stability fields, the FRF as real and imaginary
+        parts ``[out][in][freq]``, its unit, then the rest of the context."""
+        own = {"speed_rad_s": self.speed}
         if self.stability is not None:
-            out.update(self.stability.to_dict())
-        return out | {
+            own.update(self.stability.to_dict())
+        own |= {
             "kind": self.kind,
             "frequencies_hz": self.frequencies_hz.tolist(),
             "real": self.frf.real.tolist(),
             "imag": self.frf.imag.tolist(),
         }
+        context = dict(self.context)
+        if not context:
+            return own
+        radius = context.get("rolling_radius_m")
+        context["speed_rad_s"] = float(self.speed)
+        if radius is not None:
+            context["speed_kmh"] = float(kmh_from_omega(float(self.speed), radius_m=radius))
+        context["units"] = self.units
+        return ordered_dict(
+            own,
+            context,
+            leading=(
+                "model",
+                "rolling_radius_m",
+                "speed_rad_s",
+                "speed_kmh",
+                "centrifugal",
+                "prestress_model",
+                "prestress_state_speed_rad_s",
+                "prestress_range_rad_s",
+            ),
+            trailing=("units", "drive", "response", "outputs"),
+        )
+
+    def csv_columns(self) -> list[tuple[str, np.ndarray]]:
+        """Frequency (Hz) and, per (output, input), real and imaginary part, magnitude (in
+        :attr:`units`) and phase (degrees)."""
+        nout, nin = self.frf.shape[:2]
+        names = list(self.context.get("outputs") or [f"out{o}" for o in range(nout)])
+        if len(names) != nout:
+            names = [f"out{o}" for o in range(nout)]
+        cols = [("frequency_hz", self.frequencies_hz)]
+        for o in range(nout):
+            for i in range(nin):
+                pre = names[o] + (f"_in{i}" if nin > 1 else "") + "_" if nout * nin > 1 else ""
+                h = self.frf[o, i]
+                cols += [
+                    (f"{pre}real", h.real),
+                    (f"{pre}imag", h.imag),
+                    (f"{pre}magnitude", np.abs(h)),
+                    (f"{pre}phase_deg", np.degrees(np.angle(h))),
+                ]
+        return cols
 
 
 MAX_CONDITION = 1e8
@@ -246,7 +320,7 @@ def hub_frf(
 
 
 @dataclass(frozen=True, eq=False)
-class DispersionResult:
+class DispersionResult(SavedResult):
     """Spatial Fourier transform of tread FRFs around the circumference.
 
     Attributes
@@ -264,6 +338,18 @@ class DispersionResult:
         (one line per mode, evaluated at every n; NaN outside the mode's own |n|).
     speed : float
         Ω (rad/s).
+    modes : ComplexModes or None
+        The rotating model's complex modes at the same speed (``rot.modes()``), if attached.
+    context : dict
+        Where the result comes from, JSON-ready (:meth:`with_context`): e.g. ``model``,
+        ``tread_radius_m``, ``rolling_radius_m`` (R_e, m: adds ``speed_kmh``).
+
+    Notes
+    -----
+    :meth:`to_dict` is the ``tyremodal dispersion --json`` object; :meth:`save` / :meth:`load`
+    write and read every field as npz (``magnitude`` etc. under their own names,
+    :mod:`solver.results_io`); :meth:`to_csv` writes frequency × order (``frequency_hz``, then
+    ``n{±k}_magnitude_m_per_n``). Plots: ``explorer.plots.plot_dispersion``.
     """
 
     omega: np.ndarray
@@ -272,6 +358,8 @@ class DispersionResult:
     magnitude: np.ndarray
     kim_bolton: np.ndarray
     speed: float
+    modes: ComplexModes | None = None
+    context: dict = field(default_factory=dict)
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -281,6 +369,53 @@ class DispersionResult:
         """Frequency (Hz) of the largest |Ĥ| at order n."""
         row = self.magnitude[np.searchsorted(self.n, n)]
         return float(self.frequencies_hz[np.argmax(row)])
+
+    def to_dict(self) -> dict:
+        """The CLI's ``--json`` object: the context's model fields, Ω (and v in km/h with a
+        rolling radius in the context), the map ``magnitude[n][freq]``, the Kim–Bolton lines
+        (null outside a mode's own order) and the attached complex modes."""
+        own = {
+            "speed_rad_s": float(self.speed),
+            "n": [int(k) for k in self.n],
+            "wavenumber_rad_m": [float(k) for k in self.wavenumber],
+            "frequencies_hz": [float(f) for f in self.frequencies_hz],
+            "magnitude": self.magnitude.tolist(),
+            "kim_bolton_hz": [
+                [None if not np.isfinite(v) else float(v) for v in row]
+                for row in np.atleast_2d(self.kim_bolton)
+            ],
+        }
+        if self.modes is not None:
+            own["modes"] = self.modes.rows()
+        context = dict(self.context)
+        radius = context.get("rolling_radius_m")
+        if radius is not None:
+            context["speed_kmh"] = float(kmh_from_omega(float(self.speed), radius_m=radius))
+        if context:
+            context["speed_rad_s"] = own["speed_rad_s"]
+        return ordered_dict(
+            own,
+            context,
+            leading=(
+                "model",
+                "speed_rad_s",
+                "speed_kmh",
+                "centrifugal",
+                "prestress_model",
+                "prestress_state_speed_rad_s",
+                "prestress_range_rad_s",
+                "tread_radius_m",
+                "rolling_radius_m",
+            ),
+        )
+
+    def csv_columns(self) -> list[tuple[str, np.ndarray]]:
+        """Frequency (Hz) and |Ĥ(n, f)| (m/N) of every order n."""
+        cols = [("frequency_hz", self.frequencies_hz)]
+        cols += [
+            (f"n{int(k):+d}_magnitude_m_per_n", self.magnitude[j]) for j, k in enumerate(self.n)
+        ]
+        return cols
 
 
 def dispersion(

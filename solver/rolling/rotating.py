@@ -25,6 +25,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from ..eigen.modes import ModalBasis, angle_weights, cylindrical_components
+from ..results_io import SavedResult
 from .damping import Damping
 
 __all__ = [
@@ -232,7 +233,7 @@ def wave_label(harmonic: int, direction: str, purity: float) -> str:
 
 
 @dataclass(frozen=True, eq=False)
-class ComplexModes:
+class ComplexModes(SavedResult):
     """Complex modes of the rotating model at one speed, one per conjugate pair.
 
     Attributes
@@ -254,6 +255,17 @@ class ComplexModes:
         Signed harmonic of the dominant part (+n forward, −n backward, +n standing).
     purity : ndarray
         Energy share of the dominant part, 0..1; "mixed" below :data:`PURITY_THRESHOLD`.
+    context : dict
+        Where the modes come from, JSON-ready (:meth:`with_context`), printed after
+        :meth:`to_dict`'s own fields.
+
+    Notes
+    -----
+    :meth:`to_dict` gives ``speed_rad_s`` and one row per mode (:meth:`rows`, as the
+    ``modes`` list of ``tyremodal dispersion --json``); :meth:`save` / :meth:`load` write and
+    read every field as npz (:mod:`solver.results_io`); :meth:`to_csv` writes the mode table
+    (``mode``, ``n``, ``direction``, ``harmonic``, ``purity``, ``label``, ``frequency_hz``,
+    ``damping_ratio``, ``growth_rate_1_s`` = Re λ, ``stable``).
     """
 
     speed: float
@@ -264,6 +276,7 @@ class ComplexModes:
     forward_share: np.ndarray
     harmonic: np.ndarray
     purity: np.ndarray
+    context: dict = field(default_factory=dict)
 
     @property
     def mixed(self) -> np.ndarray:
@@ -309,6 +322,44 @@ class ComplexModes:
     def physical(self, basis: ModalBasis) -> np.ndarray:
         """Complex mode shapes on all DOFs, ``shapes[dof, mode]``."""
         return basis.shapes @ self.vectors
+
+    def rows(self) -> list[dict]:
+        """One JSON object per mode: ``n``, ``direction``, ``harmonic``, ``purity``, ``label``,
+        ``frequency_hz`` and ``damping_ratio``."""
+        labels, f, zeta = self.labels, self.frequencies_hz, self.damping_ratio
+        return [
+            {
+                "n": int(self.n[j]),
+                "direction": self.direction[j],
+                "harmonic": int(self.harmonic[j]),
+                "purity": float(self.purity[j]),
+                "label": labels[j],
+                "frequency_hz": float(f[j]),
+                "damping_ratio": float(zeta[j]),
+            }
+            for j in range(self.n.size)
+        ]
+
+    def to_dict(self) -> dict:
+        """``speed_rad_s``, the mode rows (:meth:`rows`), then the context."""
+        return {"speed_rad_s": float(self.speed), "modes": self.rows()} | {
+            k: v for k, v in self.context.items() if k not in ("speed_rad_s", "modes")
+        }
+
+    def csv_columns(self) -> list[tuple[str, np.ndarray]]:
+        """The mode table, one row per complex mode (units in the header names)."""
+        return [
+            ("mode", np.arange(1, self.n.size + 1)),
+            ("n", np.asarray(self.n, dtype=int)),
+            ("direction", np.array(self.direction, dtype=str)),
+            ("harmonic", np.asarray(self.harmonic, dtype=int)),
+            ("purity", np.asarray(self.purity, dtype=float)),
+            ("label", np.array(self.labels, dtype=str)),
+            ("frequency_hz", self.frequencies_hz),
+            ("damping_ratio", np.asarray(self.damping_ratio, dtype=float)),
+            ("growth_rate_1_s", self.eigenvalues.real),
+            ("stable", np.asarray(self.stable, dtype=bool)),
+        ]
 
 
 @dataclass(frozen=True, eq=False)

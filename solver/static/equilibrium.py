@@ -14,7 +14,7 @@ linear constraints
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -25,6 +25,7 @@ from ..fe.assembly import SparsePattern, element_dofs, factor_spd
 from ..fe.elasticity import internal_force_and_tangent
 from ..fe.model import FEModel
 from ..fe.pressure import pressure_force_and_stiffness
+from ..results_io import SavedResult
 from ..rolling.convection import convective_matrices
 from .road_contact import ContactState, Road, patch_length, road_for
 from .validity import (
@@ -52,7 +53,7 @@ class ConvergenceError(RuntimeError):
 
 
 @dataclass(frozen=True, eq=False)
-class Equilibrium:
+class Equilibrium(SavedResult):
     """A converged static state and its tangent.
 
     Attributes
@@ -86,6 +87,16 @@ class Equilibrium:
     reference_displacement : ndarray or None, shape (nnodes, dim)
         For a loaded state, the inflated (axisymmetric) state it was loaded from: the road's
         deformation is ``displacement - reference_displacement``.
+    context : dict
+        Where the state comes from, JSON-ready (:meth:`with_context`), printed after
+        :meth:`to_dict`'s own fields.
+
+    Notes
+    -----
+    :meth:`to_dict` is the ``tyremodal static --json`` object (a loaded state);
+    :meth:`save` / :meth:`load` write and read every field as npz, the sparse tangent and the
+    contact state included (:mod:`solver.results_io`); :meth:`to_csv` writes the node table
+    (``node``, ``u_{x,y,z}_m``, and ``contact_force_n`` of a loaded state).
     """
 
     displacement: np.ndarray
@@ -101,10 +112,50 @@ class Equilibrium:
     hub_force: np.ndarray | None = None
     speed: float = 0.0
     reference_displacement: np.ndarray | None = None
+    context: dict = field(default_factory=dict)
 
     def max_displacement(self) -> float:
         """Largest nodal displacement magnitude (m)."""
         return float(np.linalg.norm(self.displacement, axis=1).max())
+
+    def to_dict(self) -> dict:
+        """The CLI's ``--json`` object of a loaded state: deflection (m), contact force (N),
+        contact length (m; and the footprint area, m², of a 3D model), the largest contact
+        pressure (Pa), Newton iterations, then the context.
+
+        Raises
+        ------
+        ValueError
+            For a state without road contact (nothing to report as a loaded state).
+        """
+        c = self.contact
+        if c is None:
+            raise ValueError("an equilibrium without road contact has no static summary")
+        three_d = self.displacement.shape[1] == 3
+        own = {
+            "deflection_m": c.deflection,
+            "force_n": c.total_force,
+            ("footprint_area_m2" if three_d else "contact_length_m"): (
+                c.footprint_area if three_d else c.patch_length
+            ),
+            "max_contact_pressure": c.max_pressure,
+            "newton_iterations": self.iterations,
+            "converged": self.converged,
+        }
+        if three_d:
+            own["contact_length_m"] = c.patch_length
+        return own | {k: v for k, v in self.context.items() if k not in own}
+
+    def csv_columns(self) -> list[tuple[str, np.ndarray]]:
+        """One row per node: its displacement (m) and, when loaded, its contact force (N)."""
+        u = self.displacement
+        cols = [("node", np.arange(u.shape[0]))]
+        cols += [(f"u_{c}_m", u[:, i]) for i, c in enumerate("xyz"[: u.shape[1]])]
+        if self.contact is not None:
+            force = np.zeros(u.shape[0])
+            force[self.contact.road.nodes] = self.contact.force
+            cols.append(("contact_force_n", force))
+        return cols
 
 
 def _pressure_terms(model: FEModel, u_nodes: np.ndarray, p: float):

@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..results_io import SavedResult
 from ..rolling.rotating import RotatingModel, rotating_model
 from ..rolling.speed import kmh_from_omega, rolling_radius_of
 from ..rolling.stability import StabilityReport, check_stable
@@ -66,7 +67,7 @@ class Cancelled(RuntimeError):
 
 
 @dataclass(frozen=True, eq=False)
-class TransientResult:
+class TransientResult(SavedResult):
     """Time histories of a transient simulation (SI units).
 
     Attributes
@@ -108,6 +109,18 @@ class TransientResult:
     info : dict
     stability : StabilityReport or None
         Stability of the stepped linear system at Ω (:mod:`solver.rolling.stability`).
+    context : dict
+        Where the result comes from, JSON-ready (:meth:`with_context`), printed after
+        :meth:`to_dict`'s own fields.
+
+    Notes
+    -----
+    :meth:`to_dict` is the ``tyremodal simulate --json`` summary; :meth:`save` / :meth:`load`
+    write and read every field as npz, the saved stepped state of ``history`` included, so
+    η and η̇ are rebuilt exactly (:mod:`solver.results_io`); :meth:`to_csv` writes the time
+    series (``time_s``, ``contact_force_n``, ``patch_length_m``, ``hub_force_{x,y,z}_n``, and
+    ``centre_u{x,y,z}_m`` / ``node{N}_u{x,y,z}_m`` per output node). Plots:
+    ``explorer.plots.plot_transient``.
     """
 
     time: np.ndarray
@@ -128,6 +141,7 @@ class TransientResult:
     road: str
     info: dict = field(default_factory=dict)
     stability: StabilityReport | None = None
+    context: dict = field(default_factory=dict)
 
     @property
     def modal(self) -> np.ndarray:
@@ -160,6 +174,28 @@ class TransientResult:
             "rms_hub_force_n": float(np.sqrt(np.mean(hub**2))),
             "wall_time_s": float(self.wall_time),
         }
+
+    def to_dict(self) -> dict:
+        """The CLI's ``--json`` object: :meth:`summary`, then the context."""
+        own = self.summary()
+        return own | {k: v for k, v in self.context.items() if k not in own}
+
+    def csv_columns(self) -> list[tuple[str, np.ndarray]]:
+        """The time series: total contact force (N), patch length (m), hub force (N) and the
+        displacement of every output node (m)."""
+        axes = "xyz"[: self.hub_force.shape[0]]
+        cols = [
+            ("time_s", self.time),
+            ("contact_force_n", self.total_contact_force),
+            ("patch_length_m", self.patch_length),
+        ]
+        cols += [(f"hub_force_{c}_n", self.hub_force[i]) for i, c in enumerate(axes)]
+        centre = self.info.get("centre_node")
+        for k, node in enumerate(np.asarray(self.output_nodes).tolist()):
+            name = "centre" if node == centre else f"node{node}"
+            dims = "xyz"[: self.displacement.shape[1]]
+            cols += [(f"{name}_u{c}_m", self.displacement[k, i]) for i, c in enumerate(dims)]
+        return cols
 
 
 def spectrum(signal: np.ndarray, dt: float, *, method: str = "welch", nperseg: int | None = None):
