@@ -10,6 +10,8 @@ import numpy as np
 
 from .argtypes import number
 from .json_output import print_json
+from .outputs import add_output_options, write_outputs
+from .progress import NewtonBar
 
 
 def _float(name: str, *, positive: bool = False):
@@ -45,15 +47,6 @@ def add_load_arguments(p: argparse.ArgumentParser, *, required: bool) -> None:
     )
 
 
-def _progress(step, steps, it, res):
-    print(
-        f"\r  step {step}/{steps}, iteration {it}: residual {res:.2e}   ",
-        end="",
-        file=sys.stderr,
-        flush=True,
-    )
-
-
 def cmd_static(args) -> int:
     from solver.fe.model import build_model
     from solver.static.equilibrium import solve_loaded
@@ -62,30 +55,22 @@ def cmd_static(args) -> int:
 
     preset = load_model(args)
     if args.reduced:
+        if args.save or args.csv:
+            raise ValueError(
+                f"{'--save' if args.save else '--csv'}: not with --reduced (the reduced model's "
+                "answer is not a full equilibrium); leave out --reduced to write the state"
+            )
         return _static_reduced(args, preset)
     t0 = time.perf_counter()
     print(f"solving the loaded state of {preset.name} ...", file=sys.stderr)
     model = build_model(preset)
-    try:
-        eq = solve_loaded(model, deflection=args.deflection, load=args.load, progress=_progress)
-    finally:
-        print(file=sys.stderr)  # end the progress line (also before an error message)
+    with NewtonBar("loaded state") as bar:
+        eq = solve_loaded(model, deflection=args.deflection, load=args.load, progress=bar)
     print(f"done in {time.perf_counter() - t0:.2f} s", file=sys.stderr)
     c = eq.contact
-    out = {
-        "deflection_m": c.deflection,
-        "force_n": c.total_force,
-        ("contact_length_m" if model.dim == 2 else "footprint_area_m2"): (
-            c.patch_length if model.dim == 2 else c.footprint_area
-        ),
-        "max_contact_pressure": c.max_pressure,
-        "newton_iterations": eq.iterations,
-        "converged": eq.converged,
-    }
-    if model.dim == 3:
-        out["contact_length_m"] = c.patch_length
+    write_outputs(eq, args)
     if args.json:
-        print_json(out)
+        print_json(eq.to_dict())
         return 0
     print(f"model {preset.name}: pressure {eq.pressure:g} Pa")
     print(f"  road rise (deflection)   {c.deflection * 1e3:10.3f} mm")
@@ -202,6 +187,7 @@ def add_loaded_commands(sub) -> None:
         help="inflation pressure in Pa (default: the preset's)",
     )
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    add_output_options(p, what="loaded state (CSV: displacement and contact force per node)")
     add_reduced_argument(p)
     p.set_defaults(func=cmd_static)
 

@@ -23,7 +23,7 @@ As for every subcommand: a readable table by default, exactly one JSON object on
 from __future__ import annotations
 
 import argparse
-import csv
+import dataclasses
 import math
 import sys
 import time
@@ -33,6 +33,8 @@ import numpy as np
 from .argtypes import count, number, output_file
 from .common import MAX_FREQUENCY_HZ, damping_ratio_arg, pressure_arg
 from .json_output import print_json
+from .outputs import add_output_options, write_outputs
+from .progress import StepBar
 
 __all__ = ["add_rotating_commands", "parse_speeds"]
 
@@ -205,28 +207,11 @@ def speed_from_args(args, rolling: float) -> float:
     return float(om)
 
 
-def _progress_bar():
-    """A ``progress(i, n)`` callback drawing on an interactive stderr, else None."""
-    if not sys.stderr.isatty():
-        return None
-
-    def progress(i: int, n: int) -> None:
-        end = "\n" if i == n else ""
-        print(f"\r  speed {i}/{n}", end=end, file=sys.stderr, flush=True)
-
-    return progress
-
-
 def _prime(rot) -> None:
     """Diagonalise once; the block-wise eigenvector condition number is cached with it, so
     :mod:`solver.rolling.frf` does not recompute it by an SVD of the full eigenvector matrix."""
     rot.diagonalise()
     rot.eigenvector_condition()
-
-
-def _save_figure(fig, path: str) -> None:
-    fig.savefig(path, dpi=fig.dpi)
-    print(f"wrote {path}", file=sys.stderr)
 
 
 def add_common_options(p: argparse.ArgumentParser, *, damping_default: float) -> None:
@@ -299,13 +284,15 @@ def _prestress_limits(basis) -> dict:
     }
 
 
-def _print_json_of(basis, out: dict) -> int:
-    """Print ``out`` as one JSON object, with the reduced model's indicators under ``reduced``
-    when ``basis`` is a reduced answer; returns the exit status 0."""
+def _context(preset, basis, args, **more) -> dict:
+    """The provenance a rolling result prints in its JSON (``result.with_context``): the model,
+    the prestress switch and limits, ``more``, and the reduced model's indicators under
+    ``reduced`` when ``basis`` is a reduced answer."""
+    out = {"model": preset.name, "centrifugal": bool(args.centrifugal), **_prestress_limits(basis)}
+    out.update(more)
     if "reduced_indicators" in basis.info:
         out["reduced"] = basis.info["reduced_indicators"]
-    print_json(out)
-    return 0
+    return out
 
 
 def _model_options(basis, args) -> dict:
@@ -401,38 +388,28 @@ def cmd_campbell(args) -> int:
         f"{omega.min():.4g}..{omega.max():.4g} rad/s ...",
         file=sys.stderr,
     )
-    res = campbell(basis, omega, **_model_options(basis, args), progress=_progress_bar())
+    with StepBar("Campbell", unit="speed") as bar:
+        res = campbell(basis, omega, **_model_options(basis, args), progress=bar)
     print(f"done in {time.perf_counter() - t0:.2f} s", file=sys.stderr)
-    if args.plot:
-        from ..plots.cli_figures import campbell_figure
-
-        fig = campbell_figure(
-            res,
-            standing=(basis.n, basis.frequencies_hz),
-            radius=rolling,
-            title=f"{preset.name}, {basis.nmodes} modes, ζ = {args.damping:g}",
-        )
-        _save_figure(fig, args.plot)
-    crit = res.critical_speed
-    crit_kmh = None if crit is None else float(kmh_from_omega(crit, radius_m=rolling))
-    out = res.to_dict()
     pair = _n2_pair(
         basis, float(omega[-1]), damping_arg(args.damping), args.centrifugal, args.prestress
     )
+    res = res.with_context(
+        **_context(
+            preset, basis, args, tread_radius_m=radius, rolling_radius_m=rolling, n2_pair=pair
+        )
+    )
+    write_outputs(
+        res,
+        args,
+        standing=(basis.n, basis.frequencies_hz),
+        title=f"{preset.name}, {basis.nmodes} modes, ζ = {args.damping:g}",
+    )
     if args.json:
-        out = {
-            "model": preset.name,
-            "tread_radius_m": radius,
-            "rolling_radius_m": rolling,
-            "centrifugal": bool(args.centrifugal),
-            **_prestress_limits(basis),
-            **out,
-            "speeds_kmh": [float(v) for v in kmh_from_omega(omega, radius_m=rolling)],
-            "first_unstable_speed_rad_s": crit,
-            "first_unstable_speed_kmh": crit_kmh,
-            "n2_pair": pair,
-        }
-        return _print_json_of(basis, out)
+        print_json(res.to_dict())
+        return 0
+    crit = res.critical_speed
+    crit_kmh = None if crit is None else float(kmh_from_omega(crit, radius_m=rolling))
     f = res.frequencies_hz
     unit = "km/h" if args.kmh else "rad/s"
     first, last = (speeds[0], speeds[-1])
@@ -534,14 +511,6 @@ def _peaks(freq: np.ndarray, mag: np.ndarray, count: int = 12) -> list[int]:
     return sorted(int(i) for i in top)
 
 
-_UNITS = {
-    "receptance": "m/N",
-    "mobility": "m/s/N",
-    "accelerance": "m/s²/N",
-    "hub force": "N/N",
-}
-
-
 def cmd_frf(args) -> int:
     from solver.rolling.frf import frf, hub_frf
     from solver.rolling.rotating import rotating_model
@@ -595,51 +564,28 @@ def cmd_frf(args) -> int:
         file=sys.stderr,
     )
     h = res.frf[:, 0, :]  # (nout, nf): one input
-    if args.plot:
-        from ..plots.cli_figures import frf_figure
-
-        fig = frf_figure(
-            res,
-            labels=[f"F_{c}" for c in outputs] if args.hub else None,
-            title=f"{preset.name}, ζ = {args.damping:g}",
+    res = res.with_context(
+        **_context(
+            preset,
+            basis,
+            args,
+            rolling_radius_m=rolling,
+            prestress_model=rot.prestress,
+            drive=drive,
+            response=response,
+            outputs=outputs,
         )
-        _save_figure(fig, args.plot)
-    if args.csv:
-        with open(args.csv, "w", newline="") as fh:
-            w = csv.writer(fh)
-            head = ["frequency_hz"]
-            for o in outputs:
-                pre = f"{o}_" if len(outputs) > 1 else ""
-                head += [f"{pre}real", f"{pre}imag", f"{pre}magnitude", f"{pre}phase_deg"]
-            w.writerow(head)
-            for j, fz in enumerate(freqs):
-                row = [f"{fz:.10g}"]
-                for o in range(len(outputs)):
-                    z = h[o, j]
-                    row += [
-                        f"{z.real:.10g}",
-                        f"{z.imag:.10g}",
-                        f"{abs(z):.10g}",
-                        f"{math.degrees(np.angle(z)):.6g}",
-                    ]
-                w.writerow(row)
-        print(f"wrote {args.csv}", file=sys.stderr)
+    )
+    write_outputs(
+        res,
+        args,
+        labels=[f"F_{c}" for c in outputs] if args.hub else None,
+        title=f"{preset.name}, ζ = {args.damping:g}",
+    )
     if args.json:
-        out = {
-            "model": preset.name,
-            "rolling_radius_m": rolling,
-            **_speed_fields(speed, rolling),
-            "centrifugal": bool(args.centrifugal),
-            "prestress_model": rot.prestress,
-            **_prestress_limits(basis),
-            **res.to_dict(),
-            "units": _UNITS.get(res.kind, ""),
-            "drive": drive,
-            "response": response,
-            "outputs": outputs,
-        }
-        return _print_json_of(basis, out)
-    unit = _UNITS.get(res.kind, "")
+        print_json(res.to_dict())
+        return 0
+    unit = res.units
     kmh = _speed_fields(speed, rolling)["speed_kmh"]
     print(
         f"model {preset.name}: {basis.nmodes} elastic modes, Ω = {speed:.4g} rad/s "
@@ -661,10 +607,6 @@ def cmd_frf(args) -> int:
 # --------------------------------------------------------------------------- dispersion
 
 
-def _none_if_nan(a) -> list:
-    return [[None if not np.isfinite(v) else float(v) for v in row] for row in np.atleast_2d(a)]
-
-
 def cmd_dispersion(args) -> int:
     from solver.rolling.frf import dispersion
     from solver.rolling.rotating import rotating_model
@@ -673,8 +615,6 @@ def cmd_dispersion(args) -> int:
         raise ValueError(f"--speed {args.speed!r} must be finite")
     freqs = frequency_grid(args.fmin, args.fmax, args.df)
     _check_png(args.plot)
-    if args.npz is not None and not args.npz.lower().endswith(".npz"):
-        raise ValueError(f"--npz {args.npz!r}: the file name must end in .npz")
     preset, basis = command_basis(args)
     radius, rolling = _radii(basis)
     speed = speed_from_args(args, rolling)
@@ -700,56 +640,19 @@ def cmd_dispersion(args) -> int:
         f"frequencies in {time.perf_counter() - t0:.2f} s",
         file=sys.stderr,
     )
-    if args.plot:
-        from ..plots.cli_figures import dispersion_figure
-
-        fig = dispersion_figure(
-            res, modes, title=f"{preset.name}, ζ = {args.damping:g}, drive at {args.drive:g}°"
+    res = dataclasses.replace(res, modes=modes).with_context(
+        **_context(
+            preset,
+            basis,
+            args,
+            prestress_model=rot.prestress,
+            tread_radius_m=radius,
+            rolling_radius_m=rolling,
         )
-        _save_figure(fig, args.plot)
-    if args.npz:
-        np.savez_compressed(
-            args.npz,
-            speed_rad_s=np.array(res.speed),
-            frequencies_hz=res.frequencies_hz,
-            n=res.n,
-            wavenumber_rad_m=res.wavenumber,
-            magnitude=res.magnitude,
-            kim_bolton_hz=res.kim_bolton,
-            mode_n=modes.n,
-            mode_direction=np.array(modes.direction),
-            mode_frequencies_hz=modes.frequencies_hz,
-            mode_damping_ratio=modes.damping_ratio,
-        )
-        print(f"wrote {args.npz}", file=sys.stderr)
+    )
+    write_outputs(res, args, title=f"{preset.name}, ζ = {args.damping:g}, drive at {args.drive:g}°")
     if args.json:
-        out = {
-            "model": preset.name,
-            **_speed_fields(res.speed, rolling),
-            "centrifugal": bool(args.centrifugal),
-            "prestress_model": rot.prestress,
-            **_prestress_limits(basis),
-            "tread_radius_m": radius,
-            "rolling_radius_m": rolling,
-            "n": [int(k) for k in res.n],
-            "wavenumber_rad_m": [float(k) for k in res.wavenumber],
-            "frequencies_hz": [float(f) for f in res.frequencies_hz],
-            "magnitude": res.magnitude.tolist(),
-            "kim_bolton_hz": _none_if_nan(res.kim_bolton),
-            "modes": [
-                {
-                    "n": int(modes.n[j]),
-                    "direction": modes.direction[j],
-                    "harmonic": int(modes.harmonic[j]),
-                    "purity": float(modes.purity[j]),
-                    "label": modes.labels[j],
-                    "frequency_hz": float(modes.frequencies_hz[j]),
-                    "damping_ratio": float(modes.damping_ratio[j]),
-                }
-                for j in range(modes.n.size)
-            ],
-        }
-        print_json(out)
+        print_json(res.to_dict())
         return 0
     print(
         f"model {preset.name}: {basis.nmodes} elastic modes, Ω = {speed:.4g} rad/s, "
@@ -806,6 +709,7 @@ def add_rotating_commands(sub) -> None:
         metavar="FILE.png",
         help="write the Campbell diagram as a PNG",
     )
+    add_output_options(p, what="Campbell diagram (speed × branch frequencies)")
     p.set_defaults(func=cmd_campbell)
 
     p = sub.add_parser(
@@ -850,8 +754,12 @@ def add_rotating_commands(sub) -> None:
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="one JSON object on stdout")
     out.add_argument(
-        "--csv", type=output_file("--csv"), metavar="FILE", help="write the FRF as CSV"
+        "--csv",
+        type=output_file("--csv", suffix=".csv"),
+        metavar="FILE.csv",
+        help="write the FRF as CSV (frequency × real, imag, magnitude, phase)",
     )
+    add_output_options(p, csv=False, what="FRF")
     p.add_argument(
         "--plot",
         type=output_file("--plot", suffix=".png"),
@@ -887,11 +795,13 @@ def add_rotating_commands(sub) -> None:
         help="largest |n| of the map (default: the largest n of the basis's modes below "
         "1.5 fmax, + 3)",
     )
+    add_output_options(p, what="dispersion map (frequency × order; the complex modes too)")
     p.add_argument(
         "--npz",
+        dest="save",
         type=output_file("--npz", suffix=".npz"),
         metavar="FILE.npz",
-        help="write the map's arrays as NPZ",
+        help="the same as --save",
     )
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument(

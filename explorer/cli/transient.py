@@ -8,50 +8,15 @@
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
-import time
 
 import numpy as np
 
 from .argtypes import number, output_file
 from .checks import MAX_DURATION_S
 from .json_output import check_finite, print_json
-
-
-class _Progress:
-    """A one-line progress bar on stderr, shown only for runs longer than a second."""
-
-    def __init__(self, label: str):
-        self.label, self.t0, self.shown = label, time.perf_counter(), False
-
-    def __call__(self, fraction: float) -> None:
-        if time.perf_counter() - self.t0 < 1.0 and fraction < 1.0:
-            return
-        self.shown = True
-        n = int(30 * fraction)
-        bar = "#" * n + "-" * (30 - n)
-        print(
-            f"\r{self.label} [{bar}] {100 * fraction:5.1f} %", end="", file=sys.stderr, flush=True
-        )
-
-    def close(self) -> None:
-        if self.shown:
-            print(file=sys.stderr)
-
-
-def _write_csv(path, res) -> None:
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        dim = res.hub_force.shape[0]
-        head = ["time_s", "contact_force_n", "patch_length_m"]
-        head += [f"hub_force_{c}_n" for c in "xyz"[:dim]]
-        head += [f"centre_u{c}_m" for c in "xyz"[:dim]]
-        w.writerow(head)
-        for i, t in enumerate(res.time):
-            row = [t, res.total_contact_force[i], res.patch_length[i]]
-            row += list(res.hub_force[:, i]) + list(res.displacement[0, :, i])
-            w.writerow([f"{v:.9g}" for v in row])
+from .outputs import add_output_options, write_outputs
+from .progress import FractionBar
 
 
 def cmd_simulate(args) -> int:
@@ -80,8 +45,7 @@ def cmd_simulate(args) -> int:
     rot = rotating_model(
         basis, speed, damping=Damping.modal(args.damping), centrifugal=args.centrifugal
     )
-    bar = _Progress(f"simulating {args.duration:g} s")
-    try:
+    with FractionBar(f"simulating {args.duration:g} s") as bar:
         res = simulate(
             rot,
             duration=args.duration,
@@ -90,9 +54,7 @@ def cmd_simulate(args) -> int:
             progress=bar,
             allow_unstable=args.allow_unstable,
         )
-    finally:
-        bar.close()
-    out = res.summary()
+    out = res.to_dict()
     check_finite(out, what="simulation")  # before any output is written
     print(
         f"done: {res.steps} steps in {res.wall_time:.2f} s "
@@ -113,8 +75,7 @@ def cmd_simulate(args) -> int:
             output_nodes=res.output_nodes,
             patch_length=res.patch_length,
         )
-    if args.csv:
-        _write_csv(args.csv, res)
+    write_outputs(res, args, load=float(basis.load), title=preset.name)
     if args.rrd:
         from ..recording import record_transient
 
@@ -201,11 +162,12 @@ def add_transient_command(sub) -> None:
         default=None,
         help="write the time histories to FILE.npz",
     )
+    add_output_options(p, what="transient (CSV: the main time series)")
     p.add_argument(
-        "--csv",
-        type=output_file("--csv"),
-        default=None,
-        help="write the main time series to FILE.csv",
+        "--plot",
+        type=output_file("--plot", suffix=".png"),
+        metavar="FILE.png",
+        help="write the contact force, hub force and centre displacement over time as a PNG",
     )
     p.add_argument(
         "--rrd", type=output_file("--rrd"), default=None, help="write a rerun recording FILE.rrd"
