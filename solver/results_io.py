@@ -90,14 +90,14 @@ class _Writer:
     def encode(self, value, key: str):
         if value is None or isinstance(value, bool | str):
             return value
+        if isinstance(value, np.generic):  # before int / float: np.float64 is a float
+            return {"__scalar__": self.array(key, np.asarray(value))["__array__"]}
         if isinstance(value, int):
             return {"__int__": str(value)}  # JSON numbers may lose digits of a large int
         if isinstance(value, float):
             return {"__float__": repr(value)}  # nan, inf and every double, exactly
         if isinstance(value, np.ndarray):
             return self.array(key, value)
-        if isinstance(value, np.generic):
-            return {"__scalar__": self.array(key, np.asarray(value))["__array__"]}
         if isinstance(value, complex):
             return {"__complex__": [repr(value.real), repr(value.imag)]}
         if sp.issparse(value):
