@@ -11,7 +11,8 @@ A result class (``CampbellResult``, ``FRFResult``, ``DispersionResult``, ``Trans
   ``ModalHistory``) is described in a JSON manifest (``__manifest__``) whose nested arrays point
   to further entries of the file. Floats in the manifest are written by ``repr``, which reads
   back to the same double, so the round trip is exact. The file is read with
-  ``allow_pickle=False`` and only classes of the ``solver`` package are rebuilt; a file of
+  ``allow_pickle=False`` and only classes of the solver package are rebuilt (named relative to
+it); a file of
   another result type is refused (:class:`ResultFileError`, naming both types).
 - ``to_csv(path)``: the table of :meth:`SavedResult.csv_columns` (one column per quantity, the
   unit in the header name, e.g. ``frequency_hz``, ``hub_force_y_n``).
@@ -50,7 +51,9 @@ FORMAT_VERSION = 1
 """Version of the npz layout written by :func:`write_result`."""
 
 _MANIFEST = "__manifest__"
-_ALLOWED_PACKAGE = "solver"
+_PACKAGE = __name__.rpartition(".")[0]
+"""The solver package's import name ("solver", or its name inside a namespace): class names in
+a file are relative to it, so files survive a rename of the package and name only its classes."""
 
 
 class ResultFileError(ValueError):
@@ -59,19 +62,31 @@ class ResultFileError(ValueError):
 
 
 def _type_name(cls: type) -> str:
-    return f"{cls.__module__}:{cls.__qualname__}"
+    """``module:qualname`` of a solver class, the module relative to the solver package."""
+    module = cls.__module__
+    if not module.startswith(_PACKAGE + "."):
+        raise TypeError(f"{module}.{cls.__qualname__} is not a class of the solver")
+    return f"{module[len(_PACKAGE) + 1 :]}:{cls.__qualname__}"
 
 
 def _resolve(name: str, path: str) -> type:
-    """The class ``module:qualname``, only from the ``solver`` package."""
+    """The solver class ``module:qualname`` (module relative to the solver package)."""
     module, _, qual = name.partition(":")
-    if not (module == _ALLOWED_PACKAGE or module.startswith(_ALLOWED_PACKAGE + ".")):
+    parts = module.split(".")
+    if not qual or not all(p.isidentifier() for p in parts + qual.split(".")):
         raise ResultFileError(f"{path}: refers to {name!r}, which is not a class of the solver")
-    obj = importlib.import_module(module)
+    try:
+        obj = importlib.import_module(f"{_PACKAGE}.{module}")
+    except ImportError:
+        raise ResultFileError(
+            f"{path}: refers to {name!r}, which this version does not have"
+        ) from None
     for part in qual.split("."):
         obj = getattr(obj, part, None)
         if obj is None:
             raise ResultFileError(f"{path}: refers to {name!r}, which this version does not have")
+    if not isinstance(obj, type):
+        raise ResultFileError(f"{path}: refers to {name!r}, which is not a class")
     return obj
 
 
@@ -126,7 +141,7 @@ class _Writer:
                     for i, (k, v) in enumerate(value.items())
                 ]
             }
-        if type(value).__module__.startswith(_ALLOWED_PACKAGE + "."):
+        if type(value).__module__.startswith(_PACKAGE + "."):
             # a plain object of the solver (e.g. ModalHistory): its instance dictionary
             return {"__object__": _type_name(type(value)), "state": self.encode(vars(value), key)}
         raise TypeError(f"{key}: cannot save a {type(value).__name__}")

@@ -200,10 +200,16 @@ def test_a_manifest_naming_a_class_outside_the_solver_is_refused(campbell_result
     with np.load(path) as raw:
         arrays = {k: raw[k] for k in raw.files}
     manifest = json.loads(str(arrays.pop("__manifest__")[()]))
-    manifest["fields"]["context"] = {"__object__": "os:system", "state": {"__dict__": []}}
-    np.savez(path, **arrays, __manifest__=np.array(json.dumps(manifest)))
-    with pytest.raises(ResultFileError, match="not a class of the solver"):
-        CampbellResult.load(path)
+    assert manifest["type"] == "rolling.campbell:CampbellResult"  # relative to the solver
+    for name, message in (
+        ("..os:system", "not a class of the solver"),
+        ("os:system", "does not have"),  # solver.os: there is none
+        ("rolling.campbell:campbell", "not a class"),
+    ):
+        manifest["fields"]["context"] = {"__object__": name, "state": {"__dict__": []}}
+        np.savez(path, **arrays, __manifest__=np.array(json.dumps(manifest)))
+        with pytest.raises(ResultFileError, match=message):
+            CampbellResult.load(path)
 
 
 # --------------------------------------------------------------------------- CSV tables
