@@ -117,11 +117,6 @@ def frequency_grid(fmin: float, fmax: float, df: float) -> np.ndarray:
     return fmin + df * np.arange(count)
 
 
-def _check_png(path: str | None) -> None:
-    if path is not None and not path.lower().endswith(".png"):
-        raise ValueError(f"--plot {path!r}: the file name must end in .png")
-
-
 # --------------------------------------------------------------------------- shared steps
 
 
@@ -378,7 +373,6 @@ def cmd_campbell(args) -> int:
     from solver.rolling.rotating import PURITY_THRESHOLD
 
     speeds = parse_speeds(args.speeds)
-    _check_png(args.plot)
     from solver.rolling.speed import kmh_from_omega, omega_from_kmh
 
     preset, basis = command_basis(args)
@@ -521,7 +515,6 @@ def cmd_frf(args) -> int:
     if not math.isfinite(args.speed):
         raise ValueError(f"--speed {args.speed!r} must be finite")
     freqs = frequency_grid(args.fmin, args.fmax, args.df)
-    _check_png(args.plot)
     drive_loc = location_arg(args.drive, "--drive")
     if args.hub:
         if args.response is not None or args.response_direction is not None:
@@ -617,7 +610,6 @@ def cmd_dispersion(args) -> int:
     if not math.isfinite(args.speed):
         raise ValueError(f"--speed {args.speed!r} must be finite")
     freqs = frequency_grid(args.fmin, args.fmax, args.df)
-    _check_png(args.plot)
     preset, basis = command_basis(args)
     radius, rolling = _radii(basis)
     speed = speed_from_args(args, rolling)
