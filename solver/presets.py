@@ -36,6 +36,7 @@ __all__ = [
     "list_presets",
     "load_preset",
     "preset_from_text",
+    "register_kind",
 ]
 
 
@@ -486,6 +487,17 @@ def _torus_from_flat(flat: dict, where: str, source: str) -> TorusPreset:
     return p
 
 
+_KINDS: dict[str, Any] = {}
+"""Further preset kinds: ``model.kind`` -> reader ``(data, where, source) -> preset``."""
+
+
+def register_kind(kind: str, reader: Any) -> None:
+    """Add a preset kind (e.g. ``"mesh"``, :mod:`solver.interop.mesh_preset`): ``reader(data,
+    where, source)`` gets the parsed TOML and returns the validated preset or raises
+    :class:`PresetError`."""
+    _KINDS[kind] = reader
+
+
 def resolve_preset_path(name_or_path: str | os.PathLike) -> Path:
     """The file of a preset given by name (``tyre-ring``) or by path."""
     s = str(name_or_path)
@@ -548,4 +560,7 @@ def preset_from_text(text: str, *, source: str) -> Preset:
     if kind == "torus":
         flat = _check_schema(data, _TORUS_SCHEMA, where)
         return _torus_from_flat(flat, where, source)
-    raise PresetError(f'{where}: field model.kind = {kind!r} must be "ring" or "torus"')
+    if kind in _KINDS:
+        return _KINDS[kind](data, where, source)
+    allowed = " or ".join(f'"{k}"' for k in ("ring", "torus", *_KINDS))
+    raise PresetError(f"{where}: field model.kind = {kind!r} must be {allowed}")

@@ -9,8 +9,9 @@ A simplified section, not a manufacturer's: the wall's mid-line is an ellipse ar
 * section width 0.205 m at the widest point (mid-line ±0.095 m plus half the wall)
 
 Element sets: TREAD (mid-line within ±40° of the crown), SIDEWALL (the rest); node sets:
-BEAD (both ends, clamped to the rim), ALL. Coordinates: 1 = radius r, 2 = axial z (m), as in
-Abaqus axisymmetric models. Run ``python make_passenger_section.py`` to rewrite the file.
+BEAD (both ends, clamped to the rim), INNER (the cavity wall), ALL. Coordinates: 1 = radius r,
+2 = axial z (m), as in Abaqus axisymmetric models. Run ``python make_passenger_section.py`` to
+rewrite the file.
 """
 
 from pathlib import Path
@@ -73,6 +74,9 @@ def main() -> None:
     bead = sorted(int(v) for v in np.r_[label[0], label[-1]] if v > 0)
     lines.append("*NSET, NSET=BEAD")
     lines += [", ".join(map(str, bead[j : j + 16])) for j in range(0, len(bead), 16)]
+    inner = sorted(int(v) for v in label[:, 0] if v > 0)  # the cavity wall (k = 0)
+    lines.append("*NSET, NSET=INNER")
+    lines += [", ".join(map(str, inner[j : j + 16])) for j in range(0, len(inner), 16)]
     out = Path(__file__).with_name("passenger-205-55r16.inp")
     out.write_text("\n".join(lines) + "\n", encoding="utf-8")
     print(f"wrote {out}: {n} nodes, {e} CAX8 elements")

@@ -21,6 +21,7 @@ from .assembly import Quadrature
 
 __all__ = [
     "Material",
+    "MaterialSet",
     "geometric_matrices",
     "internal_force_and_tangent",
     "lame_matrix",
@@ -39,6 +40,51 @@ class Material:
     poisson_ratio: float
     density: float
     thickness: float = 1.0
+
+
+@dataclass(frozen=True, eq=False)
+class MaterialSet:
+    """One isotropic :class:`Material` per element (an imported mesh's element sets), 3D only.
+
+    Every function of this module taking a ``mat`` accepts a ``MaterialSet`` and evaluates each
+    material on its own elements. ``density`` is the per-element column (nel, 1) (kg/m³), so
+    that ``quad.weight * mat.density`` is the element-wise mass weight.
+
+    Attributes
+    ----------
+    materials : tuple of Material
+    of_element : ndarray of int, shape (nel,)
+        Index into ``materials`` per element.
+    """
+
+    materials: tuple
+    of_element: np.ndarray
+    thickness: float = 1.0
+
+    @property
+    def density(self) -> np.ndarray:
+        """Per-element density column, shape (nel, 1) (kg/m³)."""
+        rho = np.array([m.density for m in self.materials])
+        return rho[self.of_element][:, None]
+
+    def groups(self) -> list[tuple[Material, np.ndarray]]:
+        """(material, its element indices) for each material that has elements."""
+        out = []
+        for m, mat in enumerate(self.materials):
+            sel = np.flatnonzero(self.of_element == m)
+            if sel.size:
+                out.append((mat, sel))
+        return out
+
+
+def _sub_quadrature(quad: Quadrature, sel) -> Quadrature:
+    return Quadrature(
+        N=quad.N[sel],
+        dN=quad.dN[sel],
+        weight=quad.weight[sel],
+        X=quad.X[sel],
+        nodes=quad.nodes[sel],
+    )
 
 
 def lame_matrix(mat: Material, dim: int) -> np.ndarray:
@@ -110,17 +156,28 @@ def internal_force_and_tangent(
         Green–Lagrange strain (Voigt, engineering shear).
     """
     nel = quad.dN.shape[0]
+    if isinstance(mat, MaterialSet):
+        outs = [
+            (
+                sel,
+                internal_force_and_tangent(_sub_quadrature(quad, sel), m, u_nodes, tangent=tangent),
+            )
+            for m, sel in mat.groups()
+        ]
+        full = []
+        for k in range(4):
+            if outs[0][1][k] is None:
+                full.append(None)
+                continue
+            a = np.empty((nel, *outs[0][1][k].shape[1:]))
+            for sel, o in outs:
+                a[sel] = o[k]
+            full.append(a)
+        return tuple(full)
     parts = [slice(a, min(a + CHUNK, nel)) for a in range(0, nel, CHUNK)]
 
     def run(part: slice):
-        sub = Quadrature(
-            N=quad.N[part],
-            dN=quad.dN[part],
-            weight=quad.weight[part],
-            X=quad.X[part],
-            nodes=quad.nodes[part],
-        )
-        return _svk_elements(sub, mat, u_nodes, tangent=tangent)
+        return _svk_elements(_sub_quadrature(quad, part), mat, u_nodes, tangent=tangent)
 
     out = map_chunks(run, parts)
     fe, ke, stress, strain = (
@@ -178,7 +235,7 @@ def _svk_elements(
 def mass_matrices(quad: Quadrature, mat: Material) -> np.ndarray:
     """Consistent element mass matrices ρ ∫ NᵀN dV ⊗ I, shape (nel, nen*dim, nen*dim) (kg)."""
     dim = quad.dim
-    w = quad.weight * (mat.thickness if dim == 2 else 1.0) * mat.density
+    w = quad.weight * (mat.thickness if dim == 2 else 1.0) * mat.density  # MaterialSet: (nel, 1)
     me = np.einsum("eq,eqa,eqb->eab", w, quad.N, quad.N)
     nel, nen, _ = me.shape
     out = me[:, :, None, :, None] * np.eye(dim)[None, None, :, None, :]
@@ -189,6 +246,7 @@ def geometric_matrices(quad: Quadrature, mat: Material, stress: np.ndarray) -> n
     """Element geometric (stress) stiffness ∫ ∇N S ∇Nᵀ dV ⊗ I of a given stress field.
 
     ``stress`` is (nel, nqp, nvoigt) in Pa (second Piola–Kirchhoff, Voigt order of this module).
+    The matrix depends on the material only through the 2D thickness (1 for a MaterialSet).
     """
     dim = quad.dim
     nel, nqp, nen, _ = quad.dN.shape

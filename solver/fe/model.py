@@ -51,7 +51,14 @@ class FEModel:
     tread_nodes : ndarray of int
         The tread-centre line, ordered by angle β (``tread_beta``).
     centre_nodes : ndarray of int
-        The ring's centre line (ring) or the wall mid-surface line at the tread (torus), by β.
+        The ring's centre line (ring) or the wall mid-surface line at the tread (torus), by β;
+        an imported mesh: the tread line.
+    extra : dict
+        Caches of derived operators (filled by the solvers).
+    tread_surface : ndarray of int, shape (nfaces, 9), or None
+        An imported mesh's tread faces, 3×3 tensor-ordered like the pressure surface: the road's
+        candidate nodes and their areas (:func:`solver.static.road_contact.road_for`). None for
+        the structured meshes, whose lattice gives them.
     """
 
     preset: RingPreset | TorusPreset
@@ -69,6 +76,7 @@ class FEModel:
     tread_beta: np.ndarray
     centre_nodes: np.ndarray
     extra: dict = field(default_factory=dict)
+    tread_surface: np.ndarray | None = None
 
     @property
     def dim(self) -> int:
@@ -224,7 +232,14 @@ def _torus(preset: TorusPreset) -> FEModel:
 
 
 def build_model(preset: RingPreset | TorusPreset) -> FEModel:
-    """Build the FE model of a preset (reference configuration, no prestress)."""
+    """Build the FE model of a preset (reference configuration, no prestress).
+
+    A preset of another kind (an imported mesh, :mod:`solver.interop.mesh_preset`) builds its
+    own through its ``build_fe_model()`` method.
+    """
+    own = getattr(preset, "build_fe_model", None)
+    if own is not None:
+        return own()
     if isinstance(preset, RingPreset):
         return _ring(preset)
     if isinstance(preset, TorusPreset):

@@ -35,8 +35,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..eigen.modes import ModalBasis
-from ..fe.assembly import SparsePattern, element_dofs, quadrature
-from ..fe.elasticity import Material, internal_force_and_tangent, mass_matrices
+from ..fe.assembly import Quadrature, SparsePattern, element_dofs, quadrature
+from ..fe.elasticity import Material, MaterialSet, internal_force_and_tangent, mass_matrices
 from ..fe.mesh import StructuredMesh
 from .matrices import (
     InteropError,
@@ -285,6 +285,12 @@ class SolidModel:
     tread_nodes, tread_beta : ndarray
         The tread line (nodes at the largest radius nearest the mid-plane) by angle (rad).
     source : str
+    quad, pattern : Quadrature, SparsePattern
+        Quadrature data and sparse pattern of the mesh (for the nonlinear operators).
+    material_set : MaterialSet
+        The material of each element.
+    tread_facets : ndarray of int
+        scikit-fem facet index of each tread face (``tread_faces`` rows).
     """
 
     mesh: StructuredMesh
@@ -299,6 +305,10 @@ class SolidModel:
     tread_nodes: np.ndarray
     tread_beta: np.ndarray
     source: str
+    quad: Quadrature | None = None
+    pattern: SparsePattern | None = None
+    material_set: MaterialSet | None = None
+    tread_facets: np.ndarray | None = None
 
     @property
     def coords(self) -> np.ndarray:
@@ -448,20 +458,9 @@ def solid_model(
     quad = quadrature(mesh)
     ndof = mesh.ndof
     pattern = SparsePattern(element_dofs(quad.nodes, 3), ndof)
-    nloc = quad.nodes.shape[1] * 3
-    ke = np.empty((quad.nodes.shape[0], nloc, nloc))
-    me = np.empty_like(ke)
-    for m in range(len(names)):
-        sel = np.flatnonzero(mat_of == m)
-        if sel.size == 0:
-            continue
-        sub = type(quad)(
-            N=quad.N[sel], dN=quad.dN[sel], weight=quad.weight[sel], X=quad.X[sel],
-            nodes=quad.nodes[sel],
-        )  # fmt: skip
-        mat = materials[list(materials)[m]]
-        ke[sel] = internal_force_and_tangent(sub, mat, None)[1]
-        me[sel] = mass_matrices(sub, mat)
+    mset = MaterialSet(materials=tuple(materials.values()), of_element=mat_of)
+    ke = internal_force_and_tangent(quad, mset, None)[1]
+    me = mass_matrices(quad, mset)
     K = pattern.assemble(ke)
     M = pattern.assemble(me)
     ours = {int(p): i for i, p in enumerate(node_of_dof)}
@@ -489,6 +488,10 @@ def solid_model(
         tread_nodes=tnodes[line],
         tread_beta=beta,
         source=src,
+        quad=quad,
+        pattern=pattern,
+        material_set=mset,
+        tread_facets=facet_ids,
     )
 
 
@@ -524,6 +527,38 @@ def _face_nodes(skm, corners: np.ndarray, facet_ids: np.ndarray) -> np.ndarray:
             ids = [edges.get(tuple(sorted(k))) for k in corners[:, [a, b]].tolist()]
             out.append(nv + np.array([i for i in ids if i is not None], dtype=np.int64))
     return np.unique(np.concatenate(out))
+
+
+def facet_patches(skm, facet_ids: np.ndarray) -> np.ndarray:
+    """The 9 nodes of each given facet of a MeshHex2, 3×3 tensor-ordered (``3 a + b``).
+
+    Corners c0..c3 (cyclic, as scikit-fem stores quadrilateral facets) sit at (a, b) = (0, 0),
+    (2, 0), (2, 2), (0, 2); edge nodes between them, the facet-centre node at (1, 1): the
+    layout of :class:`solver.fe.pressure.PressureSurface` and the road's surface weights.
+    """
+    facet_ids = np.asarray(facet_ids, dtype=np.int64)
+    nv = int(skm.t.max()) + 1
+    nedges = skm.edges.shape[1]
+    edges = {tuple(sorted(e)): i for i, e in enumerate(skm.edges.T.tolist())}
+    c = skm.facets[:, facet_ids].T  # (nf, 4), cyclic
+
+    def edge(a: int, b: int) -> np.ndarray:
+        return nv + np.array([edges[tuple(sorted(k))] for k in c[:, [a, b]].tolist()], np.int64)
+
+    out = np.empty((facet_ids.size, 9), dtype=np.int64)
+    out[:, 0], out[:, 6], out[:, 8], out[:, 2] = c[:, 0], c[:, 1], c[:, 2], c[:, 3]
+    out[:, 3], out[:, 7], out[:, 5], out[:, 1] = edge(0, 1), edge(1, 2), edge(2, 3), edge(3, 0)
+    out[:, 4] = nv + nedges + facet_ids
+    return out
+
+
+def boundary_facets_within(skm, nodes: np.ndarray) -> np.ndarray:
+    """Boundary facets of a MeshHex2 all of whose 9 nodes are in ``nodes`` (facet indices)."""
+    bf = skm.boundary_facets()
+    inside = np.zeros(int(skm.t.max()) + 1 + skm.edges.shape[1] + skm.facets.shape[1], bool)
+    nodes = np.asarray(nodes, dtype=np.int64)
+    inside[nodes[nodes < inside.size]] = True
+    return bf[inside[facet_patches(skm, bf)].all(axis=1)]
 
 
 def solid_basis(model: SolidModel, *, n_modes: int, name: str = "imported-solid") -> ModalBasis:

@@ -101,7 +101,10 @@ def road_for(model: FEModel, *, stiffness: float | None = None) -> Road:
         raise ValueError(f"road bed stiffness = {k!r} must be > 0")
     grid = model.mesh.grid
     nn = model.mesh.nnodes
-    if model.dim == 2:
+    if model.tread_surface is not None:  # an imported mesh: its tread faces
+        area = _surface_weights(model.coords, model.tread_surface, nn)
+        cand = np.unique(model.tread_surface)
+    elif model.dim == 2:
         nJ = grid.shape[0]
         j = np.arange(0, nJ, 2)
         line = np.stack([grid[j, -1], grid[(j + 1) % nJ, -1], grid[(j + 2) % nJ, -1]], axis=1)

@@ -120,6 +120,8 @@ def section_height(model) -> float:
 
     ``model`` is an :class:`FEModel` or its preset (the CLI checks ranges before building)."""
     pr = getattr(model, "preset", model)
+    if pr.kind == "mesh":  # an imported mesh: tread to the rim set's mean radius
+        return float(pr.section_height)
     if pr.kind == "torus":
         rim = pr.tube_centre_radius + pr.tube_radius * np.cos(np.pi - pr.rim_half_angle)
         return float(pr.outer_radius - rim)

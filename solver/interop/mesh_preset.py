@@ -1,0 +1,538 @@
+"""Presets of ``kind = "mesh"``: an imported solid tyre as a full FE model (bring your own tyre).
+
+The preset names a C3D27 deck, or a CAX4/CAX8 axisymmetric section revolved into one
+(:mod:`solver.interop.revolve`), and what the mesh alone does not say::
+
+    [model]
+    name = "passenger-205-55r16"
+    kind = "mesh"
+
+    [mesh]
+    mesh_file = "../sections/passenger-205-55r16.inp"  # relative to this file's folder
+    revolve_elements = 16       # a 2D section: elements around; omit for a 3D deck
+    rim_set = "BEAD"            # node set clamped to the rim (all components)
+    pressure_set = "INNER"      # node set of the cavity wall: its boundary faces carry p
+    tread_set = "TREAD_NODES"   # optional: node set of the tread faces (default: found)
+    axis = [0.0, 0.0, 1.0]      # axle direction in the file's coordinates
+    centre_m = [0.0, 0.0, 0.0]  # a point on the axle (m)
+
+    [materials.TREAD]           # one table per element set; every element in exactly one
+    youngs_modulus_pa = 2.0e8
+    poisson_ratio = 0.45
+    density_kg_m3 = 1200.0
+
+    [inflation]
+    pressure_pa = 2.0e5
+
+    [road]
+    bed_stiffness_n_m3 = 1.0e8
+
+:meth:`MeshPreset.build_fe_model` gives an :class:`solver.fe.model.FEModel` like the native
+torus's: element sets -> materials (:class:`solver.fe.elasticity.MaterialSet`), the rim set
+clamped, the pressure faces (boundary faces whose nine nodes are all in ``pressure_set``, the
+force pointing into the wall), the tread faces (given, or the boundary faces facing away from the
+axle outside the mid radius) as the road's candidates, the tread line, the node coordinates in
+the axle frame (axle +z through the origin). Inflation, the loaded state, modes, the rotating
+operators, Campbell, FRF and the transient then run on it unchanged.
+
+The mesh file is read when the preset is loaded (the sets are checked and the sizes the CLI
+checks need are counted before anything is assembled); it must lie in the preset's folder tree
+or the package's assets (a preset held only in memory, e.g. uploaded to the explorer, cannot
+name one). The file's SHA-256 is part of the preset, so the cache sees an edited mesh.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import hashlib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..fe.elasticity import Material
+from ..fe.model import FEModel
+from ..fe.pressure import PressureSurface
+from ..presets import PresetError, assets_dir, register_kind
+from .inp_mesh import InpDeck, boundary_facets_within, facet_patches, read_inp, solid_model
+from .matrices import InteropError, axle_frame, tread_line
+from .revolve import revolve_section
+
+__all__ = ["MeshPreset", "mesh_preset_from_data"]
+
+_SECTIONS = {"model", "mesh", "materials", "inflation", "road"}
+_MESH_KEYS = {
+    "mesh_file": str,
+    "revolve_elements": int,
+    "rim_set": str,
+    "pressure_set": str,
+    "tread_set": str,
+    "axis": list,
+    "centre_m": list,
+}
+_MATERIAL_KEYS = ("youngs_modulus_pa", "poisson_ratio", "density_kg_m3")
+REVOLVE_RANGE = (3, 720)
+"""Allowed ``mesh.revolve_elements`` (elements around the axle)."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class MeshPreset:
+    """An imported solid mesh with its materials, rim, pressure and tread (SI units).
+
+    Attributes
+    ----------
+    mesh_file : str
+        Absolute path of the ``.inp`` deck.
+    mesh_sha256 : str
+        SHA-256 of the deck's bytes (part of the cache key).
+    materials : tuple of (str, float, float, float)
+        (element set, E (Pa), ν (-), ρ (kg/m³)) per set, in the file's order.
+    rim_set, pressure_set, tread_set : str
+        Node sets: clamped; carrying the pressure ("" = none); tread faces ("" = found).
+    axis, centre : tuple of float
+        Axle direction and a point on it (m), in the file's coordinates.
+    revolve_elements : int
+        Elements around the axle for a revolved section; 0 for a 3D deck.
+    pressure : float
+        Inflation pressure (Pa).
+    road_stiffness : float
+        Winkler road bed per m² of footprint per m of penetration (N/m³).
+    nodes, nnz, lines : int
+        Derived from the mesh when loaded: node count, non-zeros of K (an upper bound from the
+        node adjacency), tread lines around.
+    outer_radius, rim_radius, axial_width : float
+        Derived: largest radius, mean radius of the rim set, axial extent (m).
+    """
+
+    name: str
+    description: str = ""
+    source: str = ""
+    mesh_file: str
+    mesh_sha256: str
+    materials: tuple
+    rim_set: str
+    pressure_set: str = ""
+    tread_set: str = ""
+    axis: tuple = (0.0, 0.0, 1.0)
+    centre: tuple = (0.0, 0.0, 0.0)
+    revolve_elements: int = 0
+    pressure: float = 0.0
+    road_stiffness: float = 1.0e8
+    nodes: int = 0
+    nnz: int = 0
+    lines: int = 0
+    outer_radius: float = 0.0
+    rim_radius: float = 0.0
+    axial_width: float = 0.0
+
+    kind = "mesh"
+
+    # --- what the command-line checks and the memory estimate read -------------------------
+    @property
+    def section_height(self) -> float:
+        """Tread (largest radius) to the rim set's mean radius (m)."""
+        return self.outer_radius - self.rim_radius
+
+    @property
+    def tube_radius(self) -> float:
+        """Half the axial width (m): bounds the contact patch's width in the load limit."""
+        return 0.5 * self.axial_width
+
+    @property
+    def circumferential_elements(self) -> int:
+        """Elements around: ``revolve_elements``, else half the tread line's nodes."""
+        return self.revolve_elements or self.lines // 2
+
+    def _slowest(self) -> tuple:
+        return min(self.materials, key=lambda m: m[1] / m[3])
+
+    @property
+    def youngs_modulus(self) -> float:
+        """E of the material with the lowest wave speed sqrt(E/ρ) (Pa)."""
+        return float(self._slowest()[1])
+
+    @property
+    def density(self) -> float:
+        """ρ of the material with the lowest wave speed sqrt(E/ρ) (kg/m³)."""
+        return float(self._slowest()[3])
+
+    @property
+    def poisson_ratio(self) -> float:
+        """ν of the material with the lowest wave speed (-)."""
+        return float(self._slowest()[2])
+
+    def free_dofs(self) -> int:
+        """Free DOFs: all minus the rim set's."""
+        return 3 * self.nodes - 3 * _deck_info(self).rim_count
+
+    def with_options(self, **changes: Any) -> MeshPreset:
+        """A copy with some fields changed (re-validated; ``circumferential_elements`` sets
+        ``revolve_elements`` of a revolved section)."""
+        if "circumferential_elements" in changes:
+            n = changes.pop("circumferential_elements")
+            if not self.revolve_elements:
+                raise PresetError(
+                    f"{self.source or self.name}: circumferential_elements: a 3D deck's mesh is "
+                    "fixed by its file (only a revolved section has mesh.revolve_elements)"
+                )
+            changes["revolve_elements"] = n
+        new = dataclasses.replace(self, **changes)
+        return _derive(new, self.source or self.name)
+
+    def build_fe_model(self) -> FEModel:
+        """The full FE model (see the module docstring)."""
+        return _build(self)
+
+
+# ------------------------------------------------------------------------------------ reading
+
+
+@functools.lru_cache(maxsize=8)
+def _deck(path: str, sha: str, revolve: int) -> InpDeck:
+    """The (revolved) deck; cached by the file's hash, so an edited file is read again."""
+    deck = read_inp(path)
+    if deck.element_type.startswith("CAX"):
+        if not revolve:
+            raise InteropError(
+                f"{path}: {deck.element_type} elements are an axisymmetric section: give "
+                "mesh.revolve_elements (elements around the axle)"
+            )
+        return revolve_section(deck, elements=revolve)
+    if revolve:
+        raise InteropError(
+            f"{path}: mesh.revolve_elements is for CAX4/CAX8 sections, the file has "
+            f"{deck.element_type} solids"
+        )
+    return deck
+
+
+@dataclass(frozen=True)
+class _Info:
+    nodes: int
+    nnz: int
+    lines: int
+    outer_radius: float
+    rim_radius: float
+    axial_width: float
+    rim_count: int
+
+
+def _set_positions(deck: InpDeck, name: str, where: str) -> np.ndarray:
+    """Positions (rows of the node table) of a node set's labels."""
+    if name not in deck.nsets:
+        have = ", ".join(sorted(deck.nsets)) or "none"
+        raise PresetError(f"{where}: *NSET {name} does not exist in the mesh (it has: {have})")
+    pos = deck.nodes.positions()
+    idx = np.array([pos[int(k)] for k in deck.nsets[name]], dtype=np.int64)
+    if idx.size == 0:
+        raise PresetError(f"{where}: *NSET {name} is empty")
+    return idx
+
+
+def _deck_info(p: MeshPreset) -> _Info:
+    where = p.source or p.name
+    try:
+        deck = _deck(p.mesh_file, p.mesh_sha256, p.revolve_elements)
+    except InteropError as exc:
+        raise PresetError(f"{where}: mesh.mesh_file: {exc}") from None
+    for name, _, _, _ in p.materials:
+        if name not in deck.elsets:
+            have = ", ".join(sorted(deck.elsets)) or "none"
+            raise PresetError(
+                f"{where}: [materials.{name}]: *ELSET {name} does not exist in the mesh "
+                f"(it has: {have})"
+            )
+    rim = _set_positions(deck, p.rim_set, f"{where}: mesh.rim_set")
+    for field, name in (("pressure_set", p.pressure_set), ("tread_set", p.tread_set)):
+        if name:
+            _set_positions(deck, name, f"{where}: mesh.{field}")
+    rot, c = axle_frame(p.axis, p.centre, 3)
+    x = (deck.nodes.coords - c) @ rot.T
+    r = np.hypot(x[:, 0], x[:, 1])
+    pos = deck.nodes.positions()
+    conn = np.vectorize(pos.__getitem__, otypes=[np.int64])(deck.connectivity)
+    nel, nen = conn.shape
+    inc = sp.csr_matrix(
+        (np.ones(conn.size), (np.repeat(np.arange(nel), nen), conn.ravel())),
+        shape=(nel, x.shape[0]),
+    )
+    nnz = 9 * (inc.T @ inc).nnz
+    line, _ = tread_line(x)
+    return _Info(
+        nodes=int(x.shape[0]),
+        nnz=int(nnz),
+        lines=int(line.size),
+        outer_radius=float(r.max()),
+        rim_radius=float(r[rim].mean()),
+        axial_width=float(np.ptp(x[:, 2])),
+        rim_count=int(np.unique(rim).size),
+    )
+
+
+def _derive(p: MeshPreset, where: str) -> MeshPreset:
+    """Validate the scalar fields, read the mesh and fill the derived fields."""
+    if p.revolve_elements and not REVOLVE_RANGE[0] <= p.revolve_elements <= REVOLVE_RANGE[1]:
+        raise PresetError(
+            f"{where}: field mesh.revolve_elements = {p.revolve_elements} is out of range "
+            f"[{REVOLVE_RANGE[0]}, {REVOLVE_RANGE[1]}]"
+        )
+    if not (math.isfinite(p.pressure) and 0.0 <= p.pressure <= 5.0e6):
+        raise PresetError(
+            f"{where}: field inflation.pressure_pa = {p.pressure!r} is out of range [0, 5e6]"
+        )
+    if not (math.isfinite(p.road_stiffness) and p.road_stiffness > 0):
+        raise PresetError(
+            f"{where}: field road.bed_stiffness_n_m3 = {p.road_stiffness!r} is out of range "
+            "(0, inf)"
+        )
+    if p.pressure > 0 and not p.pressure_set:
+        raise PresetError(
+            f"{where}: inflation.pressure_pa = {p.pressure:g} needs mesh.pressure_set (the node "
+            "set of the cavity wall)"
+        )
+    info = _deck_info(p)
+    if not info.outer_radius > info.rim_radius:
+        raise PresetError(
+            f"{where}: mesh.rim_set lies at the tread's radius: the rim must be inside the tyre"
+        )
+    return dataclasses.replace(
+        p,
+        nodes=info.nodes,
+        nnz=info.nnz,
+        lines=info.lines,
+        outer_radius=info.outer_radius,
+        rim_radius=info.rim_radius,
+        axial_width=info.axial_width,
+    )
+
+
+def _number(v: Any, field: str, where: str, lo: float | None, hi: float | None, kind: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise PresetError(f"{where}: field {field} must be a number, got {type(v).__name__} {v!r}")
+    ok = math.isfinite(v)
+    if lo is not None:
+        ok = ok and (v > lo if kind[0] == "(" else v >= lo)
+    if hi is not None:
+        ok = ok and (v < hi if kind[1] == ")" else v <= hi)
+    if not ok:
+        left = "-inf" if lo is None else f"{lo:g}"
+        right = "inf" if hi is None else f"{hi:g}"
+        raise PresetError(
+            f"{where}: field {field} = {v!r} is out of range {kind[0]}{left}, {right}{kind[1]}"
+        )
+    return float(v)
+
+
+def _vector(v: Any, field: str, where: str) -> tuple:
+    if not isinstance(v, list) or len(v) != 3:
+        raise PresetError(f"{where}: field {field} must be a list of 3 numbers, got {v!r}")
+    return tuple(_number(a, field, where, None, None, "()") for a in v)
+
+
+def _mesh_path(text: str, source: str, where: str) -> tuple[str, str]:
+    """Resolve ``mesh.mesh_file`` against the preset's folder; (absolute path, SHA-256)."""
+    preset_file = Path(source)
+    if not preset_file.is_file():
+        raise PresetError(
+            f"{where}: a mesh preset must be a file next to its mesh (mesh.mesh_file is resolved "
+            "against the preset's folder); one held in memory cannot name a mesh file"
+        )
+    folder = preset_file.resolve().parent
+    rel = Path(text)
+    if rel.is_absolute():
+        raise PresetError(f"{where}: field mesh.mesh_file = {text!r} must be a relative path")
+    path = (folder / rel).resolve()
+    roots = [folder, assets_dir().resolve()]
+    if not any(path.is_relative_to(root) for root in roots):
+        raise PresetError(
+            f"{where}: field mesh.mesh_file = {text!r} leaves the preset's folder (and the "
+            "package's assets)"
+        )
+    if not path.is_file():
+        raise PresetError(f"{where}: field mesh.mesh_file: {path} does not exist")
+    return str(path), hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def mesh_preset_from_data(data: dict, where: str, source: str) -> MeshPreset:
+    """Validate a parsed ``kind = "mesh"`` preset (the reader registered with
+    :func:`solver.presets.register_kind`).
+
+    Raises
+    ------
+    PresetError
+        Naming the source, the field and the allowed range or the missing set.
+    """
+    for section, body in data.items():
+        if section not in _SECTIONS:
+            raise PresetError(
+                f"{where}: unknown section [{section}] (allowed: {', '.join(sorted(_SECTIONS))})"
+            )
+        if not isinstance(body, dict):
+            raise PresetError(f"{where}: [{section}] must be a table")
+    model = data.get("model", {})
+    for key in model:
+        if key not in ("name", "kind", "description"):
+            raise PresetError(
+                f"{where}: unknown field model.{key} (allowed: description, kind, name)"
+            )
+    name = model.get("name")
+    if not isinstance(name, str) or not name:
+        raise PresetError(f"{where}: missing required field model.name")
+    mesh = data.get("mesh", {})
+    for key, value in mesh.items():
+        if key not in _MESH_KEYS:
+            raise PresetError(
+                f"{where}: unknown field mesh.{key} (allowed in [mesh]: "
+                f"{', '.join(sorted(_MESH_KEYS))})"
+            )
+        typ = _MESH_KEYS[key]
+        if isinstance(value, bool) or not isinstance(value, typ):
+            raise PresetError(
+                f"{where}: field mesh.{key} must be a {typ.__name__}, got "
+                f"{type(value).__name__} {value!r}"
+            )
+    for key in ("mesh_file", "rim_set"):
+        if key not in mesh:
+            raise PresetError(f"{where}: missing required field mesh.{key}")
+    mats = data.get("materials", {})
+    if not mats:
+        raise PresetError(f"{where}: missing [materials.SETNAME] tables (one per element set)")
+    materials = []
+    for set_name, body in mats.items():
+        if not isinstance(body, dict):
+            raise PresetError(f"{where}: [materials.{set_name}] must be a table")
+        for key in body:
+            if key not in _MATERIAL_KEYS:
+                raise PresetError(
+                    f"{where}: unknown field materials.{set_name}.{key} (allowed: "
+                    f"{', '.join(_MATERIAL_KEYS)})"
+                )
+        for key in _MATERIAL_KEYS:
+            if key not in body:
+                raise PresetError(f"{where}: missing required field materials.{set_name}.{key}")
+        f = f"materials.{set_name}."
+        materials.append(
+            (
+                set_name.upper(),
+                _number(body["youngs_modulus_pa"], f + "youngs_modulus_pa", where, 0.0, None, "()"),
+                _number(body["poisson_ratio"], f + "poisson_ratio", where, 0.0, 0.5, "[)"),
+                _number(body["density_kg_m3"], f + "density_kg_m3", where, 0.0, None, "()"),
+            )
+        )
+    for section, keys in (("inflation", ("pressure_pa",)), ("road", ("bed_stiffness_n_m3",))):
+        for key in data.get(section, {}):
+            if key not in keys:
+                raise PresetError(f"{where}: unknown field {section}.{key} (allowed: {keys[0]})")
+    pressure = data.get("inflation", {}).get("pressure_pa", 0.0)
+    bed = data.get("road", {}).get("bed_stiffness_n_m3", 1.0e8)
+    path, sha = _mesh_path(mesh["mesh_file"], source, where)
+    p = MeshPreset(
+        name=name,
+        description=str(model.get("description", "")),
+        source=source,
+        mesh_file=path,
+        mesh_sha256=sha,
+        materials=tuple(materials),
+        rim_set=mesh["rim_set"].upper(),
+        pressure_set=mesh.get("pressure_set", "").upper(),
+        tread_set=mesh.get("tread_set", "").upper(),
+        axis=_vector(mesh.get("axis", [0.0, 0.0, 1.0]), "mesh.axis", where),
+        centre=_vector(mesh.get("centre_m", [0.0, 0.0, 0.0]), "mesh.centre_m", where),
+        revolve_elements=int(mesh.get("revolve_elements", 0)),
+        pressure=_number(pressure, "inflation.pressure_pa", where, 0.0, 5.0e6, "[]"),
+        road_stiffness=_number(bed, "road.bed_stiffness_n_m3", where, 0.0, None, "()"),
+    )
+    if "revolve_elements" in mesh and p.revolve_elements == 0:
+        raise PresetError(
+            f"{where}: field mesh.revolve_elements = 0 is out of range "
+            f"[{REVOLVE_RANGE[0]}, {REVOLVE_RANGE[1]}]"
+        )
+    return _derive(p, where)
+
+
+register_kind("mesh", mesh_preset_from_data)
+
+# ----------------------------------------------------------------------------------- building
+
+
+def _pressure_sign(coords: np.ndarray, patches: np.ndarray, skm, facet_ids) -> np.ndarray:
+    """±1 per face so that p (x,ξ × x,η) points into the face's element (cavity -> wall)."""
+    from ..fe.shape1d import quad9_rule
+
+    _, N, Nx, Ny = quad9_rule()
+    x = coords[patches]
+    centre = len(N) // 2
+    xs = np.einsum("a,eai->ei", Nx[centre], x)
+    ys = np.einsum("a,eai->ei", Ny[centre], x)
+    n = np.cross(xs, ys)
+    el = skm.f2t[0, facet_ids]
+    # the element's centre node (MeshHex2 numbering: vertices, edges, facets, then one per
+    # element), not the corners' mean: on a coarse revolved mesh that chord lies inside the arc
+    nv = int(skm.t.max()) + 1
+    inside = coords[nv + skm.edges.shape[1] + skm.facets.shape[1] + el]
+    inward = inside - x[:, 4]
+    return np.sign(np.einsum("ei,ei->e", n, inward))
+
+
+def _build(p: MeshPreset) -> FEModel:
+    where = p.source or p.name
+    deck = _deck(p.mesh_file, p.mesh_sha256, p.revolve_elements)
+    mats = {name: Material(e, nu, rho) for name, e, nu, rho in p.materials}
+    try:
+        sm = solid_model(deck, materials=mats, rim=p.rim_set, axis=p.axis, centre=p.centre)
+    except InteropError as exc:
+        raise PresetError(f"{where}: {exc}") from None
+    skm = sm.mesh.skfem_mesh
+    ours = -np.ones(deck.nodes.labels.size, dtype=np.int64)  # node-table row -> our node
+    pos = deck.nodes.positions()
+    ours[[pos[int(k)] for k in sm.node_labels]] = np.arange(sm.node_labels.size)
+
+    def set_nodes(name: str) -> np.ndarray:
+        return ours[_set_positions(deck, name, where)]
+
+    surf = None
+    if p.pressure_set:
+        faces = boundary_facets_within(skm, set_nodes(p.pressure_set))
+        if faces.size == 0:
+            raise PresetError(
+                f"{where}: mesh.pressure_set {p.pressure_set}: no boundary face has all its nodes "
+                "in the set"
+            )
+        patches = facet_patches(skm, faces)
+        surf = PressureSurface(nodes=patches, sign=_pressure_sign(sm.coords, patches, skm, faces))
+    if p.tread_set:
+        tread_faces = boundary_facets_within(skm, set_nodes(p.tread_set))
+        if tread_faces.size == 0:
+            raise PresetError(
+                f"{where}: mesh.tread_set {p.tread_set}: no boundary face has all its nodes in "
+                "the set"
+            )
+        tnodes = np.unique(facet_patches(skm, tread_faces))
+        line, beta = tread_line(sm.coords[tnodes])
+        tread_nodes, tread_beta = tnodes[line], beta
+    else:
+        tread_faces = sm.tread_facets
+        tread_nodes, tread_beta = sm.tread_nodes, sm.tread_beta
+    order = np.argsort(tread_beta, kind="stable")
+    ndof = sm.mesh.ndof
+    return FEModel(
+        preset=p,
+        mesh=sm.mesh,
+        quad=sm.quad,
+        material=sm.material_set,
+        pattern=sm.pattern,
+        mass=sm.mass,
+        stiffness=sm.stiffness,
+        foundation=sp.csr_matrix((ndof, ndof)),
+        pressure_surface=surf,
+        fixed_dofs=sm.fixed_dofs,
+        free_dofs=sm.free_dofs,
+        tread_nodes=tread_nodes[order],
+        tread_beta=tread_beta[order],
+        centre_nodes=tread_nodes[order],
+        tread_surface=facet_patches(skm, tread_faces),
+    )
