@@ -96,6 +96,10 @@ def mesh_counts(preset: RingPreset | TorusPreset) -> MeshCounts:
         Its ``circumferential_elements`` n_c and ``radial_elements`` n_r (ring) or
         ``section_elements`` n_s and ``wall_elements`` n_w (torus) are used.
     """
+    if getattr(preset, "kind", None) == "mesh":  # an imported mesh counts itself when loaded
+        ndof = 3 * int(preset.nodes)
+        lines = max(int(preset.lines), 1)
+        return MeshCounts(ndof=ndof, nnz=int(preset.nnz), station_dofs=ndof // lines, lines=lines)
     nc = int(preset.circumferential_elements)
     if isinstance(preset, RingPreset):
         nr = int(preset.radial_elements)
@@ -155,6 +159,8 @@ def _gib(b: float) -> str:
 
 
 def _mesh_text(preset: RingPreset | TorusPreset) -> str:
+    if getattr(preset, "kind", None) == "mesh":
+        return f"mesh.mesh_file = {preset.mesh_file} ({preset.nodes} nodes)"
     if isinstance(preset, RingPreset):
         return (
             f"mesh.circumferential_elements = {preset.circumferential_elements}, "

@@ -136,6 +136,8 @@ def load_limit(p: RingPreset | TorusPreset) -> float:
 
 def free_dofs(p: RingPreset | TorusPreset) -> int:
     """Free DOFs of the model (the torus's rim nodes are clamped)."""
+    if p.kind == "mesh":  # an imported mesh: all but its rim set
+        return p.free_dofs()
     c = mesh_counts(p)
     if isinstance(p, RingPreset):
         return c.ndof

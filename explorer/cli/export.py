@@ -108,7 +108,14 @@ def cmd_export(args) -> int:
             f"--xdmf-mode {args.xdmf_mode} is out of range [1, {basis.nmodes}] (the elastic modes "
             "of the basis)"
         )
-    mesh = ring_mesh(preset) if isinstance(preset, RingPreset) else torus_mesh(preset)
+    if preset.kind == "mesh":  # an imported mesh: its mesh comes with its model
+        from solver.fe.model import build_model
+
+        mesh = build_model(preset).mesh
+    elif isinstance(preset, RingPreset):
+        mesh = ring_mesh(preset)
+    else:
+        mesh = torus_mesh(preset)
     if mesh.coords.shape != basis.coords.shape or not np.allclose(mesh.coords, basis.coords):
         raise ValueError(f"internal: the mesh of {preset.name} does not match its modal basis")
     speed = None if args.speed is None else speed_from_args(args, rolling_radius_of(basis))
