@@ -43,6 +43,7 @@ __all__ = [
     "CalculixError",
     "CalculixResult",
     "c3d20_elements",
+    "c3d20_of_c3d27",
     "ccx_available",
     "parse_dat",
     "run_ccx",
@@ -122,6 +123,28 @@ def c3d20_elements(mesh: StructuredMesh) -> tuple[np.ndarray, np.ndarray]:
     return conn, np.flatnonzero(k == 0)
 
 
+def c3d20_of_c3d27(coords: np.ndarray, conn27: np.ndarray) -> np.ndarray:
+    """C3D20 connectivity of C3D27 elements on the same nodes (an imported solid's deck).
+
+    Abaqus's C3D27 lists the C3D20 nodes first (corners 1-8, edges 9-20); its face and centre
+    nodes are dropped. Elements whose corner frame (1→2, 1→4, 1→5) is left-handed are mirrored
+    in ζ (faces 1-2-3-4 and 5-6-7-8 swapped), since CalculiX needs a positive Jacobian.
+
+    Parameters
+    ----------
+    coords : ndarray, shape (nnodes, 3)
+    conn27 : ndarray of int, shape (nel, 27)
+        Node indices in Abaqus's C3D27 order.
+    """
+    conn = np.asarray(conn27, dtype=np.int64)[:, :20].copy()
+    x = coords[conn[:, [0, 1, 3, 4]]]
+    det = np.linalg.det(np.stack([x[:, 1] - x[:, 0], x[:, 2] - x[:, 0], x[:, 3] - x[:, 0]], 1))
+    flip = det < 0
+    mirror = [4, 5, 6, 7, 0, 1, 2, 3, 12, 13, 14, 15, 8, 9, 10, 11, 16, 17, 18, 19]
+    conn[flip] = conn[flip][:, mirror]
+    return conn
+
+
 def _lines(values, per_line: int) -> list[str]:
     return [
         ", ".join(str(v) for v in values[s : s + per_line]) for s in range(0, len(values), per_line)
@@ -188,9 +211,10 @@ def solid_deck(
     *,
     clamped: np.ndarray,
     pressure_elements: np.ndarray,
-    youngs_modulus: float,
-    poisson_ratio: float,
-    density: float,
+    youngs_modulus: float | None = None,
+    poisson_ratio: float | None = None,
+    density: float | None = None,
+    materials: list | None = None,
     pressure: float = 0.0,
     n_modes: int = 30,
     frequency_pressure: float | None = None,
@@ -216,7 +240,10 @@ def solid_deck(
     pressure_elements : ndarray of int
         Rows of ``conn`` whose face ``face`` carries the pressure (it pushes into the element).
     youngs_modulus, poisson_ratio, density : float
-        Isotropic material (Pa, -, kg/m³).
+        Isotropic material (Pa, -, kg/m³) of all elements; or give ``materials``.
+    materials : list of (ndarray of int, float, float, float), optional
+        (rows of ``conn``, E, ν, ρ) per material, every element in exactly one (an imported
+        mesh's element sets).
     pressure : float
         Pressure p (Pa), 0 ≤ p ≤ 5e6.
     n_modes : int
@@ -276,16 +303,32 @@ def solid_deck(
     out += _lines(clamped + 1, 16)
     out.append("*NSET, NSET=OUT")
     out += _lines(print_nodes + 1, 16)
-    out += [
-        "*MATERIAL, NAME=WALL",
-        "*ELASTIC",
-        f"{_num(youngs_modulus)}, {_num(poisson_ratio)}",
-        "*DENSITY",
-        f"{_num(density)}",
-        "*SOLID SECTION, ELSET=EALL, MATERIAL=WALL",
-        "*BOUNDARY",
-        "RIM, 1, 3",
-    ]
+    if materials is None:
+        if None in (youngs_modulus, poisson_ratio, density):
+            raise ValueError("give youngs_modulus, poisson_ratio and density, or materials")
+        materials = [(np.arange(conn.shape[0]), youngs_modulus, poisson_ratio, density)]
+    count = np.zeros(conn.shape[0], dtype=np.int64)
+    for rows, *_ in materials:
+        np.add.at(count, np.asarray(rows, dtype=np.int64), 1)
+    if (count != 1).any():
+        raise ValueError(
+            f"element {int(np.flatnonzero(count != 1)[0])} is in {count[count != 1][0]} "
+            "materials, not 1"
+        )
+    for m, (rows, e_m, nu_m, rho_m) in enumerate(materials, 1):
+        name = "WALL" if len(materials) == 1 else f"M{m}"
+        if len(materials) > 1:
+            out.append(f"*ELSET, ELSET={name}")
+            out += _lines(np.sort(np.asarray(rows, dtype=np.int64)) + 1, 16)
+        out += [
+            f"*MATERIAL, NAME={name}",
+            "*ELASTIC",
+            f"{_num(e_m)}, {_num(nu_m)}",
+            "*DENSITY",
+            f"{_num(rho_m)}",
+            f"*SOLID SECTION, ELSET={'EALL' if len(materials) == 1 else name}, MATERIAL={name}",
+        ]
+    out += ["*BOUNDARY", "RIM, 1, 3"]
     loaded = np.asarray(pressure_elements, dtype=np.int64) + 1
     if pressure > 0.0:
         out += [

@@ -291,6 +291,8 @@ class SolidModel:
         The material of each element.
     tread_facets : ndarray of int
         scikit-fem facet index of each tread face (``tread_faces`` rows).
+    connectivity : ndarray of int, shape (nel, 27)
+        Our node indices per element in the file's (Abaqus C3D27) order.
     """
 
     mesh: StructuredMesh
@@ -309,6 +311,7 @@ class SolidModel:
     pattern: SparsePattern | None = None
     material_set: MaterialSet | None = None
     tread_facets: np.ndarray | None = None
+    connectivity: np.ndarray | None = None
 
     @property
     def coords(self) -> np.ndarray:
@@ -492,7 +495,17 @@ def solid_model(
         pattern=pattern,
         material_set=mset,
         tread_facets=facet_ids,
+        connectivity=_our_connectivity(deck, node_of_dof),
     )
+
+
+def _our_connectivity(deck: InpDeck, node_of_dof: np.ndarray) -> np.ndarray:
+    """The deck's connectivity in our node indices (``node_of_dof``: our node -> table row)."""
+    ours = np.empty(node_of_dof.size, dtype=np.int64)
+    ours[node_of_dof] = np.arange(node_of_dof.size)
+    pos = deck.nodes.positions()
+    rows = np.vectorize(pos.__getitem__, otypes=[np.int64])(deck.connectivity)
+    return ours[rows]
 
 
 def _tread_faces(skm, coords: np.ndarray) -> np.ndarray:
