@@ -1,8 +1,8 @@
 """Peer code: the shipped passenger section, revolved, against CalculiX on the same nodes.
 
-Our model is the mesh preset ``passenger-205-55r16`` at rest (27-node Lagrange hexahedra, two
-materials by element set, clamped at the bead). CalculiX gets the same nodes as C3D20 elements
-(the serendipity element: the face and centre nodes dropped, written by
+Our model is the mesh preset ``assets/presets/passenger-205-55r16.toml`` at rest (27-node
+Lagrange hexahedra, two materials by element set, clamped at the bead). CalculiX gets the same
+nodes as C3D20 elements (the serendipity element: the face and centre nodes dropped, written by
 :func:`solver.interop.calculix.c3d20_of_c3d27` and :func:`solver.interop.calculix.solid_deck`),
 ``*FREQUENCY``. The element difference is circumferential: with 8 and 12 elements around
 (45° and 30° per element) the C3D20 mesh is stiffer, by up to 3.5 % and 1.8 % below 250 Hz
@@ -22,16 +22,17 @@ from solver.fe.model import build_model
 from solver.interop.calculix import c3d20_of_c3d27, ccx_available, run_ccx, solid_deck
 from solver.interop.inp_mesh import read_inp, solid_model
 from solver.interop.revolve import revolve_section
-from solver.presets import load_preset
+from solver.presets import assets_dir, load_preset
 
 needs_ccx = pytest.mark.skipif(ccx_available() is None, reason="CalculiX ccx is not installed")
 N_MODES = 30
 F_MAX_HZ = 250.0
+PRESET = assets_dir() / "presets" / "passenger-205-55r16.toml"
 
 
 def _compare(elements: int) -> tuple[np.ndarray, np.ndarray]:
     """Sorted frequencies (Hz) of ours and CalculiX's, below F_MAX_HZ."""
-    p = load_preset("passenger-205-55r16").with_options(pressure=0.0, revolve_elements=elements)
+    p = load_preset(PRESET).with_options(pressure=0.0, revolve_elements=elements)
     fe = build_model(p)
     ours = np.sort(compute_modes(fe, n_modes=N_MODES).frequencies_hz)
     deck = revolve_section(read_inp(p.mesh_file), elements=elements)

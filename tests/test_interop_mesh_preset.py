@@ -159,7 +159,7 @@ def test_mesh_preset_needs_its_pressure_set_and_a_file(torus):
 def passenger(tmp_path_factory):
     """The shipped passenger preset with 8 elements around (a copy next to its section)."""
     folder = tmp_path_factory.mktemp("passenger")
-    models = assets_dir() / "models"
+    models = assets_dir() / "presets"
     shutil.copy(assets_dir() / "sections" / "passenger-205-55r16.inp", folder)
     text = (models / "passenger-205-55r16.toml").read_text(encoding="utf-8")
     text = text.replace("../sections/", "").replace("revolve_elements = 12", "revolve_elements = 8")
