@@ -49,9 +49,13 @@ from .matrices import (
 
 __all__ = ["InpDeck", "SolidModel", "read_inp", "solid_basis", "solid_model", "write_inp_hex27"]
 
-NODES_PER_TYPE = {"C3D27": 27, "CAX8": 8, "CAX8R": 8, "CAX4": 4, "CAX4R": 4}
-"""Element types read (name -> nodes per element): the 3D solid, and axisymmetric sections
-(:mod:`solver.interop.revolve` turns those into C3D27 solids)."""
+NODES_PER_TYPE = {
+    "C3D27": 27, "C3D20": 20, "C3D20R": 20, "C3D8": 8, "C3D8R": 8,
+    "CAX8": 8, "CAX8R": 8, "CAX4": 4, "CAX4R": 4,
+}  # fmt: skip
+"""Element types read (name -> nodes per element): the 3D solids, and axisymmetric sections
+(:mod:`solver.interop.revolve` turns those into C3D27 solids, as
+:mod:`solver.interop.hex_upgrade` does the 8- and 20-node hexahedra)."""
 
 # Abaqus C3D27 local node -> (ξ, η, ζ)
 C3D27_NODES = np.array(
@@ -414,6 +418,11 @@ def solid_model(
     """
     deck = path_or_deck if isinstance(path_or_deck, InpDeck) else read_inp(path_or_deck)
     src = deck.source
+    if deck.element_type.startswith("C3D") and deck.element_type != "C3D27":
+        raise InteropError(
+            f"{src}: {deck.element_type} elements: complete them to C3D27 first "
+            "(solver.interop.hex_upgrade.upgrade_to_c3d27)"
+        )
     if deck.element_type != "C3D27":
         raise InteropError(
             f"{src}: {deck.element_type} elements are an axisymmetric section: revolve it into "

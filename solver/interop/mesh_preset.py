@@ -1,7 +1,8 @@
 """Presets of ``kind = "mesh"``: an imported solid tyre as a full FE model (bring your own tyre).
 
-The preset names a C3D27 deck, or a CAX4/CAX8 axisymmetric section revolved into one
-(:mod:`solver.interop.revolve`), and what the mesh alone does not say::
+The preset names a C3D27 deck (C3D8 and C3D20 decks are completed to 27 nodes on their own
+geometry, :mod:`solver.interop.hex_upgrade`), or a CAX4/CAX8 axisymmetric section revolved into
+one (:mod:`solver.interop.revolve`), and what the mesh alone does not say::
 
     [model]
     name = "passenger-205-55r16"
@@ -58,6 +59,7 @@ from ..fe.elasticity import Material
 from ..fe.model import FEModel
 from ..fe.pressure import PressureSurface
 from ..presets import PresetError, assets_dir, register_kind
+from .hex_upgrade import UPGRADABLE, upgrade_to_c3d27
 from .inp_mesh import InpDeck, boundary_facets_within, facet_patches, read_inp, solid_model
 from .matrices import InteropError, axle_frame, tread_line
 from .revolve import revolve_section
@@ -207,6 +209,8 @@ def _deck(path: str, sha: str, revolve: int) -> InpDeck:
             f"{path}: mesh.revolve_elements is for CAX4/CAX8 sections, the file has "
             f"{deck.element_type} solids"
         )
+    if deck.element_type in UPGRADABLE:  # C3D8 / C3D20: on 27-node elements
+        return upgrade_to_c3d27(deck)
     return deck
 
 
