@@ -98,7 +98,7 @@ def test_c3d20_torus_deck_completed_gives_the_native_modes(tmp_path):
     assert sm.coords.shape == fe.coords.shape and sm.fixed_dofs.size == fe.fixed_dofs.size
     f = solid_basis(sm, n_modes=16).frequencies_hz
     # cross-method: the native 27-node mesh vs its C3D20 nodes completed on the serendipity map
-    # (face centres O(h³) off the circle; measured ≤ 1e-3)
+    # (face centres O(h³) off the circle; measured 4.3e-4)
     assert_allclose(f, native.frequencies_hz, rtol=2e-3)
 
 
