@@ -19,9 +19,11 @@ from numpy.testing import assert_allclose
 from explorer.cli import main
 from solver.fe.model import build_model
 from solver.interop.inp_mesh import write_inp_hex27
+from solver.memory import mesh_counts
 from solver.pipeline import modal_basis
 from solver.presets import PresetError, assets_dir, load_preset, preset_from_text
 from solver.rolling.campbell import campbell
+from solver.static.validity import section_height
 
 N_MODES = 20
 PRESSURE_PA = 5.0e4
@@ -92,6 +94,24 @@ def test_mesh_preset_of_our_torus_is_the_native_model(torus):
     assert fm.pressure_surface.nodes.shape == fe.pressure_surface.nodes.shape
     assert fm.tread_nodes.size == fe.tread_nodes.size
     assert_allclose(fm.tread_beta, fe.tread_beta, atol=1e-12)
+
+
+def test_mesh_counts_of_a_mesh_preset(torus):
+    """The sizes counted when the preset is loaded (the CLI's memory and DOF checks) are the
+    built model's, and the native torus's exact counts."""
+    native, fe, folder = torus
+    p = load_preset(folder / "torus.toml")
+    fm = build_model(p)
+    c = mesh_counts(p)
+    assert c.ndof == fm.ndof == mesh_counts(native).ndof
+    assert c.nnz == fm.stiffness.nnz == mesh_counts(native).nnz
+    assert p.free_dofs() == fm.free_dofs.size == fe.free_dofs.size
+    r = np.hypot(fe.coords[:, 0], fe.coords[:, 1])
+    rim = np.unique(fe.fixed_dofs // 3)
+    assert_allclose(p.section_height, r.max() - r[rim].mean(), rtol=1e-12)  # its definition
+    # the native torus measures to the clamp's outer edge, the mesh preset to the rim set's
+    # mean radius (through the wall): measured 2.0 % apart
+    assert_allclose(p.section_height, section_height(fe), rtol=0.03)
 
 
 def test_mesh_preset_of_our_torus_gives_its_modes_and_campbell(torus):

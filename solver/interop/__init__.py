@@ -6,6 +6,10 @@
 * :mod:`solver.interop.inp_mesh` — 27-node hexahedral solids from Abaqus/CalculiX decks
   (element sets to materials, the rim by a node set, the tread found from the mesh).
 * :mod:`solver.interop.revolve` — an axisymmetric CAX4/CAX8 cross-section revolved into 3D.
+* :mod:`solver.interop.hex_upgrade` — C3D8 / C3D20 decks completed to C3D27 on their geometry.
+* :mod:`solver.interop.mesh_preset` — presets of ``kind = "mesh"``: an imported mesh as a full
+  FE model (inflation, road contact, rotating operators), registered with
+  :func:`solver.presets.register_kind`.
 * :mod:`solver.interop.matrices` — Abaqus ``*MATRIX GENERATE`` ``.mtx`` and Matrix Market K, M
   with a node table, to a modal basis.
 * :mod:`solver.interop.measured` — measured modes from UFF dataset 55 (geometry 15/2411).
