@@ -639,6 +639,7 @@ class ExplorerApp:
         self._limit_uploads(MAX_UPLOAD_BYTES)
         self._build_gui()
         self.tyre_view = ViserTyreView(self.server, light=light)
+        from .panels.downloads import DownloadsPanel
         from .panels.transient import TransientPanel  # viser GUI elements, built on demand
 
         for panel in (
@@ -647,6 +648,7 @@ class ExplorerApp:
             FRFPanel(),
             DispersionPanel(),
             TransientPanel(),
+            DownloadsPanel(),
         ):
             self.add_panel(panel)
         self.worker = Worker(
