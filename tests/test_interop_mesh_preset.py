@@ -165,6 +165,10 @@ def test_bad_mesh_presets(torus, edit, message):
 
 def test_mesh_preset_needs_its_pressure_set_and_a_file(torus):
     _, _, folder = torus
+    # every element in exactly one material set, checked when loaded (before any assembly)
+    one = GOOD[: GOOD.index("[materials.OTHER]")] + GOOD[GOOD.index("[inflation]") :]
+    with pytest.raises(PresetError, match=r"is in 0 of the material sets \(TREADSIDE\)"):
+        load_preset(_write(folder, one))
     text = GOOD.replace('pressure_set = "INNER"\n', "").replace(
         "pressure_pa = 0.0", "pressure_pa = 1e5"
     )

@@ -250,6 +250,17 @@ def _deck_info(p: MeshPreset) -> _Info:
                 f"{where}: [materials.{name}]: *ELSET {name} does not exist in the mesh "
                 f"(it has: {have})"
             )
+    counts = np.zeros(deck.element_labels.size, dtype=np.int64)
+    el_pos = {int(k): i for i, k in enumerate(deck.element_labels)}
+    for name, _, _, _ in p.materials:
+        counts[[el_pos[int(k)] for k in deck.elsets[name]]] += 1
+    if (counts != 1).any():
+        e = int(np.flatnonzero(counts != 1)[0])
+        sets = ", ".join(m[0] for m in p.materials)
+        raise PresetError(
+            f"{where}: [materials]: element {deck.element_labels[e]} is in {counts[e]} of the "
+            f"material sets ({sets}); every element must be in exactly one"
+        )
     rim = _set_positions(deck, p.rim_set, f"{where}: mesh.rim_set")
     for field, name in (("pressure_set", p.pressure_set), ("tread_set", p.tread_set)):
         if name:
