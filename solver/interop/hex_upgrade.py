@@ -25,8 +25,10 @@ from .matrices import NodeTable
 
 __all__ = ["UPGRADABLE", "upgrade_to_c3d27"]
 
-UPGRADABLE = {"C3D8": 8, "C3D8R": 8, "C3D20": 20, "C3D20R": 20}
-"""Element types completed to C3D27 (name -> nodes per element)."""
+UPGRADABLE = {"C3D8": 8, "C3D20": 20}
+"""Element types completed to C3D27 (name -> nodes per element). The reduced-integration
+variants (C3D8R, C3D20R) are refused: computed with full integration they would be another
+element."""
 
 _EDGES = [(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4)]
 _EDGES += [(0, 4), (1, 5), (2, 6), (3, 7)]

@@ -50,8 +50,7 @@ from .matrices import (
 __all__ = ["InpDeck", "SolidModel", "read_inp", "solid_basis", "solid_model", "write_inp_hex27"]
 
 NODES_PER_TYPE = {
-    "C3D27": 27, "C3D20": 20, "C3D20R": 20, "C3D8": 8, "C3D8R": 8,
-    "CAX8": 8, "CAX8R": 8, "CAX4": 4, "CAX4R": 4,
+    "C3D27": 27, "CAX8": 8, "CAX8R": 8, "CAX4": 4, "CAX4R": 4, "C3D20": 20, "C3D8": 8,
 }  # fmt: skip
 """Element types read (name -> nodes per element): the 3D solids, and axisymmetric sections
 (:mod:`solver.interop.revolve` turns those into C3D27 solids, as
