@@ -56,6 +56,7 @@ __all__ = [
     "preset_from_text",
     "preset_kinds",
     "quantity",
+    "register_kind",
     "register_preset_kind",
     "resolve_preset_path",
 ]
@@ -693,6 +694,19 @@ register_preset_kind(
 # ------------------------------------------------------------------------------------ loading
 
 
+_READERS: dict[str, Any] = {}
+"""Kinds that validate their file themselves: ``model.kind`` -> ``reader(data, where, source)``."""
+
+
+def register_kind(kind: str, reader: Any) -> None:
+    """Add a preset kind read by its own function (``"mesh"``, :mod:`solver.interop.mesh_preset`):
+    ``reader(data, where, source)`` gets the parsed TOML and returns the validated preset or raises
+    :class:`PresetError`. Prefer :func:`register_preset_kind` (a declarative schema)."""
+    if kind in _KINDS:
+        raise ValueError(f"preset kind {kind!r} is registered already")
+    _READERS[kind] = reader
+
+
 def resolve_preset_path(name_or_path: str | os.PathLike) -> Path:
     """The file of a preset given by name (``tyre-ring``) or by path."""
     s = str(name_or_path)
@@ -749,8 +763,10 @@ def preset_from_text(text: str, *, source: str) -> Preset:
     except tomllib.TOMLDecodeError as exc:
         raise PresetError(f"{where}: not valid TOML: {exc}") from None
     kind = data.get("model", {}).get("kind") if isinstance(data.get("model"), dict) else None
+    if isinstance(kind, str) and kind in _READERS:
+        return _READERS[kind](data, where, source)
     if not isinstance(kind, str) or kind not in _KINDS:
-        choices = " or ".join(f'"{k}"' for k in sorted(_KINDS))
+        choices = " or ".join(f'"{k}"' for k in sorted({*_KINDS, *_READERS}))
         raise PresetError(f"{where}: field model.kind = {kind!r} must be {choices}")
     entry = _KINDS[kind]
     try:
