@@ -56,7 +56,6 @@ __all__ = [
     "preset_from_text",
     "preset_kinds",
     "quantity",
-    "register_kind",
     "register_preset_kind",
     "resolve_preset_path",
 ]
@@ -465,8 +464,19 @@ def _table_class(schema: type[BaseModel], name: str) -> type[BaseModel] | None:
 
 
 def _field(schema: type[BaseModel], dotted: str) -> FieldInfo:
-    table, key = dotted.split(".")
-    return _table_class(schema, table).model_fields[key]
+    """The field of ``table.key`` (also ``table.NAME.key`` in a table of tables, and
+    ``table.key.i``, item i of a list)."""
+    table, *rest = dotted.split(".")
+    if typing.get_origin(schema.model_fields[table].annotation) is dict:
+        rest = rest[1:]  # the mapping's key: a name the file chooses (an element set)
+    return _table_class(schema, table).model_fields[rest[0]]
+
+
+def _length_text(info: FieldInfo) -> str:
+    """``3`` or ``2 to 4``: the allowed lengths of a list field."""
+    lo = next((m.min_length for m in info.metadata if isinstance(m, annotated_types.MinLen)), 0)
+    hi = next((m.max_length for m in info.metadata if isinstance(m, annotated_types.MaxLen)), None)
+    return f"{lo}" if lo == hi else f"{lo} to {'any' if hi is None else hi}"
 
 
 def _range_text(info: FieldInfo) -> str:
@@ -502,9 +512,16 @@ def _message(err: dict, schema: type[BaseModel], where: str) -> str:
     if kind == "missing":
         what = "section" if len(loc) == 1 else "field"
         return f"{where}: missing required {what} {f'[{dotted}]' if len(loc) == 1 else dotted}"
-    if len(loc) == 1:  # a table given as a value
-        return f"{where}: [{loc[0]}] must be a table, got {type(value).__name__} {_show(value)}"
+    if len(loc) == 1 or kind in {"model_type", "dict_type"}:  # a table given as a value
+        return f"{where}: [{dotted}] must be a table, got {type(value).__name__} {_show(value)}"
     info = _field(schema, dotted)
+    if kind in {"too_short", "too_long"}:
+        return (
+            f"{where}: field {dotted} must be a list of {_length_text(info)} values, "
+            f"got {_show(value)}"
+        )
+    if kind == "string_too_short":
+        return f"{where}: field {dotted} must not be empty"
     if kind == "literal_error":
         choices = " or ".join(f'"{c}"' for c in typing.get_args(info.annotation))
         return f"{where}: field {dotted} = {_show(value)} must be {choices}"
@@ -514,7 +531,12 @@ def _message(err: dict, schema: type[BaseModel], where: str) -> str:
         return (
             f"{where}: field {dotted} = {_show(value)} is out of range {_range_text(info)}{finite}"
         )
-    expected = {"int_type": "an integer", "float_type": "a number", "string_type": "a string"}
+    expected = {
+        "int_type": "an integer",
+        "float_type": "a number",
+        "string_type": "a string",
+        "tuple_type": "a list",
+    }
     if kind in expected:
         return (
             f"{where}: field {dotted} must be {expected[kind]}, "
@@ -544,7 +566,8 @@ def _adapter(schema: type[BaseModel], dotted: str) -> TypeAdapter:
     base = info.annotation
     if isinstance(base, types.UnionType) or typing.get_origin(base) is typing.Union:
         base = next(t for t in typing.get_args(base) if t is not type(None))
-    return TypeAdapter(Annotated[base, *info.metadata], config=Table.model_config)
+    typ = Annotated[base, *info.metadata] if info.metadata else base  # a bare str has none
+    return TypeAdapter(typ, config=Table.model_config)
 
 
 def checked_replace(preset: Any, **changes: Any) -> Any:
@@ -566,6 +589,8 @@ def checked_replace(preset: Any, **changes: Any) -> Any:
             continue
         dotted, scale = f.metadata["toml"], f.metadata["scale"]
         value = getattr(new, f.name)
+        if value is None and f.default is None:  # an optional key, omitted (no default value)
+            continue
         # a float attribute in file units; an integer one as it is (no float conversion)
         scaled = scale != 1.0 and isinstance(value, int | float) and not isinstance(value, bool)
         probe = value / scale if scaled else value
@@ -694,19 +719,6 @@ register_preset_kind(
 # ------------------------------------------------------------------------------------ loading
 
 
-_READERS: dict[str, Any] = {}
-"""Kinds that validate their file themselves: ``model.kind`` -> ``reader(data, where, source)``."""
-
-
-def register_kind(kind: str, reader: Any) -> None:
-    """Add a preset kind read by its own function (``"mesh"``, :mod:`solver.interop.mesh_preset`):
-    ``reader(data, where, source)`` gets the parsed TOML and returns the validated preset or raises
-    :class:`PresetError`. Prefer :func:`register_preset_kind` (a declarative schema)."""
-    if kind in _KINDS:
-        raise ValueError(f"preset kind {kind!r} is registered already")
-    _READERS[kind] = reader
-
-
 def resolve_preset_path(name_or_path: str | os.PathLike) -> Path:
     """The file of a preset given by name (``tyre-ring``) or by path."""
     s = str(name_or_path)
@@ -763,10 +775,8 @@ def preset_from_text(text: str, *, source: str) -> Preset:
     except tomllib.TOMLDecodeError as exc:
         raise PresetError(f"{where}: not valid TOML: {exc}") from None
     kind = data.get("model", {}).get("kind") if isinstance(data.get("model"), dict) else None
-    if isinstance(kind, str) and kind in _READERS:
-        return _READERS[kind](data, where, source)
     if not isinstance(kind, str) or kind not in _KINDS:
-        choices = " or ".join(f'"{k}"' for k in sorted({*_KINDS, *_READERS}))
+        choices = " or ".join(f'"{k}"' for k in sorted(_KINDS))
         raise PresetError(f"{where}: field model.kind = {kind!r} must be {choices}")
     entry = _KINDS[kind]
     try:

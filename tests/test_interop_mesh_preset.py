@@ -16,12 +16,14 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+import solver.presets
 from explorer.cli import main
 from solver.fe.model import build_model
 from solver.interop.inp_mesh import write_inp_hex27
+from solver.interop.mesh_preset import MeshFile
 from solver.memory import mesh_counts
 from solver.pipeline import modal_basis
-from solver.presets import PresetError, assets_dir, load_preset, preset_from_text
+from solver.presets import PresetError, assets_dir, load_preset, preset_from_text, preset_kinds
 from solver.rolling.campbell import campbell
 from solver.static.validity import section_height
 
@@ -179,6 +181,92 @@ def test_mesh_preset_needs_its_pressure_set_and_a_file(torus):
         preset_from_text(GOOD, source="upload.toml")
 
 
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (
+            ('pressure_set = "INNER"', "revolve_elements = 0"),
+            r"revolve_elements = 0 is out of range \[3, 720\]",
+        ),
+        (
+            ('pressure_set = "INNER"', 'axis = ["a", 0.0, 1.0]'),
+            r"field mesh\.axis\.0 must be a number",
+        ),
+        (('pressure_set = "INNER"', "axis = 1.0"), r"field mesh\.axis must be a list, got float"),
+        (('rim_set = "RIM"', 'rim_set = ""'), r"field mesh\.rim_set must not be empty"),
+        (('rim_set = "RIM"\n', ""), r"missing required field mesh\.rim_set"),
+        (
+            ("poisson_ratio = 0.45\n", ""),
+            r"missing required field materials\.TREADSIDE\.poisson_ratio",
+        ),
+        (
+            ("poisson_ratio = 0.45", "poisson_ratio = 0.45\ncolour = 1"),
+            r"unknown field materials\.TREADSIDE\.colour",
+        ),
+        (
+            ("[materials.OTHER]", "[materials]\nOTHER = 5\n[materials.X]"),
+            r"\[materials\.OTHER\] must be a table, got int 5",
+        ),
+        (
+            ("density_kg_m3 = 1200.0", "density_kg_m3 = 0.0"),
+            r"materials\.TREADSIDE\.density_kg_m3 = 0\.0 is out of range \(0, inf\) kg/m³",
+        ),
+        (
+            ("bed_stiffness_n_m3 = 100000000.0", "bed_stiffness_n_m3 = 0.0"),
+            r"road\.bed_stiffness_n_m3 = 0\.0 is out of range \(0, inf\) N/m³",
+        ),
+        (
+            ("pressure_pa = 0.0", "pressure_pa = 6e6"),
+            r"inflation\.pressure_pa = 6000000\.0 is out of range \[0, 5e\+06\] Pa",
+        ),
+        (('name = "torus-import"', 'name = ""'), r"missing required field model\.name"),
+    ],
+)
+def test_mesh_preset_file_schema_names_field_and_range(torus, edit, message):
+    """The declarative schema's messages: the file, the table.key (with the element set) and the
+    range with its unit."""
+    _, _, folder = torus
+    old, new = edit
+    assert old in GOOD
+    with pytest.raises(PresetError, match=message) as info:
+        load_preset(_write(folder, GOOD.replace(old, new, 1)))
+    assert str(folder / "bad.toml") in str(info.value)
+
+
+def test_mesh_kind_has_one_declarative_validator():
+    """The mesh kind is registered like ring and torus (schema, build, check); the second,
+    hand-written hook is gone."""
+    assert preset_kinds()["mesh"].schema is MeshFile
+    assert set(MeshFile.model_fields) == {"model", "mesh", "materials", "inflation", "road"}
+    assert not hasattr(solver.presets, "register_kind")
+
+
+def test_mesh_with_options_checks_the_file_schema(torus):
+    """Overrides meet the file's ranges and the rules between fields; the mesh is re-read."""
+    _, _, folder = torus
+    p = load_preset(_write(folder, GOOD))
+    assert p.revolve_elements is None  # a 3D deck
+    q = p.with_options(pressure=1.0e4, road_stiffness=2.0e8)
+    assert (q.pressure, q.road_stiffness, q.nodes, q.nnz) == (1.0e4, 2.0e8, p.nodes, p.nnz)
+    with pytest.raises(PresetError, match=r"inflation\.pressure_pa = -1\.0 is out of range"):
+        p.with_options(pressure=-1.0)
+    with pytest.raises(PresetError, match=r"road\.bed_stiffness_n_m3 = nan is out of range"):
+        p.with_options(road_stiffness=float("nan"))
+    with pytest.raises(PresetError, match=r"field mesh\.axis must be a list of 3 values"):
+        p.with_options(axis=(0.0, 1.0))
+    with pytest.raises(PresetError, match=r"needs mesh\.pressure_set"):
+        p.with_options(pressure=1.0e4, pressure_set="")
+    rows = tuple((n, e, 0.5, rho) for n, e, _, rho in p.materials)
+    with pytest.raises(PresetError, match=r"materials\.TREADSIDE\.poisson_ratio = 0\.5: .*0\.5"):
+        p.with_options(materials=rows)
+    with pytest.raises(PresetError, match=r"missing \[materials\.SETNAME\]"):
+        p.with_options(materials=())
+    with pytest.raises(PresetError, match="a 3D deck's mesh is fixed by its file"):
+        p.with_options(circumferential_elements=16)
+    with pytest.raises(PresetError, match="revolve_elements is for CAX4"):
+        p.with_options(revolve_elements=8)
+
+
 @pytest.fixture(scope="module")
 def passenger(tmp_path_factory):
     """The shipped passenger preset with 8 elements around (a copy next to its section)."""
@@ -211,3 +299,15 @@ def test_passenger_mesh_preset_runs_the_pipeline(passenger, capsys):
     assert main(argv) == 0
     sim = json.loads(capsys.readouterr().out)
     assert sim["steps"] > 0
+
+
+def test_passenger_with_options_revolves_again(passenger):
+    """``circumferential_elements`` sets ``revolve_elements`` (range [3, 720] from the schema)
+    and the derived sizes follow the new mesh: nodes = 2n (sweep angles) x section points."""
+    p = load_preset(passenger)
+    assert p.revolve_elements == 8 and p.circumferential_elements == 8
+    q = p.with_options(circumferential_elements=12)
+    assert q.revolve_elements == 12
+    assert q.nodes * 8 == p.nodes * 12  # nodes per sweep angle: the section's points
+    with pytest.raises(PresetError, match=r"mesh\.revolve_elements = 2 is out of range \[3, 720\]"):
+        p.with_options(circumferential_elements=2)

@@ -9,7 +9,7 @@
 * :mod:`solver.interop.hex_upgrade` — C3D8 / C3D20 decks completed to C3D27 on their geometry.
 * :mod:`solver.interop.mesh_preset` — presets of ``kind = "mesh"``: an imported mesh as a full
   FE model (inflation, road contact, rotating operators), registered with
-  :func:`solver.presets.register_kind`.
+  :func:`solver.presets.register_preset_kind`.
 * :mod:`solver.interop.matrices` — Abaqus ``*MATRIX GENERATE`` ``.mtx`` and Matrix Market K, M
   with a node table, to a modal basis.
 * :mod:`solver.interop.measured` — measured modes from UFF dataset 55 (geometry 15/2411).

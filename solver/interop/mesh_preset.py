@@ -36,6 +36,11 @@ axle outside the mid radius) as the road's candidates, the tread line, the node 
 the axle frame (axle +z through the origin). Inflation, the loaded state, modes, the rotating
 operators, Campbell, FRF and the transient then run on it unchanged.
 
+The file is checked by one declarative schema, :class:`MeshFile` (pydantic tables: every key's
+type, range and unit stated once, unknown keys refused), registered with
+:func:`solver.presets.register_preset_kind`; :meth:`MeshPreset.with_options` checks an override
+against the same schema (:func:`solver.presets.checked_replace`).
+
 The mesh file is read when the preset is loaded (the sets are checked and the sizes the CLI
 checks need are counted before anything is assembled); it must lie in the preset's folder tree
 or the package's assets (a preset held only in memory, e.g. uploaded to the explorer, cannot
@@ -47,43 +52,109 @@ from __future__ import annotations
 import dataclasses
 import functools
 import hashlib
-import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
 import scipy.sparse as sp
+from pydantic import Field, Strict, ValidationError
 
 from ..fe.elasticity import Material
 from ..fe.model import FEModel
 from ..fe.pressure import PressureSurface
-from ..presets import PresetError, assets_dir, register_kind
+from ..presets import (
+    Inflation,
+    ModelTable,
+    PresetError,
+    PresetKind,
+    Table,
+    assets_dir,
+    checked_replace,
+    quantity,
+    register_preset_kind,
+)
 from .hex_upgrade import UPGRADABLE, upgrade_to_c3d27
 from .inp_mesh import InpDeck, boundary_facets_within, facet_patches, read_inp, solid_model
 from .matrices import InteropError, axle_frame, tread_line
 from .revolve import revolve_section
 
-__all__ = ["MeshPreset", "mesh_preset_from_data"]
+__all__ = ["MeshFile", "MeshPreset"]
 
-_SECTIONS = {"model", "mesh", "materials", "inflation", "road"}
-_MESH_KEYS = {
-    "mesh_file": str,
-    "revolve_elements": int,
-    "rim_set": str,
-    "pressure_set": str,
-    "tread_set": str,
-    "axis": list,
-    "centre_m": list,
-}
-_MATERIAL_KEYS = ("youngs_modulus_pa", "poisson_ratio", "density_kg_m3")
-REVOLVE_RANGE = (3, 720)
-"""Allowed ``mesh.revolve_elements`` (elements around the axle)."""
+
+class MeshTable(Table):
+    """``[mesh]`` of a mesh preset: the deck and the node sets that say what it is."""
+
+    mesh_file: Annotated[
+        str, Field(min_length=1, description="the .inp deck, relative to the preset's folder")
+    ]
+    revolve_elements: Annotated[
+        int | None,
+        quantity("", "elements around the axle of a revolved CAX4/CAX8 section", ge=3, le=720),
+    ] = None
+    rim_set: Annotated[
+        str, Field(min_length=1, description="node set clamped to the rim (all components)")
+    ]
+    pressure_set: Annotated[
+        str, Field(description='node set of the cavity wall carrying p ("" = none)')
+    ] = ""
+    tread_set: Annotated[
+        str, Field(description='node set of the tread faces ("" = found from the mesh)')
+    ] = ""
+    axis: Annotated[
+        tuple[Annotated[float, Strict()], ...],  # a TOML list of 3 numbers
+        Field(
+            min_length=3,
+            max_length=3,
+            strict=False,
+            description="axle direction in the file's coordinates (-)",
+        ),
+    ] = (0.0, 0.0, 1.0)
+    centre_m: Annotated[
+        tuple[Annotated[float, Strict()], ...],  # a TOML list of 3 numbers
+        Field(
+            min_length=3,
+            max_length=3,
+            strict=False,
+            description="a point on the axle, in the file's coordinates (m)",
+        ),
+    ] = (0.0, 0.0, 0.0)
+
+
+class MeshMaterial(Table):
+    """``[materials.SETNAME]``: the isotropic material of one element set."""
+
+    youngs_modulus_pa: Annotated[float, quantity("Pa", "Young's modulus E", gt=0)]
+    poisson_ratio: Annotated[float, quantity("", "Poisson's ratio ν", ge=0, lt=0.5)]
+    density_kg_m3: Annotated[float, quantity("kg/m³", "density ρ", gt=0)]
+
+
+class MeshRoad(Table):
+    """``[road]`` of a mesh preset: the Winkler bed per m² of footprint."""
+
+    bed_stiffness_n_m3: Annotated[float, quantity("N/m³", "Winkler road bed", gt=0)] = 1.0e8
+
+
+class MeshFile(Table):
+    """A ``kind = "mesh"`` preset file (``materials``: element set name -> its material)."""
+
+    model: ModelTable
+    mesh: MeshTable
+    materials: dict[str, MeshMaterial]
+    inflation: Inflation = Inflation()
+    road: MeshRoad = MeshRoad()
+
+
+def _toml(key: str, *, default: Any = dataclasses.MISSING) -> Any:
+    """A preset attribute that is the file's ``table.key`` (checked against it)."""
+    return dataclasses.field(default=default, metadata={"toml": key, "scale": 1.0})
 
 
 @dataclass(frozen=True, kw_only=True)
 class MeshPreset:
     """An imported solid mesh with its materials, rim, pressure and tread (SI units).
+
+    The defaults and ranges are those of the file schema (:class:`MeshFile`).
 
     Attributes
     ----------
@@ -92,13 +163,14 @@ class MeshPreset:
     mesh_sha256 : str
         SHA-256 of the deck's bytes (part of the cache key).
     materials : tuple of (str, float, float, float)
-        (element set, E (Pa), ν (-), ρ (kg/m³)) per set, in the file's order.
+        (element set, E (Pa), ν (-), ρ (kg/m³)) per set, in the file's order; each row is
+        checked against :class:`MeshMaterial`.
     rim_set, pressure_set, tread_set : str
         Node sets: clamped; carrying the pressure ("" = none); tread faces ("" = found).
     axis, centre : tuple of float
         Axle direction and a point on it (m), in the file's coordinates.
-    revolve_elements : int
-        Elements around the axle for a revolved section; 0 for a 3D deck.
+    revolve_elements : int or None
+        Elements around the axle for a revolved section; None for a 3D deck.
     pressure : float
         Inflation pressure (Pa).
     road_stiffness : float
@@ -116,14 +188,14 @@ class MeshPreset:
     mesh_file: str
     mesh_sha256: str
     materials: tuple
-    rim_set: str
-    pressure_set: str = ""
-    tread_set: str = ""
-    axis: tuple = (0.0, 0.0, 1.0)
-    centre: tuple = (0.0, 0.0, 0.0)
-    revolve_elements: int = 0
-    pressure: float = 0.0
-    road_stiffness: float = 1.0e8
+    rim_set: str = _toml("mesh.rim_set")
+    pressure_set: str = _toml("mesh.pressure_set", default="")
+    tread_set: str = _toml("mesh.tread_set", default="")
+    axis: tuple = _toml("mesh.axis", default=(0.0, 0.0, 1.0))
+    centre: tuple = _toml("mesh.centre_m", default=(0.0, 0.0, 0.0))
+    revolve_elements: int | None = _toml("mesh.revolve_elements", default=None)
+    pressure: float = _toml("inflation.pressure_pa", default=0.0)
+    road_stiffness: float = _toml("road.bed_stiffness_n_m3", default=1.0e8)
     nodes: int = 0
     nnz: int = 0
     lines: int = 0
@@ -182,8 +254,7 @@ class MeshPreset:
                     "fixed by its file (only a revolved section has mesh.revolve_elements)"
                 )
             changes["revolve_elements"] = n
-        new = dataclasses.replace(self, **changes)
-        return _derive(new, self.source or self.name)
+        return _derive(checked_replace(self, **changes), self.source or self.name)
 
     def build_fe_model(self) -> FEModel:
         """The full FE model (see the module docstring)."""
@@ -289,26 +360,7 @@ def _deck_info(p: MeshPreset) -> _Info:
 
 
 def _derive(p: MeshPreset, where: str) -> MeshPreset:
-    """Validate the scalar fields, read the mesh and fill the derived fields."""
-    if p.revolve_elements and not REVOLVE_RANGE[0] <= p.revolve_elements <= REVOLVE_RANGE[1]:
-        raise PresetError(
-            f"{where}: field mesh.revolve_elements = {p.revolve_elements} is out of range "
-            f"[{REVOLVE_RANGE[0]}, {REVOLVE_RANGE[1]}]"
-        )
-    if not (math.isfinite(p.pressure) and 0.0 <= p.pressure <= 5.0e6):
-        raise PresetError(
-            f"{where}: field inflation.pressure_pa = {p.pressure!r} is out of range [0, 5e6]"
-        )
-    if not (math.isfinite(p.road_stiffness) and p.road_stiffness > 0):
-        raise PresetError(
-            f"{where}: field road.bed_stiffness_n_m3 = {p.road_stiffness!r} is out of range "
-            "(0, inf)"
-        )
-    if p.pressure > 0 and not p.pressure_set:
-        raise PresetError(
-            f"{where}: inflation.pressure_pa = {p.pressure:g} needs mesh.pressure_set (the node "
-            "set of the cavity wall)"
-        )
+    """Read the mesh (checking its sets) and fill the derived fields."""
     info = _deck_info(p)
     if not info.outer_radius > info.rim_radius:
         raise PresetError(
@@ -323,29 +375,6 @@ def _derive(p: MeshPreset, where: str) -> MeshPreset:
         rim_radius=info.rim_radius,
         axial_width=info.axial_width,
     )
-
-
-def _number(v: Any, field: str, where: str, lo: float | None, hi: float | None, kind: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, int | float):
-        raise PresetError(f"{where}: field {field} must be a number, got {type(v).__name__} {v!r}")
-    ok = math.isfinite(v)
-    if lo is not None:
-        ok = ok and (v > lo if kind[0] == "(" else v >= lo)
-    if hi is not None:
-        ok = ok and (v < hi if kind[1] == ")" else v <= hi)
-    if not ok:
-        left = "-inf" if lo is None else f"{lo:g}"
-        right = "inf" if hi is None else f"{hi:g}"
-        raise PresetError(
-            f"{where}: field {field} = {v!r} is out of range {kind[0]}{left}, {right}{kind[1]}"
-        )
-    return float(v)
-
-
-def _vector(v: Any, field: str, where: str) -> tuple:
-    if not isinstance(v, list) or len(v) != 3:
-        raise PresetError(f"{where}: field {field} must be a list of 3 numbers, got {v!r}")
-    return tuple(_number(a, field, where, None, None, "()") for a in v)
 
 
 def _mesh_path(text: str, source: str, where: str) -> tuple[str, str]:
@@ -372,104 +401,59 @@ def _mesh_path(text: str, source: str, where: str) -> tuple[str, str]:
     return str(path), hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def mesh_preset_from_data(data: dict, where: str, source: str) -> MeshPreset:
-    """Validate a parsed ``kind = "mesh"`` preset (the reader registered with
-    :func:`solver.presets.register_kind`).
-
-    Raises
-    ------
-    PresetError
-        Naming the source, the field and the allowed range or the missing set.
-    """
-    for section, body in data.items():
-        if section not in _SECTIONS:
-            raise PresetError(
-                f"{where}: unknown section [{section}] (allowed: {', '.join(sorted(_SECTIONS))})"
-            )
-        if not isinstance(body, dict):
-            raise PresetError(f"{where}: [{section}] must be a table")
-    model = data.get("model", {})
-    for key in model:
-        if key not in ("name", "kind", "description"):
-            raise PresetError(
-                f"{where}: unknown field model.{key} (allowed: description, kind, name)"
-            )
-    name = model.get("name")
-    if not isinstance(name, str) or not name:
+def _check(p: MeshPreset, where: str) -> None:
+    """The rules between fields (the ranges are the schema's), before the mesh is read."""
+    if not p.name:
         raise PresetError(f"{where}: missing required field model.name")
-    mesh = data.get("mesh", {})
-    for key, value in mesh.items():
-        if key not in _MESH_KEYS:
-            raise PresetError(
-                f"{where}: unknown field mesh.{key} (allowed in [mesh]: "
-                f"{', '.join(sorted(_MESH_KEYS))})"
-            )
-        typ = _MESH_KEYS[key]
-        if isinstance(value, bool) or not isinstance(value, typ):
-            raise PresetError(
-                f"{where}: field mesh.{key} must be a {typ.__name__}, got "
-                f"{type(value).__name__} {value!r}"
-            )
-    for key in ("mesh_file", "rim_set"):
-        if key not in mesh:
-            raise PresetError(f"{where}: missing required field mesh.{key}")
-    mats = data.get("materials", {})
-    if not mats:
+    if not p.materials:
         raise PresetError(f"{where}: missing [materials.SETNAME] tables (one per element set)")
-    materials = []
-    for set_name, body in mats.items():
-        if not isinstance(body, dict):
-            raise PresetError(f"{where}: [materials.{set_name}] must be a table")
-        for key in body:
-            if key not in _MATERIAL_KEYS:
-                raise PresetError(
-                    f"{where}: unknown field materials.{set_name}.{key} (allowed: "
-                    f"{', '.join(_MATERIAL_KEYS)})"
-                )
-        for key in _MATERIAL_KEYS:
-            if key not in body:
-                raise PresetError(f"{where}: missing required field materials.{set_name}.{key}")
-        f = f"materials.{set_name}."
-        materials.append(
-            (
-                set_name.upper(),
-                _number(body["youngs_modulus_pa"], f + "youngs_modulus_pa", where, 0.0, None, "()"),
-                _number(body["poisson_ratio"], f + "poisson_ratio", where, 0.0, 0.5, "[)"),
-                _number(body["density_kg_m3"], f + "density_kg_m3", where, 0.0, None, "()"),
-            )
+    for name, e, nu, rho in p.materials:
+        try:
+            MeshMaterial(youngs_modulus_pa=e, poisson_ratio=nu, density_kg_m3=rho)
+        except ValidationError as exc:
+            err = exc.errors()[0]
+            raise PresetError(
+                f"{where}: field materials.{name}.{err['loc'][0]} = {err['input']!r}: "
+                f"{err['msg']} ({MeshMaterial.model_fields[err['loc'][0]].description})"
+            ) from None
+    if p.pressure > 0 and not p.pressure_set:
+        raise PresetError(
+            f"{where}: inflation.pressure_pa = {p.pressure:g} needs mesh.pressure_set (the node "
+            "set of the cavity wall)"
         )
-    for section, keys in (("inflation", ("pressure_pa",)), ("road", ("bed_stiffness_n_m3",))):
-        for key in data.get(section, {}):
-            if key not in keys:
-                raise PresetError(f"{where}: unknown field {section}.{key} (allowed: {keys[0]})")
-    pressure = data.get("inflation", {}).get("pressure_pa", 0.0)
-    bed = data.get("road", {}).get("bed_stiffness_n_m3", 1.0e8)
-    path, sha = _mesh_path(mesh["mesh_file"], source, where)
+
+
+def _build_mesh(f: MeshFile, where: str) -> MeshPreset:
+    """The preset of a validated file: the mesh file resolved against the preset's folder (the
+    ``where`` of a loaded file is its path), its sets checked and its sizes counted."""
+    m = f.mesh
+    path, sha = _mesh_path(m.mesh_file, where, where)
     p = MeshPreset(
-        name=name,
-        description=str(model.get("description", "")),
-        source=source,
+        name=f.model.name,
+        description=f.model.description,
+        source=where,
         mesh_file=path,
         mesh_sha256=sha,
-        materials=tuple(materials),
-        rim_set=mesh["rim_set"].upper(),
-        pressure_set=mesh.get("pressure_set", "").upper(),
-        tread_set=mesh.get("tread_set", "").upper(),
-        axis=_vector(mesh.get("axis", [0.0, 0.0, 1.0]), "mesh.axis", where),
-        centre=_vector(mesh.get("centre_m", [0.0, 0.0, 0.0]), "mesh.centre_m", where),
-        revolve_elements=int(mesh.get("revolve_elements", 0)),
-        pressure=_number(pressure, "inflation.pressure_pa", where, 0.0, 5.0e6, "[]"),
-        road_stiffness=_number(bed, "road.bed_stiffness_n_m3", where, 0.0, None, "()"),
+        materials=tuple(
+            (name.upper(), t.youngs_modulus_pa, t.poisson_ratio, t.density_kg_m3)
+            for name, t in f.materials.items()
+        ),
+        rim_set=m.rim_set.upper(),
+        pressure_set=m.pressure_set.upper(),
+        tread_set=m.tread_set.upper(),
+        axis=m.axis,
+        centre=m.centre_m,
+        revolve_elements=m.revolve_elements,
+        pressure=f.inflation.pressure_pa,
+        road_stiffness=f.road.bed_stiffness_n_m3,
     )
-    if "revolve_elements" in mesh and p.revolve_elements == 0:
-        raise PresetError(
-            f"{where}: field mesh.revolve_elements = 0 is out of range "
-            f"[{REVOLVE_RANGE[0]}, {REVOLVE_RANGE[1]}]"
-        )
+    _check(p, where)
     return _derive(p, where)
 
 
-register_kind("mesh", mesh_preset_from_data)
+register_preset_kind(
+    "mesh", PresetKind(schema=MeshFile, preset=MeshPreset, build=_build_mesh, check=_check)
+)
 
 # ----------------------------------------------------------------------------------- building
 
