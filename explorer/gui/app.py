@@ -47,6 +47,7 @@ from .engine import (
     split_text,
 )
 from .panels.base import Panel, resend
+from .panels.reduced import ReducedView
 from .scene import ViserTyreView, band_of_faces
 from .scenes import SCENES, Scene, bryan_split_hz, get_scene
 from .state import (
@@ -1168,6 +1169,7 @@ class ExplorerApp:
             self.speed_note = gui.add_markdown("")
             self.load = slider("load_n", 100.0, float(self.params.load_n))
             self.load_note = gui.add_markdown("")
+            self.reduced_view = ReducedView(self)  # reduced-model indicators, exact solve
             self.pressure = slider("pressure_kpa", 5.0, 200.0)
             self.damping = slider("damping_pct", 0.1, 2.0)
             self.n_modes = slider("n_modes", 2, int(self.params.n_modes))
@@ -1436,6 +1438,7 @@ class ExplorerApp:
                 if b.preset.kind == "ring" and not has_foundation(b.preset)
                 else "unloaded: no road contact"
             ) + (", inflated" if b.has_pressure else ", not inflated")
+        self.reduced_view.show(fast)
         self.status.content = self._status_text(fast)
         self.view_note.content = self._view_text(fast)
         self.model_note.content = self._model_text(fast)

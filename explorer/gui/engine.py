@@ -42,6 +42,7 @@ from solver.rolling.rotating import ComplexModes, RotatingModel, rotating_model
 from solver.rolling.speed import KMH_PER_M_S, omega_from_kmh, rolling_radius_of
 from solver.static.equilibrium import solve_inflation, solve_loaded
 
+from .reduced import ReducedSource
 from .scene import ContactGeometry, TyreSurface, surface_for
 from .state import Check, Params, Superseded
 from .userfiles import Catalogue
@@ -283,7 +284,9 @@ class Engine:
         subprocess_kinds: tuple[str, ...] = ("torus",),
         catalogue: Catalogue | None = None,
         memory_limit_bytes: int | None = None,
+        reduced: ReducedSource | None = None,
     ):
+        self.reduced = reduced if reduced is not None else ReducedSource()  # tori under load
         self.catalogue = catalogue if catalogue is not None else Catalogue()
         self.memory_limit_bytes = memory_limit_bytes  # None: solver.memory's default share
         self._bases: OrderedDict[tuple, BasisBundle] = OrderedDict()
@@ -339,9 +342,14 @@ class Engine:
             + (f", {load:g} N" if load else "")
             + ")",
         )
-        if preset.kind in self.subprocess_kinds:
-            self._basis_in_child(params, preset, pressure, load, check, progress)
-        full = modal_basis(preset, n_modes=int(params.n_modes), pressure=pressure, load=load)
+        answer = None  # the reduced model's online answer (tori under load, issue 12)
+        if self.reduced is not None and self.reduced.applies(preset, load, key):
+            answer = self._reduced_answer(params, preset, load, check, progress)
+            full = answer.basis
+        else:
+            if preset.kind in self.subprocess_kinds:
+                self._basis_in_child(params, preset, pressure, load, check, progress)
+            full = modal_basis(preset, n_modes=int(params.n_modes), pressure=pressure, load=load)
         t1 = time.perf_counter()
         if check.basis_stale(key):
             raise Superseded()
@@ -383,6 +391,9 @@ class Engine:
                 "total_seconds": time.perf_counter() - t0,
                 "cache_hit": bool(full.info.get("cache_hit")),
                 "dof": int(full.free_dofs.size),
+                "reduced": None if answer is None else answer.indicators(),
+                "exact_requested": self.reduced is not None
+                and self.reduced.is_exact_requested(key),
             },
         )
         with self._lock:
@@ -390,6 +401,25 @@ class Engine:
             while len(self._bases) > self._max_bases:
                 self._bases.popitem(last=False)
         return bundle
+
+    def _reduced_answer(self, params, preset, load, check: Check, progress):
+        """The reduced model's answer for a loaded torus (its offline stage once per preset)."""
+        key = params.basis_key()
+
+        def stale() -> None:
+            if check.basis_stale(key):
+                raise Superseded()
+
+        return self.reduced.answer(
+            preset, n_modes=int(params.n_modes), load=load, check=stale, progress=progress
+        )
+
+    def request_exact(self, params: Params) -> None:
+        """Replace the reduced basis of ``params`` by the full solve on its next request."""
+        key = params.basis_key()
+        self.reduced.request_exact(key)
+        with self._lock:
+            self._bases.pop(key, None)
 
     def _basis_in_child(self, params, preset, pressure, load, check: Check, progress) -> None:
         """Fill the disk cache from a child process; terminate it when the request goes stale.

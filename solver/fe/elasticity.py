@@ -56,24 +56,6 @@ def lame_matrix(mat: Material, dim: int) -> np.ndarray:
     return np.array([[lam + 2 * mu, lam, 0.0], [lam, lam + 2 * mu, 0.0], [0.0, 0.0, mu]])
 
 
-def _strain_operator(F: np.ndarray, dN: np.ndarray) -> np.ndarray:
-    """B[e, q, v, a*dim+i]: δE_v per δu_{a i} (Voigt, engineering shear)."""
-    dim = dN.shape[-1]
-    nel, nqp, nen, _ = dN.shape
-    pairs = _VOIGT[dim]
-    B = np.empty((nel, nqp, len(pairs), nen, dim))
-    for v, (p, q) in enumerate(pairs):
-        # δE_pq = ½(F_ip N_a,q + F_iq N_a,p) δu_ai; engineering: factor 2 for p ≠ q
-        if p == q:
-            B[:, :, v] = dN[:, :, :, None, p] * F[:, :, None, :, p]
-        else:
-            B[:, :, v] = (
-                dN[:, :, :, None, q] * F[:, :, None, :, p]
-                + dN[:, :, :, None, p] * F[:, :, None, :, q]
-            )
-    return B.reshape(nel, nqp, len(pairs), nen * dim)
-
-
 CHUNK = 32
 """Elements per chunk of :func:`internal_force_and_tangent` (cache-sized work, in parallel)."""
 
@@ -142,7 +124,7 @@ def _svk_elements(
         H = np.zeros((nel, nqp, dim, dim))
     else:
         ue = u_nodes[quad.nodes]  # (nel, nen, dim)
-        H = np.einsum("eqaj,eai->eqij", quad.dN, ue)
+        H = np.matmul(np.swapaxes(ue, 1, 2)[:, None], quad.dN)  # H_ij = Σ_a u_ai N_a,j
     F = H + eye
     # E = (H + Hᵀ + HᵀH)/2, not (FᵀF − I)/2: the latter cancels to an absolute round-off of ε,
     # a relative error ε/|E| that stalls Newton at low strain (inflation below ~5 kPa)
@@ -150,28 +132,45 @@ def _svk_elements(
     pairs = _VOIGT[dim]
     strain = np.stack([Egl[:, :, p, q] * (1.0 if p == q else 2.0) for (p, q) in pairs], axis=-1)
     stress = strain @ D  # D symmetric
-    B = _strain_operator(F, quad.dN)  # (nel, nqp, nv, nloc)
-    fe = np.einsum("eqvl,eqv->el", B, stress * w[..., None], optimize=True)
-    if not tangent:
-        return fe, None, stress, strain
-    # material part: Σ_q w Bᵀ D B = Σ_q (Lᵀ B √w)ᵀ (Lᵀ B √w) with D = L Lᵀ, one contraction per
-    # element (einsum's optimised path: a batched matmul through many small BLAS calls with
-    # threads thrashes on two shared cores, 30x slower)
-    L = np.linalg.cholesky(D)
-    BL = np.swapaxes(np.swapaxes(B, 2, 3) @ L, 2, 3) * np.sqrt(w)[:, :, None, None]
-    BL = BL.reshape(nel, nqp * len(pairs), nen * dim)
-    ke = np.einsum("ekl,ekm->elm", BL, BL, optimize=True)
-    # geometric part: ∫ N_a,j S_jl N_b,l δ_ik
-    S = np.zeros((nel, nqp, dim, dim))
+    S = np.empty((nel, nqp, dim, dim))
     for v, (p, q) in enumerate(pairs):
         S[:, :, p, q] = stress[:, :, v]
         S[:, :, q, p] = stress[:, :, v]
-    if u_nodes is not None and np.any(stress):
-        SdN = np.einsum("eqjl,eqbl->eqbj", S, quad.dN, optimize=True)
-        kg = np.einsum("eqaj,eqbj->eab", quad.dN * w[..., None, None], SdN, optimize=True)
-        ke = ke.reshape(nel, nen, dim, nen, dim)
-        ke += kg[:, :, None, :, None] * eye[None, None, :, None, :]
-        ke = ke.reshape(nel, nen * dim, nen * dim)
+    # f_a,i = ∫ (F S)_ij N_a,j dV₀ (the first Piola stress on the shape gradients): the same
+    # as ∫ Bᵀ S dV₀ without forming B, a fraction of the cost of a residual evaluation
+    P = np.matmul(F, S) * w[:, :, None, None]
+    fe = np.einsum("eqaj,eqij->eai", quad.dN, P, optimize=True).reshape(nel, nen * dim)
+    if not tangent:
+        return fe, None, stress, strain
+    # material part without the strain operator B: for the isotropic D (C_pqrs = λ δpq δrs +
+    # μ (δpr δqs + δps δqr)) and G_ai = F_ip N_a,p,
+    #   ∫ Bᵀ D B = ∫ λ G_ai G_bk + μ G_ak G_bi + μ (F Fᵀ)_ik (∇N_a · ∇N_b) dV₀,
+    # two batched products over the quadrature points (a third of the flops of ∫ Bᵀ D B, and
+    # no B to build)
+    lam, mu = D[0, 1], D[-1, -1]  # λ (plane stress: λ*) and μ of lame_matrix
+    nl = nen * dim
+    G = np.matmul(quad.dN, np.swapaxes(F, 2, 3)).reshape(nel, nqp, nl)  # G[e,q,(a,i)]
+    GG = np.matmul(np.swapaxes(G * w[:, :, None], 1, 2), G)  # Σ_q w G_ai G_bk, (nel, nl, nl)
+    GG = GG.reshape(nel, nen, dim, nen, dim)
+    ke = lam * GG + mu * GG.transpose(0, 1, 4, 3, 2)
+    # μ (F Fᵀ)_ik (∇N_a · ∇N_b) and the geometric part ∫ N_a,j S_jl N_b,l δ_ik in one batched
+    # product per element: Rᵀ [R ⊙ μFFᵀ | S R] with R[(q, j), a] = √w N_a,j
+    R = (quad.dN * np.sqrt(w)[:, :, None, None]).transpose(0, 1, 3, 2)  # (nel, nqp, dim, nen)
+    C = mu * np.matmul(F, np.swapaxes(F, 2, 3)).reshape(nel, nqp, 1, 1, dim * dim)
+    RC = (R[..., None] * C).reshape(nel, nqp * dim, nen * dim * dim)
+    parts = [RC]
+    geometric = u_nodes is not None and bool(np.any(stress))
+    if geometric:
+        parts.append(np.matmul(S, R).reshape(nel, nqp * dim, nen))
+    Rt = np.swapaxes(R.reshape(nel, nqp * dim, nen), 1, 2)
+    T = np.matmul(Rt, np.concatenate(parts, axis=2) if geometric else RC)
+    T3 = T[:, :, : nen * dim * dim].reshape(nel, nen, nen, dim, dim)
+    if geometric:
+        kg = T[:, :, nen * dim * dim :]
+        for i in range(dim):
+            T3[:, :, :, i, i] += kg
+    ke += T3.transpose(0, 1, 3, 2, 4)
+    ke = ke.reshape(nel, nl, nl)
     return fe, ke, stress, strain
 
 

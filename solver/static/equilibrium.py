@@ -20,11 +20,12 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..eigen.mirror import factor_mirror, split_for_solves
+from ..eigen.mirror import split_for_solves
 from ..fe.assembly import SparsePattern, element_dofs, factor_spd
 from ..fe.elasticity import internal_force_and_tangent
 from ..fe.model import FEModel
 from ..fe.pressure import pressure_force_and_stiffness
+from ..fe.reused_factor import ReusedFactor
 from ..rolling.convection import convective_matrices
 from .road_contact import ContactState, Road, patch_length, road_for
 from .validity import (
@@ -292,6 +293,10 @@ def solve_inflation(
     return state
 
 
+LINEAR_FORCING = 0.01
+"""Newton's linear solves stop at a relative residual of this times the nonlinear one (at most
+1e-4, at least 1e-12): an inexact Newton method that converges as the exact one."""
+
 TRIAL_TOL = 1e-4
 """Relative residual of the trial step of load control (a predictor point, not a result)."""
 
@@ -444,6 +449,9 @@ def solve_loaded(
     )
     done: list[tuple[float, float]] = [(0.0, 0.0)]  # converged (δ, F) pairs for the predictor
     split = split_for_solves(model)  # Newton solves on the even half when the state allows
+    # one factorisation serves many Newton iterations: CG on the current tangent, preconditioned
+    # by it, until CG stalls (solver.fe.reused_factor)
+    linear = ReusedFactor(split)
     for step, (mode, target) in enumerate(plan, start=1):
         d_target = target if mode in ("deflection", "trial") else None
         f_target = target if mode == "load" else None
@@ -493,9 +501,11 @@ def solve_loaded(
                 K_all = K_T + K_c + model.foundation
                 A = model.restrict(K_all if w_spin is None else K_all - w_spin)
                 A = 0.5 * (A + A.T.tocsr())
-                lu = factor_mirror(A, split)  # the even half when the state is mirror symmetric
-                lu_active = active.copy()
-            du0 = lu.solve(-r[free])
+                linear.update(A)  # the even half when the state is mirror symmetric
+                lu, lu_active = linear, active.copy()
+            # inexact Newton: a linear residual well below the nonlinear one (forcing term)
+            eta = float(np.clip(LINEAR_FORCING * res, 1e-12, 1e-4))
+            du0 = lu.solve(-r[free], rtol=eta)
             if f_target is not None:
                 c = np.zeros(ndof)
                 np.add.at(c, road.dofs()[active], road.stiffness[active])
@@ -505,7 +515,7 @@ def solve_loaded(
                     d_delta = max(-float(g.max()), 0.0) + 1e-6 * float(np.ptp(coords[:, 1]))
                     du = du0
                 else:
-                    ac = lu.solve(c)
+                    ac = lu.solve(c, rtol=eta)
                     d_delta = (-r_d - c @ du0) / (s - c @ ac)
                     # the active set may still change: limit the road's move per iteration
                     limit = 0.25 * abs(delta) + 1e-6 * float(np.ptp(coords[:, 1]))
