@@ -1,40 +1,53 @@
 """Time of a loaded-state modal basis (equilibrium + tangent + modes), with the time split.
 
-Usage: ``python benchmarks/static.py [--quick] [--modes K]``
+Usage: ``python benchmarks/static.py [--quick] [--modes K] [--repeat R]``
 
-Target (issue): seed-torus at 4500 N under one minute on 2 cores. The split shows where the
-time goes: model assembly, the Newton iterations of the loaded equilibrium (each one assembles
-the tangent and factorises it), and the shift-invert eigen-solve about the loaded state.
+Target (issue 12): seed-torus at 4500 N with 200 modes ≤ 25 s on 2 cores (moonshot 10 s). The
+split shows where the time goes: model assembly, the Newton iterations of the loaded
+equilibrium (each assembles the tangent; CG preconditioned by a reused factorisation solves
+with it, :mod:`solver.fe.reused_factor`), and the shift-invert eigen-solve about the loaded
+state. Wall and CPU (``time.process_time``) of each part, the best of ``--repeat`` runs by total
+CPU, and the load average (the machine is shared).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 from solver import build_model, compute_modes, load_preset
 from solver.static.equilibrium import solve_loaded
 
 
+def _clock() -> tuple[float, float]:
+    return time.perf_counter(), time.process_time()
+
+
 def run(name: str, load: float, modes: int) -> dict:
-    t0 = time.perf_counter()
+    t0 = _clock()
     model = build_model(load_preset(name))
-    t1 = time.perf_counter()
+    t1 = _clock()
     state = solve_loaded(model, load=load)
-    t2 = time.perf_counter()
+    t2 = _clock()
     basis = compute_modes(model, state, n_modes=modes)
-    t3 = time.perf_counter()
+    t3 = _clock()
+
+    def part(a, b):
+        return b[0] - a[0], b[1] - a[1]
+
     return {
         "model": name,
         "dof": model.free_dofs.size,
         "load_n": load,
         "deflection_mm": state.contact.deflection * 1e3,
         "newton_iterations": state.iterations,
-        "assembly_s": t1 - t0,
-        "equilibrium_s": t2 - t1,
-        "modes_s": t3 - t2,
-        "total_s": t3 - t0,
+        "assembly": part(t0, t1),
+        "equilibrium": part(t1, t2),
+        "modes": part(t2, t3),
+        "total": part(t0, t3),
         "lowest_hz": float(basis.frequencies_hz[0]),
+        "load_average": os.getloadavg()[0],
     }
 
 
@@ -42,20 +55,27 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="ring only")
     ap.add_argument("--modes", type=int, default=200)
+    ap.add_argument("--repeat", type=int, default=1, help="runs per case (best CPU kept)")
     args = ap.parse_args()
     cases = [("tyre-ring", 3000.0)] + ([] if args.quick else [("seed-torus", 4500.0)])
     print(
         f"{'model':<11} {'DOF':>7} {'F (N)':>7} {'δ (mm)':>7} {'Newton':>6} "
-        f"{'assembly':>9} {'equilib.':>9} {'modes':>8} {'total':>8}  target"
+        f"{'assembly':>15} {'equilibrium':>15} {'modes':>15} {'total (wall/CPU)':>17}  "
+        "load avg  target"
     )
     for name, load in cases:
-        r = run(name, load, args.modes)
-        target = "< 60 s" if name == "seed-torus" else ""
-        ok = "" if not target else ("  met" if r["total_s"] < 60 else "  NOT met")
+        r = min(
+            (run(name, load, args.modes) for _ in range(args.repeat)), key=lambda r: r["total"][1]
+        )
+        target = "≤ 25 s (moonshot 10 s)" if name == "seed-torus" else ""
+
+        def wc(key, r=r):
+            return f"{r[key][0]:6.2f}/{r[key][1]:6.2f}s"
+
         print(
             f"{r['model']:<11} {r['dof']:7d} {r['load_n']:7.0f} {r['deflection_mm']:7.2f} "
-            f"{r['newton_iterations']:6d} {r['assembly_s']:8.2f}s {r['equilibrium_s']:8.2f}s "
-            f"{r['modes_s']:7.2f}s {r['total_s']:7.2f}s  {target}{ok}"
+            f"{r['newton_iterations']:6d} {wc('assembly'):>15} {wc('equilibrium'):>15} "
+            f"{wc('modes'):>15} {wc('total'):>17}  {r['load_average']:8.1f}  {target}"
         )
 
 

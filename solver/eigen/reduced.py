@@ -713,15 +713,19 @@ def _reduced_basis(rm: ReducedModel, *, load: float, pressure: float | None, n_m
     # K Q with K the symmetric part of the tangent plus the foundation (as Equilibrium.tangent);
     # without pressure the tangent is symmetric and forming K_T + K_Tᵀ (8 M non-zeros on the
     # torus) is skipped
+    # Qᵀ K_T Q is enough for the Ritz matrix (its symmetric part is that of the symmetrised
+    # tangent); the transpose is applied only to the n_modes Ritz vectors, for their residuals
     KQ = K_T @ Q
-    if p != 0.0:
-        KQ = 0.5 * (KQ + K_T.T @ Q)
     if model.foundation.nnz:
         KQ = KQ + model.foundation @ Q
     Kr = Q.T @ KQ
     lam, Y = sla.eigh(0.5 * (Kr + Kr.T), subset_by_index=[0, n_modes - 1])
     shapes = Q @ Y
     KPhi = KQ @ Y
+    if p != 0.0:  # (K_T Φ + K_Tᵀ Φ)/2 + K_f Φ, K_f Φ being in both halves already
+        KPhi = 0.5 * (KPhi + K_T.T @ shapes)
+        if model.foundation.nnz:
+            KPhi = KPhi + 0.5 * (model.foundation @ shapes)
     MPhi = model.mass @ shapes
     res_vec = (KPhi - MPhi * lam)[free]
     denom = np.maximum(
