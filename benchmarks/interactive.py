@@ -1,6 +1,12 @@
 """Interactive load changes: the reduced model's online answer against the full loaded solve.
 
-Usage: ``python benchmarks/interactive.py [--quick] [--modes K] [--samples S] [--repeat R]``
+Usage: ``python benchmarks/interactive.py [--quick] [--modes K] [--samples S] [--repeat R]
+[--save-offline DIR] [--offline DIR] [--no-full]``
+
+``--save-offline DIR`` stores each preset's offline arrays (``DIR/NAME.npz``); ``--offline DIR``
+reads them back (where the file exists) instead of building the offline stage: the online code
+can then be timed after a change to the solver, whose source hash invalidates the cache; and
+``--no-full`` skips the full reference solves (online timings only).
 
 Targets (issue 12), printed side by side in one run: seed-torus over 0–4500 N at the preset
 pressure, online ≤ 2 s per new load (moonshot 0.5 s), offline ≤ 120 s once (cached); at three
@@ -19,11 +25,12 @@ import argparse
 import os
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
-from solver import compute_modes, load_preset, mac
-from solver.eigen.reduced import build_reduced, reduced_basis
+from solver import build_model, compute_modes, load_preset, mac
+from solver.eigen.reduced import ReducedModel, build_reduced, reduced_basis
 from solver.static.equilibrium import solve_loaded
 
 TEST_LOADS = (700.0, 2300.0, 3900.0)
@@ -35,19 +42,25 @@ def _timed(fn):
     return out, time.perf_counter() - w, time.process_time() - c
 
 
-def run(name: str, *, n_modes: int, samples: int, repeat: int, max_load: float) -> None:
-    pr = load_preset(name)
-    print(
-        f"\n== {name}: offline stage ({samples} samples over 0-{max_load:g} N, "
-        f"{n_modes + 20} modes each)  load avg {os.getloadavg()[0]:.1f}"
-    )
+def _offline(pr, *, n_modes: int, samples: int, max_load: float, saved: Path | None):
+    """The offline stage: built (timed, then read back from the cache) or read from ``saved``."""
+    if saved is not None and (saved / f"{pr.name}.npz").exists():
+        arrays = dict(np.load(saved / f"{pr.name}.npz"))
+        print(f"offline: read from {saved / pr.name}.npz (not timed)")
+        return ReducedModel(
+            model=build_model(pr),
+            loads=arrays["loads"],
+            pressures=arrays["pressures"],
+            arrays=arrays,
+            info={"cache_hit": True},
+        )
     rm, w, c = _timed(
         lambda: build_reduced(pr, max_load=max_load, samples=samples, n_modes=n_modes + 20)
     )
     target = "≤ 120 s" if pr.kind == "torus" else ""
     print(
         f"offline: {w:7.1f} s wall {c:7.1f} s CPU  (samples {np.round(rm.loads).tolist()} N; "
-        f"cache hit {rm.info['cache_hit']})  target {target}"
+        f"cache hit {rm.info['cache_hit']})  target {target}  load avg {os.getloadavg()[0]:.1f}"
     )
     _, w2, c2 = _timed(
         lambda: build_reduced(pr, max_load=max_load, samples=samples, n_modes=n_modes + 20)
@@ -55,6 +68,49 @@ def run(name: str, *, n_modes: int, samples: int, repeat: int, max_load: float) 
     print(
         f"offline again (from the cache, incl. the FE model build): {w2:.1f} s wall {c2:.1f} s CPU"
     )
+    return rm
+
+
+def run(
+    name: str,
+    *,
+    n_modes: int,
+    samples: int,
+    repeat: int,
+    max_load: float,
+    offline: Path | None = None,
+    save: Path | None = None,
+    full: bool = True,
+) -> None:
+    pr = load_preset(name)
+    print(
+        f"\n== {name}: offline stage ({samples} samples over 0-{max_load:g} N, "
+        f"{n_modes + 20} modes each)  load avg {os.getloadavg()[0]:.1f}"
+    )
+    rm = _offline(pr, n_modes=n_modes, samples=samples, max_load=max_load, saved=offline)
+    if save is not None:
+        save.mkdir(parents=True, exist_ok=True)
+        np.savez(save / f"{name}.npz", **{k: np.asarray(v) for k, v in rm.arrays.items()})
+    if not full:
+        print(f"{'F (N)':>6} {'online wall':>11} {'CPU':>6} {'static r':>8} {'eig r':>6} trusted")
+        for F in TEST_LOADS:
+            best = (np.inf, np.inf)
+            for _ in range(repeat):
+                ans, w, c = _timed(lambda F=F: reduced_basis(rm, load=F, n_modes=n_modes))
+                best = min(best, (w, c))
+            el = ~ans.basis.rigid
+            print(
+                f"{F:6.0f} {best[0]:10.2f}s {best[1]:5.2f}s {ans.static_residual:8.2e} "
+                f"{ans.eigen_residuals[el].max():6.2f} {ans.trusted!s:7}  "
+                f"load avg {os.getloadavg()[0]:.1f}"
+            )
+    else:
+        _compare(rm, pr, n_modes=n_modes, repeat=repeat)
+    _sweep(rm, pr, n_modes=n_modes, max_load=max_load)
+
+
+def _compare(rm, pr, *, n_modes: int, repeat: int) -> None:
+    """Online answers against the full solve at the test loads."""
     print(
         f"{'F (N)':>6} {'online wall':>11} {'CPU':>6} {'full wall':>9} {'CPU':>6} {'ratio':>6} "
         f"{'max df/f':>9} {'min MAC':>7} {'dδ/δ':>8} {'dF/F':>8} {'dpatch/h':>8} "
@@ -89,7 +145,10 @@ def run(name: str, *, n_modes: int, samples: int, repeat: int, max_load: float) 
             f"{dp:8.2f} {ans.static_residual:8.2e} {ans.eigen_residuals[el].max():6.2f} "
             f"{ans.trusted!s:7}  {os.getloadavg()[0]:.1f}"
         )
-    # a sweep of new loads, as a user dragging the load slider: online time of each
+
+
+def _sweep(rm, pr, *, n_modes: int, max_load: float) -> None:
+    """A sweep of new loads, as a user dragging the load slider: online time of each."""
     sweep = np.linspace(100.0, max_load, 7)
     times = []
     for F in sweep:
@@ -111,12 +170,24 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=4, help="sample loads of the offline stage")
     ap.add_argument("--repeat", type=int, default=3, help="online calls per load (best kept)")
     ap.add_argument("--keep-cache", action="store_true", help="use $TYREMODAL_CACHE as is")
+    ap.add_argument("--save-offline", type=Path, help="store the offline arrays in this folder")
+    ap.add_argument("--offline", type=Path, help="read the offline arrays from this folder")
+    ap.add_argument("--no-full", action="store_true", help="online timings only")
     args = ap.parse_args()
     if not args.keep_cache:
         os.environ["TYREMODAL_CACHE"] = tempfile.mkdtemp(prefix="tyremodal-bench-")
     names = ["tyre-ring"] + ([] if args.quick else ["seed-torus"])
     for name in names:
-        run(name, n_modes=args.modes, samples=args.samples, repeat=args.repeat, max_load=4500.0)
+        run(
+            name,
+            n_modes=args.modes,
+            samples=args.samples,
+            repeat=args.repeat,
+            max_load=4500.0,
+            offline=args.offline,
+            save=args.save_offline,
+            full=not args.no_full,
+        )
 
 
 if __name__ == "__main__":
