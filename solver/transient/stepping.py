@@ -42,11 +42,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..results_io import SavedResult
 from ..rolling.rotating import RotatingModel, rotating_model
 from ..rolling.speed import kmh_from_omega, rolling_radius_of
 from ..rolling.stability import StabilityReport, check_stable
 from ..rolling.steady_load import steady_rolling_force
 from ..threads import one_blas_thread
+from .contact_set import ActiveSetContact
 from .excitation import PointForce
 from .road_profiles import RoadProfile, flat, heights
 
@@ -66,7 +68,7 @@ class Cancelled(RuntimeError):
 
 
 @dataclass(frozen=True, eq=False)
-class TransientResult:
+class TransientResult(SavedResult):
     """Time histories of a transient simulation (SI units).
 
     Attributes
@@ -108,6 +110,18 @@ class TransientResult:
     info : dict
     stability : StabilityReport or None
         Stability of the stepped linear system at Ω (:mod:`solver.rolling.stability`).
+    context : dict
+        Where the result comes from, JSON-ready (:meth:`with_context`), printed after
+        :meth:`to_dict`'s own fields.
+
+    Notes
+    -----
+    :meth:`to_dict` is the ``tyremodal simulate --json`` summary; :meth:`save` / :meth:`load`
+    write and read every field as npz, the saved stepped state of ``history`` included, so
+    η and η̇ are rebuilt exactly (:mod:`solver.results_io`); :meth:`to_csv` writes the time
+    series (``time_s``, ``contact_force_n``, ``patch_length_m``, ``hub_force_{x,y,z}_n``, and
+    ``centre_u{x,y,z}_m`` / ``node{N}_u{x,y,z}_m`` per output node). Plots:
+    ``explorer.plots.plot_transient``.
     """
 
     time: np.ndarray
@@ -128,6 +142,7 @@ class TransientResult:
     road: str
     info: dict = field(default_factory=dict)
     stability: StabilityReport | None = None
+    context: dict = field(default_factory=dict)
 
     @property
     def modal(self) -> np.ndarray:
@@ -160,6 +175,28 @@ class TransientResult:
             "rms_hub_force_n": float(np.sqrt(np.mean(hub**2))),
             "wall_time_s": float(self.wall_time),
         }
+
+    def to_dict(self) -> dict:
+        """The CLI's ``--json`` object: :meth:`summary`, then the context."""
+        own = self.summary()
+        return own | {k: v for k, v in self.context.items() if k not in own}
+
+    def csv_columns(self) -> list[tuple[str, np.ndarray]]:
+        """The time series: total contact force (N), patch length (m), hub force (N) and the
+        displacement of every output node (m)."""
+        axes = "xyz"[: self.hub_force.shape[0]]
+        cols = [
+            ("time_s", self.time),
+            ("contact_force_n", self.total_contact_force),
+            ("patch_length_m", self.patch_length),
+        ]
+        cols += [(f"hub_force_{c}_n", self.hub_force[i]) for i, c in enumerate(axes)]
+        centre = self.info.get("centre_node")
+        for k, node in enumerate(np.asarray(self.output_nodes).tolist()):
+            name = "centre" if node == centre else f"node{node}"
+            dims = "xyz"[: self.displacement.shape[1]]
+            cols += [(f"{name}_u{c}_m", self.displacement[k, i]) for i, c in enumerate(dims)]
+        return cols
 
 
 def spectrum(signal: np.ndarray, dt: float, *, method: str = "welch", nperseg: int | None = None):
@@ -201,127 +238,6 @@ def _candidates(basis, margin: float, road: RoadProfile | None):
     if basis.road is None or basis.road.nodes.size == 0 or road is None:
         return np.zeros(0, dtype=int)
     return np.flatnonzero(basis.road.penetration > -margin)
-
-
-def solve_contact(
-    k: np.ndarray, gstar: np.ndarray, D: np.ndarray, active: np.ndarray | None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Contact forces f (N) with f = k max(g* − D f, 0), by active-set iteration.
-
-    ``k`` (N/m) the road springs, ``gstar`` (m) the gaps with no contact force, ``D`` (m/N) the
-    dense compliance of the candidate nodes, ``active`` the first guess of the nodes in contact.
-    Returns the forces and the final active set.
-    """
-    f, _, active = _ContactSolver(k, D).solve(gstar, active)
-    return f, active
-
-
-class _ContactSolver:
-    """Per-step contact residual r = k (max(g, 0) − s g), g = g* − D r, by active sets.
-
-    ``s`` flags the nodes whose springs k are already inside the linear system (the static
-    patch); with s = 0 this is the plain contact force f = k max(g* − D f, 0). For a set A of
-    nodes in contact, r = K_d g with K_d = diag(k (1_A − s)), so (I + K_d D) r = K_d g*. The
-    operator of each set is computed once and cached (the set changes only when a node enters
-    or leaves the patch); when A equals the static patch, r = 0 and nothing is solved.
-    """
-
-    def __init__(
-        self,
-        k: np.ndarray,
-        D: np.ndarray,
-        s: np.ndarray | None = None,
-        P: np.ndarray | None = None,
-        max_cache: int = 4096,
-    ):
-        self.k, self.D, self.cache, self.max_cache = k, D, {}, max_cache
-        self.s = np.zeros(k.size, dtype=bool) if s is None else s.astype(bool)
-        self.P = np.zeros((0, k.size)) if P is None else P
-        self.zero = np.zeros(k.size)
-
-    def _operator(self, active):
-        key = active.tobytes()
-        op = self.cache.get(key)
-        if op is None:
-            kd = self.k * (active.astype(float) - self.s)
-            a = np.flatnonzero(kd)
-            A = np.eye(a.size) + kd[a, None] * self.D[np.ix_(a, a)]
-            # only the columns of the nodes off their static state are ever needed
-            op = (
-                a,
-                np.linalg.solve(A, np.diag(kd[a])),
-                np.ascontiguousarray(self.D[:, a]),
-                self.P[:, a],
-            )
-            if len(self.cache) < self.max_cache:
-                self.cache[key] = op
-        return op
-
-    def stepper(self, beta: np.ndarray):
-        """Prepare :meth:`step` for the stepping loop: ``beta`` (nz,) weighs the modal force of
-        a contact residual in the next step's state (see :func:`simulate`)."""
-        self.s_key = self.s.tobytes()
-        self.p_beta = beta[:, None] * self.P
-        self.steps = {}
-
-    def step(self, gstar):
-        """One time step's contact: (g, a, g*_a, op), with a = None when no node is off its
-        static state (then r = 0 and g = g*). For a set a: r_a = op[1] @ g*_a and the next
-        step's modal force β ⊙ P r = op[3] @ g*_a.
-
-        The hot path of :func:`simulate`: a set that holds over several steps costs one lookup.
-        """
-        active = gstar > 0
-        key = active.tobytes()
-        if key == self.s_key:
-            return gstar, None, None, None
-        for _ in range(50):
-            op = self.steps.get(key)
-            if op is None:
-                a, inv, d_a, _ = self._operator(active)
-                # g = g* - D_a r_a and β P r with r_a = inv g*_a folded into one product each
-                op = (a, inv, d_a @ inv, self.p_beta[:, a] @ inv)
-                if len(self.steps) < self.max_cache:
-                    self.steps[key] = op
-            a = op[0]
-            if not a.size:
-                return gstar, None, None, None
-            ga = gstar[a]
-            g = gstar - op[2] @ ga
-            new_key = (g > 0).tobytes()
-            if new_key == key:
-                break
-            key = new_key
-            active = g > 0
-        return g, a, ga, op
-
-    def solve(self, gstar, active):
-        """Returns (r, g, active)."""
-        r, g, active, _ = self.solve_projected(gstar, active)
-        return r, g, active
-
-    def solve_projected(self, gstar, active):
-        """Returns (r, g, active, P r) with P r None when r = 0."""
-        new = gstar > 0
-        if not np.any(new ^ self.s):  # the static patch, unchanged: nothing to solve
-            return self.zero, gstar, new, None
-        active = new
-        r, g, pr = self.zero, gstar, None
-        for _ in range(50):
-            a, op, d_a, p_a = self._operator(active)
-            if a.size:
-                ra = op @ gstar[a]
-                g = gstar - d_a @ ra
-                r = np.zeros(self.k.size)
-                r[a] = ra
-                pr = p_a @ ra if p_a.shape[0] else None
-            else:
-                r, g, pr = self.zero, gstar, None
-            new = g > 0
-            if np.array_equal(new, active):
-                return r, g, active, pr
-            active = new
-        return r, g, active, pr
 
 
 @dataclass(frozen=True, eq=False)
@@ -429,10 +345,10 @@ def _interleaved(a: np.ndarray) -> np.ndarray:
 def transient_operators(rot: RotatingModel, *, candidates: np.ndarray, dt: float):
     """The :class:`TransientOperators` of a model, candidate set and step, built once.
 
-    Memoised on the model (``rot._cache``, so they live exactly as long as the model): a second
-    simulation at the same speed, candidate set and step does no set-up at all. The first call
-    diagonalises the linear system: the reduced model plus the static patch's road springs
-    Φ_cᵀ K_A Φ_c (a second rotating model, also kept on ``rot``).
+    Memoised on the model (:meth:`RotatingModel.memo`, so they live exactly as long as the
+    model): a second simulation at the same speed, candidate set and step does no set-up at
+    all. The first call diagonalises the linear system: the reduced model plus the static
+    patch's road springs Φ_cᵀ K_A Φ_c (a second rotating model, also kept on ``rot``).
 
     Parameters
     ----------
@@ -444,11 +360,7 @@ def transient_operators(rot: RotatingModel, *, candidates: np.ndarray, dt: float
     """
     cand = np.asarray(candidates, dtype=int)
     key = ("transient-ops", cand.tobytes(), float(dt))
-    ops = rot._cache.get(key)
-    if ops is None:
-        ops = _build_operators(rot, cand, float(dt))
-        rot._cache[key] = ops
-    return ops
+    return rot.memo(key, lambda: _build_operators(rot, cand, float(dt)))
 
 
 def _build_operators(rot: RotatingModel, cand: np.ndarray, dt: float) -> TransientOperators:
@@ -465,18 +377,16 @@ def _build_operators(rot: RotatingModel, cand: np.ndarray, dt: float) -> Transie
         # the nodes that leave or join the patch are left to the per-step contact solve
         lin = rot
         if np.any(static_on):
-            key = ("transient-linear", cand.tobytes())
-            lin = rot._cache.get(key)
-            if lin is None:
-                k_road = phi_c.T @ (k_lin[:, None] * phi_c)
-                lin = rotating_model(
+            lin = rot.memo(
+                ("transient-linear", cand.tobytes()),
+                lambda: rotating_model(
                     b,
                     rot.speed,
                     damping=rot.damping,
-                    extra_stiffness=k_road,
+                    extra_stiffness=phi_c.T @ (k_lin[:, None] * phi_c),
                     centrifugal=rot.centrifugal,
-                )
-                rot._cache[key] = lin
+                ),
+            )
         lam, V, Vinv = lin.diagonalise()
         # a real system's modes come in conjugate pairs: step one of each and double its real
         # part (exact, half the work); with real eigenvalues (overdamped modes) keep them all
@@ -636,6 +546,64 @@ def simulate(
     first call only. ``TYREMODAL_NUMBA`` chooses the step loop (``info["kernel"]``): ``auto``
     (default), ``1`` compiled, ``0`` numpy; see :func:`_kernel`.
     """
+    t0 = time.perf_counter()
+    plan = _plan(
+        rot,
+        duration=duration,
+        dt=dt,
+        road=road,
+        contact=contact,
+        margin=margin,
+        save_every=save_every,
+        output_nodes=output_nodes,
+        allow_unstable=allow_unstable,
+    )
+    forcing = _Forcing(rot, plan, forces)
+    state = _initial_state(rot, plan, forcing, initial_modal, initial_velocity)
+    out = _Outputs(rot, plan, state)
+    kernel = _kernel(plan.nsteps)  # the compiled loop, or None for the numpy loop
+    compiled = kernel is not None
+    t_loop = time.perf_counter()
+    _step_all(plan, forcing, state, out, kernel or _numpy_kernel(plan.ops), progress, cancel)
+    t_loop = time.perf_counter() - t_loop
+    return _result(rot, plan, out, wall=time.perf_counter() - t0, t_loop=t_loop, compiled=compiled)
+
+
+@dataclass(frozen=True, eq=False)
+class _Plan:
+    """What one run of :func:`simulate` steps: its validated options, the contact candidates
+    and their :class:`TransientOperators`, and the output nodes."""
+
+    dt: float
+    nsteps: int
+    save_every: int
+    road: RoadProfile | None
+    ops: TransientOperators
+    stability: StabilityReport | None
+    radius: float
+    v_belt: float
+    centre: int
+    outs: np.ndarray
+    out_dofs: np.ndarray
+
+    @property
+    def nsave(self) -> int:
+        return self.nsteps // self.save_every + 1
+
+
+def _plan(
+    rot: RotatingModel,
+    *,
+    duration: float,
+    dt: float | None,
+    road: RoadProfile | None,
+    contact: bool,
+    margin: float,
+    save_every: int | None,
+    output_nodes: Sequence[int],
+    allow_unstable: bool,
+) -> _Plan:
+    """Set-up of :func:`simulate`: validation, candidates, operators, output nodes."""
     if rot.extra_stiffness is not None and np.any(rot.extra_stiffness):
         raise ValueError(
             "the rotating model already contains road springs (extra_stiffness): the transient "
@@ -644,12 +612,11 @@ def simulate(
     b = rot.basis
     if not (np.isfinite(duration) and duration > 0):
         raise ValueError(f"duration = {duration!r} s must be > 0")
-    fmax = float(b.frequencies_hz.max())
     if road is None and b.load > 0:
         road = flat()
     if not contact:
         road = None
-    del fmax  # the linear part is exact at any step: no stability or resolution limit from it
+    # the linear part is exact at any step: no stability or resolution limit from it
     dt = float(dt) if dt is not None else 1e-4
     if not (np.isfinite(dt) and dt > 0):
         raise ValueError(f"dt = {dt!r} s must be > 0")
@@ -660,54 +627,92 @@ def simulate(
         save_every = max(1, round(1e-4 / dt))
     if save_every < 1:
         raise ValueError(f"save_every = {save_every} must be >= 1")
-    t0 = time.perf_counter()
-    kernel = _kernel(nsteps)  # the compiled loop, or None for the numpy loop
-    m = rot.nmodes
-    phi = b.shapes
-    dim = b.dim
     radius = rolling_radius_of(rot)
-    v_belt = rot.speed * radius
-    cand = _candidates(b, margin, road)
-    ops = transient_operators(rot, candidates=cand, dt=dt)
-    nz, nc = ops.nz, cand.size
-    k_c, gap0, static_on, x_c = ops.stiffness, ops.gap0, ops.static_on, ops.x
-    W2, q_static, lin, pct_lin = ops.W2, ops.q_static, ops.lin, ops.pct_lin_ri
-    k_road = k_c[lin]
+    ops = transient_operators(rot, candidates=_candidates(b, margin, road), dt=dt)
     stability = check_stable(ops.system, allow_unstable=allow_unstable)
-
     centre = int(
         b.tread_nodes[np.argmin(np.abs(np.angle(np.exp(1j * (b.tread_beta + np.pi / 2)))))]
     )
     outs = np.unique(np.concatenate([[centre], np.asarray(output_nodes, dtype=int)]))
-    out_dofs = (dim * outs[:, None] + np.arange(dim)).ravel()
+    return _Plan(
+        dt=dt,
+        nsteps=nsteps,
+        save_every=save_every,
+        road=road,
+        ops=ops,
+        stability=stability,
+        radius=radius,
+        v_belt=rot.speed * radius,
+        centre=centre,
+        outs=outs,
+        out_dofs=(b.dim * outs[:, None] + np.arange(b.dim)).ravel(),
+    )
 
-    space = [f for f in forces if f.fixed_to == "space"]
-    moving = [f for f in forces if f.fixed_to == "material"]
-    p_space = [W2 @ (phi.T @ f.distribution(b, 0.0, rot.speed)) for f in space]
 
-    def forcing(ts, q_ch):
-        """All that does not depend on the response, for many steps at once: returns the gaps
-        under the road, and writes the generalised force (rolling load, road on the linear
-        springs, forces) into ``q_ch`` (len(ts), nz)."""
+class _Forcing:
+    """All that does not depend on the response, for many steps at once (:meth:`__call__`)."""
+
+    def __init__(self, rot: RotatingModel, plan: _Plan, forces: Sequence[PointForce]):
+        ops = plan.ops
+        self.rot, self.plan = rot, plan
+        self.space = [f for f in forces if f.fixed_to == "space"]
+        self.moving = [f for f in forces if f.fixed_to == "material"]
+        b = rot.basis
+        self.p_space = [
+            ops.W2 @ (b.shapes.T @ f.distribution(b, 0.0, rot.speed)) for f in self.space
+        ]
+        self.k_road = ops.stiffness[ops.lin]
+
+    def __call__(self, ts: np.ndarray, q_ch: np.ndarray) -> np.ndarray:
+        """The gaps under the road (len(ts), nc); writes the generalised force (rolling load,
+        road on the linear springs, forces) into ``q_ch`` (len(ts), nz)."""
+        ops, road, rot = self.plan.ops, self.plan.road, self.rot
+        b = rot.basis
+        nc = ops.candidates.size
         if nc and road is not None:
-            r_ch = heights(road, x_c, ts, v_belt)
-            gap_ch = np.ascontiguousarray(gap0[None, :] + r_ch)
+            r_ch = heights(road, ops.x, ts, self.plan.v_belt)
+            gap_ch = np.ascontiguousarray(ops.gap0[None, :] + r_ch)
             # the road under the static patch's springs, as a real product on the interleaved
             # (re, im) view of P_cᵀ: no complex upcast
-            np.matmul(k_road[None, :] * r_ch[:, lin], pct_lin, out=q_ch.view(float))
-            q_ch += q_static[None, :]
+            np.matmul(self.k_road[None, :] * r_ch[:, ops.lin], ops.pct_lin_ri, out=q_ch.view(float))
+            q_ch += ops.q_static[None, :]
         else:
-            gap_ch = np.ascontiguousarray(np.broadcast_to(gap0, (ts.size, nc)))
-            q_ch[:] = q_static[None, :]
-        for f, p in zip(space, p_space, strict=True):
+            gap_ch = np.ascontiguousarray(np.broadcast_to(ops.gap0, (ts.size, nc)))
+            q_ch[:] = ops.q_static[None, :]
+        for f, p in zip(self.space, self.p_space, strict=True):
             q_ch += np.array([f.signal(t) for t in ts])[:, None] * p[None, :]
-        for f in moving:
+        for f in self.moving:
             q_ch += np.array(
-                [(W2 @ (phi.T @ f.distribution(b, t, rot.speed))) * f.signal(t) for t in ts]
+                [
+                    (ops.W2 @ (b.shapes.T @ f.distribution(b, t, rot.speed))) * f.signal(t)
+                    for t in ts
+                ]
             )
         return gap_ch
 
-    z = np.zeros(nz, dtype=complex)
+
+@dataclass(eq=False)
+class _State:
+    """The stepped state of :func:`simulate` (updated in place by the loop).
+
+    The state stepped is z* = z − γ₁ P r (z before this step's contact residual r): then
+    z*_{k+1} = e^{λΔt} z*_k + u_k + β P r_k, u_k = (γ₀−γ₁) q^e_k + γ₁ q^e_{k+1},
+    β = e^{λΔt} γ₁ + γ₀ − γ₁, with q^e the response-independent force, computed for a whole
+    chunk at once; and the contact's free gap g* = gap − Re(A_c z*). z itself is rebuilt for
+    the saved steps only.
+    """
+
+    zs: np.ndarray  # z*, complex (nz,)
+    pb: np.ndarray  # β P r of the previous step, complex (nz,)
+    q: np.ndarray  # q^e of the last step taken, complex (nz,)
+    g: np.ndarray  # the start's gaps (nc,)
+
+
+def _initial_state(rot, plan: _Plan, forcing: _Forcing, initial_modal, initial_velocity):
+    """The start: the road as it is at t = 0 (explicit, no step taken yet)."""
+    ops, m = plan.ops, rot.nmodes
+    nc = ops.candidates.size
+    z = np.zeros(ops.nz, dtype=complex)
     if initial_modal is not None or initial_velocity is not None:
         x0 = np.concatenate(
             [
@@ -716,113 +721,133 @@ def simulate(
             ]
         )
         z = ops.Vinv @ x0
-    nsave = nsteps // save_every + 1
-    zs_out = np.empty((nsave, nz), dtype=complex)  # a row per saved step: contiguous writes
-    fc_out = np.empty((nsave, nc))  # contact force (N)
-    r_out = np.empty((nsave, nc))  # residual of the springs outside the linear system (N)
-
-    # start: the road as it is at t = 0 (explicit, no step taken yet)
-    q_start = np.empty((1, nz), dtype=complex)
+    q_start = np.empty((1, ops.nz), dtype=complex)
     gap_start = forcing(np.zeros(1), q_start)
     g = gap_start[0] - ops.ac_ri @ z.view(float) if nc else np.zeros(0)
-    r = k_c * (np.maximum(g, 0.0) - static_on * g)  # the springs not in the linear system
-    # The state stepped is z* = z - γ₁ P r (z before this step's contact residual r): then
-    #   z*_{k+1} = e^{λΔt} z*_k + u_k + β P r_k,  u_k = (γ₀-γ₁) q^e_k + γ₁ q^e_{k+1},
-    #   β = e^{λΔt} γ₁ + γ₀ - γ₁,
-    # with q^e the response-independent force, computed for a whole chunk at once; and the
-    # contact's free gap g* = gap - Re(A_c z*). z itself is rebuilt for the saved steps only.
+    # the springs not in the linear system
+    r = ops.stiffness * (np.maximum(g, 0.0) - ops.static_on * g)
     zs = z.copy()
-    pb = np.zeros(nz, dtype=complex)  # β P r of the previous step
-    q = q_start[0]
+    pb = np.zeros(ops.nz, dtype=complex)
     if nc and np.any(r):
         zs = z - ops.gamma1 * (ops.Pc @ r)
         pb = ops.beta * (ops.Pc @ r)
-    zs_out[0] = zs  # z* of the start (z = z* + γ₁ P r is rebuilt below)
-    compiled = kernel is not None
-    if kernel is None:
-        kernel = _numpy_kernel(ops)
-    zs_ri, pb_ri, zs_out_ri = zs.view(float), pb.view(float), zs_out.view(float)
-    e_ri, b0_ri, g1_ri = ops.E.view(float), ops.b0.view(float), ops.gamma1.view(float)
-    s_f = static_on.astype(float)
-    # outputs as rows on z*, projected by the loop at the saved steps: the displacement of the
-    # output nodes and the hub force; η and η̇ of all modes only when asked for (lazily)
-    v_o = np.hstack([phi[out_dofs], np.zeros((out_dofs.size, m))])
-    proj = np.ascontiguousarray(np.vstack([v_o @ ops.v_ri, ops.hub_z]))
-    proj_r = np.ascontiguousarray(np.vstack([v_o @ ops.v_g1p, ops.hub_r]))
-    proj_f = np.ascontiguousarray(np.vstack([np.zeros((out_dofs.size, nc)), ops.hub_f]))
-    y_out = np.empty((nsave, proj.shape[0]))
-    _save_rows(
-        slice(0, 1), g[None, :], k_c, s_f, proj, proj_r, proj_f, zs_out_ri, fc_out, r_out, y_out
-    )
+    return _State(zs=zs, pb=pb, q=q_start[0], g=g)
+
+
+class _Outputs:
+    """The saved rows of a run: z* (from which η, η̇ are rebuilt), the contact force and
+    residual, and the output rows (node displacements and hub force) projected on z*."""
+
+    def __init__(self, rot: RotatingModel, plan: _Plan, state: _State):
+        ops, nsave = plan.ops, plan.nsave
+        nc, m = ops.candidates.size, rot.nmodes
+        self.zs = np.empty((nsave, ops.nz), dtype=complex)  # a row per saved step
+        self.fc = np.empty((nsave, nc))  # contact force (N)
+        self.r = np.empty((nsave, nc))  # residual of the springs outside the linear system (N)
+        self.zs[0] = state.zs  # z* of the start (z = z* + γ₁ P r is rebuilt below)
+        self.s_f = ops.static_on.astype(float)
+        # outputs as rows on z*, projected by the loop at the saved steps: the displacement of
+        # the output nodes and the hub force; η and η̇ of all modes only when asked for (lazily)
+        phi_o = rot.basis.shapes[plan.out_dofs]
+        v_o = np.hstack([phi_o, np.zeros((plan.out_dofs.size, m))])
+        self.proj = np.ascontiguousarray(np.vstack([v_o @ ops.v_ri, ops.hub_z]))
+        self.proj_r = np.ascontiguousarray(np.vstack([v_o @ ops.v_g1p, ops.hub_r]))
+        self.proj_f = np.ascontiguousarray(
+            np.vstack([np.zeros((plan.out_dofs.size, nc)), ops.hub_f])
+        )
+        self.y = np.empty((nsave, self.proj.shape[0]))
+        self.zs_ri = self.zs.view(float)
+        _save_rows(slice(0, 1), state.g[None, :], ops.stiffness, *self.rows())
+
+    def rows(self) -> tuple:
+        """The kernel's output arguments after k and s."""
+        return (self.s_f, self.proj, self.proj_r, self.proj_f, self.zs_ri, self.fc, self.r, self.y)
+
+
+def _step_all(
+    plan: _Plan, forcing: _Forcing, state: _State, out: _Outputs, kernel, progress, cancel
+):
+    """The loop of :func:`simulate`: the steps in blocks of response-independent terms, each
+    block one kernel call, with progress and cancel checks between blocks."""
+    nsteps, dt = plan.nsteps, plan.dt
     report = max(min(nsteps // 50, 1000), 1)  # progress and cancel checks
     chunk = max(report, 128)  # steps per block of response-independent terms (cache-sized)
-    q_ch = np.empty((chunk + 1, nz), dtype=complex)
-    t_loop = time.perf_counter()
+    q_ch = np.empty((chunk + 1, plan.ops.nz), dtype=complex)
     for c0 in range(1, nsteps + 1, chunk):
         c1 = min(c0 + chunk, nsteps + 1)
-        n = c1 - c0
-        q_ch[0] = q
-        gap_ch = forcing(np.arange(c0, c1) * dt, q_ch[1 : n + 1])
-        kernel(
-            c0,
-            zs_ri,
-            pb_ri,
-            e_ri,
-            b0_ri,
-            g1_ri,
-            q_ch[: n + 1].view(float),
-            gap_ch,
-            ops.ac_ri,
-            k_c,
-            s_f,
-            ops.D,
-            ops.pbt_ri,
-            save_every,
-            proj,
-            proj_r,
-            proj_f,
-            zs_out_ri,
-            fc_out,
-            r_out,
-            y_out,
-        )
-        q = q_ch[n].copy()
+        _step_block(plan, forcing, state, out, kernel, q_ch, c0, c1)
         if progress is not None:
             progress((c1 - 1) / nsteps)
         if cancel is not None and cancel():
             raise Cancelled(f"simulation cancelled at t = {(c1 - 1) * dt:.4g} s")
-    t_loop = time.perf_counter() - t_loop
-    t_out = np.arange(nsave) * (save_every * dt)
-    patch_out = (fc_out > 0) @ (ops.on_line * ops.segment) if nc else np.zeros(nsave)
-    ndo = out_dofs.size
-    disp = np.ascontiguousarray(y_out[:, :ndo].T).reshape(outs.size, dim, nsave)
-    hub = y_out[:, ndo:].T + ops.hub_0[:, None]
-    fc_out = fc_out.T  # (nc, nsave)
-    wall = time.perf_counter() - t0
+
+
+def _step_block(plan, forcing, state, out, kernel, q_ch, c0: int, c1: int) -> None:
+    """Steps c0 … c1 − 1: their forcing, then the kernel (updates ``state`` and ``out``)."""
+    ops, n = plan.ops, c1 - c0
+    q_ch[0] = state.q
+    gap_ch = forcing(np.arange(c0, c1) * plan.dt, q_ch[1 : n + 1])
+    s_f, proj, proj_r, proj_f, zs_out_ri, fc_out, r_out, y_out = out.rows()
+    kernel(
+        c0,
+        state.zs.view(float),
+        state.pb.view(float),
+        ops.E.view(float),
+        ops.b0.view(float),
+        ops.gamma1.view(float),
+        q_ch[: n + 1].view(float),
+        gap_ch,
+        ops.ac_ri,
+        ops.stiffness,
+        s_f,
+        ops.D,
+        ops.pbt_ri,
+        plan.save_every,
+        proj,
+        proj_r,
+        proj_f,
+        zs_out_ri,
+        fc_out,
+        r_out,
+        y_out,
+    )
+    state.q = q_ch[n].copy()
+
+
+def _result(rot, plan: _Plan, out: _Outputs, *, wall: float, t_loop: float, compiled: bool):
+    """The :class:`TransientResult` of a finished run."""
+    ops, nsave, dim = plan.ops, plan.nsave, rot.basis.dim
+    nc = ops.candidates.size
+    t_out = np.arange(nsave) * (plan.save_every * plan.dt)
+    patch_out = (out.fc > 0) @ (ops.on_line * ops.segment) if nc else np.zeros(nsave)
+    ndo = plan.out_dofs.size
+    disp = np.ascontiguousarray(out.y[:, :ndo].T).reshape(plan.outs.size, dim, nsave)
+    hub = out.y[:, ndo:].T + ops.hub_0[:, None]
+    fc_out = out.fc.T  # (nc, nsave)
     return TransientResult(
         time=t_out,
-        history=ModalHistory(zs_out_ri, r_out, ops.v_ri, ops.v_g1p),
+        history=ModalHistory(out.zs_ri, out.r, ops.v_ri, ops.v_g1p),
         displacement=disp,
-        output_nodes=outs,
+        output_nodes=plan.outs,
         contact_nodes=ops.nodes,
         contact_force=fc_out,
         total_contact_force=fc_out.sum(axis=0),
         patch_length=patch_out,
         hub_force=hub,
         speed=rot.speed,
-        belt_speed=v_belt,
-        rolling_radius=radius,
-        dt=dt,
-        steps=nsteps,
+        belt_speed=plan.v_belt,
+        rolling_radius=plan.radius,
+        dt=plan.dt,
+        steps=plan.nsteps,
         wall_time=wall,
-        road=road.name if road is not None else "none",
+        road=plan.road.name if plan.road is not None else "none",
         info={
             "candidates": int(nc),
-            "centre_node": centre,
+            "centre_node": plan.centre,
             "stepping_seconds": t_loop,
             "kernel": "numba" if compiled else "numpy",
         },
-        stability=stability,
+        stability=plan.stability,
     )
 
 
@@ -856,7 +881,7 @@ def _numpy_kernel(ops: TransientOperators):
     """The step loop in numpy, with :func:`solver.transient.kernel.step_chunk`'s arguments:
     used without numba. Each active set's contact operator is computed once per call and
     cached (the set changes only when a node enters or leaves the patch)."""
-    solver = _ContactSolver(ops.stiffness, ops.D, ops.static_on, ops.Pc)
+    solver = ActiveSetContact(ops.stiffness, ops.D, static=ops.static_on, rows=ops.Pc)
     solver.stepper(ops.beta)
     E, b0, g1 = ops.E, ops.b0, ops.gamma1
     ac_ri, step = ops.ac_ri, solver.step
