@@ -49,6 +49,7 @@ from .panels import (
 from .panels.base import Panel, resend
 from .panels.campbell import CampbellPanel
 from .panels.dispersion import DispersionPanel
+from .panels.downloads import DownloadsPanel
 from .panels.frf import FRFPanel
 from .panels.modes import ModesPanel
 from .panels.transient import TransientPanel
@@ -181,7 +182,7 @@ class ExplorerApp:
         self._build_gui()
         self.tyre_view = ViserTyreView(self.server, light=light)
         figures = (CampbellPanel(), FRFPanel(), DispersionPanel())
-        for panel in (ModesPanel(), *figures, TransientPanel()):
+        for panel in (ModesPanel(), *figures, TransientPanel(), DownloadsPanel()):
             self.add_panel(panel)
         self.worker = Worker(
             self.slot, self._compute, on_error=self._on_error, cancel_event=self.cancel_event

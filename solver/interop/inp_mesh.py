@@ -35,8 +35,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..eigen.modes import ModalBasis
-from ..fe.assembly import SparsePattern, element_dofs, quadrature
-from ..fe.elasticity import Material, internal_force_and_tangent, mass_matrices
+from ..fe.assembly import Quadrature, SparsePattern, element_dofs, quadrature
+from ..fe.elasticity import Material, MaterialSet, internal_force_and_tangent, mass_matrices
 from ..fe.mesh import StructuredMesh
 from .matrices import (
     InteropError,
@@ -49,9 +49,12 @@ from .matrices import (
 
 __all__ = ["InpDeck", "SolidModel", "read_inp", "solid_basis", "solid_model", "write_inp_hex27"]
 
-NODES_PER_TYPE = {"C3D27": 27, "CAX8": 8, "CAX8R": 8, "CAX4": 4, "CAX4R": 4}
-"""Element types read (name -> nodes per element): the 3D solid, and axisymmetric sections
-(:mod:`solver.interop.revolve` turns those into C3D27 solids)."""
+NODES_PER_TYPE = {
+    "C3D27": 27, "CAX8": 8, "CAX8R": 8, "CAX4": 4, "CAX4R": 4, "C3D20": 20, "C3D8": 8,
+}  # fmt: skip
+"""Element types read (name -> nodes per element): the 3D solids, and axisymmetric sections
+(:mod:`solver.interop.revolve` turns those into C3D27 solids, as
+:mod:`solver.interop.hex_upgrade` does the 8- and 20-node hexahedra)."""
 
 # Abaqus C3D27 local node -> (ξ, η, ζ)
 C3D27_NODES = np.array(
@@ -285,6 +288,14 @@ class SolidModel:
     tread_nodes, tread_beta : ndarray
         The tread line (nodes at the largest radius nearest the mid-plane) by angle (rad).
     source : str
+    quad, pattern : Quadrature, SparsePattern
+        Quadrature data and sparse pattern of the mesh (for the nonlinear operators).
+    material_set : MaterialSet
+        The material of each element.
+    tread_facets : ndarray of int
+        scikit-fem facet index of each tread face (``tread_faces`` rows).
+    connectivity : ndarray of int, shape (nel, 27)
+        Our node indices per element in the file's (Abaqus C3D27) order.
     """
 
     mesh: StructuredMesh
@@ -299,6 +310,11 @@ class SolidModel:
     tread_nodes: np.ndarray
     tread_beta: np.ndarray
     source: str
+    quad: Quadrature | None = None
+    pattern: SparsePattern | None = None
+    material_set: MaterialSet | None = None
+    tread_facets: np.ndarray | None = None
+    connectivity: np.ndarray | None = None
 
     @property
     def coords(self) -> np.ndarray:
@@ -401,6 +417,11 @@ def solid_model(
     """
     deck = path_or_deck if isinstance(path_or_deck, InpDeck) else read_inp(path_or_deck)
     src = deck.source
+    if deck.element_type.startswith("C3D") and deck.element_type != "C3D27":
+        raise InteropError(
+            f"{src}: {deck.element_type} elements: complete them to C3D27 first "
+            "(solver.interop.hex_upgrade.upgrade_to_c3d27)"
+        )
     if deck.element_type != "C3D27":
         raise InteropError(
             f"{src}: {deck.element_type} elements are an axisymmetric section: revolve it into "
@@ -448,20 +469,9 @@ def solid_model(
     quad = quadrature(mesh)
     ndof = mesh.ndof
     pattern = SparsePattern(element_dofs(quad.nodes, 3), ndof)
-    nloc = quad.nodes.shape[1] * 3
-    ke = np.empty((quad.nodes.shape[0], nloc, nloc))
-    me = np.empty_like(ke)
-    for m in range(len(names)):
-        sel = np.flatnonzero(mat_of == m)
-        if sel.size == 0:
-            continue
-        sub = type(quad)(
-            N=quad.N[sel], dN=quad.dN[sel], weight=quad.weight[sel], X=quad.X[sel],
-            nodes=quad.nodes[sel],
-        )  # fmt: skip
-        mat = materials[list(materials)[m]]
-        ke[sel] = internal_force_and_tangent(sub, mat, None)[1]
-        me[sel] = mass_matrices(sub, mat)
+    mset = MaterialSet(materials=tuple(materials.values()), of_element=mat_of)
+    ke = internal_force_and_tangent(quad, mset, None)[1]
+    me = mass_matrices(quad, mset)
     K = pattern.assemble(ke)
     M = pattern.assemble(me)
     ours = {int(p): i for i, p in enumerate(node_of_dof)}
@@ -489,7 +499,21 @@ def solid_model(
         tread_nodes=tnodes[line],
         tread_beta=beta,
         source=src,
+        quad=quad,
+        pattern=pattern,
+        material_set=mset,
+        tread_facets=facet_ids,
+        connectivity=_our_connectivity(deck, node_of_dof),
     )
+
+
+def _our_connectivity(deck: InpDeck, node_of_dof: np.ndarray) -> np.ndarray:
+    """The deck's connectivity in our node indices (``node_of_dof``: our node -> table row)."""
+    ours = np.empty(node_of_dof.size, dtype=np.int64)
+    ours[node_of_dof] = np.arange(node_of_dof.size)
+    pos = deck.nodes.positions()
+    rows = np.vectorize(pos.__getitem__, otypes=[np.int64])(deck.connectivity)
+    return ours[rows]
 
 
 def _tread_faces(skm, coords: np.ndarray) -> np.ndarray:
@@ -524,6 +548,38 @@ def _face_nodes(skm, corners: np.ndarray, facet_ids: np.ndarray) -> np.ndarray:
             ids = [edges.get(tuple(sorted(k))) for k in corners[:, [a, b]].tolist()]
             out.append(nv + np.array([i for i in ids if i is not None], dtype=np.int64))
     return np.unique(np.concatenate(out))
+
+
+def facet_patches(skm, facet_ids: np.ndarray) -> np.ndarray:
+    """The 9 nodes of each given facet of a MeshHex2, 3×3 tensor-ordered (``3 a + b``).
+
+    Corners c0..c3 (cyclic, as scikit-fem stores quadrilateral facets) sit at (a, b) = (0, 0),
+    (2, 0), (2, 2), (0, 2); edge nodes between them, the facet-centre node at (1, 1): the
+    layout of :class:`solver.fe.pressure.PressureSurface` and the road's surface weights.
+    """
+    facet_ids = np.asarray(facet_ids, dtype=np.int64)
+    nv = int(skm.t.max()) + 1
+    nedges = skm.edges.shape[1]
+    edges = {tuple(sorted(e)): i for i, e in enumerate(skm.edges.T.tolist())}
+    c = skm.facets[:, facet_ids].T  # (nf, 4), cyclic
+
+    def edge(a: int, b: int) -> np.ndarray:
+        return nv + np.array([edges[tuple(sorted(k))] for k in c[:, [a, b]].tolist()], np.int64)
+
+    out = np.empty((facet_ids.size, 9), dtype=np.int64)
+    out[:, 0], out[:, 6], out[:, 8], out[:, 2] = c[:, 0], c[:, 1], c[:, 2], c[:, 3]
+    out[:, 3], out[:, 7], out[:, 5], out[:, 1] = edge(0, 1), edge(1, 2), edge(2, 3), edge(3, 0)
+    out[:, 4] = nv + nedges + facet_ids
+    return out
+
+
+def boundary_facets_within(skm, nodes: np.ndarray) -> np.ndarray:
+    """Boundary facets of a MeshHex2 all of whose 9 nodes are in ``nodes`` (facet indices)."""
+    bf = skm.boundary_facets()
+    inside = np.zeros(int(skm.t.max()) + 1 + skm.edges.shape[1] + skm.facets.shape[1], bool)
+    nodes = np.asarray(nodes, dtype=np.int64)
+    inside[nodes[nodes < inside.size]] = True
+    return bf[inside[facet_patches(skm, bf)].all(axis=1)]
 
 
 def solid_basis(model: SolidModel, *, n_modes: int, name: str = "imported-solid") -> ModalBasis:
