@@ -37,6 +37,7 @@ from solver.rolling.stability import UnstableSpeedError
 
 from ..plots import gui_images as plots
 from ..recording import APP_MODE, LiveLogger, mode_blueprint, record_mode, rrd_bytes, start_live
+from .compare import SideBySide, partner_index, show_mode_frame
 from .engine import (
     Engine,
     FastResult,
@@ -46,8 +47,10 @@ from .engine import (
     split_summary,
     split_text,
 )
+from .keys import install_shortcuts
 from .panels.base import Panel, resend
-from .scene import ViserTyreView, band_of_faces
+from .panels.campbell_plot import CampbellChart
+from .scene import ViserTyreView
 from .scenes import SCENES, Scene, bryan_split_hz, get_scene
 from .state import (
     FRF_KINDS,
@@ -219,7 +222,9 @@ class CampbellPanel(_ImagePanel):
     follows_selection = True  # the animated mode's branch is highlighted
 
     def build(self, app):
+        self.chart = CampbellChart(app.server.gui)  # interactive: hover names the branch
         super().build(app)
+        self.image.visible = False  # the static figure goes to the export (.zip) only
         gui = app.server.gui
         fs, ff = PARAM_FIELD["max_speed_kmh"], PARAM_FIELD["campbell_fmax_hz"]
         p = app.params
@@ -253,11 +258,12 @@ class CampbellPanel(_ImagePanel):
                 fmax_hz=fast.params.campbell_fmax_hz or None,
             ),
         )
+        self.chart.show(data, fast, app.view.mode_index, title=fast.bundle.preset.name)
         crit = data.critical_speed
         self.note.content = (
             "Branches tracked by MAC over 0–"
-            f"{fast.params.max_speed_kmh:.0f} km/h, labelled n and F(orward) / B(ackward) / "
-            "S(tanding) at the right; green line: current speed; yellow band and dot: "
+            f"{fast.params.max_speed_kmh:.0f} km/h: red forward, blue backward, grey "
+            "standing; green dashed line: current speed; yellow branch and dot: "
             "the animated mode. "
             + (
                 f"**⚠ unstable from "
@@ -399,6 +405,10 @@ class AnimationLoop(threading.Thread):
     def stop(self) -> None:
         self._halt.set()
 
+    def invalidate(self) -> None:
+        """Rebuild the scene at the next frame (another drawer used the tyre view)."""
+        self._bundle = None
+
     def run(self) -> None:
         last = time.monotonic()
         while not self._halt.is_set():
@@ -417,8 +427,11 @@ class AnimationLoop(threading.Thread):
             return
         if app.scene_owner is not None:  # a panel draws the tyre (the transient playback)
             self._bundle = None  # redraw everything once it hands the view back
+            app.side_by_side.suspend()
             return
         view = app.view.snapshot()
+        if app.side_by_side.step(self, res, view, dt):  # forward and backward copies drawn
+            return
         b = res.bundle
         scene = app.tyre_view
         if self._bundle is not b:
@@ -452,16 +465,7 @@ class AnimationLoop(threading.Thread):
         elif not changed:
             return
         amp = view.amplitude_pct / 100.0 * b.radius
-        u_mode = amp * np.real(self._shape * np.exp(1j * self.phase))  # (ns, 3)
-        u = b.static_u + u_mode
-        positions = b.surface.positions(u)
-        if view.colour_by == "amplitude":
-            mag = amp * np.linalg.norm(np.abs(self._shape), axis=1)
-        else:
-            mag = np.linalg.norm(u_mode, axis=1)
-        scalar = mag[b.surface.node_of_vertex]
-        bands = band_of_faces(b.surface.faces, scalar, max(amp, 1e-12), scene.n_bands)
-        scene.show(positions, bands, b.surface.node_reference + u)
+        positions, scalar = show_mode_frame(scene, b, self._shape, self.phase, amp, view.colour_by)
         self.frames += 1
         if res.generation > self.shown_generation:
             self.shown_generation = res.generation
@@ -728,7 +732,8 @@ class ExplorerApp:
             parts.append("Grey spokes: the ring's elastic foundation (sidewall springs).")
         elif b.preset.kind == "ring":
             parts.append("A free ring: no foundation, no road; inflated only.")
-        return " ".join(parts)
+        parts.append(self.side_by_side.describe(fast))
+        return " ".join(p for p in parts if p)
 
     # ------------------------------------------------------------------ life cycle
     @property
@@ -846,13 +851,10 @@ class ExplorerApp:
         res = self.result
         if res is None:
             return self.view.mode_index
-        m = res.modes
-        j = min(self.view.mode_index, m.n.size - 1)
-        other = {"forward": "backward", "backward": "forward"}.get(m.direction[j])
-        cand = [k for k in range(m.n.size) if m.n[k] == m.n[j] and m.direction[k] == other]
-        if not cand:
+        j = min(self.view.mode_index, res.modes.n.size - 1)
+        k = partner_index(res.modes, j)
+        if k is None:
             return j
-        k = int(min(cand, key=lambda k: abs(m.frequencies_hz[k] - m.frequencies_hz[j])))
         self.set_view(mode_index=k)
         return k
 
@@ -873,6 +875,7 @@ class ExplorerApp:
         )
         self.pending_mode = (2, None)  # the start's mode: the lowest n = 2 mode
         self.current_scene = None
+        self.side_by_side.set_enabled(False)
         self.scene_note.content = ""
         with self.muted():
             self.scene_dd.value = NO_SCENE
@@ -1014,6 +1017,7 @@ class ExplorerApp:
             (self.rate, float(v.rate_hz)),
             (self.cycles, int(v.cycles)),
             (self.light_box, bool(self.light)),
+            (self.side_by_side.checkbox, bool(self.side_by_side.enabled)),
             (self.colour_dd, colour),
         ]
         out += [(h, getattr(p, name)) for h, name in self.extra_controls]
@@ -1188,6 +1192,8 @@ class ExplorerApp:
                 icon=viser.Icon.ARROWS_LEFT_RIGHT,
                 hint="the same n travelling the other way",
             )
+            self.shortcuts = install_shortcuts(self)  # Space, N, P, B, R and their legend
+            self.side_by_side = SideBySide(self, mounted=mounted)  # forward | backward copies
             self.view_note = gui.add_markdown("")
             va, vr = VIEW_FIELD["amplitude_pct"], VIEW_FIELD["rate_hz"]
             self.amplitude = gui.add_slider(va.label, va.lo, va.hi, 0.5, 4.0)
@@ -1600,6 +1606,7 @@ class ExplorerApp:
                 release()
         self.pending_mode = (scene.n, scene.direction)
         self.current_scene = scene
+        self.side_by_side.set_enabled(scene.side_by_side)
         with self.muted():
             self.scene_dd.value = scene.title
         self.scene_note.content = f"**{scene.title}.** {scene.text}"

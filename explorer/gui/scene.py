@@ -397,10 +397,16 @@ class ViserTyreView:
         Colour levels of the displacement-magnitude map.
     light : bool
         No shadows (the cheap render setting).
+    root : str
+        Scene-tree path every node of this view hangs under (a frame: :meth:`set_offset` moves
+        the whole view; a second view of the same server needs its own root).
     """
 
-    def __init__(self, server, *, n_bands: int = 10, light: bool = False):
+    def __init__(self, server, *, n_bands: int = 10, light: bool = False, root: str = "/view"):
         self.server = server
+        self.root = root
+        self.offset = 0.0
+        self._root_frame = server.scene.add_frame(root, show_axes=False)
         self.n_bands = n_bands
         self.light = light
         self.colours = band_colours(n_bands)
@@ -447,7 +453,7 @@ class ViserTyreView:
             for k in range(self.n_bands):
                 self._bands.append(
                     scene.add_mesh_simple(
-                        f"/tyre/band_{k:02d}",
+                        f"{self.root}/tyre/band_{k:02d}",
                         dummy,
                         tri,
                         color=tuple(int(c) for c in self.colours[k]),
@@ -459,7 +465,7 @@ class ViserTyreView:
         if foundation and surface.rim_vertices.size:  # a free ring has no rim
             self._static.append(
                 scene.add_mesh_simple(
-                    "/tyre/rim",
+                    f"{self.root}/tyre/rim",
                     surface.rim_vertices.astype(np.float32),
                     surface.rim_faces.astype(np.uint32),
                     color=(165, 170, 180),
@@ -472,7 +478,7 @@ class ViserTyreView:
         if contact.loaded:
             self._static.append(
                 scene.add_box(
-                    "/road",
+                    f"{self.root}/road",
                     color=(72, 74, 82),
                     dimensions=(2.2 * r, 0.01, depth),
                     position=(0.0, contact.road_y - 0.005 - 1e-4, 0.0),
@@ -486,7 +492,7 @@ class ViserTyreView:
         self._spokes = None
         if foundation and surface.spoke_nodes.size:
             self._spokes = scene.add_line_segments(
-                "/tyre/foundation",
+                f"{self.root}/tyre/foundation",
                 self._spoke_points(static_positions),
                 colors=(120, 125, 135),
                 thickness=1.5,
@@ -506,14 +512,14 @@ class ViserTyreView:
         outline = np.stack([corners, np.roll(corners, -1, axis=0)], axis=1)
         return [
             scene.add_point_cloud(
-                "/tyre/contact_patch",
+                f"{self.root}/tyre/contact_patch",
                 pts,
                 colors=PATCH_COLOUR,
                 point_size=0.008,
                 point_shape="circle",
             ),
             scene.add_line_segments(
-                "/tyre/contact_patch_outline",
+                f"{self.root}/tyre/contact_patch_outline",
                 outline,
                 colors=PATCH_COLOUR,
                 thickness=3.0,
@@ -531,20 +537,35 @@ class ViserTyreView:
         self._arrows = []
         z = 0.5 * width + 0.02
         for name, r, sign, colour, start in (
-            ("/arrows/rotation", 1.12 * radius, np.sign(spin), (90, 95, 105), 0.15 * np.pi),
-            ("/arrows/wave", 1.22 * radius, np.sign(wave), WAVE_COLOUR, 0.58 * np.pi),
+            ("rotation", 1.12 * radius, np.sign(spin), (90, 95, 105), 0.15 * np.pi),
+            ("wave", 1.22 * radius, np.sign(wave), WAVE_COLOUR, 0.58 * np.pi),
         ):
             if sign == 0:
                 continue
             self._arrows.append(
                 scene.add_line_segments(
-                    name,
+                    f"{self.root}/arrows/{name}",
                     _arc_arrow(r, z, start, 0.35 * np.pi, sign),
                     colors=colour,
                     thickness=4.0,
                     thickness_units="screen",
                 )
             )
+
+    def set_offset(self, x: float) -> None:
+        """Move the whole view by ``x`` (m) along the scene's x axis (side by side views)."""
+        self.offset = float(x)
+        self._root_frame.position = (self.offset, 0.0, 0.0)
+
+    def clear(self) -> None:
+        """Remove every node of the view (it draws nothing until the next ``set_surface``)."""
+        for h in [*self._bands, *self._static, *self._arrows]:
+            h.remove()
+        self._bands, self._static, self._arrows = [], [], []
+        self._band_faces = [None] * self.n_bands
+        self._last_bands = None
+        self._spokes = None
+        self.surface = None
 
     def set_light(self, light: bool) -> None:
         """Switch shadows on the tyre's meshes (the light render setting has none)."""

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["SCENES", "Scene", "bryan_split_hz", "get_scene", "scene_names"]
+__all__ = ["PAIR_CAMERA", "SCENES", "Scene", "bryan_split_hz", "get_scene", "scene_names"]
 
 
 @dataclass(frozen=True)
@@ -42,6 +42,9 @@ class Scene:
         Top of the Campbell diagram's frequency axis (Hz; 0: automatic).
     transient : dict, optional
         Transient panel inputs (``road`` and its numbers) to run once the scene is loaded.
+    side_by_side : bool
+        Show the forward and backward waves of the mode's order side by side (two copies of
+        the tyre, :mod:`explorer.gui.compare`).
     """
 
     name: str
@@ -57,10 +60,13 @@ class Scene:
     text: str
     campbell_fmax_hz: float = 0.0
     transient: dict | None = None
+    side_by_side: bool = False
 
 
 _SIDE = ((0.0, 0.02, 1.05), (0.0, 0.0, 0.0))
 _PATCH = ((0.30, -0.02, 0.78), (0.0, -0.2, 0.0))
+PAIR_CAMERA = ((0.0, 0.05, 1.75), (0.0, 0.0, 0.0))
+"""Camera (position, look-at; m) wide enough for two tyres side by side."""
 
 SCENES: tuple[Scene, ...] = (
     Scene(
@@ -113,15 +119,17 @@ SCENES: tuple[Scene, ...] = (
         centrifugal=True,
         n=2,
         direction="forward",
-        camera_position=_SIDE[0],
-        camera_look_at=_SIDE[1],
+        camera_position=PAIR_CAMERA[0],
+        camera_look_at=PAIR_CAMERA[1],
         text=(
-            "Rolling at 90 km/h under 3000 N. The animated n = 2 wave travels *with* the "
-            "rotation (black arrow) and has the higher frequency; press *Forward ⇄ backward* "
-            "to toggle to its partner, which travels against the rotation at a lower "
-            "frequency. Under load the road mixes neighbouring orders: the table's purity "
-            "says how much of a mode is its dominant wave."
+            "Rolling at 90 km/h under 3000 N, two copies of the tyre. Left: the n = 2 wave "
+            "that travels *with* the rotation (black arrow), at the higher frequency; right: "
+            "its partner travelling *against* it, lower. Both run on one clock at their own "
+            "frequencies, so the left one runs faster. Under load the road mixes "
+            "neighbouring orders: the table's purity says how much of a mode is its "
+            "dominant wave. *Next mode* (N) steps through the other orders' pairs."
         ),
+        side_by_side=True,
     ),
     Scene(
         name="spin-softening",

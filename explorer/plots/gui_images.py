@@ -14,6 +14,7 @@ from matplotlib.lines import Line2D
 
 __all__ = [
     "campbell_image",
+    "campbell_top_hz",
     "dispersion_image",
     "frf_image",
     "hub_spectrum",
@@ -83,6 +84,17 @@ def campbell_branch(result, speed_kmh: float, radius: float, frequency_hz: float
     return int(np.nanargmin(np.abs(at - frequency_hz)))
 
 
+def campbell_top_hz(result, fmax_hz: float | None = None) -> float:
+    """Top of a Campbell diagram's frequency axis (Hz): ``fmax_hz`` when set (> 0), else
+    1.02 × the lower of the highest branch and 1.25 × the standing tyre's top frequency (the
+    low branches matter)."""
+    if fmax_hz is not None and fmax_hz > 0:
+        return float(fmax_hz)
+    f = result.frequencies_hz
+    f0 = f[0][np.isfinite(f[0])]
+    return float(min(np.nanmax(f), 1.25 * f0.max())) * 1.02 if f0.size else 1.0
+
+
 def campbell_image(
     result,
     speed_kmh: float,
@@ -113,11 +125,7 @@ def campbell_image(
         i, b = np.nonzero(unstable)
         ax.plot(v[i], f[i, b], "x", color="k", ms=4, label="unstable")
     ax.axvline(speed_kmh, color="#2ca02c", lw=1.4, ls="--")
-    # the low branches matter: show up to 1.25 × the standing tyre's top frequency
-    f0 = f[0][np.isfinite(f[0])]
-    top = float(min(np.nanmax(f), 1.25 * f0.max())) * 1.02 if f0.size else 1.0
-    if fmax_hz is not None and fmax_hz > 0:
-        top = float(fmax_hz)
+    top = campbell_top_hz(result, fmax_hz)
     ax.set_ylim(0, top)
     if selected_hz is not None:
         b = campbell_branch(result, speed_kmh, radius, selected_hz)
