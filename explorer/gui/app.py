@@ -1193,7 +1193,7 @@ class ExplorerApp:
                 hint="the same n travelling the other way",
             )
             self.shortcuts = install_shortcuts(self)  # Space, N, P, B, R and their legend
-            self.side_by_side = SideBySide(self, mounted=mounted)  # forward | backward copies
+            self.side_by_side = SideBySide(self, mounted=mounted, legend=colour_legend)
             self.view_note = gui.add_markdown("")
             va, vr = VIEW_FIELD["amplitude_pct"], VIEW_FIELD["rate_hz"]
             self.amplitude = gui.add_slider(va.label, va.lo, va.hi, 0.5, 4.0)

@@ -52,8 +52,9 @@ def pair_indices(modes, index: int) -> tuple[int, int] | None:
     return (j, k) if modes.direction[j] == "forward" else (k, j)
 
 
-def show_mode_frame(view: ViserTyreView, bundle, shape: np.ndarray, phase: float, amp: float,
-                    colour_by: str) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def show_mode_frame(
+    view: ViserTyreView, bundle, shape: np.ndarray, phase: float, amp: float, colour_by: str
+) -> tuple[np.ndarray, np.ndarray]:
     """Draw one frame of a mode on ``view``: the static state plus ``amp`` (m) times the real
     part of the peak-normalised complex ``shape`` (ns, 3) at ``phase`` (rad), coloured by the
     instantaneous displacement magnitude or the shape's amplitude (``colour_by``).
@@ -87,16 +88,21 @@ class SideBySide:
     ----------
     app : ExplorerApp
         Provides ``server``, ``tyre_view`` (the left copy), ``view`` (animation state),
-        ``light``, ``muted``, ``is_muted``, ``user_input`` and ``refresh_texts``.
+        ``light``, ``legend``, ``muted``, ``is_muted``, ``user_input`` and ``refresh_texts``.
     mounted : callable
         ``mounted(preset)``: the tyre is drawn with its rim and foundation springs.
+    legend : callable
+        ``legend(colours, vmax_mm, colour_by)``: the colour legend's HTML (the single view's).
 
     Build it inside the Animation folder (the checkbox goes there).
     """
 
-    def __init__(self, app: Any, *, mounted: Callable[[Any], bool]) -> None:
+    def __init__(
+        self, app: Any, *, mounted: Callable[[Any], bool], legend: Callable[..., str]
+    ) -> None:
         self.app = app
         self.mounted = mounted
+        self.legend = legend
         self.enabled = False
         self.active = False  # two copies on screen now
         self.pair: tuple[int, int] | None = None  # (forward, backward) drawn
@@ -229,9 +235,11 @@ class SideBySide:
         if changed:
             self._shapes = tuple(_unit_shape(b, m, k) for k in pair)
             for tv, k in zip((left, right), pair, strict=True):
-                tv.set_arrows(b.radius, b.surface.width, spin=res.speed,
-                              wave=int(np.sign(m.harmonic[k])))  # fmt: skip
+                wave = int(np.sign(m.harmonic[k]))
+                tv.set_arrows(b.radius, b.surface.width, spin=res.speed, wave=wave)
             self._relabel(res, pair)
+            vmax_mm = view.amplitude_pct / 100.0 * b.radius * 1e3
+            app.legend.content = self.legend(left.colours, vmax_mm, view.colour_by)
             self._key = key
             self.pair = pair
         if view.playing:
@@ -244,8 +252,8 @@ class SideBySide:
         for tv, k, shape in zip((left, right), pair, self._shapes, strict=True):
             ratio = float(m.frequencies_hz[k]) / f_ref
             phase = (2 * np.pi * view.rate_hz * self.time * ratio) % (2 * np.pi)
-            show_mode_frame(tv, b, shape, phase if np.isfinite(phase) else 0.0, amp,
-                            view.colour_by)  # fmt: skip
+            phase = phase if np.isfinite(phase) else 0.0
+            show_mode_frame(tv, b, shape, phase, amp, view.colour_by)
         self.frames += 1
         return True
 
