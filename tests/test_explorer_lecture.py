@@ -99,7 +99,7 @@ def test_selecting_a_mode_updates_every_text_at_once(app, page):
     # the 3D view's description names the animated mode's order
     n = int(app.result.modes.n[target])
     assert f"The animated mode (n = {n})" in page.inner_text("body")
-    # next / previous mode buttons (viser has no keyboard events for the page)
+    # next / previous mode buttons (the keys N / P: tests/test_explorer_lecture_keys.py)
     page.get_by_role("button", name="Next mode").click()
     assert wait_for(lambda: "Animating #7" in page.inner_text("body"), 5)
     assert wait_for(lambda: (marked_row(page) or "").startswith("▶ 7"), 5)
