@@ -375,3 +375,8 @@ def test_waves_scene_shows_forward_and_backward_side_by_side(app, page):
     assert wait_for(lambda: not sbs.active and app.tyre_view.offset == 0.0, 10)
     assert sbs.twin.surface is None
     assert wait_for(lambda: "left the forward wave" not in page.inner_text("body"), 10)
+    # a value that is not on or off is refused like any GUI value: nothing changes
+    refused = app.refused
+    assert not app.user_input(sbs.checkbox, sbs.set_enabled, "on")
+    assert app.refused == refused + 1 and not sbs.enabled
+    assert "side by side = 'on' refused" in app.model_note.content
