@@ -20,7 +20,7 @@ import numpy as np
 
 from solver.rolling.speed import kmh_from_omega
 
-from ...plots.gui_images import DIRECTION_COLOURS, campbell_branch, campbell_top_hz
+from ...plots.diagrams import DIRECTION_COLOURS, campbell_branch, campbell_top_hz
 
 __all__ = ["FOCUS_ALPHA", "CampbellChart", "CampbellSeries", "branch_label", "campbell_series"]
 
