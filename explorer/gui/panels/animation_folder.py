@@ -15,6 +15,7 @@ import viser
 from solver.presets import is_mounted
 
 from ..compare import SideBySide
+from ..compare import partner_index as compare_partner
 from ..describe import colour_legend
 from ..keys import install_shortcuts
 from ..state import VIEW_FIELDS, InputError
@@ -108,12 +109,7 @@ def step_index(count: int, index: int, step: int) -> int:
 
 def partner_index(modes, index: int) -> int:
     """The mode of the same order n as ``index`` travelling the other way, nearest in frequency
-    (``index`` itself for a standing mode or one without partner)."""
-    j = min(int(index), modes.n.size - 1)
-    other = {"forward": "backward", "backward": "forward"}.get(modes.direction[j])
-    cand = [
-        k for k in range(modes.n.size) if modes.n[k] == modes.n[j] and modes.direction[k] == other
-    ]
-    if not cand:
-        return j
-    return int(min(cand, key=lambda k: abs(modes.frequencies_hz[k] - modes.frequencies_hz[j])))
+    (``index`` itself for a standing mode or one without partner; the rule is
+    :func:`explorer.gui.compare.partner_index`, which says None there)."""
+    k = compare_partner(modes, index)
+    return min(int(index), modes.n.size - 1) if k is None else k
