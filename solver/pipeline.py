@@ -16,10 +16,17 @@ from .eigen.modes import ModalBasis, compute_modes
 from .fe.model import build_model
 from .presets import RingPreset, TorusPreset, load_preset
 from .rolling.speed import KMH_PER_M_S, tread_radius
-from .rolling.spinning import solve_spinning, with_certified_range
+from .rolling.spinning import (
+    FIRST_STEP_KMH,
+    SpinningStates,
+    solve_spinning,
+    spinning_ladder,
+    tangent_rate,
+    with_certified_range,
+)
 from .static.equilibrium import solve_inflation, solve_loaded
 
-__all__ = ["SPIN_TOP_KMH", "modal_basis", "preset_inputs"]
+__all__ = ["SPIN_TOP_KMH", "modal_basis", "preset_inputs", "spinning_states"]
 
 SPIN_TOP_KMH = 400.0
 """Top speed of the prestress checks (km/h at the tread radius): above any tyre's rating (the
@@ -49,6 +56,7 @@ def modal_basis(
     centrifugal_speed: float = 0.0,
     method: str = "auto",
     spin_checks: int = 0,
+    rate: bool = False,
     use_cache: bool = True,
 ) -> ModalBasis:
     """The modal basis of a preset about its inflated state.
@@ -80,6 +88,12 @@ def modal_basis(
         (:func:`solver.rolling.spinning.with_certified_range`), and the range is cached with the
         basis; the basis itself comes from the ``spin_checks=0`` entry (cached as well). Costly: the
         seed-torus takes about two CPU minutes.
+    rate : bool
+        An unloaded spinning state (``centrifugal_speed`` > 0) only: the prestress operator
+        ``centrifugal`` is the exact rate Φᵀ(dK_T/dΩ²)Φ of the spinning tangent
+        (:func:`solver.rolling.spinning.tangent_rate`) instead of the linear K_σ, so that the
+        linear correction (Ω² − Ω_s²)·centrifugal about the state is first-order exact
+        (:func:`spinning_states` uses it).
     method : str
         Eigen-solver (see :func:`solver.eigen.modes.compute_modes`).
     use_cache : bool
@@ -92,6 +106,7 @@ def modal_basis(
         raise ValueError(f"spin_checks = {spin_checks!r} must be ≥ 0")
     loaded = deflection is not None or load is not None
     checks = int(spin_checks) if not loaded else 0  # a loaded state has no range to measure
+    rate = bool(rate) and not loaded and bool(centrifugal_speed)
     inputs = dict(
         what="modal_basis",
         preset=preset_inputs(preset),
@@ -104,6 +119,8 @@ def modal_basis(
     )
     if checks:
         inputs.update(spin_checks=checks, spin_top_kmh=SPIN_TOP_KMH)
+    if rate:
+        inputs.update(prestress_operator="tangent rate")
     key = cache_key(**inputs)
     info: dict = {}
 
@@ -143,6 +160,10 @@ def modal_basis(
             state = solve_loaded(fe, deflection=deflection, load=load, speed=centrifugal_speed)
         t2 = time.perf_counter()
         basis = compute_modes(fe, state, n_modes=n_modes, method=method, with_road=with_road)
+        if rate:
+            op = tangent_rate(fe, state, basis.shapes)
+            basis = dataclasses.replace(basis, centrifugal=op, info=dict(basis.info))
+            basis.info["prestress_operator"] = "tangent rate"
         t3 = time.perf_counter()
         info.update(basis.info)
         info.update(
@@ -167,3 +188,72 @@ def modal_basis(
     basis.info.setdefault("dof", int(arrays["free_dofs"].size))
     log.info("modal basis of %s: %s", preset.name, "from cache" if hit else "computed")
     return basis
+
+
+def spinning_states(
+    model: str | RingPreset | TorusPreset,
+    *,
+    top_speed: float,
+    n_modes: int = 40,
+    pressure: float | None = None,
+    deflection: float | None = None,
+    load: float | None = None,
+    method: str = "auto",
+    use_cache: bool = True,
+) -> SpinningStates:
+    """Bases about consistent spinning states from rest to ``top_speed`` (rad/s), certified.
+
+    :func:`solver.rolling.spinning.spinning_ladder` on :func:`modal_basis` bases about the
+    spinning state at each ladder speed (``centrifugal_speed=Ω``; loaded: the road and the
+    centrifugal load of :func:`solver.static.equilibrium.solve_loaded` at that speed), each one
+    cached on disk like any basis: a second call, or a ladder to a higher speed, recomputes only
+    the states it has not seen. The rest state is the same entry as ``modal_basis(model,
+    n_modes=...)``.
+
+    Parameters
+    ----------
+    model : str or preset
+    top_speed : float
+        Highest |Ω| the states must cover (rad/s).
+    n_modes, pressure, deflection, load, method, use_cache
+        As for :func:`modal_basis` (the road springs stay out of the eigenproblem).
+
+    Returns
+    -------
+    SpinningStates
+        ``info["seconds"]``: wall time of the ladder, ``info["cpu_seconds"]``: its CPU time.
+    """
+    preset = load_preset(model) if isinstance(model, str) else model
+    if pressure is not None:
+        preset = preset.with_options(pressure=float(pressure))
+
+    seen: dict[float, ModalBasis] = {}
+
+    def basis_at(speed: float) -> ModalBasis:
+        if speed in seen:
+            return seen[speed]
+        seen[speed] = modal_basis(
+            preset,
+            n_modes=n_modes,
+            deflection=deflection,
+            load=load,
+            centrifugal_speed=float(speed),
+            method=method,
+            rate=True,
+            use_cache=use_cache,
+        ).elastic()
+        return seen[speed]
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    rest = basis_at(0.0)
+    radius = tread_radius(rest.coords, rest.tread_nodes)
+    first = FIRST_STEP_KMH / KMH_PER_M_S / radius
+    states = spinning_ladder(basis_at, top_speed=abs(float(top_speed)), first_step=first)
+    states.info.update(seconds=time.perf_counter() - t0, cpu_seconds=time.process_time() - c0)
+    log.info(
+        "spinning states of %s: %d states up to %.4g rad/s",
+        preset.name,
+        states.speeds.size,
+        states.top_speed,
+    )
+    return states

@@ -197,6 +197,7 @@ def campbell(
     extra_stiffness: np.ndarray | None = None,
     centrifugal: bool = True,
     prestress: str = "linear",
+    states=None,
     progress=None,
 ) -> CampbellResult:
     """Complex eigenvalues of the rotating reduced model over ``speeds`` (rad/s), tracked.
@@ -216,9 +217,15 @@ def campbell(
         Λ + (Ω² − Ω_s²) ΦᵀK_σΦ at every speed, unchecked; "auto" the same, but every speed is
         first checked against ``basis.spin_range`` (where that model is within 0.5 % of the
         consistent spinning state) and the sweep is refused, before it starts, when one is
-        outside it or the range was not measured.
+        outside it or the range was not measured; "consistent" the model of the consistent
+        spinning state serving each speed (``states``), also refused before the sweep when a
+        speed is above the states' range. Where the sweep changes state (another basis), the
+        branches are continued by the MAC of the physical shapes Φη instead of the modal
+        coordinates (``CampbellResult.prestress`` names the state of each speed).
+    states : SpinningStates, optional
+        The states of ``prestress="consistent"`` (:func:`solver.pipeline.spinning_states`).
     extra_stiffness : ndarray, optional
-        Added reduced stiffness (road springs).
+        Added reduced stiffness (road springs; with "consistent" each state brings its own).
     progress : callable, optional
         ``progress(i, ns)`` after each speed.
     """
@@ -228,6 +235,13 @@ def campbell(
     if centrifugal and prestress == "auto":  # refuse before the sweep, naming the range
         for om in speeds:
             check_spin_range(basis, float(om))
+    physical = False
+    if centrifugal and prestress == "consistent":
+        if states is None:
+            raise ValueError(
+                "prestress = 'consistent' needs states (solver.pipeline.spinning_states)"
+            )
+        physical = len({states.index(float(om)) for om in speeds}) > 1  # refuses out of range
     models: dict[float, str] = {}
 
     def modes_at(om: float) -> ComplexModes:
@@ -238,9 +252,13 @@ def campbell(
             extra_stiffness=extra_stiffness,
             centrifugal=centrifugal,
             prestress=prestress,
+            states=states,
         )
         models[float(om)] = rot.prestress
-        return rot.modes()
+        cm = rot.modes()
+        if physical:  # continue across bases: MAC of the shapes Φη on the common mesh
+            return dataclasses.replace(cm, vectors=rot.basis.shapes @ cm.vectors)
+        return cm
 
     prev = None
     lam_all, n_all, dir_all, harm_all, pur_all, lab_all = [], [], [], [], [], []

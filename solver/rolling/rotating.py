@@ -330,7 +330,13 @@ class RotatingModel:
         rebuilt at other speeds with the same options, e.g. by
         :func:`solver.rolling.campbell.track_pair`).
     prestress : str
-        Which: "linear" (Λ + (Ω² − Ω_s²) ΦᵀK_σΦ about the basis's state Ω_s) or "none".
+        Which: "linear" (Λ + (Ω² − Ω_s²) ΦᵀK_σΦ about the basis's state Ω_s), "none", or, for
+        ``prestress="consistent"``, the state that served the speed: "linear" (the rest state)
+        or "spinning state at Ω_s = … rad/s" (:meth:`SpinningStates.describe`).
+    states : SpinningStates or None
+        The consistent spinning states the model was chosen from (``prestress="consistent"``),
+        so that it can be rebuilt at other speeds the same way; ``basis`` is then the chosen
+        state's basis.
     """
 
     basis: ModalBasis
@@ -341,6 +347,7 @@ class RotatingModel:
     extra_stiffness: np.ndarray | None = None
     centrifugal: bool = False
     prestress: str = "none"
+    states: object = None
     _cache: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -508,7 +515,7 @@ def _select_modes(basis: ModalBasis, speed: float, lam: np.ndarray, vec: np.ndar
     )
 
 
-PRESTRESS_MODELS = ("auto", "linear", "none")
+PRESTRESS_MODELS = ("auto", "consistent", "linear", "none")
 """Values of ``rotating_model(prestress=...)``."""
 
 
@@ -520,6 +527,7 @@ def rotating_model(
     extra_stiffness: np.ndarray | None = None,
     centrifugal: bool = True,
     prestress: str = "linear",
+    states=None,
 ) -> RotatingModel:
     """Reduced Eulerian model of ``basis`` spinning at ``speed`` (rad/s).
 
@@ -547,7 +555,16 @@ def rotating_model(
         :func:`solver.rolling.spinning.with_certified_range`), an error outside it that names the
         range and an error on an unloaded basis whose range was not measured; a loaded basis (road
         contact, no range can be measured) gets the linear model. ``"none"``: no prestress (as
-        ``centrifugal=False``). ``RotatingModel.prestress`` says which model was used.
+        ``centrifugal=False``). ``"consistent"``: the model of the consistent spinning state that
+        serves the speed, from ``states`` (:class:`solver.rolling.spinning.SpinningStates`,
+        :func:`solver.pipeline.spinning_states`): the rest basis with Ω²K_σ at low speed, above
+        it the basis about the nearest spinning state below Ω with its own first-order
+        correction, each certified within 0.5 % for its interval; ``basis`` is then only
+        checked to have the same FE mesh, and the model is built on the state's basis (with
+        that state's own road springs when loaded). ``RotatingModel.prestress`` says which
+        model was used.
+    states : SpinningStates, optional
+        Required by (and only used with) ``prestress="consistent"``.
     extra_stiffness : ndarray, shape (m, m), optional
         Added reduced stiffness, e.g. linearised road springs ΦᵀK_roadΦ.
 
@@ -566,6 +583,10 @@ def rotating_model(
     damping = damping or Damping()
     om = float(speed)
     model = "none" if not centrifugal else prestress
+    label = None
+    if model == "consistent":
+        basis, extra_stiffness, label = _consistent_choice(basis, om, states, extra_stiffness)
+        model = "linear"
     if model == "auto":
         check_spin_range(basis, om)
         model = "linear"
@@ -592,8 +613,33 @@ def rotating_model(
         damping_matrix=c,
         extra_stiffness=extra_stiffness,
         centrifugal=model != "none",
-        prestress=model,
+        prestress=label or model,
+        states=states if label else None,
     )
+
+
+def _consistent_choice(basis: ModalBasis, speed: float, states, extra_stiffness):
+    """(state basis, its road springs or None, label) of ``prestress="consistent"``."""
+    if states is None:
+        raise ValueError(
+            "prestress = 'consistent' needs the consistent spinning states of the model "
+            "(states=solver.pipeline.spinning_states(...))"
+        )
+    if extra_stiffness is not None and np.any(extra_stiffness):
+        raise ValueError(
+            "prestress = 'consistent' takes the road springs of each spinning state's own "
+            "basis (the contact patch moves with speed): do not pass extra_stiffness"
+        )
+    chosen = states.basis_at(speed)
+    if chosen.ndof != basis.ndof or chosen.dim != basis.dim:
+        raise ValueError(
+            f"the spinning states are of another mesh ({chosen.ndof} DOFs) than the basis "
+            f"({basis.ndof} DOFs)"
+        )
+    road = chosen.road_stiffness() if chosen.road_nodes is not None else None
+    if road is not None and not np.any(road):
+        road = None
+    return chosen, road, states.describe(speed)["prestress_model"]
 
 
 def check_spin_range(basis: ModalBasis, speed: float) -> None:

@@ -33,6 +33,8 @@ against 73 Hz re-solved (seed-torus, coarse mesh).
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
@@ -51,9 +53,14 @@ from .convection import convective_matrices
 
 __all__ = [
     "LINEAR_TOLERANCE",
+    "SpinningStates",
     "certify_linear",
+    "cross_error",
     "frequency_error",
     "solve_spinning",
+    "spinning_ladder",
+    "state_label",
+    "tangent_rate",
     "with_certified_range",
 ]
 
@@ -184,6 +191,54 @@ def solve_spinning(
     )
     check_validity(model, state, limits=limits, what=f"spinning state at Ω = {om:.6g} rad/s")
     return state
+
+
+def tangent_rate(model: FEModel, state: Equilibrium, shapes: np.ndarray) -> np.ndarray:
+    """Φᵀ (dK_T/dΩ²) Φ at an unloaded spinning state (kg): the exact first-order prestress.
+
+    Along the family of spinning states u_s(Ω), the state moves by
+    du/dΩ² = (K_T + K_f − Ω_s² W̃)⁻¹ (M X_⊥ + W̃ u_s) (the derivative of :func:`solve_spinning`'s
+    residual) and the structural tangent by its directional derivative K_T'(u_s)[du]: the stress
+    stiffness of the stress increment *at the deformed state* plus the change of the material
+    and pressure-load stiffness with the displacement. The linear model's K_σ keeps only the
+    first part, of the linear stress, with the tangent at rest (no −Ω²W̃): about a state at speed
+    its error is first order in Ω² − Ω_s² (tyre-ring, 60 modes, 300 → 360 rad/s: 6.2 % against
+    0.50 % with this rate). The derivative is a central difference of the assembled tangent
+    (step 10⁻³ of the state's largest displacement), projected on ``shapes``.
+
+    Parameters
+    ----------
+    model : FEModel
+    state : Equilibrium
+        A spinning state of :func:`solve_spinning` (no road).
+    shapes : ndarray, (ndof, m)
+
+    Returns
+    -------
+    ndarray, (m, m)
+        Symmetric.
+    """
+    if state.contact is not None:
+        raise ValueError("tangent_rate is for an unloaded spinning state (no road contact)")
+    om = float(state.speed)
+    u = state.displacement.ravel()
+    _, Wt = convective_matrices(model)
+    free = model.free_dofs
+    a = model.restrict(state.tangent - om**2 * Wt)
+    rhs = (centrifugal_load(model) + Wt @ u)[free]
+    du = np.zeros(model.ndof)
+    if model.fixed_dofs.size == 0 and model.foundation.nnz == 0:  # free ring: Rᵀdu = 0
+        c = sp.csr_matrix(model.rigid_body_vectors()[free])
+        a = sp.bmat([[a, c], [c.T, None]], format="csc")
+        du[free] = spla.spsolve(a, np.concatenate([rhs, np.zeros(c.shape[1])]))[: free.size]
+    else:
+        a = sp.csc_matrix(0.5 * (a + a.T))
+        du[free] = factor_mirror(a, split_for_solves(model)).solve(rhs)
+    h = 1e-3 * max(np.abs(u).max(), 1e-9) / max(np.abs(du).max(), 1e-300)
+    _, k_plus, _, _ = pressure_state(model, u + h * du, state.pressure)
+    _, k_minus, _, _ = pressure_state(model, u - h * du, state.pressure)
+    d = shapes.T @ (((k_plus - k_minus) / (2 * h)) @ shapes)
+    return 0.5 * (d + d.T)
 
 
 def frequency_error(
@@ -348,3 +403,198 @@ def with_certified_range(
         "top_speed_rad_s": float(top_speed),
     }
     return out
+
+
+# --------------------------------------------------------------------------- a ladder of states
+
+FIRST_STEP_KMH = 120.0
+"""The ladder's first trial state (:func:`spinning_ladder`) is at this tread speed (km/h); the
+later steps follow from the measured errors."""
+
+STEP_SAFETY = 0.8
+"""A ladder step aims at this share of :data:`LINEAR_TOLERANCE` (the error is about linear in
+Ω² − Ω_s², so the next step in Ω² is the last one scaled by ``STEP_SAFETY · tolerance / error``)."""
+
+MAX_TRIALS = 6
+"""Trial states per ladder step before the ladder gives up (the step shrinks each time)."""
+
+
+@dataclass(frozen=True, eq=False)
+class SpinningStates:
+    """Bases about consistent spinning states, each serving the speeds up to the next one.
+
+    State i (basis about the spinning state at Ω_s,i, ascending; state 0 is the rest state with
+    the linear Ω²K_σ model) serves Ω_s,i ≤ |Ω| < Ω_s,i+1 with the linear correction
+    (Ω² − Ω_s,i²)·``centrifugal`` of its own basis; the last state serves its own speed.
+    Neighbouring states certify each other (:func:`spinning_ladder`): state i's model evaluated
+    at Ω_s,i+1 is within :data:`LINEAR_TOLERANCE` of the consistent model there (modes
+    re-solved about that state) and the other way round. ``bounds[i]``, the error of state i at
+    Ω_s,i+1, bounds its error over its interval: the error grows with Ω² − Ω_s,i² (measured:
+    about linearly for the K_σ model of the rest state, quadratically for the tangent rate of a
+    spinning state), the assumption every certified range in :mod:`solver.rolling.spinning`
+    makes between its checks.
+
+    Attributes
+    ----------
+    bases : tuple of ModalBasis
+        Elastic bases, one per state (a loaded one carries its own road springs).
+    speeds : ndarray
+        Ω_s of each state (rad/s).
+    bounds : ndarray
+        Error of state i's model at Ω_s,i+1 (relative frequency error; 0 for the last state).
+    back : ndarray
+        Error of state i+1's model at Ω_s,i (the reverse check), one fewer.
+    info : dict
+        The ladder's trials (speed, both errors, kept), ``covers_rad_s`` and, when it stopped
+        below the requested speed, ``stopped`` (why).
+    """
+
+    bases: tuple
+    speeds: np.ndarray
+    bounds: np.ndarray
+    back: np.ndarray
+    info: dict = field(default_factory=dict)
+
+    @property
+    def top_speed(self) -> float:
+        """The highest |Ω| covered (rad/s): the last state's speed."""
+        return float(self.speeds[-1])
+
+    def index(self, speed: float) -> int:
+        """The state serving ``speed`` (rad/s; its magnitude).
+
+        Raises
+        ------
+        ValueError
+            |Ω| above :attr:`top_speed`, naming the covered range (and why the ladder stopped).
+        """
+        om = abs(float(speed))
+        if not om <= self.top_speed * (1 + 1e-12):
+            why = self.info.get("stopped", "the states were computed up to this speed")
+            raise ValueError(
+                f"speed = {speed:.6g} rad/s is outside the consistent spinning model: its states "
+                f"cover |Ω| ≤ {self.top_speed:.6g} rad/s ({why})"
+            )
+        return int(np.searchsorted(self.speeds, om * (1 + 1e-12), side="right") - 1)
+
+    def basis_at(self, speed: float):
+        """The elastic basis of the state serving ``speed``."""
+        return self.bases[self.index(speed)]
+
+    def describe(self, speed: float) -> dict:
+        """``prestress_model`` ("linear" about the rest state, or "spinning state at Ω_s = …
+        rad/s"), ``prestress_state_speed_rad_s`` and ``prestress_error_bound`` at ``speed``."""
+        i = self.index(speed)
+        exact = abs(float(speed)) <= self.speeds[i] * (1 + 1e-12)
+        return {
+            "prestress_model": state_label(float(self.speeds[i])),
+            "prestress_state_speed_rad_s": float(self.speeds[i]),
+            "prestress_error_bound": 0.0 if exact else float(self.bounds[i]),
+        }
+
+
+def state_label(state_speed: float) -> str:
+    """ "linear" for the rest state, else "spinning state at Ω_s = … rad/s"."""
+    if state_speed == 0.0:
+        return "linear"
+    return f"spinning state at Ω_s = {state_speed:.6g} rad/s"
+
+
+def _own_frequencies(basis, speed: float) -> np.ndarray:
+    """Undamped frequencies (Hz, > 0.01) of ``basis``'s linear model at ``speed``, with its own
+    road springs (zero when unloaded)."""
+    from .rotating import rotating_model
+
+    rot = rotating_model(basis, speed, extra_stiffness=basis.road_stiffness(), prestress="linear")
+    f = rot.modes().frequencies_hz
+    return f[f > 0.01]
+
+
+def cross_error(basis, other) -> float:
+    """Error of ``basis``'s linear model at ``other``'s state speed against ``other``'s own
+    (consistent) model: :func:`frequency_error` on the lower half of the spectrum."""
+    f_ref = _own_frequencies(other, other.state_speed)
+    f_lin = _own_frequencies(basis, other.state_speed)
+    return frequency_error(f_ref, f_lin, count=min(f_ref.size, f_lin.size) // 2)
+
+
+def spinning_ladder(
+    basis_at,
+    *,
+    top_speed: float,
+    first_step: float,
+    tolerance: float = LINEAR_TOLERANCE,
+) -> SpinningStates:
+    """Consistent spinning states from rest up to ``top_speed``, each certifying its neighbours.
+
+    From state i at Ω_i the next trial is at Ω² = Ω_i² + d; its basis (``basis_at(Ω)``: modes
+    about the consistent spinning state, cached by the caller) is kept when both cross errors
+    (:func:`cross_error`, i → trial and trial → i) are within ``tolerance``. d starts at
+    ``first_step²`` and follows the measured error e: d ← d · clip(STEP_SAFETY · tolerance / e,
+    ¼, 2) after each trial, so the speeds depend only on the model, not on ``top_speed`` (a
+    later, longer ladder repeats the shorter one and finds its bases in the cache). The ladder
+    stops at the first state at or above ``top_speed``, or where no state can be kept
+    (:data:`MAX_TRIALS`, or no valid spinning state: divergence, strain limit); it then covers
+    up to its last state.
+
+    Parameters
+    ----------
+    basis_at : callable
+        ``basis_at(Ω)`` → elastic ModalBasis about the spinning state at Ω (rad/s);
+        ``basis_at(0.0)`` is the rest state. May raise ConvergenceError or ValidityError.
+    top_speed : float
+        Highest |Ω| to cover (rad/s).
+    first_step : float
+        The first trial speed (rad/s).
+    tolerance : float
+        Largest accepted cross error (relative).
+
+    Returns
+    -------
+    SpinningStates
+    """
+    if not (np.isfinite(top_speed) and top_speed >= 0):
+        raise ValueError(f"top_speed = {top_speed!r} rad/s must be finite and ≥ 0")
+    if not (np.isfinite(first_step) and first_step > 0):
+        raise ValueError(f"first_step = {first_step!r} rad/s must be > 0")
+    kept = [basis_at(0.0)]
+    fwd_err, bwd_err = [], []  # error of state i at i+1, of state i+1 at i
+    trials = []
+    d = first_step**2
+    stopped = None
+    while kept[-1].state_speed < top_speed * (1 - 1e-12):
+        cur = kept[-1]
+        for _ in range(MAX_TRIALS):
+            om = float(np.sqrt(cur.state_speed**2 + d))
+            try:
+                trial = basis_at(om)
+            except (ConvergenceError, ValidityError) as exc:
+                trials.append({"speed_rad_s": om, "error": None, "kept": False, "why": str(exc)})
+                d *= 0.25
+                continue
+            e_f, e_b = cross_error(cur, trial), cross_error(trial, cur)
+            e = max(e_f, e_b)
+            ok = e <= tolerance
+            trials.append({"speed_rad_s": om, "error": [e_f, e_b], "kept": ok})
+            d *= float(np.clip(STEP_SAFETY * tolerance / max(e, 1e-300), 0.25, 2.0))
+            if ok:
+                kept.append(trial)
+                fwd_err.append(e_f)
+                bwd_err.append(e_b)
+                break
+        else:
+            stopped = (
+                f"no spinning state above {cur.state_speed:.6g} rad/s certifies within "
+                f"{100 * tolerance:g} % after {MAX_TRIALS} trials (last: {trials[-1]})"
+            )
+            break
+    info = {"trials": trials, "covers_rad_s": [0.0, float(kept[-1].state_speed)]}
+    if stopped:
+        info["stopped"] = stopped
+    return SpinningStates(
+        bases=tuple(kept),
+        speeds=np.array([b.state_speed for b in kept], dtype=float),
+        bounds=np.array([*fwd_err, 0.0]),
+        back=np.array(bwd_err),
+        info=info,
+    )
