@@ -6,8 +6,12 @@ speed(s). Speeds are in rad/s (Ω about the axle, positive counter-clockwise abo
 ``--kmh`` says they are vehicle speeds in km/h, converted with the effective rolling radius
 R_e = R − δ/3 (R the tread radius, δ the static deflection; :mod:`solver.rolling.speed`, the same
 conversion as ``simulate`` and the explorer): Ω = v / 3.6 / R_e. The JSON of every command
-reports both Ω (rad/s) and v (km/h). The centrifugal prestress Ω²ΦᵀK_σΦ is on by default (the linear
-model, unchecked); ``--prestress auto`` measures, once per basis (cached), the speed range where it
+reports both Ω (rad/s) and v (km/h). The centrifugal prestress is on by default, and by default
+consistent (``--prestress consistent``): at each speed the model of the consistent spinning state
+serving it (:func:`solver.pipeline.spinning_states`, bases cached on disk), the linear Ω²ΦᵀK_σΦ
+model about the rest state at low speed, each certified within 0.5 %; the JSON says per speed which
+state gave it and its error bound. ``--prestress linear`` is the Ω²K_σ model at every speed,
+unchecked; ``--prestress auto`` measures, once per basis (cached), the speed range where it
 is within 0.5 % of the consistent spinning state (:mod:`solver.rolling.spinning`) and refuses speeds
 outside it; ``--spinning-state Ω`` expands it about the spinning state at Ω; ``--no-centrifugal``
 gives the thesis's model. ``frf`` refuses a speed at which the model is
@@ -266,11 +270,14 @@ def add_common_options(p: argparse.ArgumentParser, *, damping_default: float) ->
     )
     p.add_argument(
         "--prestress",
-        choices=("linear", "auto"),
-        default="linear",
-        help="linear (default): the Ω²K_σ prestress model at every speed, unchecked; auto: "
-        "measure (once, then cached; minutes on a torus) the speed range where that model is "
-        "within 0.5 %% of the consistent spinning state, and refuse speeds outside it",
+        choices=("consistent", "linear", "auto"),
+        default="consistent",
+        help="consistent (default): at each speed the model of the consistent spinning state "
+        "serving it (a few bases about spinning states, computed once and cached; the linear "
+        "model about rest at low speed), each within 0.5 %% of the consistent state; linear: "
+        "the Ω²K_σ model at every speed, unchecked; auto: measure (once, then cached; minutes "
+        "on a torus) the speed range where the linear model is within 0.5 %% of the consistent "
+        "spinning state, and refuse speeds outside it",
     )
     p.add_argument(
         "--spinning-state",
@@ -308,15 +315,76 @@ def _print_json_of(basis, out: dict) -> int:
     return 0
 
 
-def _model_options(basis, args) -> dict:
+def _consistent_wanted(args) -> bool:
+    """``--prestress consistent`` on a basis it applies to: centrifugal prestress on, an FE
+    basis (not ``--reduced``: no spinning states of a reduced model) about the rest state (not
+    ``--spinning-state``: the user chose the state)."""
+    return (
+        getattr(args, "prestress", "linear") == "consistent"
+        and getattr(args, "centrifugal", True)
+        and not getattr(args, "reduced", False)
+        and not getattr(args, "spinning_state", 0.0)
+    )
+
+
+def _states(args, omega):
+    """The consistent spinning states covering |Ω| ≤ max |omega| (None when not asked for)."""
+    from solver.pipeline import spinning_states
+
+    if not _consistent_wanted(args):
+        return None
+    preset = command_preset(args)
+    n_modes = args.modes if args.modes is not None else DEFAULT_MODES.get(preset.kind, 40)
+    top = float(np.max(np.abs(np.asarray(omega, dtype=float)), initial=0.0))
+    t0 = time.perf_counter()
+    states = spinning_states(
+        preset,
+        top_speed=top,
+        n_modes=n_modes,
+        deflection=getattr(args, "deflection", None),
+        load=getattr(args, "load", None),
+        use_cache=not args.no_cache,
+    )
+    print(
+        f"consistent spinning states at {', '.join(f'{s:.4g}' for s in states.speeds)} rad/s "
+        f"in {time.perf_counter() - t0:.2f} s",
+        file=sys.stderr,
+    )
+    return states
+
+
+def _model_options(basis, args, states=None) -> dict:
     """The rotating model's options from the command line, as ``campbell`` and
     ``rotating_model`` take them: modal damping ζ, the basis's road springs (N/m, none when
-    unloaded), the centrifugal prestress switch and the prestress model."""
+    unloaded; with consistent states each state brings its own), the centrifugal prestress
+    switch and the prestress model ("consistent" falls back to "linear" where
+    :func:`_consistent_wanted` says it does not apply)."""
+    if states is not None:
+        return {
+            "damping": damping_arg(args.damping),
+            "centrifugal": True,
+            "prestress": "consistent",
+            "states": states,
+        }
+    prestress = "linear" if args.prestress == "consistent" else args.prestress
     return {
         "damping": damping_arg(args.damping),
         "extra_stiffness": basis.road_stiffness(),
         "centrifugal": args.centrifugal,
-        "prestress": args.prestress,
+        "prestress": prestress,
+    }
+
+
+def _state_fields(states, omega) -> dict:
+    """Per speed: the prestress model's certified error bound and the state speed (rad/s);
+    None without consistent states."""
+    if states is None:
+        return {"prestress_error_bound": None, "prestress_states_rad_s": None}
+    rows = [states.describe(float(om)) for om in np.atleast_1d(omega)]
+    return {
+        "prestress_error_bound": [r["prestress_error_bound"] for r in rows],
+        "prestress_state_speeds_rad_s": [r["prestress_state_speed_rad_s"] for r in rows],
+        "prestress_states_rad_s": [float(s) for s in states.speeds],
     }
 
 
@@ -345,26 +413,32 @@ def _check_prestress_range(basis, omega, args) -> None:
         )
 
 
+def _state_at(states, speed: float) -> dict:
+    """:func:`_state_fields` of one speed: the state that served it (rad/s), its error bound."""
+    if states is None:
+        return {"prestress_error_bound": None, "prestress_states_rad_s": None}
+    d = states.describe(speed)
+    return {
+        "prestress_error_bound": d["prestress_error_bound"],
+        "prestress_state_speed_rad_s": d["prestress_state_speed_rad_s"],
+        "prestress_states_rad_s": [float(s) for s in states.speeds],
+    }
+
+
 def _signed(harmonic, direction: str) -> str:
     """+n / -n for a travelling dominant part, n for a standing one."""
     h = int(harmonic)
     return f"{h:d}" if direction == "standing" or h == 0 else f"{h:+d}"
 
 
-def _n2_pair(basis, speed: float, damping, centrifugal: bool, prestress: str = "linear") -> dict:
+def _n2_pair(basis, speed: float, args, states=None) -> dict:
     """The n = 2 pair of the tyre at rest, continued to ``speed`` (:func:`track_pair`)."""
     from solver.rolling.campbell import TrackingError, track_pair
 
+    opts = _model_options(basis, args, states)
+    opts.setdefault("extra_stiffness", basis.road_stiffness())
     try:
-        pair = track_pair(
-            basis,
-            speed,
-            n=2,
-            damping=damping,
-            extra_stiffness=basis.road_stiffness(),
-            centrifugal=centrifugal,
-            prestress=prestress,
-        )
+        pair = track_pair(basis, speed, n=2, **opts)
     except (TrackingError, ValueError) as exc:  # ValueError: rest is outside the "auto" range
         return {"tracked": False, "speed_rad_s": speed, "reason": str(exc)}
     problem = pair.problem()
@@ -395,13 +469,14 @@ def cmd_campbell(args) -> int:
     radius, rolling = _radii(basis)
     omega = omega_from_kmh(speeds, radius_m=rolling) if args.kmh else speeds
     _check_prestress_range(basis, omega, args)
+    states = _states(args, omega)
     t0 = time.perf_counter()
     print(
         f"Campbell diagram: {basis.nmodes} modes, {omega.size} speeds "
         f"{omega.min():.4g}..{omega.max():.4g} rad/s ...",
         file=sys.stderr,
     )
-    res = campbell(basis, omega, **_model_options(basis, args), progress=_progress_bar())
+    res = campbell(basis, omega, **_model_options(basis, args, states), progress=_progress_bar())
     print(f"done in {time.perf_counter() - t0:.2f} s", file=sys.stderr)
     if args.plot:
         from ..plots.cli_figures import campbell_figure
@@ -416,9 +491,7 @@ def cmd_campbell(args) -> int:
     crit = res.critical_speed
     crit_kmh = None if crit is None else float(kmh_from_omega(crit, radius_m=rolling))
     out = res.to_dict()
-    pair = _n2_pair(
-        basis, float(omega[-1]), damping_arg(args.damping), args.centrifugal, args.prestress
-    )
+    pair = _n2_pair(basis, float(omega[-1]), args, states)
     if args.json:
         out = {
             "model": preset.name,
@@ -427,6 +500,7 @@ def cmd_campbell(args) -> int:
             "centrifugal": bool(args.centrifugal),
             **_prestress_limits(basis),
             **out,
+            **_state_fields(states, omega),
             "speeds_kmh": [float(v) for v in kmh_from_omega(omega, radius_m=rolling)],
             "first_unstable_speed_rad_s": crit,
             "first_unstable_speed_kmh": crit_kmh,
@@ -567,7 +641,8 @@ def cmd_frf(args) -> int:
     drive["direction"] = args.direction
     f_in = probe_vector(basis, drive["node"], args.direction, "--direction")
     _check_prestress_range(basis, [speed], args)
-    rot = rotating_model(basis, speed, **_model_options(basis, args))
+    states = _states(args, [speed])
+    rot = rotating_model(basis, speed, **_model_options(basis, args, states))
     omega = 2 * np.pi * freqs
     t0 = time.perf_counter()
     _prime(rot)
@@ -632,6 +707,7 @@ def cmd_frf(args) -> int:
             "centrifugal": bool(args.centrifugal),
             "prestress_model": rot.prestress,
             **_prestress_limits(basis),
+            **_state_at(states, speed),
             **res.to_dict(),
             "units": _UNITS.get(res.kind, ""),
             "drive": drive,
@@ -688,7 +764,8 @@ def cmd_dispersion(args) -> int:
             f"--max-order {max_order}: the tread line has {nbeta} nodes, so at most {nbeta // 2}"
         )
     _check_prestress_range(basis, [speed], args)
-    rot = rotating_model(basis, speed, **_model_options(basis, args))
+    states = _states(args, [speed])
+    rot = rotating_model(basis, speed, **_model_options(basis, args, states))
     t0 = time.perf_counter()
     _prime(rot)
     res = dispersion(
@@ -729,6 +806,7 @@ def cmd_dispersion(args) -> int:
             "centrifugal": bool(args.centrifugal),
             "prestress_model": rot.prestress,
             **_prestress_limits(basis),
+            **_state_at(states, speed),
             "tread_radius_m": radius,
             "rolling_radius_m": rolling,
             "n": [int(k) for k in res.n],

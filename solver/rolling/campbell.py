@@ -477,6 +477,7 @@ def track_pair(
     extra_stiffness: np.ndarray | None = None,
     centrifugal: bool = True,
     prestress: str = "linear",
+    states=None,
 ) -> PairTrack:
     """Continue the unloaded, non-rotating n-wave pair of ``basis`` to the state at ``speed``.
 
@@ -506,7 +507,13 @@ def track_pair(
     damping, extra_stiffness, centrifugal, prestress
         As for :func:`solver.rolling.rotating.rotating_model`; "auto": the whole path 0 … ``speed``
         must lie in ``basis.spin_range`` (checked first), and is then followed with the linear
-        model.
+        model. "consistent" (with ``states``): the pair is continued with the linear model on
+        ``basis`` (the rest state) as above, which only identifies it; where another state
+        serves ``speed``, the pair is then the two modes of that state's model at ``speed``
+        whose physical shapes Φη lie in the span of the continued pair's (the same
+        :data:`PAIR_MAC` test), and their numbers are the consistent model's.
+    states : SpinningStates, optional
+        For ``prestress="consistent"``.
 
     Raises
     ------
@@ -516,6 +523,8 @@ def track_pair(
     """
     if not np.isfinite(speed):
         raise ValueError(f"speed = {speed!r} rad/s must be finite")
+    if centrifugal and prestress == "consistent":
+        return _consistent_pair(basis, speed, n, damping, extra_stiffness, states)
     if basis.includes_road:
         raise TrackingError(
             f"n = {n} pair not tracked: the basis has the road springs inside its eigenproblem "
@@ -610,4 +619,39 @@ def track_pair(
         load_steps=path.load_steps,
         speed_steps=path.speed_steps,
         min_mac=path.min_mac,
+    )
+
+
+def _consistent_pair(basis, speed, n, damping, extra_stiffness, states) -> PairTrack:
+    """:func:`track_pair` with ``prestress="consistent"`` (see there)."""
+    if states is None:
+        raise ValueError("prestress = 'consistent' needs states (solver.pipeline.spinning_states)")
+    path = track_pair(
+        basis, speed, n=n, damping=damping, extra_stiffness=extra_stiffness, prestress="linear"
+    )
+    if states.index(speed) == 0:  # the rest state serves: the linear model is the consistent one
+        return path
+    rot = rotating_model(basis, speed, damping=damping, prestress="consistent", states=states)
+    cm = rot.modes()
+    q, _ = np.linalg.qr(basis.shapes @ path.modes.vectors)
+    phys = rot.basis.shapes @ cm.vectors
+    share = _subspace_share(q, phys / np.linalg.norm(phys, axis=0))
+    order = np.argsort(share)[::-1]
+    second, third = float(share[order[1]]), float(share[order[2]]) if share.size > 2 else 0.0
+    if second < PAIR_MAC or third >= 1 - PAIR_MAC:
+        raise TrackingError(
+            f"n = {n} pair not tracked: at Ω = {speed:.4g} rad/s the {rot.prestress} holds no "
+            f"pair of modes in the continued pair's span (shares {second:.2f} and {third:.2f} of "
+            f"the 2nd and 3rd best; needs ≥ {PAIR_MAC} and < {1 - PAIR_MAC:.1f})"
+        )
+    chosen = np.sort(order[:2])
+    travel = _net_travel(rot.basis, cm.vectors[:, chosen], speed)
+    if speed != 0 and travel[0] > travel[1]:
+        chosen, travel = chosen[::-1], travel[::-1]
+    return dataclasses.replace(
+        path,
+        index=chosen,
+        modes=cm.take(chosen),
+        travel=travel,
+        min_mac=min(path.min_mac, float(share[chosen].min())),
     )

@@ -107,20 +107,33 @@ def growth_rate(rot: RotatingModel) -> tuple[float, bool]:
 
 
 def _stable_at(rot: RotatingModel, speed: float) -> bool:
-    other = rotating_model(
-        rot.basis,
-        speed,
-        damping=rot.damping,
-        extra_stiffness=rot.extra_stiffness,
-        centrifugal=rot.centrifugal,
-    )
+    """Stability at another speed of the same model: the same prestress model, and with the
+    consistent spinning states (``rot.states``) the state serving that speed, its own road."""
+    if rot.states is not None:
+        other = rotating_model(
+            rot.basis,
+            speed,
+            damping=rot.damping,
+            prestress="consistent",
+            states=rot.states,
+        )
+    else:
+        other = rotating_model(
+            rot.basis,
+            speed,
+            damping=rot.damping,
+            extra_stiffness=rot.extra_stiffness,
+            centrifugal=rot.centrifugal,
+            prestress="linear" if rot.prestress == "linear" else "none",
+        )
     return growth_rate(other)[1]
 
 
 def first_unstable_speed(rot: RotatingModel) -> float | None:
     """The lowest speed in [0, Ω] (same sign as Ω) at which ``rot``'s model is unstable (rad/s).
 
-    The model is rebuilt with the same basis, damping, added stiffness and prestress at
+    The model is rebuilt with the same basis, damping, added stiffness and prestress (with
+    ``prestress="consistent"``: the spinning state serving each speed) at
     :data:`SCAN_POINTS` speeds from 0 to Ω; the first unstable one is refined by
     :data:`BISECTIONS` bisection steps. None when the model is stable at Ω itself. An unstable
     window narrower than the scan spacing |Ω|/SCAN_POINTS below the first one found can be
