@@ -11,6 +11,8 @@ import dataclasses
 import logging
 import time
 
+import scipy.sparse as sp
+
 from .cache import cache_key, cached_arrays, store_entry
 from .eigen.modes import ModalBasis, compute_modes
 from .fe.model import build_model
@@ -89,7 +91,7 @@ def modal_basis(
         basis; the basis itself comes from the ``spin_checks=0`` entry (cached as well). Costly: the
         seed-torus takes about two CPU minutes.
     rate : bool
-        An unloaded spinning state (``centrifugal_speed`` > 0) only: the prestress operator
+        A spinning state (``centrifugal_speed`` > 0; loaded or not) only: the prestress operator
         ``centrifugal`` is the exact rate Φᵀ(dK_T/dΩ²)Φ of the spinning tangent
         (:func:`solver.rolling.spinning.tangent_rate`) instead of the linear K_σ, so that the
         linear correction (Ω² − Ω_s²)·centrifugal about the state is first-order exact
@@ -106,7 +108,7 @@ def modal_basis(
         raise ValueError(f"spin_checks = {spin_checks!r} must be ≥ 0")
     loaded = deflection is not None or load is not None
     checks = int(spin_checks) if not loaded else 0  # a loaded state has no range to measure
-    rate = bool(rate) and not loaded and bool(centrifugal_speed)
+    rate = bool(rate) and bool(centrifugal_speed)
     inputs = dict(
         what="modal_basis",
         preset=preset_inputs(preset),
@@ -161,7 +163,13 @@ def modal_basis(
         t2 = time.perf_counter()
         basis = compute_modes(fe, state, n_modes=n_modes, method=method, with_road=with_road)
         if rate:
-            op = tangent_rate(fe, state, basis.shapes)
+            road = None
+            if basis.road_nodes is not None and basis.road_nodes.size:
+                dofs = basis.dim * basis.road_nodes + 1
+                road = sp.csr_matrix(
+                    (basis.road_springs, (dofs, dofs)), shape=(basis.ndof, basis.ndof)
+                )
+            op = tangent_rate(fe, state, basis.shapes, road=road)
             basis = dataclasses.replace(basis, centrifugal=op, info=dict(basis.info))
             basis.info["prestress_operator"] = "tangent rate"
         t3 = time.perf_counter()

@@ -228,3 +228,110 @@ def test_seed_torus_at_100pi_matches_the_calculix_spinning_state():
     assert_allclose(backward_n2(cons), 163.7, rtol=0.01)
     # golden (the report's "ours"): 176.0 Hz from the linear model; measured 176.0 Hz
     assert_allclose(backward_n2(lin), 176.0, rtol=0.005)
+
+
+# --------------------------------------------------------------------------- consistent default
+
+
+def _resolved(preset, speed, nmodes, load=None) -> np.ndarray:
+    """Frequencies (Hz) of the consistent model at ``speed``: modes re-solved about the
+    spinning state there (loaded: solve_loaded(speed=), with that state's road springs)."""
+    from solver.pipeline import modal_basis
+
+    ref = modal_basis(preset, n_modes=nmodes, load=load, centrifugal_speed=float(speed)).elastic()
+    rot = rotating_model(ref, speed, extra_stiffness=ref.road_stiffness(), prestress="linear")
+    f = rot.modes().frequencies_hz
+    return f[f > 0.01]
+
+
+def _sweep_error(preset, camp, nmodes, load=None) -> np.ndarray:
+    out = []
+    for i, om in enumerate(camp.speeds):
+        ref = _resolved(preset, om, nmodes, load)
+        f = camp.frequencies_hz[i]
+        out.append(frequency_error(ref, f[f > 0.01], count=ref.size // 2))
+    return np.array(out)
+
+
+@pytest.mark.parametrize(
+    ("preset", "top", "spread"),
+    [("tyre-ring", 330.0, 4.0), ("seed-ring", 150.0, 1.5)],  # about 360 and 160 km/h
+)
+def test_consistent_default_stays_within_half_a_percent_over_a_campbell_sweep(
+    preset, top, spread, tmp_path, monkeypatch
+):
+    from solver.pipeline import spinning_states
+
+    monkeypatch.setenv("TYREMODAL_CACHE", str(tmp_path))
+    states = spinning_states(preset, top_speed=top, n_modes=40)
+    # measured with 60 modes: tyre-ring 0, 110, 175, 259, 311, 364 rad/s; the free seed-ring
+    # needs a state every 5…10 rad/s above 100 rad/s (its backward n = 2 wave nears standstill,
+    # a few Hz, where 0.5 % of the 1 Hz floor is 5 mHz)
+    assert states.speeds[0] == 0.0 and states.top_speed >= top and states.speeds.size >= 3
+    assert np.all(states.bounds <= LINEAR_TOLERANCE) and np.all(states.back <= LINEAR_TOLERANCE)
+    rest = modal_basis(preset, n_modes=40).elastic()
+    speeds = np.linspace(0.0, top, 12)
+    camp = campbell(rest, speeds, prestress="consistent", states=states)
+    lin = campbell(rest, speeds, prestress="linear")
+    err = _sweep_error(preset, camp, 40)
+    # cross-method: modes re-solved about the consistent spinning state at every speed
+    # (measured worst 0.32 % on tyre-ring, 60 modes), against the certified bound of each speed
+    assert err.max() <= LINEAR_TOLERANCE
+    bound = np.array([states.describe(om)["prestress_error_bound"] for om in speeds])
+    assert np.all(err <= bound + 1e-4)
+    # the linear model alone is off by more than that at the top (measured 6.2 % on tyre-ring)
+    assert _sweep_error(preset, lin, 40)[-1] > spread * LINEAR_TOLERANCE
+    # the low speeds are the linear model about the rest state, unchanged
+    assert camp.prestress[0] == camp.prestress[1] == "linear"
+    assert_allclose(camp.frequencies_hz[:2], lin.frequencies_hz[:2], rtol=1e-12)
+    assert camp.prestress[-1].startswith("spinning state at Ω_s = ")
+
+
+def test_branches_continue_across_a_state_change(tmp_path, monkeypatch):
+    from solver.pipeline import spinning_states
+
+    monkeypatch.setenv("TYREMODAL_CACHE", str(tmp_path))
+    states = spinning_states("tyre-ring", top_speed=200.0, n_modes=40)
+    s1 = states.speeds[1]
+    speeds = np.linspace(0.8 * s1, 1.2 * s1, 9)  # the rest state, then the state at s1
+    rest = modal_basis("tyre-ring", n_modes=40).elastic()
+    camp = campbell(rest, speeds, prestress="consistent", states=states)
+    change = [i for i in range(8) if camp.prestress[i] != camp.prestress[i + 1]]
+    assert change == [3]  # speeds[4] = s1: served by its own state
+    # every branch of the unloaded ring is a pure wave: it keeps its signed harmonic across
+    # the change, and its frequency moves as on the steps around it (no jump to another branch)
+    assert np.array_equal(camp.harmonic[3], camp.harmonic[4])
+    assert np.all(camp.purity > 0.99)
+    f = camp.frequencies_hz
+    step = np.abs(np.diff(f, axis=0))
+    assert np.all(step[3] <= 1.5 * np.maximum(step[2], step[4]) + 0.05)
+    # and the same branches as the tracking of a sweep on the linear model (no state change)
+    lin = campbell(rest, speeds, prestress="linear")
+    assert np.array_equal(camp.harmonic, lin.harmonic)
+
+
+def test_loaded_tyre_is_certified_and_switched_the_same_way(tmp_path, monkeypatch):
+    """Item 3 of issue 18: a loaded basis (the rolling tyre at 3000 N) has its states too: the
+    consistent model at each speed is the basis about solve_loaded(speed=) with its own road
+    springs (the contact patch moves as the tyre grows)."""
+    from solver.pipeline import spinning_states
+
+    monkeypatch.setenv("TYREMODAL_CACHE", str(tmp_path))
+    top = 200.0
+    states = spinning_states("tyre-ring", top_speed=top, n_modes=20, load=3000.0)
+    assert states.speeds.size >= 2 and states.top_speed >= top
+    assert all(b.road_nodes is not None and b.load == 3000.0 for b in states.bases)
+    rest = modal_basis("tyre-ring", n_modes=20, load=3000.0).elastic()
+    speeds = np.linspace(0.0, top, 6)
+    camp = campbell(rest, speeds, prestress="consistent", states=states)
+    err = _sweep_error("tyre-ring", camp, 20, load=3000.0)
+    # cross-method: modes re-solved about the loaded spinning state at every speed
+    assert err.max() <= LINEAR_TOLERANCE
+    rot = rotating_model(rest, top, prestress="consistent", states=states)
+    assert rot.basis is states.bases[-1] and rot.extra_stiffness is not None
+    with pytest.raises(ValueError, match="do not pass extra_stiffness"):
+        rotating_model(
+            rest, top, prestress="consistent", states=states, extra_stiffness=rest.road_stiffness()
+        )
+    with pytest.raises(ValueError, match="outside the consistent spinning model"):
+        rotating_model(rest, 1.01 * states.top_speed, prestress="consistent", states=states)

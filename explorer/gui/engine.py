@@ -34,7 +34,7 @@ from solver.eigen.modes import ModalBasis
 from solver.fe.mesh import ring_mesh, torus_mesh
 from solver.fe.model import build_model
 from solver.memory import check_fits
-from solver.pipeline import modal_basis
+from solver.pipeline import modal_basis, spinning_states
 from solver.rolling.campbell import CampbellResult, TrackingError, campbell, track_pair
 from solver.rolling.damping import Damping
 from solver.rolling.frf import DispersionResult, FRFResult, dispersion, frf, probe, tread_node_at
@@ -53,6 +53,7 @@ __all__ = [
     "FastResult",
     "follow_mode",
     "mode_rows",
+    "prestress_text",
     "split_summary",
     "split_text",
 ]
@@ -212,14 +213,17 @@ def split_summary(fast: FastResult, n: int = 2) -> dict:
         rows in :func:`mode_rows`); else ``reason``.
     """
     rot = fast.rot
+    consistent = rot.states is not None  # continued on the rest basis, then matched
     try:
         pair = track_pair(
-            rot.basis,
+            fast.bundle.basis if consistent else rot.basis,
             rot.speed,
             n=n,
             damping=rot.damping,
-            extra_stiffness=rot.extra_stiffness,
+            extra_stiffness=fast.bundle.road_stiffness if consistent else rot.extra_stiffness,
             centrifugal=rot.centrifugal,
+            prestress="consistent" if consistent else "linear",
+            states=rot.states,
         )
     except TrackingError as exc:
         return {"n": n, "tracked": False, "reason": str(exc)}
@@ -240,6 +244,19 @@ def split_summary(fast: FastResult, n: int = 2) -> dict:
         "purity": (float(m.purity[0]), float(m.purity[1])),
         "index": (int(pair.index[0]), int(pair.index[1])),
     }
+
+
+def prestress_text(fast: FastResult) -> str:
+    """One short line: which prestress model gave the shown speed, and its certified bound."""
+    rot = fast.rot
+    if not rot.centrifugal:
+        return "Prestress: none (the thesis's model)"
+    if rot.states is None:
+        return "Prestress: linear Ω²K_σ, not certified at this speed (no spinning states)"
+    d = rot.states.describe(rot.speed)
+    model = "linear Ω²K_σ about rest" if d["prestress_model"] == "linear" else d["prestress_model"]
+    bound = 100 * d["prestress_error_bound"]
+    return f"Prestress: {model} (within {bound:.2f} % of the spinning state)"
 
 
 def split_text(split: dict) -> str:
@@ -289,6 +306,8 @@ class Engine:
         self._bases: OrderedDict[tuple, BasisBundle] = OrderedDict()
         self._max_bases = max_bases
         self._campbell: OrderedDict[tuple, CampbellResult] = OrderedDict()
+        self._states: OrderedDict[tuple, object] = OrderedDict()
+        self._to_rest: dict = {}
         self._frf: OrderedDict[tuple, FRFResult] = OrderedDict()
         self._dispersion: OrderedDict[tuple, DispersionResult] = OrderedDict()
         self.frf_count = 0  # FRFs computed (not served from the cache)
@@ -525,15 +544,25 @@ class Engine:
         bundle = self.bundle(params, check, progress)
         t0 = time.perf_counter()
         speed = omega_from_kmh(float(params.speed_kmh), radius_m=bundle.rolling_radius)
-        rot = rotating_model(
-            bundle.basis,
-            speed,
-            damping=self.damping(params),
-            extra_stiffness=bundle.road_stiffness,
-            centrifugal=bool(params.centrifugal),
-            prestress="linear",  # the unchecked Ω²K_σ model: the range check is a CLI option
-        )
-        modes = rot.modes()
+        states = self.states(bundle, params, speed) if params.centrifugal else None
+        if states is not None:
+            rot = rotating_model(
+                bundle.basis,
+                speed,
+                damping=self.damping(params),
+                prestress="consistent",
+                states=states,
+            )
+        else:
+            rot = rotating_model(
+                bundle.basis,
+                speed,
+                damping=self.damping(params),
+                extra_stiffness=bundle.road_stiffness,
+                centrifugal=bool(params.centrifugal),
+                prestress="linear",
+            )
+        modes = self._on_rest_basis(bundle, rot, rot.modes())
         self.fast_count += 1
         return FastResult(
             params=params,
@@ -544,6 +573,46 @@ class Engine:
             modes=modes,
             seconds=time.perf_counter() - t0,
         )
+
+    def states(self, bundle: BasisBundle, params: Params, speed: float):
+        """The consistent spinning states of a bundle up to the Campbell top speed (and at
+        least ``speed``), computed once per bundle (disk-cached bases); None for the kinds whose
+        bases are computed in a child process (the torus: minutes per state, not cancellable
+        here), which keep the linear model and say so (:func:`prestress_text`)."""
+        if bundle.preset.kind in self.subprocess_kinds:
+            return None
+        top = max(
+            omega_from_kmh(float(params.max_speed_kmh), radius_m=bundle.rolling_radius), abs(speed)
+        )
+        with self._lock:
+            have = self._states.get(bundle.key)
+        if have is not None and have.top_speed >= top:
+            return have
+        load = float(params.load_n) if params.load_n > 0 else None
+        pressure = bundle.preset.pressure if bundle.preset.pressure > 0 else None
+        states = spinning_states(
+            bundle.preset,
+            top_speed=top,
+            n_modes=int(params.n_modes),
+            pressure=pressure,
+            load=load,
+        )
+        with self._lock:
+            return self._remember(self._states, bundle.key, states, size=4)
+
+    def _on_rest_basis(self, bundle: BasisBundle, rot: RotatingModel, modes: ComplexModes):
+        """``modes`` with their vectors in the coordinates of the bundle's (rest) basis, which
+        the display's surface shapes use: z_rest = Φ_rest⁺ Φ_state z (least squares on all DOFs;
+        the identity when the rest state served the speed)."""
+        if rot.basis is bundle.basis:
+            return modes
+        key = (bundle.key, id(rot.basis))
+        t = self._to_rest.get(key)
+        if t is None:
+            t = np.linalg.lstsq(bundle.basis.shapes, rot.basis.shapes, rcond=None)[0]
+            self._to_rest = {k: v for k, v in self._to_rest.items() if k[0] == bundle.key}
+            self._to_rest[key] = t
+        return dataclasses.replace(modes, vectors=t @ modes.vectors)
 
     # ---------------------------------------------------------------- plots' data
     def campbell(self, fast: FastResult, check: Check, n_speeds: int = 41) -> CampbellResult:
@@ -559,14 +628,19 @@ class Engine:
             return self._campbell[key]
         top = omega_from_kmh(float(p.max_speed_kmh), radius_m=fast.bundle.rolling_radius)
         speeds = np.linspace(0.0, top, n_speeds)
+        states = self.states(fast.bundle, p, top) if p.centrifugal else None
+        opts = (
+            {"prestress": "consistent", "states": states}
+            if states is not None
+            else {"extra_stiffness": fast.bundle.road_stiffness, "prestress": "linear"}
+        )
         res = campbell(
             fast.bundle.basis,
             speeds,
             damping=self.damping(p),
-            extra_stiffness=fast.bundle.road_stiffness,
             centrifugal=bool(p.centrifugal),
-            prestress="linear",
             progress=lambda i, n: check(),
+            **opts,
         )
         self._campbell[key] = res
         while len(self._campbell) > 8:

@@ -193,8 +193,10 @@ def solve_spinning(
     return state
 
 
-def tangent_rate(model: FEModel, state: Equilibrium, shapes: np.ndarray) -> np.ndarray:
-    """Φᵀ (dK_T/dΩ²) Φ at an unloaded spinning state (kg): the exact first-order prestress.
+def tangent_rate(
+    model: FEModel, state: Equilibrium, shapes: np.ndarray, *, road: sp.spmatrix | None = None
+) -> np.ndarray:
+    """Φᵀ (dK_T/dΩ²) Φ at a spinning state (kg): the first-order prestress along the states.
 
     Along the family of spinning states u_s(Ω), the state moves by
     du/dΩ² = (K_T + K_f − Ω_s² W̃)⁻¹ (M X_⊥ + W̃ u_s) (the derivative of :func:`solve_spinning`'s
@@ -204,30 +206,33 @@ def tangent_rate(model: FEModel, state: Equilibrium, shapes: np.ndarray) -> np.n
     first part, of the linear stress, with the tangent at rest (no −Ω²W̃): about a state at speed
     its error is first order in Ω² − Ω_s² (tyre-ring, 60 modes, 300 → 360 rad/s: 6.2 % against
     0.50 % with this rate). The derivative is a central difference of the assembled tangent
-    (step 10⁻³ of the state's largest displacement), projected on ``shapes``.
+    (step 10⁻³ of the state's largest displacement), projected on ``shapes``. For a loaded
+    (rolling) state the road springs of the active contact nodes join the solve for du at a
+    fixed road and active set (under load control the road also moves a little with speed:
+    not in this rate; the ladder of :func:`spinning_ladder` measures what it leaves).
 
     Parameters
     ----------
     model : FEModel
     state : Equilibrium
-        A spinning state of :func:`solve_spinning` (no road).
+        A spinning state (:func:`solve_spinning`, or ``solve_loaded(speed=)`` with ``road``).
     shapes : ndarray, (ndof, m)
+    road : sparse matrix, optional
+        The linearised road springs (N/m, full DOFs) of a loaded state.
 
     Returns
     -------
     ndarray, (m, m)
         Symmetric.
     """
-    if state.contact is not None:
-        raise ValueError("tangent_rate is for an unloaded spinning state (no road contact)")
     om = float(state.speed)
     u = state.displacement.ravel()
     _, Wt = convective_matrices(model)
     free = model.free_dofs
-    a = model.restrict(state.tangent - om**2 * Wt)
+    a = model.restrict(state.tangent - om**2 * Wt + (0 if road is None else road))
     rhs = (centrifugal_load(model) + Wt @ u)[free]
     du = np.zeros(model.ndof)
-    if model.fixed_dofs.size == 0 and model.foundation.nnz == 0:  # free ring: Rᵀdu = 0
+    if model.fixed_dofs.size == 0 and model.foundation.nnz == 0 and road is None:  # free ring
         c = sp.csr_matrix(model.rigid_body_vectors()[free])
         a = sp.bmat([[a, c], [c.T, None]], format="csc")
         du[free] = spla.spsolve(a, np.concatenate([rhs, np.zeros(c.shape[1])]))[: free.size]
