@@ -164,13 +164,17 @@ def modal_basis(
         basis = compute_modes(fe, state, n_modes=n_modes, method=method, with_road=with_road)
         if rate:
             road = None
-            if basis.road_nodes is not None and basis.road_nodes.size:
-                dofs = basis.dim * basis.road_nodes + 1
+            if basis.road is not None and basis.road.nodes.size:
+                dofs = basis.dim * basis.road.nodes + 1
                 road = sp.csr_matrix(
-                    (basis.road_springs, (dofs, dofs)), shape=(basis.ndof, basis.ndof)
+                    (basis.road.springs, (dofs, dofs)), shape=(basis.ndof, basis.ndof)
                 )
             op = tangent_rate(fe, state, basis.shapes, road=road)
-            basis = dataclasses.replace(basis, centrifugal=op, info=dict(basis.info))
+            basis = dataclasses.replace(
+                basis,
+                rotating=dataclasses.replace(basis.rotating, centrifugal=op),
+                info=dict(basis.info),
+            )
             basis.info["prestress_operator"] = "tangent rate"
         t3 = time.perf_counter()
         info.update(basis.info)

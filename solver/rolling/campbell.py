@@ -215,7 +215,7 @@ def campbell(
     prestress : {"linear", "auto", "none"}
         The prestress model (see :func:`solver.rolling.rotating.rotating_model`): "linear" (default)
         Λ + (Ω² − Ω_s²) ΦᵀK_σΦ at every speed, unchecked; "auto" the same, but every speed is
-        first checked against ``basis.spin_range`` (where that model is within 0.5 % of the
+        first checked against ``basis.rotating.spin_range`` (where that model is within 0.5 % of the
         consistent spinning state) and the sweep is refused, before it starts, when one is
         outside it or the range was not measured; "consistent" the model of the consistent
         spinning state serving each speed (``states``), also refused before the sweep when a
@@ -505,12 +505,12 @@ def track_pair(
     n : int
         Wave number of the pair.
     damping, extra_stiffness, centrifugal, prestress
-        As for :func:`solver.rolling.rotating.rotating_model`; "auto": the whole path 0 … ``speed``
-        must lie in ``basis.spin_range`` (checked first), and is then followed with the linear
-        model. "consistent" (with ``states``): the pair is continued with the linear model on
-        ``basis`` (the rest state) as above, which only identifies it; where another state
-        serves ``speed``, the pair is then the two modes of that state's model at ``speed``
-        whose physical shapes Φη lie in the span of the continued pair's (the same
+        As for :func:`solver.rolling.rotating.rotating_model`; "auto": the whole path 0 …
+        ``speed`` must lie in ``basis.rotating.spin_range`` (checked first), and is then followed
+        with the linear model. "consistent" (with ``states``): the pair is continued with the
+        linear model on ``basis`` (the rest state) as above, which only identifies it; where
+        another state serves ``speed``, the pair is then the two modes of that state's model at
+        ``speed`` whose physical shapes Φη lie in the span of the continued pair's (the same
         :data:`PAIR_MAC` test), and their numbers are the consistent model's.
     states : SpinningStates, optional
         For ``prestress="consistent"``.

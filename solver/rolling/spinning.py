@@ -366,8 +366,9 @@ def with_certified_range(
     Returns
     -------
     ModalBasis
-        With ``state_speed``, ``spin_range`` = (low, high) (rad/s) and ``info["spinning"]``:
-        the speeds checked, their errors and the tread's radial growth there (m).
+        With ``rotating.state_speed``, ``rotating.spin_range`` = (low, high) (rad/s) and
+        ``info["spinning"]``: the speeds checked, their errors and the tread's radial growth
+        there (m).
     """
     import dataclasses
 
@@ -397,7 +398,9 @@ def with_certified_range(
         return float(np.mean(np.hypot(x[:, 0], x[:, 1]) - r0))
 
     out = dataclasses.replace(
-        basis, state_speed=base, spin_range=(low, high), info=dict(basis.info)
+        basis,
+        rotating=dataclasses.replace(basis.rotating, state_speed=base, spin_range=(low, high)),
+        info=dict(basis.info),
     )
     out.info["spinning"] = {
         "state_speed_rad_s": base,
@@ -518,8 +521,9 @@ def _own_frequencies(basis, speed: float) -> np.ndarray:
 def cross_error(basis, other) -> float:
     """Error of ``basis``'s linear model at ``other``'s state speed against ``other``'s own
     (consistent) model: :func:`frequency_error` on the lower half of the spectrum."""
-    f_ref = _own_frequencies(other, other.state_speed)
-    f_lin = _own_frequencies(basis, other.state_speed)
+    om = other.rotating.state_speed
+    f_ref = _own_frequencies(other, om)
+    f_lin = _own_frequencies(basis, om)
     return frequency_error(f_ref, f_lin, count=min(f_ref.size, f_lin.size) // 2)
 
 
@@ -567,10 +571,10 @@ def spinning_ladder(
     trials = []
     d = first_step**2
     stopped = None
-    while kept[-1].state_speed < top_speed * (1 - 1e-12):
+    while kept[-1].rotating.state_speed < top_speed * (1 - 1e-12):
         cur = kept[-1]
         for _ in range(MAX_TRIALS):
-            om = float(np.sqrt(cur.state_speed**2 + d))
+            om = float(np.sqrt(cur.rotating.state_speed**2 + d))
             try:
                 trial = basis_at(om)
             except (ConvergenceError, ValidityError) as exc:
@@ -589,16 +593,16 @@ def spinning_ladder(
                 break
         else:
             stopped = (
-                f"no spinning state above {cur.state_speed:.6g} rad/s certifies within "
+                f"no spinning state above {cur.rotating.state_speed:.6g} rad/s certifies within "
                 f"{100 * tolerance:g} % after {MAX_TRIALS} trials (last: {trials[-1]})"
             )
             break
-    info = {"trials": trials, "covers_rad_s": [0.0, float(kept[-1].state_speed)]}
+    info = {"trials": trials, "covers_rad_s": [0.0, float(kept[-1].rotating.state_speed)]}
     if stopped:
         info["stopped"] = stopped
     return SpinningStates(
         bases=tuple(kept),
-        speeds=np.array([b.state_speed for b in kept], dtype=float),
+        speeds=np.array([b.rotating.state_speed for b in kept], dtype=float),
         bounds=np.array([*fwd_err, 0.0]),
         back=np.array(bwd_err),
         info=info,
