@@ -174,8 +174,11 @@ def test_pipeline_basis_carries_its_range_through_the_cache(tmp_path, monkeypatc
 def test_cli_says_which_model_and_refuses_outside_its_range(tmp_path):
     env = dict(os.environ, TYREMODAL_CACHE=str(tmp_path), PYTHONPATH=ROOT)
     cmd = ["campbell", "tyre-ring", "--modes", "12"]
-    # default: the linear model at every speed, no range measured, nothing refused
-    plain = run_cli(*cmd, "--speeds", "0:400:3", "--json", cwd=ROOT, env=env)
+    # the linear model (no longer the default): at every speed, no range measured, nothing
+    # refused
+    plain = run_cli(
+        *cmd, "--speeds", "0:400:3", "--json", "--prestress", "linear", cwd=ROOT, env=env
+    )
     assert plain.returncode == 0, plain.stderr
     out = json.loads(plain.stdout)
     assert out["prestress_model"] == ["linear"] * 3 and out["prestress_range_rad_s"] is None

@@ -426,6 +426,10 @@ STEP_SAFETY = 0.8
 MAX_TRIALS = 6
 """Trial states per ladder step before the ladder gives up (the step shrinks each time)."""
 
+MAX_STATES = 16
+"""Most states of a ladder: past them it stops (each one is an eigen-solve; a basis whose
+states must be that dense is too small, or the speed is near a backward wave's standstill)."""
+
 
 @dataclass(frozen=True, eq=False)
 class SpinningStates:
@@ -543,8 +547,8 @@ def spinning_ladder(
     ¼, 2) after each trial, so the speeds depend only on the model, not on ``top_speed`` (a
     later, longer ladder repeats the shorter one and finds its bases in the cache). The ladder
     stops at the first state at or above ``top_speed``, or where no state can be kept
-    (:data:`MAX_TRIALS`, or no valid spinning state: divergence, strain limit); it then covers
-    up to its last state.
+    (:data:`MAX_TRIALS`, or no valid spinning state: divergence, strain limit), or after
+    :data:`MAX_STATES` states; it then covers up to its last state.
 
     Parameters
     ----------
@@ -573,6 +577,13 @@ def spinning_ladder(
     stopped = None
     while kept[-1].rotating.state_speed < top_speed * (1 - 1e-12):
         cur = kept[-1]
+        if len(kept) >= MAX_STATES:
+            stopped = (
+                f"{MAX_STATES} states reach only {cur.rotating.state_speed:.6g} rad/s: each certifies "
+                f"{100 * tolerance:g} % over a short interval only (more modes may help; "
+                "prestress='linear' is the unchecked model)"
+            )
+            break
         for _ in range(MAX_TRIALS):
             om = float(np.sqrt(cur.rotating.state_speed**2 + d))
             try:
