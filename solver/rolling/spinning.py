@@ -579,8 +579,8 @@ def spinning_ladder(
         cur = kept[-1]
         if len(kept) >= MAX_STATES:
             stopped = (
-                f"{MAX_STATES} states reach only {cur.rotating.state_speed:.6g} rad/s: each certifies "
-                f"{100 * tolerance:g} % over a short interval only (more modes may help; "
+                f"{MAX_STATES} states reach only {cur.rotating.state_speed:.6g} rad/s: each "
+                f"certifies {100 * tolerance:g} % over a short interval only (more modes may help; "
                 "prestress='linear' is the unchecked model)"
             )
             break
