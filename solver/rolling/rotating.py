@@ -587,6 +587,7 @@ def rotating_model(
     label = None
     if model == "consistent":
         basis, extra_stiffness, label = _consistent_choice(basis, om, states, extra_stiffness)
+        ops = basis.rotating
         model = "linear"
     if model == "auto":
         check_spin_range(basis, om)
