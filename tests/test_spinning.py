@@ -305,12 +305,13 @@ def test_branches_continue_across_a_state_change(tmp_path, monkeypatch):
     change = [i for i in range(8) if camp.prestress[i] != camp.prestress[i + 1]]
     assert change == [3]  # speeds[4] = s1: served by its own state
     # every branch of the unloaded ring is a pure wave: it keeps its signed harmonic across
-    # the change, and its frequency moves as on the steps around it (no jump to another branch)
+    # the change, and its frequency moves as on the steps around it, give or take the two
+    # models' certified errors (no jump to another branch)
     assert np.array_equal(camp.harmonic[3], camp.harmonic[4])
     assert np.all(camp.purity > 0.99)
     f = camp.frequencies_hz
     step = np.abs(np.diff(f, axis=0))
-    assert np.all(step[3] <= 1.5 * np.maximum(step[2], step[4]) + 0.05)
+    assert np.all(step[3] <= 1.5 * np.maximum(step[2], step[4]) + 2 * LINEAR_TOLERANCE * f[4])
     # and the same branches as the tracking of a sweep on the linear model (no state change)
     lin = campbell(rest, speeds, prestress="linear")
     assert np.array_equal(camp.harmonic, lin.harmonic)
@@ -336,10 +337,37 @@ def test_loaded_tyre_is_certified_and_switched_the_same_way(tmp_path, monkeypatc
     # cross-method: modes re-solved about the loaded spinning state at every speed
     assert err.max() <= LINEAR_TOLERANCE
     rot = rotating_model(rest, top, prestress="consistent", states=states)
-    assert rot.basis is states.bases[-1] and rot.extra_stiffness is not None
+    assert rot.basis is states.basis_at(top) and rot.basis.rotating.state_speed > 0.0
+    assert rot.extra_stiffness is not None
     with pytest.raises(ValueError, match="do not pass extra_stiffness"):
         rotating_model(
             rest, top, prestress="consistent", states=states, extra_stiffness=rest.road_stiffness()
         )
     with pytest.raises(ValueError, match="outside the consistent spinning model"):
         rotating_model(rest, 1.01 * states.top_speed, prestress="consistent", states=states)
+
+
+def test_explorer_shows_the_consistent_state_on_the_rest_basis(tmp_path, monkeypatch):
+    from explorer.gui.engine import Engine, prestress_text
+    from explorer.gui.state import Check, Params, RequestSlot
+
+    monkeypatch.setenv("TYREMODAL_CACHE", str(tmp_path))
+    params = Params(n_modes=24, speed_kmh=300.0, max_speed_kmh=320.0)
+    slot = RequestSlot()
+    gen = slot.submit(params)
+    slot.take()
+    eng = Engine()
+    fast = eng.fast(params, gen, Check(slot, gen))
+    rot = fast.rot
+    assert rot.states is not None and rot.basis is not fast.bundle.basis
+    line = prestress_text(fast)
+    assert line.startswith("Prestress: spinning state at Ω_s = ") and " % of the spinning" in line
+    # the frequencies are the consistent model's; the shapes, carried to the rest basis for the
+    # display, are the state's physical shapes (least squares: measured 1e-3 of their norm)
+    assert_allclose(fast.modes.frequencies_hz, rot.modes().frequencies_hz, rtol=1e-12)
+    phys = rot.basis.shapes @ rot.modes().vectors
+    shown = fast.bundle.basis.shapes @ fast.modes.vectors
+    rel = np.linalg.norm(shown - phys, axis=0) / np.linalg.norm(phys, axis=0)
+    assert np.median(rel) < 0.05
+    camp = eng.campbell(fast, Check(slot, gen), n_speeds=9)
+    assert camp.prestress[0] == "linear" and camp.prestress[-1].startswith("spinning state")

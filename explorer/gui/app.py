@@ -43,6 +43,7 @@ from .engine import (
     follow_mode,
     instability_text,
     mode_rows,
+    prestress_text,
     split_summary,
     split_text,
 )
@@ -1480,6 +1481,7 @@ class ExplorerApp:
             + ("" if sel["stable"] else " **⚠ unstable**"),
         ]
         lines.append(split_text(split))
+        lines.append(prestress_text(fast))
         if split["tracked"] and b.preset.kind == "ring" and not has_foundation(b.preset):
             lines.append(
                 f"Bryan (thin ring, first order in Ω): Δ = 2nΩ(n²−1)/((n²+1)2π) = "
