@@ -598,6 +598,9 @@ class Engine:
             pressure=pressure,
             load=load,
         )
+        for basis in states.bases[1:]:  # warm what a state change needs (the slider's budget)
+            rot = rotating_model(basis, basis.rotating.state_speed, prestress="linear")
+            self._on_rest_basis(bundle, rot, rot.modes())
         with self._lock:
             return self._remember(self._states, bundle.key, states, size=4)
 
