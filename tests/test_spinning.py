@@ -371,3 +371,28 @@ def test_explorer_shows_the_consistent_state_on_the_rest_basis(tmp_path, monkeyp
     assert np.median(rel) < 0.05
     camp = eng.campbell(fast, Check(slot, gen), n_speeds=9)
     assert camp.prestress[0] == "linear" and camp.prestress[-1].startswith("spinning state")
+
+
+def test_cli_default_names_the_state_and_its_bound_per_speed(tmp_path):
+    env = dict(os.environ, TYREMODAL_CACHE=str(tmp_path), PYTHONPATH=ROOT)
+    cmd = ["--modes", "40", "--json"]
+    run = run_cli("campbell", "tyre-ring", "--speeds", "0:300:4", *cmd, cwd=ROOT, env=env)
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout)
+    model = out["prestress_model"]
+    assert model[0] == model[1] == "linear"  # 0 and 100 rad/s: the rest state's Ω²K_σ
+    assert model[-1].startswith("spinning state at Ω_s = ") and model[-1].endswith(" rad/s")
+    served = out["prestress_state_speeds_rad_s"]
+    assert served[0] == 0.0 and 0.0 < served[-1] <= 300.0
+    assert float(model[-1].split("= ")[1].split(" rad/s")[0]) == pytest.approx(served[-1])
+    assert out["prestress_error_bound"][0] == 0.0
+    assert all(0.0 <= b <= LINEAR_TOLERANCE for b in out["prestress_error_bound"])
+    assert out["prestress_states_rad_s"][0] == 0.0 and out["n2_pair"]["tracked"]
+    frf = run_cli(
+        "frf", "tyre-ring", "--speed", "300", "--drive", "-90", "--response", "-90",
+        "--fmin", "10", "--fmax", "100", "--df", "5", *cmd, cwd=ROOT, env=env,
+    )  # fmt: skip
+    assert frf.returncode == 0, frf.stderr
+    f = json.loads(frf.stdout)
+    assert f["prestress_model"] == model[-1]
+    assert f["prestress_error_bound"] == pytest.approx(out["prestress_error_bound"][-1])
