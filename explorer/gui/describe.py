@@ -13,7 +13,7 @@ import numpy as np
 
 from solver.presets import has_foundation, is_free_ring
 
-from .engine import mode_rows, split_text
+from .engine import mode_rows, prestress_text, split_text
 from .scenes import bryan_split_hz
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -109,6 +109,7 @@ def status_text(
         + ("" if sel["stable"] else " **⚠ unstable**"),
     ]
     lines.append(split_text(split))
+    lines.append(prestress_text(fast))
     if split["tracked"] and is_free_ring(b.preset):
         lines.append(
             f"Bryan (thin ring, first order in Ω): Δ = 2nΩ(n²−1)/((n²+1)2π) = "
