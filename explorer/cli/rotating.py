@@ -393,8 +393,8 @@ def _check_prestress_range(basis, omega, args) -> None:
             f"of this basis: {lo:.5g} ≤ |Ω| ≤ {hi:.5g} rad/s "
             f"({kmh_from_omega(lo, radius_m=r):.4g} … {kmh_from_omega(hi, radius_m=r):.4g} km/h), "
             "where it is within 0.5 % of the consistent spinning state "
-            "(solver.rolling.spinning); use --spinning-state near that speed, or leave out "
-            "--prestress auto for the unchecked linear model"
+            "(solver.rolling.spinning); use --spinning-state near that speed, "
+            "or leave out --prestress auto for the unchecked linear model"
         )
 
 

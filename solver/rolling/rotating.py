@@ -722,7 +722,8 @@ def check_spin_range(basis: ModalBasis, speed: float) -> None:
             raise ValueError(
                 "prestress = 'auto' needs the certified speed range of this basis's prestress "
                 "model, which was not measured: compute the basis with "
-                "modal_basis(..., spin_checks=8) or solver.rolling.spinning.with_certified_range"
+                "modal_basis(..., spin_checks=8) or "
+                "solver.rolling.spinning.with_certified_range"
             )
         return
     lo, hi = rng
