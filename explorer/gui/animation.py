@@ -44,6 +44,10 @@ class AnimationLoop(threading.Thread):
     def stop(self) -> None:
         self._halt.set()
 
+    def invalidate(self) -> None:
+        """Rebuild the scene at the next frame (another drawer used the tyre view)."""
+        self._bundle = None
+
     def redraw_arrows(self) -> None:
         """Draw the spin and wave arrows again at the next frame (another picture hid them)."""
         self._arrow_key = None
@@ -66,8 +70,11 @@ class AnimationLoop(threading.Thread):
             return
         if app.scene_owner is not None:  # a panel draws the tyre (the transient playback)
             self._bundle = None  # redraw everything once it hands the view back
+            app.side_by_side.suspend()
             return
         view = app.view.snapshot()
+        if app.side_by_side.step(self, res, view, dt):  # forward and backward copies drawn
+            return
         b = res.bundle
         scene = app.tyre_view
         if self._bundle is not b:

@@ -257,9 +257,11 @@ class ExplorerApp:
         )
 
     def _view_text(self, fast: FastResult) -> str:
-        return describe.view_text(
+        text = describe.view_text(
             fast, mode_index=self.view.mode_index, owner_title=self._owner_title()
         )
+        both = self.side_by_side.describe(fast)  # forward | backward copies, when shown
+        return f"{text} {both}" if both else text
 
     # ------------------------------------------------------------------ life cycle
     @property
@@ -409,6 +411,7 @@ class ExplorerApp:
         )
         self.pending_mode = (2, None)  # the start's mode: the lowest n = 2 mode
         self.current_scene = None
+        self.side_by_side.set_enabled(False)
         self.scene_note.content = ""
         with self.muted():
             self.scene_dd.value = lecture.NO_SCENE
@@ -479,6 +482,7 @@ class ExplorerApp:
             (self.rate, float(v.rate_hz)),
             (self.cycles, int(v.cycles)),
             (self.light_box, bool(self.light)),
+            (self.side_by_side.checkbox, bool(self.side_by_side.enabled)),
             (self.colour_dd, colour),
         ]
         out += [(h, getattr(p, name)) for h, name in self.extra_controls]
@@ -660,6 +664,7 @@ class ExplorerApp:
             self.mode_dd.value = names[index]
         self.speed_note.content = describe.speed_note(fast)
         self.load_note.content = describe.load_note(fast)
+        self.reduced_view.show(fast)
         self.status.content = self._status_text(fast)
         self.view_note.content = self._view_text(fast)
         self.model_note.content = describe.model_text(fast)

@@ -28,6 +28,7 @@ __all__ = [
     "REFERENCE_COLOUR",
     "UNSTABLE_COLOUR",
     "campbell_branch",
+    "campbell_top_hz",
     "new_figure",
     "plot_campbell",
     "plot_dispersion",
@@ -149,6 +150,12 @@ def _campbell_top(f: np.ndarray, fmax: float | None, tight: bool) -> float:
     else:
         top = float(np.nanmax(f)) * 1.04
     return top if top > 0 else 1.0
+
+
+def campbell_top_hz(result, fmax_hz: float | None = None) -> float:
+    """Top of the GUI's Campbell frequency axis (Hz): ``fmax_hz`` when set (> 0), else
+    1.02 × the lower of the highest branch and 1.25 × the standing tyre's top frequency."""
+    return _campbell_top(np.asarray(result.frequencies_hz, dtype=float), fmax_hz, True)
 
 
 def plot_campbell(

@@ -20,11 +20,12 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..eigen.mirror import factor_mirror, split_for_solves
+from ..eigen.mirror import split_for_solves
 from ..fe.assembly import SparsePattern, element_dofs, factor_spd
 from ..fe.elasticity import internal_force_and_tangent
 from ..fe.model import FEModel
 from ..fe.pressure import pressure_force_and_stiffness
+from ..fe.reused_factor import ReusedFactor
 from ..results_io import SavedResult
 from ..rolling.convection import convective_matrices
 from .road_contact import ContactState, Road, patch_length, road_for
@@ -342,6 +343,10 @@ def solve_inflation(
     check_validity(model, state, limits=limits, what=f"inflated state at {p_target:g} Pa")
     return state
 
+
+LINEAR_FORCING = 0.01
+"""Newton's linear solves stop at a relative residual of this times the nonlinear one (at most
+1e-4, at least 1e-12): an inexact Newton method that converges as the exact one."""
 
 TRIAL_TOL = 1e-4
 """Relative residual of the trial step of load control (a predictor point, not a result)."""
@@ -683,6 +688,9 @@ class _Newton:
     def __init__(self, run: _LoadedRun):
         self.run = run
         self.lu, self.lu_active, self.res_prev = None, None, np.inf
+        # one factorisation serves many Newton iterations: CG on the current tangent,
+        # preconditioned by it, until CG drifts (solver.fe.reused_factor)
+        self.linear = ReusedFactor(run.split)
 
     def _factor(self, res: _Residual):
         """The factorised tangent; modified Newton: while the residual falls fast and the
@@ -701,8 +709,8 @@ class _Newton:
             K_all = K_T + res.K_c + model.foundation
             A = model.restrict(K_all if run.w_spin is None else K_all - run.w_spin)
             A = 0.5 * (A + A.T.tocsr())
-            self.lu = factor_mirror(A, run.split)  # the even half when mirror symmetric
-            self.lu_active = res.active.copy()
+            self.linear.update(A)  # the even half when mirror symmetric
+            self.lu, self.lu_active = self.linear, res.active.copy()
         return self.lu
 
     def update(self, res: _Residual, f_target: float | None) -> None:
@@ -711,7 +719,9 @@ class _Newton:
         model, road = run.model, run.road
         free = model.free_dofs
         lu = self._factor(res)
-        du0 = lu.solve(-res.r[free])
+        # inexact Newton: a linear residual well below the nonlinear one (forcing term)
+        eta = float(np.clip(LINEAR_FORCING * res.res, 1e-12, 1e-4))
+        du0 = lu.solve(-res.r[free], rtol=eta)
         du = du0
         if f_target is not None:
             active = res.active
@@ -723,7 +733,7 @@ class _Newton:
             if s == 0.0:  # not touching yet: move the road up to the lowest node
                 d_delta = max(-float(res.g.max()), 0.0) + 1e-6 * span
             else:
-                ac = lu.solve(c)
+                ac = lu.solve(c, rtol=eta)
                 d_delta = (-res.r_d - c @ du0) / (s - c @ ac)
                 # the active set may still change: limit the road's move per iteration
                 limit = 0.25 * abs(run.delta) + 1e-6 * span

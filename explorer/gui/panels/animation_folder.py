@@ -12,6 +12,12 @@ from typing import TYPE_CHECKING
 
 import viser
 
+from solver.presets import is_mounted
+
+from ..compare import SideBySide
+from ..compare import partner_index as compare_partner
+from ..describe import colour_legend
+from ..keys import install_shortcuts
 from ..state import VIEW_FIELDS, InputError
 from .base import as_number, on_input
 
@@ -39,6 +45,8 @@ def build(app: PanelHost) -> None:
             icon=viser.Icon.ARROWS_LEFT_RIGHT,
             hint="the same n travelling the other way",
         )
+        app.shortcuts = install_shortcuts(app)  # Space, N, P, B, R and their legend
+        app.side_by_side = SideBySide(app, mounted=is_mounted, legend=colour_legend)
         app.view_note = gui.add_markdown("")
         va, vr = _FIELD["amplitude_pct"], _FIELD["rate_hz"]
         app.amplitude = gui.add_slider(va.label, va.lo, va.hi, 0.5, 4.0)
@@ -101,12 +109,7 @@ def step_index(count: int, index: int, step: int) -> int:
 
 def partner_index(modes, index: int) -> int:
     """The mode of the same order n as ``index`` travelling the other way, nearest in frequency
-    (``index`` itself for a standing mode or one without partner)."""
-    j = min(int(index), modes.n.size - 1)
-    other = {"forward": "backward", "backward": "forward"}.get(modes.direction[j])
-    cand = [
-        k for k in range(modes.n.size) if modes.n[k] == modes.n[j] and modes.direction[k] == other
-    ]
-    if not cand:
-        return j
-    return int(min(cand, key=lambda k: abs(modes.frequencies_hz[k] - modes.frequencies_hz[j])))
+    (``index`` itself for a standing mode or one without partner; the rule is
+    :func:`explorer.gui.compare.partner_index`, which says None there)."""
+    k = compare_partner(modes, index)
+    return min(int(index), modes.n.size - 1) if k is None else k

@@ -8,6 +8,7 @@ from solver.rolling.speed import kmh_from_omega
 
 from ...plots import gui_images as plots
 from ..state import PARAM_FIELDS
+from .campbell_plot import CampbellChart
 from .figure import FigurePanel
 
 __all__ = ["CampbellPanel"]
@@ -23,7 +24,9 @@ class CampbellPanel(FigurePanel):
     follows_selection = True  # the animated mode's branch is highlighted
 
     def build(self, app):
+        self.chart = CampbellChart(app.server.gui)  # interactive: hover names the branch
         super().build(app)
+        self.image.visible = False  # the static figure goes to the export (.zip) only
         gui = app.server.gui
         fs, ff = _FIELD["max_speed_kmh"], _FIELD["campbell_fmax_hz"]
         p = app.params
@@ -57,11 +60,12 @@ class CampbellPanel(FigurePanel):
                 fmax_hz=fast.params.campbell_fmax_hz or None,
             ),
         )
+        self.chart.show(data, fast, app.view.mode_index, title=fast.bundle.preset.name)
         crit = data.critical_speed
         self.note.content = (
             "Branches tracked by MAC over 0–"
-            f"{fast.params.max_speed_kmh:.0f} km/h, labelled n and F(orward) / B(ackward) / "
-            "S(tanding) at the right; green line: current speed; yellow band and dot: "
+            f"{fast.params.max_speed_kmh:.0f} km/h: red forward, blue backward, grey "
+            "standing; green dashed line: current speed; yellow branch and dot: "
             "the animated mode. "
             + (
                 f"**⚠ unstable from "

@@ -113,6 +113,7 @@ def load_scene(app: PanelHost, name: str) -> int:
     app.hand_back_view()
     app.pending_mode = (scene.n, scene.direction)
     app.current_scene = scene
+    app.side_by_side.set_enabled(scene.side_by_side)
     with app.muted():
         app.scene_dd.value = scene.title
     app.scene_note.content = f"**{scene.title}.** {scene.text}"

@@ -14,6 +14,7 @@ from solver.presets import is_free_ring
 
 from ..state import PARAM_FIELDS
 from .base import as_number, on_input
+from .reduced import ReducedView
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..engine import FastResult
@@ -38,6 +39,7 @@ def build(app: PanelHost) -> None:
         app.speed_note = gui.add_markdown("")
         app.load = slider("load_n", 100.0, float(p.load_n))
         app.load_note = gui.add_markdown("")
+        app.reduced_view = ReducedView(app)  # reduced-model indicators, exact solve (tori)
         app.pressure = slider("pressure_kpa", 5.0, 200.0)
         app.damping = slider("damping_pct", 0.1, 2.0)
         app.n_modes = slider("n_modes", 2, int(p.n_modes))
