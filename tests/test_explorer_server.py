@@ -362,3 +362,19 @@ def test_a_slow_model_shows_progress_and_can_be_cancelled(app):
     app.speed.value = 64.0
     settle(app)
     assert app.result.params.speed_kmh == 64.0
+
+
+def test_free_ring_keeps_the_linear_prestress_and_says_why(app):
+    """The free seed-ring at the explorer's 90 km/h: no consistent-state ladder (its backward
+    n = 2 wave passes standstill), the linear model that reproduces Bryan's split instead."""
+    from explorer.gui.engine import prestress_text
+
+    settle(app)
+    app.model_dd.value = "seed-ring"
+    settle(app)
+    assert app.error is None and app.result.bundle.preset.name == "seed-ring"
+    assert app.result.rot.states is None and app.result.rot.centrifugal
+    assert "free thin ring" in prestress_text(app.result)
+    app.model_dd.value = "tyre-ring"
+    settle(app)
+    assert app.result.rot.states is not None  # the mounted ring keeps the consistent default

@@ -35,6 +35,7 @@ from solver.fe.mesh import ring_mesh, torus_mesh
 from solver.fe.model import build_model
 from solver.memory import check_fits
 from solver.pipeline import modal_basis, spinning_states
+from solver.presets import is_free_ring
 from solver.rolling.campbell import CampbellResult, TrackingError, campbell, track_pair
 from solver.rolling.damping import Damping
 from solver.rolling.frf import DispersionResult, FRFResult, dispersion, frf, probe, tread_node_at
@@ -252,6 +253,8 @@ def prestress_text(fast: FastResult) -> str:
     rot = fast.rot
     if not rot.centrifugal:
         return "Prestress: none (the thesis's model)"
+    if rot.states is None and is_free_ring(fast.bundle.preset):
+        return "Prestress: linear Ω²K_σ (the free thin ring: Bryan's split, see README)"
     if rot.states is None:
         return "Prestress: linear Ω²K_σ, not certified at this speed (no spinning states)"
     d = rot.states.describe(rot.speed)
@@ -609,8 +612,11 @@ class Engine:
         """The consistent spinning states of a bundle up to the Campbell top speed (and at
         least ``speed``), computed once per bundle (disk-cached bases); None for the kinds whose
         bases are computed in a child process (the torus: minutes per state, not cancellable
-        here), which keep the linear model and say so (:func:`prestress_text`)."""
-        if bundle.preset.kind in self.subprocess_kinds:
+        here), which keep the linear model and say so (:func:`prestress_text`); None for the free
+        ring too: its backward n = 2 wave passes standstill, where 0.5 % of a near-zero frequency
+        needs a state every few rad/s (16 states reach 124 rad/s of the explorer's 213), while the
+        linear model there reproduces thin-ring theory (Bryan's factor, tests/test_rotating.py)."""
+        if bundle.preset.kind in self.subprocess_kinds or is_free_ring(bundle.preset):
             return None
         top = max(
             omega_from_kmh(float(params.max_speed_kmh), radius_m=bundle.rolling_radius), abs(speed)
