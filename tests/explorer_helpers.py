@@ -33,22 +33,17 @@ def free_port() -> int:
 
 
 @contextlib.contextmanager
-def running_explorer(*, n_modes: int, timeout: float = 120.0) -> Iterator:
-    """A running ``ExplorerApp`` on tyre-ring at the tests' old start, its first result in and
-    the worker idle (asserted); the app is stopped on exit.
+def running_explorer(*, n_modes: int, timeout: float = 120.0, old_start: bool = True) -> Iterator:
+    """A running ``ExplorerApp`` on tyre-ring, its first result in and the worker idle
+    (asserted); the app is stopped on exit.
 
-    The old start is unloaded at 60 km/h: the explorer tests build on it.
+    ``old_start``: unloaded at 60 km/h, which most explorer tests build on; else the explorer's
+    own start (90 km/h, 3000 N), as a user meets it.
     """
     from explorer.gui.app import ExplorerApp
 
-    a = ExplorerApp(
-        "tyre-ring",
-        port=free_port(),
-        n_modes=n_modes,
-        light=True,
-        speed_kmh=60.0,  # the old start (unloaded, 60 km/h): these tests build on it
-        load_n=0.0,
-    )
+    start = {"speed_kmh": 60.0, "load_n": 0.0} if old_start else {}
+    a = ExplorerApp("tyre-ring", port=free_port(), n_modes=n_modes, light=True, **start)
     try:
         assert wait_for(lambda: a.result is not None or a.error, timeout), "no first result"
         assert a.error is None, a.error

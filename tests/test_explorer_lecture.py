@@ -16,7 +16,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
-from explorer_helpers import free_port, wait_for
+from explorer_helpers import running_explorer, wait_for
 
 CHROMIUM = Path("/usr/bin/chromium")
 ROOT = Path(__file__).resolve().parent.parent
@@ -37,16 +37,8 @@ def shot(page, name: str) -> Path:
 
 @pytest.fixture(scope="module")
 def app():
-    from explorer.gui.app import ExplorerApp
-
-    a = ExplorerApp("tyre-ring", port=free_port(), n_modes=N_MODES, light=True)
-    try:
-        assert wait_for(lambda: a.result is not None or a.error, 120), "no first result"
-        assert a.error is None, a.error
-        assert a.wait_idle(120)
+    with running_explorer(n_modes=N_MODES, timeout=120.0, old_start=False) as a:
         yield a
-    finally:
-        a.stop()
 
 
 @pytest.fixture(scope="module")

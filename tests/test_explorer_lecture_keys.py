@@ -18,7 +18,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from explorer_helpers import free_port, wait_for
+from explorer_helpers import running_explorer, wait_for
 
 CHROMIUM = Path("/usr/bin/chromium")
 ROOT = Path(__file__).resolve().parent.parent
@@ -128,16 +128,8 @@ def marked_row(page) -> str | None:
 
 @pytest.fixture(scope="module")
 def app():
-    from explorer.gui.app import ExplorerApp
-
-    a = ExplorerApp("tyre-ring", port=free_port(), n_modes=N_MODES, light=True)
-    try:
-        assert wait_for(lambda: a.result is not None or a.error, 180), "no first result"
-        assert a.error is None, a.error
-        assert a.wait_idle(180)
+    with running_explorer(n_modes=N_MODES, timeout=180.0, old_start=False) as a:
         yield a
-    finally:
-        a.stop()
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from explorer_helpers import free_port, wait_for
+from explorer_helpers import running_explorer, wait_for
 
 from explorer.gui.scenes import SCENES, bryan_split_hz, get_scene, scene_names
 
@@ -52,15 +52,8 @@ def test_bryan_split_formula():
 
 @pytest.fixture(scope="module")
 def app():
-    from explorer.gui.app import ExplorerApp
-
-    a = ExplorerApp("tyre-ring", port=free_port(), n_modes=24, light=True)
-    try:
-        assert wait_for(lambda: a.result is not None or a.error, 120), "no first result"
-        assert a.wait_idle(120)
+    with running_explorer(n_modes=24, timeout=120.0, old_start=False) as a:
         yield a
-    finally:
-        a.stop()
 
 
 @pytest.mark.parametrize("name", ["bryan", "load", "waves", "spin-softening"])

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from explorer_helpers import free_port, wait_for
+from explorer_helpers import running_explorer, wait_for
 from numpy.testing import assert_allclose
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -26,16 +26,8 @@ UFF_RTOL = 1e-5  # golden: UFF 55 records λ to 6 significant digits (measured 3
 
 @pytest.fixture(scope="module")
 def app():
-    from explorer.gui.app import ExplorerApp
-
-    a = ExplorerApp("tyre-ring", port=free_port(), n_modes=24, light=True)
-    try:
-        assert wait_for(lambda: a.result is not None or a.error, 120), "no first result"
-        assert a.error is None, a.error
-        assert a.wait_idle(120)
+    with running_explorer(n_modes=24, timeout=120.0, old_start=False) as a:
         yield a
-    finally:
-        a.stop()
 
 
 def _download(page, label: str) -> bytes:
