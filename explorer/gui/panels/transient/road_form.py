@@ -237,9 +237,13 @@ class RoadForm:
 
     def road_spec(self) -> str:
         """The road spec of the accepted inputs (a CSV file: ``csv:<catalogue name>``)."""
+        return road_spec(self.values["road"], **self._road_inputs(), file=self.values["road_file"])
+
+    def _road_inputs(self) -> dict:
+        """The road form's numbers and texts, as :func:`road_spec` and :func:`make_road` take
+        them."""
         v = self.values
-        return road_spec(
-            v["road"],
+        return dict(
             amplitude_mm=float(v["sine_amp"]),
             wavelength_m=float(v["sine_wl"]),
             height_mm=float(v["cleat_h"]),
@@ -247,7 +251,6 @@ class RoadForm:
             road_class=v["iso_class"],
             seed=int(v["iso_seed"]),
             spec=self.custom.value,
-            file=v["road_file"],
         )
 
     def road_profile(self) -> RoadProfile | None:
@@ -260,18 +263,7 @@ class RoadForm:
 
     def road_maker(self) -> Callable[[float], RoadProfile]:
         """The road of the accepted inputs as a function of Ω (:func:`make_road`)."""
-        v = self.values
-        return make_road(
-            v["road"],
-            amplitude_mm=float(v["sine_amp"]),
-            wavelength_m=float(v["sine_wl"]),
-            height_mm=float(v["cleat_h"]),
-            length_mm=float(v["cleat_l"]),
-            road_class=v["iso_class"],
-            seed=int(v["iso_seed"]),
-            spec=self.custom.value,
-            profile=self.road_profile(),
-        )
+        return make_road(self.values["road"], **self._road_inputs(), profile=self.road_profile())
 
     def add_road_upload(self, filename: str, content: bytes) -> str:
         """An uploaded road CSV: parsed in memory, listed under Road file and chosen."""
