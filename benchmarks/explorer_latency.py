@@ -77,7 +77,7 @@ def slider(app, repeats: int) -> None:
 
 
 def cancel(app, repeats: int) -> None:
-    from explorer.gui.panels.transient import TransientPanel
+    from tyremodal.explorer.gui.panels.transient import TransientPanel
 
     panel = next(p for p in app.panels if isinstance(p, TransientPanel))
     app.load.value = 3000.0
@@ -112,7 +112,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=0, help="default: 6 slider moves, 3 cancels")
     args = ap.parse_args(argv)
 
-    from explorer.gui.app import ExplorerApp
+    from tyremodal.explorer.gui.app import ExplorerApp
 
     print(load_average())
     app = ExplorerApp("tyre-ring", port=_port(), n_modes=24, light=True, speed_kmh=60.0, load_n=0.0)

@@ -29,9 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from solver import build_model, compute_modes, load_preset, mac
-from solver.eigen.reduced import ReducedModel, build_reduced, reduced_basis
-from solver.static.equilibrium import solve_loaded
+from tyremodal.solver import build_model, compute_modes, load_preset, mac
+from tyremodal.solver.eigen.reduced import ReducedModel, build_reduced, reduced_basis
+from tyremodal.solver.static.equilibrium import solve_loaded
 
 TEST_LOADS = (700.0, 2300.0, 3900.0)
 

@@ -63,9 +63,9 @@ def child(preset_name: str, method: str, n_modes: int) -> dict:
     sys.path.insert(0, str(ROOT))
     import numpy as np
 
-    from solver.eigen.modes import compute_modes
-    from solver.fe.model import build_model
-    from solver.presets import load_preset
+    from tyremodal.solver.eigen.modes import compute_modes
+    from tyremodal.solver.fe.model import build_model
+    from tyremodal.solver.presets import load_preset
 
     preset = load_preset(preset_name)
     t0 = time.perf_counter()
@@ -164,9 +164,9 @@ def ncv_study(n_modes: int = 200, ncvs=(None, 250, 300, 350)) -> None:
     import numpy as np
     import scipy.sparse.linalg as spla
 
-    from solver.eigen.eigensolvers import shift_invert_operator
-    from solver.fe.model import build_model
-    from solver.presets import load_preset
+    from tyremodal.solver.eigen.eigensolvers import shift_invert_operator
+    from tyremodal.solver.fe.model import build_model
+    from tyremodal.solver.presets import load_preset
 
     model = build_model(load_preset("seed-torus"))
     K = model.restrict(model.stiffness).tocsc()

@@ -4,9 +4,9 @@
     python benchmarks/recording.py --duration 1.0
 
 The transient runs once; then, in the same process, the recording is written three times
-(``explorer.recording.record_transient`` with the road and damping, as the CLI calls it). Printed:
-the CPU time (``time.process_time``, best of 3) and wall time of the recording, the one-off CPU
-of importing rerun and of the first recording's imports (display surface, road), the file size
+(``tyremodal.explorer.recording.record_transient`` with the road and damping, as the CLI calls it).
+Printed: the CPU time (``time.process_time``, best of 3) and wall time of the recording, the one-off
+CPU of importing rerun and of the first recording's imports (display surface, road), the file size
 and its size per second of simulated time, and the load average (the machine is shared).
 """
 
@@ -31,12 +31,12 @@ def main(argv=None) -> int:
     ap.add_argument("--road", default="iso8608:class=C,seed=1")
     args = ap.parse_args(argv)
 
-    from solver.pipeline import modal_basis
-    from solver.presets import load_preset
-    from solver.rolling.damping import Damping
-    from solver.rolling.rotating import rotating_model
-    from solver.transient.road_profiles import parse_road
-    from solver.transient.stepping import simulate
+    from tyremodal.solver.pipeline import modal_basis
+    from tyremodal.solver.presets import load_preset
+    from tyremodal.solver.rolling.damping import Damping
+    from tyremodal.solver.rolling.rotating import rotating_model
+    from tyremodal.solver.transient.road_profiles import parse_road
+    from tyremodal.solver.transient.stepping import simulate
 
     basis = modal_basis(load_preset(args.model), n_modes=args.modes, load=3000.0).elastic()
     road = parse_road(args.road, speed_rad_s=30.0)
@@ -46,7 +46,7 @@ def main(argv=None) -> int:
     c_sim = time.process_time() - c0
 
     c0 = time.process_time()
-    from explorer import recording
+    from tyremodal.explorer import recording
 
     c_import = time.process_time() - c0
     rows = []
@@ -63,7 +63,9 @@ def main(argv=None) -> int:
     dur = float(res.time[-1] - res.time[0])
     print(f"{args.model}, {dur:g} s on {args.road}, {basis.nmodes} modes")
     print(f"  simulate                     CPU {c_sim:6.3f} s")
-    print(f"  import explorer.recording    CPU {c_import:6.3f} s  (rerun, once per process)")
+    print(
+        f"  import tyremodal.explorer.recording    CPU {c_import:6.3f} s  (rerun, once per process)"
+    )
     print(f"  first recording              CPU {first[0]:6.3f} s  (with its one-off imports)")
     print(f"  recording, best of 3         CPU {cpu:6.3f} s, wall {wall:6.3f} s")
     print(f"  file                         {size / 1e6:6.2f} MB = {size / 1e6 / dur:.1f} MB per s")

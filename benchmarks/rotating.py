@@ -13,11 +13,12 @@ under 50 ms. Both are measured against the straightforward approach in the same 
   sparsity). "eig only" is the eigen-decomposition alone.
 * FRF baseline: the reduced system (−ω²I + iωC̃ + K̃) η = Φᵀf solved per frequency.
 
-Ours: :func:`solver.rolling.campbell.campbell` and :func:`solver.rolling.frf.frf` on a fresh
-:class:`~solver.rolling.rotating.RotatingModel` (so the diagonalisation is inside the timing). On an
-axisymmetric basis the reduced matrices split by wave number n (``coupling_blocks``) and each
-block is diagonalised on its own; a loaded basis couples everything and takes the dense path.
-Times are the best of a few repeats; ratios compare runs of this invocation only.
+Ours: :func:`tyremodal.solver.rolling.campbell.campbell` and
+:func:`tyremodal.solver.rolling.frf.frf` on a fresh
+:class:`~tyremodal.solver.rolling.rotating.RotatingModel` (so the diagonalisation is inside the
+timing). On an axisymmetric basis the reduced matrices split by wave number n (``coupling_blocks``)
+and each block is diagonalised on its own; a loaded basis couples everything and takes the dense
+path. Times are the best of a few repeats; ratios compare runs of this invocation only.
 """
 
 from __future__ import annotations
@@ -29,13 +30,13 @@ import time
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from solver import build_model, compute_modes, load_preset
-from solver.eigen.modes import mac
-from solver.rolling.campbell import campbell
-from solver.rolling.damping import Damping
-from solver.rolling.frf import frf, probe, tread_node_at
-from solver.rolling.rotating import rotating_model
 from timing import best_of
+from tyremodal.solver import build_model, compute_modes, load_preset
+from tyremodal.solver.eigen.modes import mac
+from tyremodal.solver.rolling.campbell import campbell
+from tyremodal.solver.rolling.damping import Damping
+from tyremodal.solver.rolling.frf import frf, probe, tread_node_at
+from tyremodal.solver.rolling.rotating import rotating_model
 
 
 def baseline_campbell(basis, speeds, damping, *, track: bool = True) -> np.ndarray:
@@ -177,7 +178,7 @@ def main() -> None:
         )
         run_case("tyre-ring, inflated (axisymmetric)", basis, args)
         if args.loaded:
-            from solver.static.equilibrium import solve_loaded
+            from tyremodal.solver.static.equilibrium import solve_loaded
 
             state = solve_loaded(model, load=3000.0)
             loaded = compute_modes(model, state, n_modes=args.modes).elastic()

@@ -5,9 +5,9 @@ Usage: ``python benchmarks/static.py [--quick] [--modes K] [--repeat R]``
 Target (issue 12): seed-torus at 4500 N with 200 modes ≤ 25 s on 2 cores (moonshot 10 s). The
 split shows where the time goes: model assembly, the Newton iterations of the loaded
 equilibrium (each assembles the tangent; CG preconditioned by a reused factorisation solves
-with it, :mod:`solver.fe.reused_factor`), and the shift-invert eigen-solve about the loaded
-state. Wall and CPU (``time.process_time``) of each part, the best of ``--repeat`` runs by total
-CPU, and the load average (the machine is shared).
+with it, :mod:`tyremodal.solver.fe.reused_factor`), and the shift-invert eigen-solve about the
+loaded state. Wall and CPU (``time.process_time``) of each part, the best of ``--repeat`` runs by
+total CPU, and the load average (the machine is shared).
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ import argparse
 import os
 import time
 
-from solver import build_model, compute_modes, load_preset
-from solver.static.equilibrium import solve_loaded
+from tyremodal.solver import build_model, compute_modes, load_preset
+from tyremodal.solver.static.equilibrium import solve_loaded
 
 
 def _clock() -> tuple[float, float]:

@@ -36,16 +36,16 @@ from pathlib import Path
 
 import numpy as np
 
-import solver
-from solver import build_model, load_preset
-from solver.pipeline import modal_basis
-from solver.rolling.damping import Damping
-from solver.rolling.rotating import rotating_model
-from solver.static.equilibrium import solve_loaded
-from solver.transient.full_order import fullorder_transient
-from solver.transient.road_profiles import iso8608
-from solver.transient.stepping import simulate, simulate_ivp
 from timing import busy_neighbour, load_average, timed
+from tyremodal import solver
+from tyremodal.solver import build_model, load_preset
+from tyremodal.solver.pipeline import modal_basis
+from tyremodal.solver.rolling.damping import Damping
+from tyremodal.solver.rolling.rotating import rotating_model
+from tyremodal.solver.static.equilibrium import solve_loaded
+from tyremodal.solver.transient.full_order import fullorder_transient
+from tyremodal.solver.transient.road_profiles import iso8608
+from tyremodal.solver.transient.stepping import simulate, simulate_ivp
 
 ROOT = Path(__file__).resolve().parents[1]
 RTOLS = (1e-2, 5e-3, 3e-3, 2e-3, 1e-3, 3e-4, 1e-4, 1e-5, 1e-6, 1e-7)
@@ -275,7 +275,7 @@ t0 = now()
 import numba
 t1 = now()
 import numpy as np
-from solver.transient.kernel import step_chunk
+from tyremodal.solver.transient.kernel import step_chunk
 t2 = now()
 z = np.zeros(4)
 step_chunk(1, z, z.copy(), z + 1, z, z, np.zeros((2, 4)), np.zeros((1, 1)), np.zeros((1, 4)),

@@ -13,11 +13,11 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from solver.pipeline import modal_basis
-from solver.presets import load_preset
-from solver.rolling.campbell import campbell
-from solver.rolling.damping import Damping
-from solver.rolling.speed import omega_from_kmh, rolling_radius_of
+from tyremodal.solver.pipeline import modal_basis
+from tyremodal.solver.presets import load_preset
+from tyremodal.solver.rolling.campbell import campbell
+from tyremodal.solver.rolling.damping import Damping
+from tyremodal.solver.rolling.speed import omega_from_kmh, rolling_radius_of
 
 arg = sys.argv[1] if len(sys.argv) > 1 else os.environ.get("TYREMODAL_EXAMPLES_OUT")
 out = Path(arg or tempfile.mkdtemp())

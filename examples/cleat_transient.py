@@ -13,14 +13,14 @@ from pathlib import Path
 
 import numpy as np
 
-from explorer.recording import record_transient
-from solver.pipeline import modal_basis
-from solver.presets import load_preset
-from solver.rolling.damping import Damping
-from solver.rolling.rotating import rotating_model
-from solver.rolling.speed import omega_from_kmh, rolling_radius_of
-from solver.transient.road_profiles import cleat
-from solver.transient.stepping import simulate
+from tyremodal.explorer.recording import record_transient
+from tyremodal.solver.pipeline import modal_basis
+from tyremodal.solver.presets import load_preset
+from tyremodal.solver.rolling.damping import Damping
+from tyremodal.solver.rolling.rotating import rotating_model
+from tyremodal.solver.rolling.speed import omega_from_kmh, rolling_radius_of
+from tyremodal.solver.transient.road_profiles import cleat
+from tyremodal.solver.transient.stepping import simulate
 
 arg = sys.argv[1] if len(sys.argv) > 1 else os.environ.get("TYREMODAL_EXAMPLES_OUT")
 out = Path(arg or tempfile.mkdtemp())

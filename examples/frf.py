@@ -13,11 +13,11 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from solver.pipeline import modal_basis
-from solver.presets import load_preset
-from solver.rolling.damping import Damping
-from solver.rolling.frf import frf, probe, tread_node_at
-from solver.rolling.rotating import rotating_model
+from tyremodal.solver.pipeline import modal_basis
+from tyremodal.solver.presets import load_preset
+from tyremodal.solver.rolling.damping import Damping
+from tyremodal.solver.rolling.frf import frf, probe, tread_node_at
+from tyremodal.solver.rolling.rotating import rotating_model
 
 arg = sys.argv[1] if len(sys.argv) > 1 else os.environ.get("TYREMODAL_EXAMPLES_OUT")
 out = Path(arg or tempfile.mkdtemp())

@@ -12,8 +12,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from solver.pipeline import modal_basis
-from solver.presets import load_preset
+from tyremodal.solver.pipeline import modal_basis
+from tyremodal.solver.presets import load_preset
 
 arg = sys.argv[1] if len(sys.argv) > 1 else os.environ.get("TYREMODAL_EXAMPLES_OUT")
 out = Path(arg or tempfile.mkdtemp())

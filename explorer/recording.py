@@ -46,7 +46,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from solver.rolling.speed import KMH_PER_M_S
+from tyremodal.solver.rolling.speed import KMH_PER_M_S
 
 __all__ = [
     "APP_LIVE",
@@ -121,7 +121,7 @@ _TRANSIENT_VIEW_NAMES = (
 
 def solver_version() -> str:
     """The installed solver's version string."""
-    import solver
+    from tyremodal import solver
 
     return str(solver.__version__)
 
@@ -362,8 +362,8 @@ def _turbo_lut() -> np.ndarray:
 def turbo_colours(scalar: np.ndarray, vmax: float) -> np.ndarray:
     """RGB (…, 3) uint8 of the Turbo map at 0.08 + 0.87 · clip(scalar / vmax, 0, 1).
 
-    The same mapping as ``explorer.gui.scene.vertex_colours`` (matplotlib's ``turbo``) from a
-    256-entry table, without importing matplotlib.
+    The same mapping as ``tyremodal.explorer.gui.scene.vertex_colours`` (matplotlib's ``turbo``)
+    from a 256-entry table, without importing matplotlib.
     """
     s = np.asarray(scalar, dtype=float)
     t = 0.08 + 0.87 * np.clip(s / max(float(vmax), 1e-300), 0.0, 1.0)
@@ -574,14 +574,14 @@ def record_mode(
     samples_per_cycle: int = 24,
     node: int | None = None,
 ) -> dict:
-    """Log one complex mode of a :class:`~explorer.gui.engine.FastResult` as an animation.
+    """Log one complex mode of a :class:`~tyremodal.explorer.gui.engine.FastResult` as an animation.
 
     Logs the view coordinates, the run's properties and description, the mesh (topology and
     normals once, vertex positions and colours per frame), the modal amplitudes
     η_k(t) = Re(a z_k e^{iωt}) of the participating basis modes, and the displacement of one node
     (default: the tread node at the contact patch, β = −90°). Returns what was logged.
     """
-    from solver.rolling.frf import tread_node_at
+    from tyremodal.solver.rolling.frf import tread_node_at
 
     b = fast.bundle
     modes = fast.modes
@@ -677,8 +677,8 @@ def record_mode(
 
 def _surface_of(basis):
     """The display surface of a basis's preset (None when the preset cannot be found)."""
-    from solver.fe.mesh import ring_mesh, torus_mesh
-    from solver.presets import PresetError, load_preset
+    from tyremodal.solver.fe.mesh import ring_mesh, torus_mesh
+    from tyremodal.solver.presets import PresetError, load_preset
 
     from .gui.scene import surface_for
 
@@ -699,7 +699,7 @@ def _road_profile(res, road):
     spec = str(getattr(res, "road", "") or "")
     if not spec or spec == "none":
         return None
-    from solver.transient.road_profiles import parse_road
+    from tyremodal.solver.transient.road_profiles import parse_road
 
     try:
         return parse_road(spec, speed_rad_s=float(res.speed))
@@ -762,7 +762,7 @@ def record_transient(
     road=None,
     damping=None,
 ):
-    """Log a transient response (``solver.transient.stepping.TransientResult``) to rerun.
+    """Log a transient response (``tyremodal.solver.transient.stepping.TransientResult``) to rerun.
 
     Series (physical time): hub force and its dynamic part (mean removed), total contact force,
     contact-patch length, the road height under the patch centre h(x = 0, t), the largest
@@ -838,7 +838,7 @@ def record_transient(
         log_series(r, TRANSIENT_SERIES[1], t, res.total_contact_force, names=["F_contact [N]"])
         log_series(r, TRANSIENT_SERIES[2], t, res.patch_length, names=["patch length [m]"])
         if profile is not None:
-            from solver.transient.road_profiles import heights
+            from tyremodal.solver.transient.road_profiles import heights
 
             h = heights(profile, np.zeros(1), t, float(res.belt_speed))[:, 0]
             log_series(r, TRANSIENT_SERIES[5], t, h, names=["h(x = 0) [m]"])

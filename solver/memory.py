@@ -19,8 +19,8 @@ preset's mesh alone (no array is built):
 The peak is ``B = B0 + 8 (c_N N + c_nnz nnz + c_fill N s + c_modes N n_modes + c_J n_J²)``
 bytes. The constants were fitted (non-negative least squares on relative error) to the measured
 growth of the peak resident set size (``resource.getrusage``, a fresh process per case, after the
-imports) of ``solver.pipeline.modal_basis`` for the three presets (loaded and unloaded) and nine
-refined variants from 2 160 to 136 000 DOFs and 30 to 300 modes. The estimate lies within
+imports) of ``tyremodal.solver.pipeline.modal_basis`` for the three presets (loaded and unloaded)
+and nine refined variants from 2 160 to 136 000 DOFs and 30 to 300 modes. The estimate lies within
 -25 % / +16 % of every measured peak: seed-ring 20 MB (22 MB estimated), tyre-ring at 3 kN
 24 MB (22 MB), seed-torus 1.26 GB unloaded and 1.38 GB at 500 N (1.32 GB); the worst case is a
 2000 × 8 element seed-ring, 1.26 GB estimated for 1.68 GB measured. A live peak itself varies

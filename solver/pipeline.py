@@ -73,31 +73,32 @@ def modal_basis(
         Inflation pressure (Pa); default the preset's.
     deflection, load : float, optional
         Loaded state: road rise δ (m) or hub load F (N)
-        (:func:`solver.static.equilibrium.solve_loaded`); neither gives the inflated, unloaded
-        state.
+        (:func:`tyremodal.solver.static.equilibrium.solve_loaded`); neither gives the inflated,
+        unloaded state.
     with_road : bool
         Include the linearised road springs in the eigenproblem (loaded states only).
     centrifugal_speed : float
         Ω (rad/s) of a spinning static state: unloaded, the consistent nonlinear spinning state
-        (:func:`solver.rolling.spinning.solve_spinning`); loaded, the centrifugal load of
-        :func:`solver.static.equilibrium.solve_loaded`.
+        (:func:`tyremodal.solver.rolling.spinning.solve_spinning`); loaded, the centrifugal load of
+        :func:`tyremodal.solver.static.equilibrium.solve_loaded`.
     spin_checks : int
         0 (default): no checks, ``spin_range`` is None (the linear prestress model is used
         unchecked; ``prestress="auto"`` refuses such an unloaded basis). > 0 (e.g.
-        :data:`solver.rolling.spinning.CHECK_STEPS` = 8): an unloaded basis's linear prestress model
-        is checked against the consistent spinning state (modes re-solved about it) in steps of
+        :data:`tyremodal.solver.rolling.spinning.CHECK_STEPS` = 8): an unloaded basis's linear
+        prestress model is checked against the consistent spinning state (modes re-solved about it)
+        in steps of
         :data:`SPIN_TOP_KMH` / ``spin_checks`` until it is more than 0.5 % off
-        (:func:`solver.rolling.spinning.with_certified_range`), and the range is cached with the
-        basis; the basis itself comes from the ``spin_checks=0`` entry (cached as well). Costly: the
-        seed-torus takes about two CPU minutes.
+        (:func:`tyremodal.solver.rolling.spinning.with_certified_range`), and the range is cached
+        with the basis; the basis itself comes from the ``spin_checks=0`` entry (cached as well).
+        Costly: the seed-torus takes about two CPU minutes.
     rate : bool
         A spinning state (``centrifugal_speed`` > 0; loaded or not) only: the prestress operator
         ``centrifugal`` is the exact rate Φᵀ(dK_T/dΩ²)Φ of the spinning tangent
-        (:func:`solver.rolling.spinning.tangent_rate`) instead of the linear K_σ, so that the
-        linear correction (Ω² − Ω_s²)·centrifugal about the state is first-order exact
+        (:func:`tyremodal.solver.rolling.spinning.tangent_rate`) instead of the linear K_σ, so that
+        the linear correction (Ω² − Ω_s²)·centrifugal about the state is first-order exact
         (:func:`spinning_states` uses it).
     method : str
-        Eigen-solver (see :func:`solver.eigen.modes.compute_modes`).
+        Eigen-solver (see :func:`tyremodal.solver.eigen.modes.compute_modes`).
     use_cache : bool
         Read and write the on-disk cache.
     """
@@ -215,11 +216,11 @@ def spinning_states(
 ) -> SpinningStates:
     """Bases about consistent spinning states from rest to ``top_speed`` (rad/s), certified.
 
-    :func:`solver.rolling.spinning.spinning_ladder` on :func:`modal_basis` bases about the
+    :func:`tyremodal.solver.rolling.spinning.spinning_ladder` on :func:`modal_basis` bases about the
     spinning state at each ladder speed (``centrifugal_speed=Ω``; loaded: the road and the
-    centrifugal load of :func:`solver.static.equilibrium.solve_loaded` at that speed), each one
-    cached on disk like any basis: a second call, or a ladder to a higher speed, recomputes only
-    the states it has not seen. The rest state is the same entry as ``modal_basis(model,
+    centrifugal load of :func:`tyremodal.solver.static.equilibrium.solve_loaded` at that speed),
+    each one cached on disk like any basis: a second call, or a ladder to a higher speed, recomputes
+    only the states it has not seen. The rest state is the same entry as ``modal_basis(model,
     n_modes=...)``.
 
     Parameters

@@ -14,9 +14,10 @@ from collections.abc import Iterator
 def run_cli(
     *args: str, env: dict | None = None, cwd=None, timeout: float = 300.0
 ) -> subprocess.CompletedProcess:
-    """``python -m explorer.cli *args`` in a subprocess, stdout and stderr captured as text."""
+    """``python -m tyremodal.explorer.cli *args`` in a subprocess, stdout and stderr captured as
+    text."""
     return subprocess.run(
-        [sys.executable, "-m", "explorer.cli", *args],
+        [sys.executable, "-m", "tyremodal.explorer.cli", *args],
         cwd=cwd,
         env=env,
         capture_output=True,
@@ -40,7 +41,7 @@ def running_explorer(*, n_modes: int, timeout: float = 120.0, old_start: bool = 
     ``old_start``: unloaded at 60 km/h, which most explorer tests build on; else the explorer's
     own start (90 km/h, 3000 N), as a user meets it.
     """
-    from explorer.gui.app import ExplorerApp
+    from tyremodal.explorer.gui.app import ExplorerApp
 
     start = {"speed_kmh": 60.0, "load_n": 0.0} if old_start else {}
     a = ExplorerApp("tyre-ring", port=free_port(), n_modes=n_modes, light=True, **start)

@@ -1,5 +1,5 @@
 """Reference solutions for the rotating-model tests, written independently of
-``solver.rolling.rotating``.
+``tyremodal.solver.rolling.rotating``.
 
 Two things live here:
 
@@ -41,8 +41,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from solver.fe.shape1d import lagrange2
-from solver.rolling.convection import convective_matrices, spin_operator
+from tyremodal.solver.fe.shape1d import lagrange2
+from tyremodal.solver.rolling.convection import convective_matrices, spin_operator
 
 
 def full_order_eigenvalues(

@@ -1,7 +1,8 @@
 """Bad input on every subcommand: one stderr line naming the option, exit 2, nothing computed.
 
-Run in-process (``explorer.cli.main``): the functions that start a computation are replaced by
-ones that fail the test, so a case passes only if it is refused *before* any computation.
+Run in-process (``tyremodal.explorer.cli.main``): the functions that start a computation are
+replaced by ones that fail the test, so a case passes only if it is refused *before* any
+computation.
 """
 
 from __future__ import annotations
@@ -11,12 +12,12 @@ from pathlib import Path
 
 import pytest
 
-import solver.fe.model
-import solver.memory
-import solver.pipeline
-import solver.static.equilibrium
-from explorer.cli import build_parser, main
-from explorer.cli.checks import (
+import tyremodal.solver.fe.model
+import tyremodal.solver.memory
+import tyremodal.solver.pipeline
+import tyremodal.solver.static.equilibrium
+from tyremodal.explorer.cli import build_parser, main
+from tyremodal.explorer.cli.checks import (
     check_args,
     free_dofs,
     largest_deflection,
@@ -24,7 +25,7 @@ from explorer.cli.checks import (
     load_limit,
     speed_limit,
 )
-from solver.presets import load_preset
+from tyremodal.solver.presets import load_preset
 
 LOAD = ("--load", "3000")
 FRF = ("--drive", "0", "--response", "0", "--fmin", "0", "--fmax", "100", "--df", "1")
@@ -40,11 +41,11 @@ def no_computation(monkeypatch):
     def refuse(*args, **kwargs):
         raise ComputationStarted
 
-    monkeypatch.setattr(solver.pipeline, "modal_basis", refuse)
-    monkeypatch.setattr(solver.fe.model, "build_model", refuse)
-    monkeypatch.setattr(solver.static.equilibrium, "solve_loaded", refuse)
+    monkeypatch.setattr(tyremodal.solver.pipeline, "modal_basis", refuse)
+    monkeypatch.setattr(tyremodal.solver.fe.model, "build_model", refuse)
+    monkeypatch.setattr(tyremodal.solver.static.equilibrium, "solve_loaded", refuse)
     # the memory limit as on a 16 GiB machine, whatever this one has
-    monkeypatch.setattr(solver.memory, "physical_memory_bytes", lambda: 16 * 2**30)
+    monkeypatch.setattr(tyremodal.solver.memory, "physical_memory_bytes", lambda: 16 * 2**30)
 
 
 def _files(tmp_path):
@@ -216,7 +217,7 @@ def test_good_input_passes_the_checks(argv, tmp_path, no_computation):
 
 
 def test_physical_limits_of_the_presets():
-    from solver.static.validity import deflection_limit, section_height
+    from tyremodal.solver.static.validity import deflection_limit, section_height
 
     ring = load_preset("tyre-ring")
     # analytic: c_L = sqrt(EA/ρA) = sqrt(1.3e6/3) m/s over the tread radius a + h/2
@@ -225,8 +226,9 @@ def test_physical_limits_of_the_presets():
         p = load_preset(name).with_options(circumferential_elements=8)  # δ_max: geometry only
         if p.kind == "torus":
             p = p.with_options(section_elements=4)
-        fe = solver.fe.model.build_model(p)
-        # cross-method: the same limits as the solver's own checks (solver.static.validity)
+        fe = tyremodal.solver.fe.model.build_model(p)
+        # cross-method: the same limits as the solver's own checks
+        # (tyremodal.solver.static.validity)
         assert largest_road_rise(p) == pytest.approx(section_height(fe), rel=1e-12)
         assert largest_deflection(p) == pytest.approx(deflection_limit(fe), rel=1e-12)
         assert free_dofs(p) == fe.free_dofs.size  # analytic count = the built model's
@@ -255,7 +257,7 @@ def test_preset_with_a_byte_order_mark_loads(tmp_path):
 
 
 def test_with_options_rechecks_the_schema_upper_bounds():
-    from solver.presets import PresetError
+    from tyremodal.solver.presets import PresetError
 
     with pytest.raises(PresetError, match=r"mesh.circumferential_elements = 1000000 .*\[8, 4000\]"):
         load_preset("tyre-ring").with_options(circumferential_elements=1_000_000)

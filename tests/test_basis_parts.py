@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_array_equal
 
-from solver.eigen.fields import (
+from tyremodal.solver.eigen.fields import (
     MODE_COLUMNS,
     MODE_PAIRS,
     MODES,
@@ -22,8 +22,8 @@ from solver.eigen.fields import (
     dataclass_to_arrays,
     select_modes,
 )
-from solver.eigen.modes import ModalBasis, RoadLinearisation, RotatingOperators
-from solver.pipeline import modal_basis
+from tyremodal.solver.eigen.modes import ModalBasis, RoadLinearisation, RotatingOperators
+from tyremodal.solver.pipeline import modal_basis
 
 
 @pytest.fixture(scope="module")

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-import solver
-from solver import cache
-from solver.cache import (
+from tyremodal import solver
+from tyremodal.solver import cache
+from tyremodal.solver.cache import (
     STALE_TEMPORARY_SECONDS,
     cache_dir,
     cache_key,
@@ -23,7 +23,7 @@ from solver.cache import (
     source_hash,
     store_entry,
 )
-from solver.pipeline import modal_basis
+from tyremodal.solver.pipeline import modal_basis
 
 PACKAGE = Path(solver.__file__).resolve().parent
 
@@ -107,7 +107,7 @@ def _one_warning(caplog):
 
 def test_entry_replaced_by_a_directory_falls_back(private_cache, caplog):
     (cache_dir() / "k.npz").mkdir()
-    with caplog.at_level(logging.WARNING, logger="solver.cache"):
+    with caplog.at_level(logging.WARNING, logger="tyremodal.solver.cache"):
         arrays, hit = cached_arrays("k", _compute)
         _, hit2 = cached_arrays("k", _compute)
     assert not hit and not hit2
@@ -120,7 +120,7 @@ def test_cache_pointing_at_a_file_falls_back(tmp_path, monkeypatch, caplog):
     f = tmp_path / "a-file"
     f.write_text("not a folder")
     monkeypatch.setenv("TYREMODAL_CACHE", str(f))
-    with caplog.at_level(logging.WARNING, logger="solver.cache"):
+    with caplog.at_level(logging.WARNING, logger="tyremodal.solver.cache"):
         _, hit = cached_arrays("k", _compute)
         _, hit = cached_arrays("k", _compute)
     assert not hit
@@ -135,7 +135,7 @@ def test_unwritable_cache_falls_back(tmp_path, monkeypatch, caplog):
     ro.chmod(0o500)
     monkeypatch.setenv("TYREMODAL_CACHE", str(ro))
     try:
-        with caplog.at_level(logging.WARNING, logger="solver.cache"):
+        with caplog.at_level(logging.WARNING, logger="tyremodal.solver.cache"):
             _, hit = cached_arrays("k", _compute)
             _, hit = cached_arrays("k", _compute)
     finally:
@@ -153,7 +153,7 @@ def test_unwritable_cache_falls_back_even_for_root(tmp_path, monkeypatch, caplog
         raise PermissionError(13, "Permission denied")
 
     monkeypatch.setattr(cache.tempfile, "mkstemp", refuse)
-    with caplog.at_level(logging.WARNING, logger="solver.cache"):
+    with caplog.at_level(logging.WARNING, logger="tyremodal.solver.cache"):
         arrays, hit = cached_arrays("k", _compute)
         cached_arrays("k", _compute)
     assert not hit and arrays["x"].size == 4

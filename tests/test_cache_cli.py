@@ -8,9 +8,9 @@ import numpy as np
 from explorer_helpers import run_cli
 from numpy.testing import assert_allclose
 
-from solver.cache import cache_dir, cache_key
-from solver.pipeline import modal_basis, preset_inputs
-from solver.presets import load_preset
+from tyremodal.solver.cache import cache_dir, cache_key
+from tyremodal.solver.pipeline import modal_basis, preset_inputs
+from tyremodal.solver.presets import load_preset
 
 
 def test_second_call_hits_the_cache_with_identical_results():

@@ -1,5 +1,5 @@
-"""Progress of long commands (:mod:`explorer.cli.progress`): tqdm bars on a terminal's stderr,
-nothing on stdout, nothing at all when stderr is not a terminal."""
+"""Progress of long commands (:mod:`tyremodal.explorer.cli.progress`): tqdm bars on a terminal's
+stderr, nothing on stdout, nothing at all when stderr is not a terminal."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import io
 
 import pytest
 
-from explorer.cli import progress
+from tyremodal.explorer.cli import progress
 
 
 class _Terminal(io.StringIO):

@@ -14,7 +14,7 @@ import pytest
 from explorer_helpers import run_cli
 from numpy.testing import assert_allclose
 
-from solver.presets import load_preset
+from tyremodal.solver.presets import load_preset
 
 MODES = ("--modes", "20")
 
@@ -94,10 +94,10 @@ def test_campbell_kmh_plot_and_table(tmp_path):
 
 
 def test_frf_json_matches_a_direct_solve_and_csv(tmp_path):
-    from solver.pipeline import modal_basis
-    from solver.rolling.damping import Damping
-    from solver.rolling.frf import probe, tread_node_at
-    from solver.rolling.rotating import rotating_model
+    from tyremodal.solver.pipeline import modal_basis
+    from tyremodal.solver.rolling.damping import Damping
+    from tyremodal.solver.rolling.frf import probe, tread_node_at
+    from tyremodal.solver.rolling.rotating import rotating_model
 
     args = ("frf", "tyre-ring", *MODES, "--speed", "30", "--drive", "-90", "--response", "45")
     args += ("--response-direction", "tangential", "--fmin", "0", "--fmax", "300", "--df", "2")

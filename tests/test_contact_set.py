@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 
-from solver.transient.contact_set import ActiveSetContact, solve_contact
+from tyremodal.solver.transient.contact_set import ActiveSetContact, solve_contact
 
 
 def _problem(nc: int = 12, seed: int = 3):

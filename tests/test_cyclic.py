@@ -1,5 +1,5 @@
-"""Cyclic symmetry (solver.eigen.cyclic): the per-harmonic solve against the full-size Lanczos
-solve.
+"""Cyclic symmetry (tyremodal.solver.eigen.cyclic): the per-harmonic solve against the full-size
+Lanczos solve.
 
 The harmonic decomposition is exact for a cyclically symmetric model, so every number here is
 *cross-method* (full-size shift-invert Lanczos, ``method="splu"``, which assumes no symmetry) or
@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from solver import build_model, compute_modes, load_preset
-from solver.eigen.cyclic import cyclic_blocks, cyclic_modes, cyclic_structure
-from solver.static.equilibrium import solve_loaded
+from tyremodal.solver import build_model, compute_modes, load_preset
+from tyremodal.solver.eigen.cyclic import cyclic_blocks, cyclic_modes, cyclic_structure
+from tyremodal.solver.static.equilibrium import solve_loaded
 
 COARSE_TORUS = dict(circumferential_elements=12, section_elements=12, wall_elements=1)
 
@@ -103,8 +103,8 @@ def test_loaded_state_is_detected_as_not_axisymmetric():
 
 
 def test_axisymmetric_solve_equals_full_solve():
-    from solver.eigen.cyclic import solve_axisymmetric
-    from solver.fe.assembly import factor_spd
+    from tyremodal.solver.eigen.cyclic import solve_axisymmetric
+    from tyremodal.solver.fe.assembly import factor_spd
 
     model = build_model(load_preset("seed-torus").with_options(**COARSE_TORUS))
     K = model.restrict(model.stiffness)

@@ -38,7 +38,7 @@ HEADLINE = re.compile(r"n = 2 split: [0-9.]+ / [0-9.]+ Hz|n = 2 pair not tracked
 
 def split_text(fast) -> str:
     """The n = 2 headline the server computes: the split, or why the pair is not tracked."""
-    from explorer.gui.engine import split_summary, split_text
+    from tyremodal.explorer.gui.engine import split_summary, split_text
 
     m = HEADLINE.search(split_text(split_summary(fast, 2)))
     return m.group(0)
@@ -57,7 +57,7 @@ def test_explore_command_serves_the_page():
         [
             sys.executable,
             "-m",
-            "explorer.cli",
+            "tyremodal.explorer.cli",
             "explore",
             "tyre-ring",
             "--port",
@@ -101,7 +101,7 @@ def test_explore_command_serves_the_page():
 @pytest.mark.slow  # 186 s wall in the quick run at load 16-19 (2 shared cores)
 def test_explorer_in_chromium():
     sync_api = pytest.importorskip("playwright.sync_api")
-    from explorer.gui.app import ExplorerApp
+    from tyremodal.explorer.gui.app import ExplorerApp
 
     # light rendering while the page is driven (software WebGL is slow with shadows); the
     # picture at the end is taken with the default rendering

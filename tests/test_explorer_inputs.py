@@ -27,10 +27,10 @@ pytest.importorskip("trimesh")
 
 from explorer_helpers import WsClient, free_port, running_explorer, settle, wait_for
 
-from explorer.gui.app import SYNC_QUIET_SECONDS, ExplorerApp
-from explorer.gui.panels.transient import TransientPanel
-from explorer.gui.state import PARAM_FIELDS, InputError, validate
-from explorer.gui.userfiles import MAX_UPLOAD_BYTES, Catalogue, UserDir, UserFileError
+from tyremodal.explorer.gui.app import SYNC_QUIET_SECONDS, ExplorerApp
+from tyremodal.explorer.gui.panels.transient import TransientPanel
+from tyremodal.explorer.gui.state import PARAM_FIELDS, InputError, validate
+from tyremodal.explorer.gui.userfiles import MAX_UPLOAD_BYTES, Catalogue, UserDir, UserFileError
 
 N_MODES = 24
 ROOT = Path(__file__).resolve().parent.parent
@@ -270,12 +270,12 @@ def test_a_model_cannot_name_a_server_path(app):
 
 
 def test_a_custom_road_cannot_read_a_server_file(app, monkeypatch):
-    import solver.transient.road_profiles
+    import tyremodal.solver.transient.road_profiles
 
     def must_not_read(*a, **k):  # pragma: no cover - the assertion is that it is not called
         raise AssertionError("the GUI read a server file")
 
-    monkeypatch.setattr(solver.transient.road_profiles, "profile_from_csv", must_not_read)
+    monkeypatch.setattr(tyremodal.solver.transient.road_profiles, "profile_from_csv", must_not_read)
     monkeypatch.setattr(pathlib.Path, "open", must_not_read)
     panel = next(p for p in app.panels if isinstance(p, TransientPanel))
     panel.road_dd.value = "custom spec"
@@ -354,14 +354,15 @@ def test_an_uploaded_preset_is_chosen_and_computed(app):
 
 def test_a_huge_model_is_refused_before_it_is_built(app, monkeypatch):
     """An uploaded torus with the finest mesh the preset ranges allow (~24 GiB by
-    ``solver.memory``'s estimate): refused with the memory it would need, nothing allocated."""
-    import explorer.gui.engine
+    ``tyremodal.solver.memory``'s estimate): refused with the memory it would need, nothing
+    allocated."""
+    import tyremodal.explorer.gui.engine
 
     def must_not_build(*a, **k):  # pragma: no cover - the assertion is that it is not called
         raise AssertionError("the explorer started building a model that does not fit")
 
     for name in ("modal_basis", "build_model", "ring_mesh", "torus_mesh"):
-        monkeypatch.setattr(explorer.gui.engine, name, must_not_build)
+        monkeypatch.setattr(tyremodal.explorer.gui.engine, name, must_not_build)
     settle(app)
     shown = app.result
     text = (ROOT / "assets" / "models" / "seed-torus.toml").read_text()
@@ -436,7 +437,7 @@ def test_the_user_dir_is_offered_by_name(tmp_path):
 )
 def test_explore_refuses_bad_host_and_port_fast(args):
     proc = subprocess.run(
-        [sys.executable, "-m", "explorer.cli", "explore", *args],
+        [sys.executable, "-m", "tyremodal.explorer.cli", "explore", *args],
         cwd=ROOT,
         capture_output=True,
         text=True,

@@ -109,7 +109,7 @@ def test_pause_is_described(app, page):
 
 
 def test_scene_loads_its_operating_point_and_text(app, page):
-    from explorer.gui.scenes import bryan_split_hz, get_scene
+    from tyremodal.explorer.gui.scenes import bryan_split_hz, get_scene
 
     scene = get_scene("bryan")
     choose(page, app.scene_dd, scene.title)
@@ -125,7 +125,7 @@ def test_scene_loads_its_operating_point_and_text(app, page):
     assert "A free ring: no foundation, no road" in page.inner_text("body")
     assert app.tyre_view._spokes is None  # the free ring is drawn without foundation spokes
     # the model's n = 2 split against Bryan's first-order value, both on screen
-    from explorer.gui.engine import split_summary
+    from tyremodal.explorer.gui.engine import split_summary
 
     split = split_summary(app.result, 2)
     assert split["tracked"]

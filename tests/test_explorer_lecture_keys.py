@@ -47,8 +47,8 @@ def _campbell_result():
 
 
 def test_campbell_series_label_every_branch_and_mark_the_selection():
-    from explorer.gui.panels.campbell_plot import branch_label, campbell_series
-    from solver.rolling.speed import kmh_from_omega
+    from tyremodal.explorer.gui.panels.campbell_plot import branch_label, campbell_series
+    from tyremodal.solver.rolling.speed import kmh_from_omega
 
     res = _campbell_result()
     radius = 0.3
@@ -86,7 +86,7 @@ def test_campbell_series_label_every_branch_and_mark_the_selection():
 
 
 def test_pair_indices_pick_the_partner_nearest_in_frequency():
-    from explorer.gui.compare import pair_indices, partner_index
+    from tyremodal.explorer.gui.compare import pair_indices, partner_index
 
     modes = SimpleNamespace(
         n=np.array([2, 2, 2, 0, 3]),
@@ -101,7 +101,7 @@ def test_pair_indices_pick_the_partner_nearest_in_frequency():
 
 
 def test_shortcut_legend_names_every_key():
-    from explorer.gui.keys import SHORTCUTS, Shortcuts, legend_markdown
+    from tyremodal.explorer.gui.keys import SHORTCUTS, Shortcuts, legend_markdown
 
     text = legend_markdown()
     for s in SHORTCUTS:
@@ -320,7 +320,7 @@ def _saturated_columns(png: bytes) -> np.ndarray:
 
 @browser_only
 def test_waves_scene_shows_forward_and_backward_side_by_side(app, page):
-    from explorer.gui.compare import SPACING
+    from tyremodal.explorer.gui.compare import SPACING
 
     canvas = page.locator("canvas[data-engine]")
     page.get_by_role("tab", name="Modes").click()

@@ -19,9 +19,9 @@ pytest.importorskip("trimesh")
 
 from rerun.chunk import RrdReader  # noqa: E402
 
-from explorer.gui.engine import Engine  # noqa: E402
-from explorer.gui.state import Check, Params, RequestSlot  # noqa: E402
-from explorer.recording import (  # noqa: E402
+from tyremodal.explorer.gui.engine import Engine  # noqa: E402
+from tyremodal.explorer.gui.state import Check, Params, RequestSlot  # noqa: E402
+from tyremodal.explorer.recording import (  # noqa: E402
     MESH_PATH,
     MODAL_PATH,
     NODE_PATH,
@@ -155,7 +155,7 @@ def test_transient_recording_round_trip(fast, tmp_path):
     """``record_transient`` (used by ``tyremodal simulate --rrd``): the series come back."""
     from types import SimpleNamespace
 
-    from explorer.recording import TRANSIENT_SERIES, record_transient
+    from tyremodal.explorer.recording import TRANSIENT_SERIES, record_transient
 
     b = fast.bundle.basis
     nt = 400
@@ -225,7 +225,7 @@ def _series_names(path) -> dict[str, list[str]]:
 
 def assert_self_explanatory(path, *, kind: str, mesh: str = "/" + MESH_PATH) -> dict:
     """The checks every kind of recording must pass; returns its properties."""
-    from explorer.recording import blueprint_views, read_properties
+    from tyremodal.explorer.recording import blueprint_views, read_properties
 
     # view coordinates: right-handed, Y up (Right, Up, Back) at the 3D view's origin
     vc = _static(path, "/tyre")["ViewCoordinates:xyz"]
@@ -253,7 +253,7 @@ def assert_self_explanatory(path, *, kind: str, mesh: str = "/" + MESH_PATH) -> 
     assert normals.shape == (pos.shape[1], 3)
     np.testing.assert_allclose(np.linalg.norm(normals, axis=1), 1.0, atol=1e-6)  # analytic
     # and rerun itself reads the file without complaint
-    from explorer.recording import rerun_executable
+    from tyremodal.explorer.recording import rerun_executable
 
     verify = subprocess.run(
         [rerun_executable(), "rrd", "verify", str(path)], capture_output=True, text=True
@@ -266,7 +266,7 @@ def assert_self_explanatory(path, *, kind: str, mesh: str = "/" + MESH_PATH) -> 
 
 
 def test_mode_recording_explains_itself(fast, tmp_path):
-    from explorer.recording import APP_MODE, mode_blueprint
+    from tyremodal.explorer.recording import APP_MODE, mode_blueprint
 
     f = float(fast.modes.frequencies_hz[4])
     path = save_rrd(
@@ -290,7 +290,7 @@ def test_mode_recording_explains_itself(fast, tmp_path):
 @pytest.fixture(scope="module")
 def simulated(tmp_path_factory):
     """``tyremodal simulate --rrd``: two runs with the same road seed and one with another."""
-    from explorer.cli import main
+    from tyremodal.explorer.cli import main
 
     d = tmp_path_factory.mktemp("simulate")
     paths = {}
@@ -304,7 +304,7 @@ def simulated(tmp_path_factory):
 
 
 def test_simulate_recording_explains_itself(simulated):
-    from explorer.recording import APP_TRANSIENT, TRANSIENT_SERIES, read_properties
+    from tyremodal.explorer.recording import APP_TRANSIENT, TRANSIENT_SERIES, read_properties
 
     path = simulated["a"]
     props = assert_self_explanatory(path, kind="transient")
@@ -328,8 +328,8 @@ def test_simulate_recording_explains_itself(simulated):
     _, dyn = read_series(path, TRANSIENT_SERIES[4])
     np.testing.assert_allclose(dyn, hub - hub.mean(axis=0), atol=1e-9 * np.abs(hub).max())
     # the road under the patch: the ISO 8608 profile at x = 0 (cross-method:
-    # solver.transient.road_profiles)
-    from solver.transient.road_profiles import heights, parse_road
+    # tyremodal.solver.transient.road_profiles)
+    from tyremodal.solver.transient.road_profiles import heights, parse_road
 
     t, h = read_series(path, TRANSIENT_SERIES[5])
     prof = parse_road("iso8608:class=C,seed=1", speed_rad_s=30.0)
@@ -344,7 +344,7 @@ def test_simulate_recording_explains_itself(simulated):
 
 def test_simulate_recordings_are_reproducible(simulated):
     """``rerun rrd verify`` passes; same seed -> ``rrd compare --unordered`` passes, not else."""
-    from explorer.recording import rerun_executable
+    from tyremodal.explorer.recording import rerun_executable
 
     exe = rerun_executable()
     a, b, c = (str(simulated[k]) for k in "abc")
@@ -357,7 +357,7 @@ def test_simulate_recordings_are_reproducible(simulated):
 
 
 def test_frame_rule():
-    from explorer.recording import frame_indices
+    from tyremodal.explorer.recording import frame_indices
 
     t = np.arange(1001) * 1e-4  # 0.1 s
     idx, f_lim = frame_indices(t, np.array([20.0, 100.0]), max_frames=300)
@@ -373,10 +373,10 @@ def test_frame_rule():
 
 def test_turbo_table_matches_matplotlib():
     mpl = pytest.importorskip("matplotlib")
-    from explorer.recording import turbo_colours
+    from tyremodal.explorer.recording import turbo_colours
 
-    # the same scalar -> colour mapping as explorer.gui.scene.vertex_colours (matplotlib), at the
-    # centres of matplotlib's 256 colour bins (where its table is exact)
+    # the same scalar -> colour mapping as tyremodal.explorer.gui.scene.vertex_colours (matplotlib),
+    # at the centres of matplotlib's 256 colour bins (where its table is exact)
     t = (np.arange(256) + 0.5) / 256
     t = t[(t >= 0.08) & (t <= 0.95)]
     ours = turbo_colours((t - 0.08) / 0.87, 1.0).astype(float)
@@ -386,7 +386,7 @@ def test_turbo_table_matches_matplotlib():
 
 
 def test_vertex_normals_of_an_octahedron():
-    from explorer.recording import vertex_normals
+    from tyremodal.explorer.recording import vertex_normals
 
     # analytic: on a regular octahedron each vertex ±e_i touches four equal faces placed
     # symmetrically about it, so its normal is ±e_i; faces oriented outward (x·n > 0)
@@ -408,7 +408,12 @@ def test_vertex_normals_of_an_octahedron():
 def test_live_recording_explains_itself(fast, tmp_path):
     """The live stream: named modal amplitudes, road and patch, a display timeline, and one
     topology per model (switching clears the old model instead of overwriting its frames)."""
-    from explorer.recording import APP_LIVE, DISPLAY_TIMELINE, live_blueprint, new_recording
+    from tyremodal.explorer.recording import (
+        APP_LIVE,
+        DISPLAY_TIMELINE,
+        live_blueprint,
+        new_recording,
+    )
 
     rec = new_recording(APP_LIVE)
     path = tmp_path / "live.rrd"
@@ -455,8 +460,8 @@ def test_explorer_app_download_and_live_stream(tmp_path):
     stream fed by the animation loop (with the loaded model's road and patch)."""
     from explorer_helpers import free_port, wait_for
 
-    from explorer.gui.app import ExplorerApp
-    from explorer.recording import APP_LIVE, APP_MODE, live_blueprint, new_recording
+    from tyremodal.explorer.gui.app import ExplorerApp
+    from tyremodal.explorer.recording import APP_LIVE, APP_MODE, live_blueprint, new_recording
 
     app = ExplorerApp(
         "tyre-ring",

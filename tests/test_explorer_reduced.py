@@ -3,7 +3,7 @@ parametric reduced model, its indicators are shown, and the exact solve replaces
 
 The torus is a coarse seed-torus (12 × 12 elements, written to a user directory) so that the
 offline stage (four sample solves) takes seconds. References are cross-method: the reduced
-model's own online answer (``solver.eigen.reduced``) and the full loaded solve.
+model's own online answer (``tyremodal.solver.eigen.reduced``) and the full loaded solve.
 """
 
 from __future__ import annotations
@@ -15,13 +15,13 @@ import pytest
 from explorer_helpers import free_port, wait_for
 from numpy.testing import assert_allclose
 
-from explorer.gui.engine import Engine
-from explorer.gui.panels.reduced import indicator_text
-from explorer.gui.reduced import SAMPLE_MARGIN, ReducedSource
-from explorer.gui.state import Check, Params, RequestSlot
-from explorer.gui.userfiles import Catalogue, UserDir
-from solver import load_preset
-from solver.eigen.reduced import build_reduced, reduced_basis
+from tyremodal.explorer.gui.engine import Engine
+from tyremodal.explorer.gui.panels.reduced import indicator_text
+from tyremodal.explorer.gui.reduced import SAMPLE_MARGIN, ReducedSource
+from tyremodal.explorer.gui.state import Check, Params, RequestSlot
+from tyremodal.explorer.gui.userfiles import Catalogue, UserDir
+from tyremodal.solver import load_preset
+from tyremodal.solver.eigen.reduced import build_reduced, reduced_basis
 
 ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM = Path("/usr/bin/chromium")
@@ -129,7 +129,7 @@ def test_untrusted_indicators_say_so_and_offer_the_exact_solve():
 @pytest.mark.skipif(not CHROMIUM.exists(), reason="needs Debian's chromium at /usr/bin/chromium")
 def test_load_change_in_chromium_updates_modes_and_indicator(torus_dir):
     sync_api = pytest.importorskip("playwright.sync_api")
-    from explorer.gui.app import ExplorerApp
+    from tyremodal.explorer.gui.app import ExplorerApp
 
     app = ExplorerApp(
         NAME,

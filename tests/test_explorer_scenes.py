@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from explorer_helpers import running_explorer, wait_for
 
-from explorer.gui.scenes import SCENES, bryan_split_hz, get_scene, scene_names
+from tyremodal.explorer.gui.scenes import SCENES, bryan_split_hz, get_scene, scene_names
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -30,7 +30,16 @@ def test_unknown_scene_is_refused_with_the_choices():
     with pytest.raises(ValueError, match="choose one of bryan, load"):
         get_scene("nope")
     proc = subprocess.run(
-        [sys.executable, "-m", "explorer.cli", "explore", "--scene", "nope", "--port", "0"],
+        [
+            sys.executable,
+            "-m",
+            "tyremodal.explorer.cli",
+            "explore",
+            "--scene",
+            "nope",
+            "--port",
+            "0",
+        ],
         cwd=ROOT,
         capture_output=True,
         text=True,

@@ -18,10 +18,10 @@ pytest.importorskip("trimesh")
 
 from explorer_helpers import running_explorer, settle, wait_for
 
-from explorer.gui.panels.base import Panel
-from explorer.gui.state import Check, Params, RequestSlot, Superseded, Worker
-from solver.rolling.damping import Damping
-from solver.rolling.rotating import rotating_model
+from tyremodal.explorer.gui.panels.base import Panel
+from tyremodal.explorer.gui.state import Check, Params, RequestSlot, Superseded, Worker
+from tyremodal.solver.rolling.damping import Damping
+from tyremodal.solver.rolling.rotating import rotating_model
 
 N_MODES = 24
 
@@ -165,7 +165,8 @@ def test_loaded_tyre_uses_the_road_springs(app):
     res = app.result
     b = res.bundle
     assert b.basis.load == pytest.approx(2000.0, rel=1e-6)
-    # Ω = v / R_e with R_e = R − δ/3 (solver.rolling.speed; analytic from the basis's own δ)
+    # Ω = v / R_e with R_e = R − δ/3 (tyremodal.solver.rolling.speed; analytic from the basis's own
+    # δ)
     r = np.mean(np.hypot(*b.basis.coords[b.basis.tread_nodes].T))
     r_e = r - b.basis.deflection / 3
     assert b.basis.deflection > 1e-3
@@ -285,8 +286,8 @@ def test_check_lets_a_basis_finish_for_the_same_key():
 
 
 def test_explore_command_is_registered():
-    from explorer.cli import build_parser
-    from explorer.cli.explore import check_port
+    from tyremodal.explorer.cli import build_parser
+    from tyremodal.explorer.cli.explore import check_port
 
     args = build_parser().parse_args(["explore"])
     assert args.model == "tyre-ring" and args.port == 8080 and args.host == "127.0.0.1"
@@ -306,7 +307,7 @@ def test_basis_in_a_child_process_and_cancel():
     """The slow-model path (a child process filling the disk cache), run on the ring."""
     import threading as th
 
-    from explorer.gui.engine import Engine
+    from tyremodal.explorer.gui.engine import Engine
 
     eng = Engine(subprocess_kinds=("ring",))
     slot = RequestSlot()
@@ -367,7 +368,7 @@ def test_a_slow_model_shows_progress_and_can_be_cancelled(app):
 def test_free_ring_keeps_the_linear_prestress_and_says_why(app):
     """The free seed-ring at the explorer's 90 km/h: no consistent-state ladder (its backward
     n = 2 wave passes standstill), the linear model that reproduces Bryan's split instead."""
-    from explorer.gui.engine import prestress_text
+    from tyremodal.explorer.gui.engine import prestress_text
 
     settle(app)
     app.model_dd.value = "seed-ring"

@@ -21,13 +21,13 @@ pytest.importorskip("rerun")
 from explorer_helpers import running_explorer, wait_for
 from rerun.chunk import RrdReader
 
-from explorer.gui.panels.transient import (
+from tyremodal.explorer.gui.panels.transient import (
     MAX_FRAMES,
     TransientPanel,
     output_interval,
     road_spec,
 )
-from explorer.recording import (
+from tyremodal.explorer.recording import (
     MESH_PATH,
     PATCH_PATH,
     TRANSIENT_SERIES,
@@ -35,10 +35,10 @@ from explorer.recording import (
     read_series,
     read_vertex_positions,
 )
-from solver.rolling.damping import Damping
-from solver.rolling.rotating import rotating_model
-from solver.transient.road_profiles import parse_road
-from solver.transient.stepping import simulate
+from tyremodal.solver.rolling.damping import Damping
+from tyremodal.solver.rolling.rotating import rotating_model
+from tyremodal.solver.transient.road_profiles import parse_road
+from tyremodal.solver.transient.stepping import simulate
 
 N_MODES = 24
 LOAD = 3000.0
@@ -279,7 +279,7 @@ def test_bad_road_spec_and_unloaded_tyre_show_errors(app, panel):
 def test_an_uploaded_road_csv_is_run(app, panel):
     """A road CSV from the client: parsed in memory, chosen by name, run (cross-method: the same
     profile through ``simulate`` directly)."""
-    from solver.transient.road_profiles import profile_from_csv_text
+    from tyremodal.solver.transient.road_profiles import profile_from_csv_text
 
     text = "x_m,h_m\n" + "".join(
         f"{x:.4f},{0.002 if 0.3 <= x <= 0.35 else 0.0}\n" for x in np.arange(0.0, 4.0, 0.005)

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from solver.presets import has_foundation, is_free_ring, is_mounted, load_preset
-from solver.rolling.mechanisms import (
+from tyremodal.solver.presets import has_foundation, is_free_ring, is_mounted, load_preset
+from tyremodal.solver.rolling.mechanisms import (
     RING_CAVITY_FRACTION,
     SPEED_OF_SOUND,
     cavity_radius,
@@ -23,8 +23,8 @@ from solver.rolling.mechanisms import (
     mechanism_frequencies,
     tread_impact_hz,
 )
-from solver.static.road_contact import patch_points
-from solver.transient.road_profiles import parse_road
+from tyremodal.solver.static.road_contact import patch_points
+from tyremodal.solver.transient.road_profiles import parse_road
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -115,7 +115,7 @@ def test_cavity_radius_of_ring_and_torus():
 )
 def test_gui_road_objects_equal_their_parsed_specs(kind, inputs):
     # cross-method: the object the road form builds vs parse_road of the spec it shows
-    from explorer.gui.panels.transient import make_road, road_spec
+    from tyremodal.explorer.gui.panels.transient import make_road, road_spec
 
     speed = 57.0  # rad/s (the thesis road travels with Ω)
     built = make_road(kind, **inputs)(speed)
@@ -127,7 +127,7 @@ def test_gui_road_objects_equal_their_parsed_specs(kind, inputs):
 
 
 def test_gui_road_objects_refuse_a_missing_csv_and_a_server_path():
-    from explorer.gui.panels.transient import make_road
+    from tyremodal.explorer.gui.panels.transient import make_road
 
     with pytest.raises(ValueError, match="upload a road CSV"):
         make_road("CSV file")
@@ -149,7 +149,7 @@ def _modes():
 
 
 def test_mode_buttons_rules():
-    from explorer.gui.panels.animation_folder import partner_index, step_index
+    from tyremodal.explorer.gui.panels.animation_folder import partner_index, step_index
 
     assert step_index(5, 4, +1) == 0 and step_index(5, 0, -1) == 4 and step_index(5, 2, 1) == 3
     m = _modes()
@@ -160,8 +160,8 @@ def test_mode_buttons_rules():
 
 
 def test_texts():
-    from explorer.gui.describe import fmt_harmonic, fmt_pct
-    from explorer.gui.export import table_csv
+    from tyremodal.explorer.gui.describe import fmt_harmonic, fmt_pct
+    from tyremodal.explorer.gui.export import table_csv
 
     assert fmt_pct(-1e-17) == "0.00" and fmt_pct(0.0123) == "1.23"
     assert fmt_harmonic(2, "forward") == "+2" and fmt_harmonic(-3, "backward") == "−3"
@@ -187,8 +187,8 @@ def test_panels_never_import_the_app():
 
 
 def test_app_implements_every_method_of_the_panel_host():
-    from explorer.gui.app import ExplorerApp
-    from explorer.gui.panels.base import PanelHost
+    from tyremodal.explorer.gui.app import ExplorerApp
+    from tyremodal.explorer.gui.panels.base import PanelHost
 
     methods = [k for k, v in vars(PanelHost).items() if callable(v) and not k.startswith("_")]
     assert {"muted", "set_params", "bind_param", "user_input", "hand_back_view"} <= set(methods)

@@ -103,7 +103,7 @@ def test_wheel_installs_into_a_fresh_venv_and_runs(tmp_path):
     out = json.loads(run.stdout)
     assert out["model"] == "tyre-ring" and len(out["frequencies_hz"]) == 12
     # cross-method: the same basis as the checkout's own code
-    from solver.pipeline import modal_basis
+    from tyremodal.solver.pipeline import modal_basis
 
     ref = modal_basis("tyre-ring", n_modes=12, use_cache=False)
     assert out["frequencies_hz"] == pytest.approx(list(ref.frequencies_hz), rel=1e-9)
@@ -116,7 +116,7 @@ def test_editable_install_finds_the_presets_of_its_checkout(tmp_path):
     outside = tmp_path / "elsewhere"
     outside.mkdir()
     where = subprocess.run(
-        [str(py), "-c", "import solver.presets as p; print(p.assets_dir()); "
+        [str(py), "-c", "import tyremodal.solver.presets as p; print(p.assets_dir()); "
          "print(' '.join(p.list_presets()))"],
         cwd=outside, env=_clean_env(tmp_path), capture_output=True, text=True, check=True,
         timeout=120,
@@ -132,16 +132,16 @@ def test_cholespy_is_optional(monkeypatch, caplog):
 
     from numpy.testing import assert_allclose
 
-    from solver.eigen.modes import compute_modes
-    from solver.fe.model import build_model
-    from solver.presets import load_preset
-    from solver.static.equilibrium import solve_inflation
+    from tyremodal.solver.eigen.modes import compute_modes
+    from tyremodal.solver.fe.model import build_model
+    from tyremodal.solver.presets import load_preset
+    from tyremodal.solver.static.equilibrium import solve_inflation
 
     fe = build_model(load_preset("tyre-ring").with_options(circumferential_elements=40))
     state = solve_inflation(fe)
     ref = compute_modes(fe, state, n_modes=8, method="splu")
     monkeypatch.setitem(sys.modules, "cholespy", None)  # import cholespy -> ImportError
-    with caplog.at_level(logging.WARNING, logger="solver.eigen.eigensolvers"):
+    with caplog.at_level(logging.WARNING, logger="tyremodal.solver.eigen.eigensolvers"):
         got = compute_modes(fe, state, n_modes=8, method="cholespy")
     assert any("bench" in r.getMessage() for r in caplog.records)
     assert_allclose(got.omega, ref.omega, rtol=1e-9)  # cross-method: the splu result

@@ -3,12 +3,13 @@
 Our model is the mesh preset ``assets/presets/passenger-205-55r16.toml`` at rest (27-node
 Lagrange hexahedra, two materials by element set, clamped at the bead). CalculiX gets the same
 nodes as C3D20 elements (the serendipity element: the face and centre nodes dropped, written by
-:func:`solver.interop.calculix.c3d20_of_c3d27` and :func:`solver.interop.calculix.solid_deck`),
-``*FREQUENCY``. The element difference is circumferential: with 8 and 12 elements around
-(45° and 30° per element) the C3D20 mesh is stiffer, by up to 3.5 % and 1.8 % below 250 Hz
-(measured, CalculiX 2.20), shrinking like h²; the first ten modes (to 83 Hz) agree within
-0.25 % at 12 around. The brief's 0.5 % below 400 Hz would need about 24 elements around,
-beyond this test's time budget; the inflated (NLGEOM + PERTURBATION) comparison is not made.
+:func:`tyremodal.solver.interop.calculix.c3d20_of_c3d27` and
+:func:`tyremodal.solver.interop.calculix.solid_deck`), ``*FREQUENCY``. The element difference is
+circumferential: with 8 and 12 elements around (45° and 30° per element) the C3D20 mesh is stiffer,
+by up to 3.5 % and 1.8 % below 250 Hz (measured, CalculiX 2.20), shrinking like h²; the first ten
+modes (to 83 Hz) agree within 0.25 % at 12 around. The brief's 0.5 % below 400 Hz would need about
+24 elements around, beyond this test's time budget; the inflated (NLGEOM + PERTURBATION) comparison
+is not made.
 """
 
 from __future__ import annotations
@@ -16,13 +17,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from solver.eigen.modes import compute_modes
-from solver.fe.elasticity import Material
-from solver.fe.model import build_model
-from solver.interop.calculix import c3d20_of_c3d27, ccx_available, run_ccx, solid_deck
-from solver.interop.inp_mesh import read_inp, solid_model
-from solver.interop.revolve import revolve_section
-from solver.presets import assets_dir, load_preset
+from tyremodal.solver.eigen.modes import compute_modes
+from tyremodal.solver.fe.elasticity import Material
+from tyremodal.solver.fe.model import build_model
+from tyremodal.solver.interop.calculix import c3d20_of_c3d27, ccx_available, run_ccx, solid_deck
+from tyremodal.solver.interop.inp_mesh import read_inp, solid_model
+from tyremodal.solver.interop.revolve import revolve_section
+from tyremodal.solver.presets import assets_dir, load_preset
 
 needs_ccx = pytest.mark.skipif(ccx_available() is None, reason="CalculiX ccx is not installed")
 N_MODES = 30

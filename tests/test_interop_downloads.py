@@ -41,7 +41,7 @@ def test_downloads_tab_sends_vtu_uff55_uff58(app, tmp_path):
     import meshio
     import pyuff
 
-    from explorer.gui.panels.downloads import DownloadsPanel
+    from tyremodal.explorer.gui.panels.downloads import DownloadsPanel
 
     panel = next(p for p in app.panels if isinstance(p, DownloadsPanel))
     assert wait_for(lambda: panel._fast is not None, 60)

@@ -15,24 +15,24 @@ import pytest
 import pyuff
 from numpy.testing import assert_allclose
 
-import solver.fe.model
-import solver.pipeline
-import solver.static.equilibrium
-from explorer.cli import main
-from solver.fe.mesh import ring_mesh, torus_mesh
-from solver.fe.model import build_model
-from solver.interop.uff import write_uff55, write_uff58
-from solver.interop.vtk import (
+import tyremodal.solver.fe.model
+import tyremodal.solver.pipeline
+import tyremodal.solver.static.equilibrium
+from tyremodal.explorer.cli import main
+from tyremodal.solver.fe.mesh import ring_mesh, torus_mesh
+from tyremodal.solver.fe.model import build_model
+from tyremodal.solver.interop.uff import write_uff55, write_uff58
+from tyremodal.solver.interop.vtk import (
     complex_mode_frames,
     mesh_cells,
     modal_frames,
     write_mode_vtus,
     write_xdmf_series,
 )
-from solver.pipeline import modal_basis
-from solver.presets import load_preset
-from solver.rolling.frf import frf, probe, tread_node_at
-from solver.rolling.rotating import rotating_model
+from tyremodal.solver.pipeline import modal_basis
+from tyremodal.solver.presets import load_preset
+from tyremodal.solver.rolling.frf import frf, probe, tread_node_at
+from tyremodal.solver.rolling.rotating import rotating_model
 
 UFF_RTOL = 1e-5  # pyuff ASCII: E13.5, six significant digits
 
@@ -251,9 +251,9 @@ def no_computation(monkeypatch):
     def refuse(*args, **kwargs):
         raise ComputationStarted
 
-    monkeypatch.setattr(solver.pipeline, "modal_basis", refuse)
-    monkeypatch.setattr(solver.fe.model, "build_model", refuse)
-    monkeypatch.setattr(solver.static.equilibrium, "solve_loaded", refuse)
+    monkeypatch.setattr(tyremodal.solver.pipeline, "modal_basis", refuse)
+    monkeypatch.setattr(tyremodal.solver.fe.model, "build_model", refuse)
+    monkeypatch.setattr(tyremodal.solver.static.equilibrium, "solve_loaded", refuse)
 
 
 @pytest.mark.parametrize(

@@ -1,4 +1,5 @@
-"""8- and 20-node hexahedral decks completed to 27 nodes (:mod:`solver.interop.hex_upgrade`).
+"""8- and 20-node hexahedral decks completed to 27 nodes
+(:mod:`tyremodal.solver.interop.hex_upgrade`).
 
 A C3D8 brick passes the patch test (a linear displacement field gives zero force at its interior
 nodes) and has the exact mass; the C3D20 deck of our coarse seed-torus (its face and centre nodes
@@ -12,13 +13,13 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from solver.eigen.modes import compute_modes
-from solver.fe.elasticity import Material
-from solver.fe.model import build_model
-from solver.interop.hex_upgrade import upgrade_to_c3d27
-from solver.interop.inp_mesh import read_inp, solid_basis, solid_model, write_inp_hex27
-from solver.interop.matrices import InteropError
-from solver.presets import load_preset
+from tyremodal.solver.eigen.modes import compute_modes
+from tyremodal.solver.fe.elasticity import Material
+from tyremodal.solver.fe.model import build_model
+from tyremodal.solver.interop.hex_upgrade import upgrade_to_c3d27
+from tyremodal.solver.interop.inp_mesh import read_inp, solid_basis, solid_model, write_inp_hex27
+from tyremodal.solver.interop.matrices import InteropError
+from tyremodal.solver.presets import load_preset
 
 MAT = Material(2.0e8, 0.3, 1000.0)
 

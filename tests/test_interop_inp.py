@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from solver.eigen.modes import compute_modes
-from solver.fe.model import build_model
-from solver.interop.inp_mesh import read_inp, solid_basis, solid_model, write_inp_hex27
-from solver.interop.matrices import InteropError
-from solver.presets import load_preset
+from tyremodal.solver.eigen.modes import compute_modes
+from tyremodal.solver.fe.model import build_model
+from tyremodal.solver.interop.inp_mesh import read_inp, solid_basis, solid_model, write_inp_hex27
+from tyremodal.solver.interop.matrices import InteropError
+from tyremodal.solver.presets import load_preset
 
 N_MODES = 20
 

@@ -13,9 +13,9 @@ import scipy.io
 import scipy.sparse as sp
 from numpy.testing import assert_allclose
 
-from solver.eigen.modes import compute_modes
-from solver.fe.model import build_model
-from solver.interop.matrices import (
+from tyremodal.solver.eigen.modes import compute_modes
+from tyremodal.solver.fe.model import build_model
+from tyremodal.solver.interop.matrices import (
     InteropError,
     NodeTable,
     basis_from_matrices,
@@ -25,9 +25,9 @@ from solver.interop.matrices import (
     read_node_csv,
     write_abaqus_mtx,
 )
-from solver.presets import load_preset
-from solver.rolling.rotating import rotating_model
-from solver.static.equilibrium import solve_inflation
+from tyremodal.solver.presets import load_preset
+from tyremodal.solver.rolling.rotating import rotating_model
+from tyremodal.solver.static.equilibrium import solve_inflation
 
 N_MODES = 21  # the tyre-ring's n = 0 singleton and ten complete pairs n = 1..10
 

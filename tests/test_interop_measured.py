@@ -11,13 +11,13 @@ import pytest
 import pyuff
 from numpy.testing import assert_allclose
 
-from solver.fe.model import build_model
-from solver.interop.matrices import InteropError
-from solver.interop.measured import read_uff_modes
-from solver.interop.uff import write_uff55
-from solver.pipeline import modal_basis
-from solver.presets import load_preset
-from solver.rolling.rotating import rotating_model
+from tyremodal.solver.fe.model import build_model
+from tyremodal.solver.interop.matrices import InteropError
+from tyremodal.solver.interop.measured import read_uff_modes
+from tyremodal.solver.interop.uff import write_uff55
+from tyremodal.solver.pipeline import modal_basis
+from tyremodal.solver.presets import load_preset
+from tyremodal.solver.rolling.rotating import rotating_model
 
 UFF_RTOL = 1e-5  # pyuff ASCII: six significant digits
 

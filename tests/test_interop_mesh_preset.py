@@ -16,16 +16,22 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-import solver.presets
-from explorer.cli import main
-from solver.fe.model import build_model
-from solver.interop.inp_mesh import write_inp_hex27
-from solver.interop.mesh_preset import MeshFile
-from solver.memory import mesh_counts
-from solver.pipeline import modal_basis
-from solver.presets import PresetError, assets_dir, load_preset, preset_from_text, preset_kinds
-from solver.rolling.campbell import campbell
-from solver.static.validity import section_height
+import tyremodal.solver.presets
+from tyremodal.explorer.cli import main
+from tyremodal.solver.fe.model import build_model
+from tyremodal.solver.interop.inp_mesh import write_inp_hex27
+from tyremodal.solver.interop.mesh_preset import MeshFile
+from tyremodal.solver.memory import mesh_counts
+from tyremodal.solver.pipeline import modal_basis
+from tyremodal.solver.presets import (
+    PresetError,
+    assets_dir,
+    load_preset,
+    preset_from_text,
+    preset_kinds,
+)
+from tyremodal.solver.rolling.campbell import campbell
+from tyremodal.solver.static.validity import section_height
 
 N_MODES = 20
 PRESSURE_PA = 5.0e4
@@ -238,7 +244,7 @@ def test_mesh_kind_has_one_declarative_validator():
     hand-written hook is gone."""
     assert preset_kinds()["mesh"].schema is MeshFile
     assert set(MeshFile.model_fields) == {"model", "mesh", "materials", "inflation", "road"}
-    assert not hasattr(solver.presets, "register_kind")
+    assert not hasattr(tyremodal.solver.presets, "register_kind")
 
 
 def test_mesh_with_options_checks_the_file_schema(torus):

@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from solver.eigen.modes import compute_modes
-from solver.fe.model import build_model
-from solver.interop.inp_mesh import read_inp, solid_basis, solid_model
-from solver.interop.matrices import InteropError
-from solver.interop.revolve import revolve_section
-from solver.presets import load_preset
+from tyremodal.solver.eigen.modes import compute_modes
+from tyremodal.solver.fe.model import build_model
+from tyremodal.solver.interop.inp_mesh import read_inp, solid_basis, solid_model
+from tyremodal.solver.interop.matrices import InteropError
+from tyremodal.solver.interop.revolve import revolve_section
+from tyremodal.solver.presets import load_preset
 
 N_C, N_S = 12, 8
 
@@ -122,7 +122,7 @@ def test_shipped_passenger_section():
     """The 205/55 R16 section asset revolves into a clamped solid with axisymmetric modes."""
     from pathlib import Path
 
-    from solver.fe.elasticity import Material
+    from tyremodal.solver.fe.elasticity import Material
 
     path = Path(__file__).parents[1] / "assets" / "sections" / "passenger-205-55r16.inp"
     section = read_inp(path)

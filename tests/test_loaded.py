@@ -12,10 +12,10 @@ from explorer_helpers import run_cli
 from numpy.testing import assert_allclose
 from ring_theory import ring_vertical_compliance, winkler_contact
 
-from solver import build_model, compute_modes, load_preset, mac, solve_inflation
-from solver.static.equilibrium import ConvergenceError, solve_loaded
-from solver.static.road_contact import road_for
-from solver.transient.modal_contact import modal_static_contact, residual_flexibility
+from tyremodal.solver import build_model, compute_modes, load_preset, mac, solve_inflation
+from tyremodal.solver.static.equilibrium import ConvergenceError, solve_loaded
+from tyremodal.solver.static.road_contact import road_for
+from tyremodal.solver.transient.modal_contact import modal_static_contact, residual_flexibility
 
 
 @pytest.fixture(scope="module")

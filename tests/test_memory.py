@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from solver.fe.model import build_model
-from solver.memory import (
+from tyremodal.solver.fe.model import build_model
+from tyremodal.solver.memory import (
     DEFAULT_MEMORY_FRACTION,
     ModelTooLargeError,
     check_fits,
@@ -21,7 +21,7 @@ from solver.memory import (
     mesh_counts,
     physical_memory_bytes,
 )
-from solver.presets import load_preset
+from tyremodal.solver.presets import load_preset
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -100,11 +100,11 @@ def test_estimate_against_a_live_measurement():
         "    for line in open('/proc/self/status'):\n"
         "        if line.startswith(key):\n"
         "            return int(line.split()[1])\n"
-        "from solver.presets import load_preset\n"
-        "from solver.pipeline import modal_basis\n"
-        "import solver.fe.model\n"
-        "import solver.static.equilibrium\n"
-        "import solver.eigen.modes\n"
+        "from tyremodal.solver.presets import load_preset\n"
+        "from tyremodal.solver.pipeline import modal_basis\n"
+        "import tyremodal.solver.fe.model\n"
+        "import tyremodal.solver.static.equilibrium\n"
+        "import tyremodal.solver.eigen.modes\n"
         "p = load_preset('tyre-ring').with_options(circumferential_elements=1000)\n"
         "b0 = kb('VmRSS:')\n"
         "modal_basis(p, n_modes=30, load=3000.0, use_cache=False)\n"

@@ -1,4 +1,5 @@
-"""Mirror symmetry (solver.eigen.mirror): the even and odd halves against the full-size problem.
+"""Mirror symmetry (tyremodal.solver.eigen.mirror): the even and odd halves against the full-size
+problem.
 
 The split is exact for a mirror-symmetric model and state, so every number here is
 *cross-method* (the full-size solve, which assumes no symmetry) with the solvers' accuracy as
@@ -12,11 +13,11 @@ import pytest
 import scipy.sparse as sp
 from numpy.testing import assert_allclose
 
-from solver import build_model, compute_modes, load_preset
-from solver.eigen import mirror as mirror_module
-from solver.eigen.mirror import SymmetricFactor, mirror_split
-from solver.fe.assembly import factor_spd
-from solver.static.equilibrium import solve_loaded
+from tyremodal.solver import build_model, compute_modes, load_preset
+from tyremodal.solver.eigen import mirror as mirror_module
+from tyremodal.solver.eigen.mirror import SymmetricFactor, mirror_split
+from tyremodal.solver.fe.assembly import factor_spd
+from tyremodal.solver.static.equilibrium import solve_loaded
 
 COARSE_TORUS = dict(circumferential_elements=16, section_elements=12, wall_elements=1)
 
@@ -96,7 +97,7 @@ def test_an_asymmetric_state_is_detected(loaded_torus):
 
 
 def test_static_solve_of_the_mirror_eigen_solution(loaded_torus):
-    from solver.eigen.eigensolvers import solve_eigen
+    from tyremodal.solver.eigen.eigensolvers import solve_eigen
 
     model, state = loaded_torus
     K = model.restrict(state.tangent)

@@ -2,8 +2,9 @@
 
 Complex modes are labelled by their dominant signed harmonic (+n forward, −n backward) and its
 purity; the explorer's "n = 2 split" headline is the unloaded pair at rest continued to the shown
-state (``solver.rolling.campbell.track_pair``), or a refusal that says why. Every pinned number says
-where it comes from: analytic, cross-method (another computation in this package) or measured.
+state (``tyremodal.solver.rolling.campbell.track_pair``), or a refusal that says why. Every pinned
+number says where it comes from: analytic, cross-method (another computation in this package) or
+measured.
 """
 
 from __future__ import annotations
@@ -17,12 +18,16 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from solver import build_model, compute_modes, load_preset
-from solver.pipeline import modal_basis
-from solver.rolling.campbell import TrackingError, track_pair
-from solver.rolling.damping import Damping
-from solver.rolling.rotating import PURITY_THRESHOLD, rotating_model, travelling_wave_labels
-from solver.rolling.speed import tread_radius
+from tyremodal.solver import build_model, compute_modes, load_preset
+from tyremodal.solver.pipeline import modal_basis
+from tyremodal.solver.rolling.campbell import TrackingError, track_pair
+from tyremodal.solver.rolling.damping import Damping
+from tyremodal.solver.rolling.rotating import (
+    PURITY_THRESHOLD,
+    rotating_model,
+    travelling_wave_labels,
+)
+from tyremodal.solver.rolling.speed import tread_radius
 
 LOAD = 3000.0  # N
 KMH = np.arange(0.0, 151.0, 5.0)  # the review's range, 0..150 km/h
@@ -201,7 +206,7 @@ def test_seed_ring_at_100_kmh(seed_ring):
 
 
 def test_split_summary_headline(unloaded, loaded):
-    from explorer.gui.engine import split_summary, split_text
+    from tyremodal.explorer.gui.engine import split_summary, split_text
 
     basis, radius = unloaded
     om = 100 / 3.6 / radius
@@ -236,7 +241,15 @@ def test_split_summary_headline(unloaded, loaded):
 def test_campbell_cli_reports_purity_and_the_pair():
     run = subprocess.run(
         [
-            *(sys.executable, "-m", "explorer.cli", "campbell", "tyre-ring", "--modes", "40"),
+            *(
+                sys.executable,
+                "-m",
+                "tyremodal.explorer.cli",
+                "campbell",
+                "tyre-ring",
+                "--modes",
+                "40",
+            ),
             *("--load", "3000", "--speeds", "100", "--kmh", "--json"),
         ],
         capture_output=True,
@@ -258,7 +271,7 @@ def test_the_explorer_follows_the_selected_mode_by_shape(loaded, kmh):
     """Cross-method: the GUI's selected-mode follower (largest MAC to the shown mode) stays on
     the branches the continuation tracks across a slider step, also at 100 km/h where both
     are "mixed" −3 / −4 and labels cannot tell."""
-    from explorer.gui.engine import follow_mode
+    from tyremodal.explorer.gui.engine import follow_mode
 
     basis, road, radius = loaded
     a, b = (v / 3.6 / radius for v in kmh)
@@ -274,7 +287,7 @@ def test_campbell_substeps_follow_the_continued_pair(loaded, monkeypatch):
     """Cross-method: on a coarse 15 km/h grid the Campbell branches that start at the pair
     at rest are the pair ``track_pair`` continues, thanks to the sub-steps where a match is
     ambiguous; without them (MAX_SUBSTEPS = 0) a branch jumps (measured 2.7 Hz off)."""
-    import solver.rolling.campbell as sc
+    import tyremodal.solver.rolling.campbell as sc
 
     basis, road, radius = loaded
     om = np.arange(0.0, 151.0, 15.0) / 3.6 / radius

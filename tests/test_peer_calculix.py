@@ -27,13 +27,13 @@ from ring_theory import ring_frequencies
 from scipy.spatial.transform import Rotation
 from skfem import MeshHex2
 
-from solver.eigen.modes import compute_modes
-from solver.fe.assembly import SparsePattern, element_dofs, quadrature
-from solver.fe.elasticity import Material, internal_force_and_tangent, mass_matrices
-from solver.fe.mesh import StructuredMesh
-from solver.fe.model import build_model
-from solver.fe.pressure import PressureSurface, pressure_force_and_stiffness
-from solver.interop.calculix import (
+from tyremodal.solver.eigen.modes import compute_modes
+from tyremodal.solver.fe.assembly import SparsePattern, element_dofs, quadrature
+from tyremodal.solver.fe.elasticity import Material, internal_force_and_tangent, mass_matrices
+from tyremodal.solver.fe.mesh import StructuredMesh
+from tyremodal.solver.fe.model import build_model
+from tyremodal.solver.fe.pressure import PressureSurface, pressure_force_and_stiffness
+from tyremodal.solver.interop.calculix import (
     C3D20_LOCAL,
     CalculixError,
     c3d20_elements,
@@ -43,8 +43,8 @@ from solver.interop.calculix import (
     solid_deck,
     torus_deck,
 )
-from solver.presets import load_preset
-from solver.static.equilibrium import solve_inflation
+from tyremodal.solver.presets import load_preset
+from tyremodal.solver.static.equilibrium import solve_inflation
 
 P = 2e5  # Pa, the inflation of the issue
 needs_ccx = pytest.mark.skipif(ccx_available() is None, reason="CalculiX ccx is not installed")

@@ -1,5 +1,5 @@
-"""The one plotting module (:mod:`explorer.plots`): the same diagrams and colours on the command
-line and in the GUI, dispatch on the result type.
+"""The one plotting module (:mod:`tyremodal.explorer.plots`): the same diagrams and colours on the
+command line and in the GUI, dispatch on the result type.
 
 Small synthetic results (a two-branch Campbell diagram, a one-pair set of complex modes) make the
 colours checkable line by line: forward waves in FORWARD_COLOUR, backward ones in
@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 from matplotlib.axes import Axes
 
-from explorer import plots
-from explorer.plots import diagrams, gui_images
-from solver.rolling.campbell import CampbellResult
-from solver.rolling.frf import DispersionResult, FRFResult
-from solver.rolling.rotating import ComplexModes
+from tyremodal.explorer import plots
+from tyremodal.explorer.plots import diagrams, gui_images
+from tyremodal.solver.rolling.campbell import CampbellResult
+from tyremodal.solver.rolling.frf import DispersionResult, FRFResult
+from tyremodal.solver.rolling.rotating import ComplexModes
 
 FWD = mcolors.to_rgba(plots.FORWARD_COLOUR)
 BWD = mcolors.to_rgba(plots.BACKWARD_COLOUR)

@@ -12,8 +12,8 @@ import tomllib
 import pytest
 from numpy.testing import assert_allclose
 
-from solver import presets
-from solver.presets import (
+from tyremodal.solver import presets
+from tyremodal.solver.presets import (
     PresetError,
     list_presets,
     load_preset,
@@ -106,7 +106,7 @@ def test_cli_reports_bad_preset_without_traceback(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text(BASE.replace("poisson_ratio = 0.3", "poisson_ratio = 0.7"))
     run = subprocess.run(
-        [sys.executable, "-m", "explorer.cli", "modes", str(path)],
+        [sys.executable, "-m", "tyremodal.explorer.cli", "modes", str(path)],
         capture_output=True,
         text=True,
         timeout=120,

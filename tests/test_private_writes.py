@@ -55,8 +55,8 @@ def test_a_models_memo_builds_once_per_key():
     """RotatingModel.memo: what the transient keeps on a model instead of writing its _cache."""
     import numpy as np
 
-    from solver.rolling.damping import Damping
-    from solver.rolling.rotating import RotatingModel
+    from tyremodal.solver.rolling.damping import Damping
+    from tyremodal.solver.rolling.rotating import RotatingModel
 
     rot = RotatingModel(
         basis=None,

@@ -4,8 +4,8 @@
   127.0.0.1) in headless Debian Chromium: the page is not blank and the 3D view shows the tyre
   upright on the road (the ring's coloured pixels are about as tall as wide, the road's grey
   reaches below them). The screenshot goes to ``artifacts/rerun-transient.png``.
-* ``explore --rerun serve``'s stream (:func:`explorer.recording.start_live`): the viewer's gRPC
-  and web ports listen on 127.0.0.1 only, nothing on 0.0.0.0.
+* ``explore --rerun serve``'s stream (:func:`tyremodal.explorer.recording.start_live`): the viewer's
+  gRPC and web ports listen on 127.0.0.1 only, nothing on 0.0.0.0.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ def listening(pid: int) -> list[tuple[str, int]]:
 
 @pytest.fixture(scope="module")
 def transient_rrd(tmp_path_factory):
-    from explorer.cli import main
+    from tyremodal.explorer.cli import main
 
     path = tmp_path_factory.mktemp("viewer") / "transient.rrd"
     argv = ["simulate", "tyre-ring", "--speed", "30", "--load", "3000", "--modes", "30"]
@@ -79,7 +79,7 @@ def test_transient_recording_in_the_web_viewer(transient_rrd):
     from PIL import Image
     from playwright.sync_api import sync_playwright
 
-    from explorer.recording import rerun_executable
+    from tyremodal.explorer.recording import rerun_executable
 
     grpc, web = free_port(), free_port()
     cmd = [rerun_executable(), "--serve-web", "--bind", "127.0.0.1", "--port", str(grpc)]
@@ -127,7 +127,7 @@ def upright(found: dict) -> bool:
 
 
 def test_live_serve_listens_on_loopback_only(fast_surface):
-    from explorer.recording import LiveLogger, _viewers, start_live, stop_viewers
+    from tyremodal.explorer.recording import LiveLogger, _viewers, start_live, stop_viewers
 
     grpc, web = free_port(), free_port()
     rec, message = start_live("serve", grpc_port=grpc, web_port=web)
@@ -155,7 +155,7 @@ def test_live_serve_listens_on_loopback_only(fast_surface):
 
 
 def test_live_rejects_an_unknown_mode():
-    from explorer.recording import start_live
+    from tyremodal.explorer.recording import start_live
 
     with pytest.raises(ValueError, match="'spawn' or 'serve'"):
         start_live("web")
@@ -163,9 +163,9 @@ def test_live_rejects_an_unknown_mode():
 
 @pytest.fixture(scope="module")
 def fast_surface():
-    from explorer.gui.scene import surface_for
-    from solver.fe.mesh import ring_mesh
-    from solver.presets import load_preset
+    from tyremodal.explorer.gui.scene import surface_for
+    from tyremodal.solver.fe.mesh import ring_mesh
+    from tyremodal.solver.presets import load_preset
 
     preset = load_preset("tyre-ring")
     return surface_for(preset, ring_mesh(preset))

@@ -15,16 +15,16 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from solver import build_model, compute_modes, load_preset, mac
-from solver.eigen.reduced import (
+from tyremodal.solver import build_model, compute_modes, load_preset, mac
+from tyremodal.solver.eigen.reduced import (
     EIGEN_RESIDUAL_LIMIT,
     STATIC_RESIDUAL_LIMIT,
     build_reduced,
     default_sample_loads,
     reduced_basis,
 )
-from solver.rolling.rotating import rotating_model
-from solver.static.equilibrium import solve_loaded
+from tyremodal.solver.rolling.rotating import rotating_model
+from tyremodal.solver.static.equilibrium import solve_loaded
 
 RING = dict(circumferential_elements=96)
 TORUS = dict(circumferential_elements=12, section_elements=12, wall_elements=1)
@@ -166,7 +166,10 @@ def test_reduced_over_pressure():
 
 def _cli(*args):
     return subprocess.run(
-        [sys.executable, "-m", "explorer.cli", *args], capture_output=True, text=True, timeout=600
+        [sys.executable, "-m", "tyremodal.explorer.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=600,
     )
 
 
@@ -203,8 +206,8 @@ def test_cli_reduced_refuses_bad_options(args, message):
 def test_simulate_runs_on_the_reduced_basis(ring):
     # the transient of the reduced basis follows the full basis's (cross-method, both 40 modes):
     # total contact force on a sine road at 20 rad/s
-    from solver.transient.road_profiles import sine
-    from solver.transient.stepping import simulate
+    from tyremodal.solver.transient.road_profiles import sine
+    from tyremodal.solver.transient.stepping import simulate
 
     ans = reduced_basis(ring, load=2300.0, n_modes=N_MODES)
     _, full = _full(ring, 2300.0)

@@ -1,5 +1,5 @@
-"""Results own their output (:mod:`solver.results_io`): npz round trips, the CLI's JSON, CSV tables,
-and the output paths of the commands.
+"""Results own their output (:mod:`tyremodal.solver.results_io`): npz round trips, the CLI's JSON,
+CSV tables, and the output paths of the commands.
 
 Round trips are exact (golden: the saved file must give back every field bit for bit, rtol 0);
 ``to_dict`` must be byte for byte what the command printed (the command saves its result with
@@ -20,12 +20,19 @@ import scipy.sparse as sp
 from explorer_helpers import run_cli
 from numpy.testing import assert_allclose, assert_array_equal
 
-from solver.results_io import ResultFileError, SavedResult, write_csv
-from solver.rolling.campbell import CampbellResult, campbell
-from solver.rolling.frf import DispersionResult, FRFResult, dispersion, frf, hub_frf, probe
-from solver.rolling.rotating import ComplexModes, rotating_model
-from solver.static.equilibrium import Equilibrium
-from solver.transient.stepping import ModalHistory, TransientResult
+from tyremodal.solver.results_io import ResultFileError, SavedResult, write_csv
+from tyremodal.solver.rolling.campbell import CampbellResult, campbell
+from tyremodal.solver.rolling.frf import (
+    DispersionResult,
+    FRFResult,
+    dispersion,
+    frf,
+    hub_frf,
+    probe,
+)
+from tyremodal.solver.rolling.rotating import ComplexModes, rotating_model
+from tyremodal.solver.static.equilibrium import Equilibrium
+from tyremodal.solver.transient.stepping import ModalHistory, TransientResult
 
 MODES = ("--modes", "20")
 
@@ -87,14 +94,14 @@ def rows(path) -> list[dict]:
 
 @pytest.fixture(scope="module")
 def basis():
-    from solver.pipeline import modal_basis
+    from tyremodal.solver.pipeline import modal_basis
 
     return modal_basis("tyre-ring", n_modes=20).elastic()
 
 
 @pytest.fixture(scope="module")
 def rot(basis):
-    from solver.rolling.damping import Damping
+    from tyremodal.solver.rolling.damping import Damping
 
     return rotating_model(basis, 30.0, damping=Damping.modal(0.02))
 
@@ -148,9 +155,9 @@ def test_complex_modes_round_trip_is_exact(rot, tmp_path):
 
 
 def test_equilibrium_round_trip_is_exact(tmp_path):
-    from solver.fe.model import build_model
-    from solver.presets import load_preset
-    from solver.static.equilibrium import solve_loaded
+    from tyremodal.solver.fe.model import build_model
+    from tyremodal.solver.presets import load_preset
+    from tyremodal.solver.static.equilibrium import solve_loaded
 
     eq = solve_loaded(build_model(load_preset("tyre-ring")), deflection=0.01)
     back = round_trip(eq, tmp_path)
@@ -159,10 +166,10 @@ def test_equilibrium_round_trip_is_exact(tmp_path):
 
 
 def test_transient_round_trip_rebuilds_the_modal_history_exactly(tmp_path):
-    from solver.pipeline import modal_basis
-    from solver.rolling.damping import Damping
-    from solver.transient.road_profiles import parse_road
-    from solver.transient.stepping import simulate
+    from tyremodal.solver.pipeline import modal_basis
+    from tyremodal.solver.rolling.damping import Damping
+    from tyremodal.solver.transient.road_profiles import parse_road
+    from tyremodal.solver.transient.stepping import simulate
 
     basis = modal_basis("tyre-ring", n_modes=40, load=3000.0).elastic()
     rot = rotating_model(basis, 30.0, damping=Damping.modal(0.02))

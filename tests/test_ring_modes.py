@@ -7,7 +7,7 @@ import pytest
 from numpy.testing import assert_allclose
 from ring_theory import inextensional_free_ring, ring_frequencies
 
-from solver import build_model, compute_modes, load_preset, solve_inflation
+from tyremodal.solver import build_model, compute_modes, load_preset, solve_inflation
 
 
 @pytest.fixture(scope="module")
@@ -161,7 +161,7 @@ def test_matrix_and_mode_properties(name):
 def test_graded_mesh_keeps_frequencies_and_rotating_split():
     """Finer elements at the contact patch (contact_refinement): the consistent G and W need no
     uniform spacing (the thesis's spat_der.m did)."""
-    from solver.rolling.rotating import rotating_model
+    from tyremodal.solver.rolling.rotating import rotating_model
 
     p = load_preset("seed-ring")
     uniform = compute_modes(build_model(p), n_modes=16).elastic()

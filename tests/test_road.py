@@ -7,7 +7,7 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.signal import welch
 
-from solver.transient.road_profiles import (
+from tyremodal.solver.transient.road_profiles import (
     ISO8608_CLASSES,
     cleat,
     heights,

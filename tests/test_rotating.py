@@ -17,12 +17,12 @@ import scipy.sparse.linalg as spla
 from lagrangian_ring import full_order_eigenvalues
 from numpy.testing import assert_allclose
 
-from solver import build_model, compute_modes, load_preset, solve_inflation
-from solver.rolling.campbell import campbell
-from solver.rolling.convection import convective_matrices, spin_operator
-from solver.rolling.damping import Damping
-from solver.rolling.frf import dispersion, frf, probe, tread_node_at
-from solver.rolling.rotating import rotating_model
+from tyremodal.solver import build_model, compute_modes, load_preset, solve_inflation
+from tyremodal.solver.rolling.campbell import campbell
+from tyremodal.solver.rolling.convection import convective_matrices, spin_operator
+from tyremodal.solver.rolling.damping import Damping
+from tyremodal.solver.rolling.frf import dispersion, frf, probe, tread_node_at
+from tyremodal.solver.rolling.rotating import rotating_model
 
 
 @pytest.fixture(scope="module")
@@ -426,7 +426,8 @@ def test_frf_free_ring_with_rigid_modes_at_rest():
     """A free ring's point receptance needs its rigid-body modes (the mass line -1/(mω²)).
     Reference: the resolvent Φ(-ω²I + iωC̃ + K̃)⁻¹Φᵀ solved directly (cross-method). At Ω = 0
     the state matrix is defective (Jordan blocks at λ = 0, cond V ~ 1e292): the modal expansion
-    gave 260 % errors until solver.rolling.frf detected it and switched to direct solves."""
+    gave 260 % errors until tyremodal.solver.rolling.frf detected it and switched to direct
+    solves."""
     m = build_model(load_preset("seed-ring").with_options(circumferential_elements=60))
     basis = compute_modes(m, n_modes=40)
     assert basis.rigid_body_modes == 3

@@ -11,10 +11,10 @@ import pytest
 import scipy.linalg as sla
 from lagrangian_ring import BodyFixedRing
 
-from solver import build_model, compute_modes, load_preset
-from solver.rolling.damping import Damping
-from solver.rolling.frf import probe, tread_node_at
-from solver.rolling.rotating import rotating_model
+from tyremodal.solver import build_model, compute_modes, load_preset
+from tyremodal.solver.rolling.damping import Damping
+from tyremodal.solver.rolling.frf import probe, tread_node_at
+from tyremodal.solver.rolling.rotating import rotating_model
 
 SPEED = 10.0  # Ω, rad/s
 OMEGA = 10.0  # ω of the load, rad/s
@@ -65,9 +65,9 @@ def test_eulerian_reduced_matches_body_fixed_full_order(ring60):
     M q̈ + 2Ω M E q̇ + (K + Ω² M E E) q = f_body(t), the load at body angle α = -Ωt spread by the
     outer edge's shape functions with body components e_r(α), Newmark average acceleration with
     Δt = 1e-4 s; the output is R(Ωt) q(α = -Ωt), interpolated the same way.
-    Eulerian: the reduced model of solver.rolling.rotating on the basis *with* its three rigid-body
-    modes (the free ring translates under a point force, and the body-fixed model has them too),
-    force on the tread node at β = 0, integrated exactly (matrix exponential).
+    Eulerian: the reduced model of tyremodal.solver.rolling.rotating on the basis *with* its three
+    rigid-body modes (the free ring translates under a point force, and the body-fixed model has
+    them too), force on the tread node at β = 0, integrated exactly (matrix exponential).
 
     Neither model has the steady centrifugal load or its prestress, so both share the free
     ring's rigid-rotation instability: v̈ - Ω²v = -2Ωẇ₀ couples it to the breathing mode (the
@@ -121,9 +121,9 @@ def test_damping_on_corotational_rate_matches_body_frame(ring60, g1, g2):
 
     In the body frame the damping acts on q̇, the material rate, with no choice to make. In the
     Eulerian model it must then act on the co-rotational rate u̇ + Ω(∂βu - e_z×u), giving the
-    rotating damping Ω D (B_r - E_r) of solver.rolling.rotating; acting on the Cartesian material
-    rate u̇ + Ω∂βu instead (Ω D B_r) is the non-objective alternative docs/design.md rejects.
-    γ2 = 1e-3 s gives ζ = 1.9 % at n = 2 and overdamps the stiff modes.
+    rotating damping Ω D (B_r - E_r) of tyremodal.solver.rolling.rotating; acting on the Cartesian
+    material rate u̇ + Ω∂βu instead (Ω D B_r) is the non-objective alternative docs/design.md
+    rejects. γ2 = 1e-3 s gives ζ = 1.9 % at n = 2 and overdamps the stiff modes.
     """
     m, basis, node = ring60
     steps = round(WINDOW / DT)

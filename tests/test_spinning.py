@@ -1,5 +1,5 @@
-"""The consistent spinning state (solver.rolling.spinning) and the certified prestress model
-("auto").
+"""The consistent spinning state (tyremodal.solver.rolling.spinning) and the certified prestress
+model ("auto").
 
 The default prestress model is "linear" (unchecked, no range computed); "auto" is asked for
 explicitly here."""
@@ -14,11 +14,11 @@ import pytest
 from explorer_helpers import run_cli
 from numpy.testing import assert_allclose
 
-from solver import build_model, compute_modes, load_preset, solve_inflation
-from solver.pipeline import modal_basis
-from solver.rolling.campbell import campbell
-from solver.rolling.rotating import rotating_model
-from solver.rolling.spinning import (
+from tyremodal.solver import build_model, compute_modes, load_preset, solve_inflation
+from tyremodal.solver.pipeline import modal_basis
+from tyremodal.solver.rolling.campbell import campbell
+from tyremodal.solver.rolling.rotating import rotating_model
+from tyremodal.solver.rolling.spinning import (
     LINEAR_TOLERANCE,
     certify_linear,
     frequency_error,
@@ -194,7 +194,7 @@ def test_cli_says_which_model_and_refuses_outside_its_range(tmp_path):
 
 
 def test_loaded_solver_at_speed_is_the_same_spinning_state(tyre_ring):
-    from solver.static.equilibrium import solve_loaded
+    from tyremodal.solver.static.equilibrium import solve_loaded
 
     _, m, inf, _ = tyre_ring
     a = solve_loaded(m, deflection=0.0, speed=150.0, contact=False)
@@ -242,7 +242,7 @@ def test_seed_torus_at_100pi_matches_the_calculix_spinning_state():
 def _resolved(preset, speed, nmodes, load=None) -> np.ndarray:
     """Frequencies (Hz) of the consistent model at ``speed``: modes re-solved about the
     spinning state there (loaded: solve_loaded(speed=), with that state's road springs)."""
-    from solver.pipeline import modal_basis
+    from tyremodal.solver.pipeline import modal_basis
 
     ref = modal_basis(preset, n_modes=nmodes, load=load, centrifugal_speed=float(speed)).elastic()
     rot = rotating_model(ref, speed, extra_stiffness=ref.road_stiffness(), prestress="linear")
@@ -266,7 +266,7 @@ def _sweep_error(preset, camp, nmodes, load=None) -> np.ndarray:
 def test_consistent_default_stays_within_half_a_percent_over_a_campbell_sweep(
     preset, top, spread, tmp_path, monkeypatch
 ):
-    from solver.pipeline import spinning_states
+    from tyremodal.solver.pipeline import spinning_states
 
     monkeypatch.setenv("TYREMODAL_CACHE", str(tmp_path))
     states = spinning_states(preset, top_speed=top, n_modes=40)
@@ -294,7 +294,7 @@ def test_consistent_default_stays_within_half_a_percent_over_a_campbell_sweep(
 
 
 def test_branches_continue_across_a_state_change(tmp_path, monkeypatch):
-    from solver.pipeline import spinning_states
+    from tyremodal.solver.pipeline import spinning_states
 
     monkeypatch.setenv("TYREMODAL_CACHE", str(tmp_path))
     states = spinning_states("tyre-ring", top_speed=200.0, n_modes=40)
@@ -321,7 +321,7 @@ def test_loaded_tyre_is_certified_and_switched_the_same_way(tmp_path, monkeypatc
     """Item 3 of issue 18: a loaded basis (the rolling tyre at 3000 N) has its states too: the
     consistent model at each speed is the basis about solve_loaded(speed=) with its own road
     springs (the contact patch moves as the tyre grows)."""
-    from solver.pipeline import spinning_states
+    from tyremodal.solver.pipeline import spinning_states
 
     monkeypatch.setenv("TYREMODAL_CACHE", str(tmp_path))
     top = 200.0
@@ -348,8 +348,8 @@ def test_loaded_tyre_is_certified_and_switched_the_same_way(tmp_path, monkeypatc
 
 
 def test_explorer_shows_the_consistent_state_on_the_rest_basis(tmp_path, monkeypatch):
-    from explorer.gui.engine import Engine, prestress_text
-    from explorer.gui.state import Check, Params, RequestSlot
+    from tyremodal.explorer.gui.engine import Engine, prestress_text
+    from tyremodal.explorer.gui.state import Check, Params, RequestSlot
 
     monkeypatch.setenv("TYREMODAL_CACHE", str(tmp_path))
     params = Params(n_modes=24, speed_kmh=300.0, max_speed_kmh=320.0)

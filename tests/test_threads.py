@@ -1,4 +1,5 @@
-"""Element loops over threads (solver.threads): order, errors, and chunked = one-pass results."""
+"""Element loops over threads (tyremodal.solver.threads): order, errors, and chunked = one-pass
+results."""
 
 from __future__ import annotations
 
@@ -6,9 +7,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from solver import build_model, load_preset
-from solver.fe import elasticity
-from solver.threads import map_chunks
+from tyremodal.solver import build_model, load_preset
+from tyremodal.solver.fe import elasticity
+from tyremodal.solver.threads import map_chunks
 
 
 def test_map_chunks_keeps_order_and_raises():

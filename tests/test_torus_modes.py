@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from solver import build_model, compute_modes, load_preset
+from tyremodal.solver import build_model, compute_modes, load_preset
 
 # literature: thesis table 6.1, seed-torus at Ω = 0 (Hz). Wave numbers n from the thesis's
 # rotational split rates: 111.0 and 230.1 are n = 1 pairs, 254.5 and 305.1 are n = 2 pairs,

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from solver.pipeline import modal_basis
-from solver.rolling.campbell import campbell
+from tyremodal.solver.pipeline import modal_basis
+from tyremodal.solver.rolling.campbell import campbell
 
 # literature: thesis table 6.1, imag(λ)/2π in Hz at Ω = 0, 20π, ..., 100π rad/s
 THESIS_SPEEDS = np.arange(6) * 20 * np.pi

@@ -6,18 +6,18 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from solver import build_model, compute_modes, load_preset
-from solver.pipeline import modal_basis
-from solver.rolling.damping import Damping
-from solver.rolling.frf import frf, probe, tread_node_at
-from solver.rolling.rotating import rotating_model
-from solver.static.equilibrium import solve_loaded
-from solver.transient.correction_vectors import with_static_correction
-from solver.transient.excitation import PointForce, half_sine_impulse
-from solver.transient.full_order import fullorder_transient
-from solver.transient.modal_contact import stationary_rolling_contact
-from solver.transient.road_profiles import iso8608, parse_road
-from solver.transient.stepping import simulate, simulate_ivp
+from tyremodal.solver import build_model, compute_modes, load_preset
+from tyremodal.solver.pipeline import modal_basis
+from tyremodal.solver.rolling.damping import Damping
+from tyremodal.solver.rolling.frf import frf, probe, tread_node_at
+from tyremodal.solver.rolling.rotating import rotating_model
+from tyremodal.solver.static.equilibrium import solve_loaded
+from tyremodal.solver.transient.correction_vectors import with_static_correction
+from tyremodal.solver.transient.excitation import PointForce, half_sine_impulse
+from tyremodal.solver.transient.full_order import fullorder_transient
+from tyremodal.solver.transient.modal_contact import stationary_rolling_contact
+from tyremodal.solver.transient.road_profiles import iso8608, parse_road
+from tyremodal.solver.transient.stepping import simulate, simulate_ivp
 
 
 @pytest.fixture(scope="module")

@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from solver.pipeline import modal_basis
-from solver.rolling.damping import Damping
-from solver.rolling.rotating import rotating_model
-from solver.transient.excitation import PointForce, half_sine_impulse
-from solver.transient.road_profiles import iso8608, parse_road
-from solver.transient.stepping import JIT_MIN_STEPS, simulate, transient_operators
+from tyremodal.solver.pipeline import modal_basis
+from tyremodal.solver.rolling.damping import Damping
+from tyremodal.solver.rolling.rotating import rotating_model
+from tyremodal.solver.transient.excitation import PointForce, half_sine_impulse
+from tyremodal.solver.transient.road_profiles import iso8608, parse_road
+from tyremodal.solver.transient.stepping import JIT_MIN_STEPS, simulate, transient_operators
 
 FIELDS = ("modal", "modal_velocity", "displacement", "contact_force", "hub_force", "patch_length")
 
@@ -66,7 +66,7 @@ def test_without_numba_the_numpy_loop_runs(rot, monkeypatch):
     road = iso8608("C", seed=3)
     monkeypatch.setenv("TYREMODAL_NUMBA", "1")
     ref = _run(rot, road)
-    monkeypatch.setitem(sys.modules, "solver.transient.kernel", None)  # import fails
+    monkeypatch.setitem(sys.modules, "tyremodal.solver.transient.kernel", None)  # import fails
     res = _run(rot, road)
     assert res.info["kernel"] == "numpy"
     _same(res, ref)
@@ -107,7 +107,7 @@ def test_modal_history_is_built_on_first_access(rot):
 def test_loop_choice(rot, monkeypatch):
     """``auto`` loads numba only for runs long enough to pay for it (or once it is loaded)."""
     pytest.importorskip("numba")
-    import solver.transient.kernel  # noqa: F401  (numba loaded)
+    import tyremodal.solver.transient.kernel  # noqa: F401  (numba loaded)
 
     monkeypatch.delenv("TYREMODAL_NUMBA", raising=False)
     kw = dict(contact=False, initial_modal=np.full(rot.nmodes, 1e-6))

@@ -8,7 +8,7 @@ import pytest
 from explorer_helpers import run_cli
 from numpy.testing import assert_allclose
 
-from solver import build_model, load_preset, solve_inflation
+from tyremodal.solver import build_model, load_preset, solve_inflation
 
 
 @pytest.mark.parametrize("name", ["seed-ring", "tyre-ring"])
@@ -38,7 +38,7 @@ def test_inflation_converges_at_low_pressure(name):
 
 @pytest.fixture(scope="module")
 def loaded20():
-    from solver.pipeline import modal_basis
+    from tyremodal.solver.pipeline import modal_basis
 
     return modal_basis("tyre-ring", n_modes=20, load=3000.0).elastic()
 
@@ -48,11 +48,11 @@ def test_unstable_speed_is_refused_by_simulate_and_frf(loaded20):
     below 600 rad/s: simulate and frf refuse, naming the speed, the limit and the growth rate;
     with allow_unstable they run and say so. The limit brackets the change of sign of max Re λ
     (cross-method: the eigenvalues at the limit ± 0.1 %)."""
-    from solver.rolling.damping import Damping
-    from solver.rolling.frf import frf, probe, tread_node_at
-    from solver.rolling.rotating import rotating_model
-    from solver.rolling.stability import UnstableSpeedError, stability_report
-    from solver.transient.stepping import simulate
+    from tyremodal.solver.rolling.damping import Damping
+    from tyremodal.solver.rolling.frf import frf, probe, tread_node_at
+    from tyremodal.solver.rolling.rotating import rotating_model
+    from tyremodal.solver.rolling.stability import UnstableSpeedError, stability_report
+    from tyremodal.solver.transient.stepping import simulate
 
     damping = Damping.modal(0.02)
     rot = rotating_model(loaded20, 600.0, damping=damping, centrifugal=False)
@@ -163,7 +163,7 @@ def test_kmh_is_the_same_omega_for_campbell_frf_and_simulate():
     """Analytic: Ω = v / 3.6 / (R − δ/3) at 60 km/h on the loaded tyre-ring, for all three."""
     import json
 
-    from solver.pipeline import modal_basis
+    from tyremodal.solver.pipeline import modal_basis
 
     basis = modal_basis("tyre-ring", n_modes=20, load=3000.0)
     r = float(np.mean(np.hypot(*basis.coords[basis.tread_nodes].T)))
@@ -187,7 +187,7 @@ def test_kmh_is_the_same_omega_for_campbell_frf_and_simulate():
 
 
 def test_non_finite_results_are_errors_not_json():
-    from explorer.cli.json_output import NonFiniteResultError, check_finite, print_json
+    from tyremodal.explorer.cli.json_output import NonFiniteResultError, check_finite, print_json
 
     with pytest.raises(NonFiniteResultError, match=r"branches\[1\]\.f\[2\]"):
         check_finite({"a": 1.0, "branches": [{"f": [1.0]}, {"f": [1.0, 2.0, float("nan")]}]})
@@ -213,8 +213,8 @@ def test_deflection_limit_of_the_loaded_state(tyre_ring):
     """Load control that heads beyond the section height stops (1e5 N reached δ = 0.19 m on a
     0.3 m ring before); deflection control beyond 0.4 × H is refused before solving; a state
     beyond the limit at a moderate overshoot is refused after it (H = R/2 = 0.15 m: 0.06 m)."""
-    from solver.static.equilibrium import ValidityError, solve_loaded
-    from solver.static.validity import ValidityLimits, deflection_limit, section_height
+    from tyremodal.solver.static.equilibrium import ValidityError, solve_loaded
+    from tyremodal.solver.static.validity import ValidityLimits, deflection_limit, section_height
 
     assert section_height(tyre_ring) == pytest.approx(0.15, rel=1e-12)  # analytic: R / 2
     assert deflection_limit(tyre_ring) == pytest.approx(0.06, rel=1e-12)
@@ -236,8 +236,8 @@ def test_deflection_limit_of_the_loaded_state(tyre_ring):
 def test_contact_patch_limit(tyre_ring):
     """The patch limit alone (deflection limit lifted): 40 kN gives a 0.42 m patch, more than
     0.2 × 2πR (R the tread radius, 0.302 m: 0.380 m)."""
-    from solver.static.equilibrium import ValidityError, solve_loaded
-    from solver.static.validity import ValidityLimits
+    from tyremodal.solver.static.equilibrium import ValidityError, solve_loaded
+    from tyremodal.solver.static.validity import ValidityLimits
 
     only_patch = ValidityLimits(deflection_fraction=0.99)
     with pytest.raises(ValidityError, match="contact length") as err:
@@ -249,8 +249,8 @@ def test_strain_limit_and_valid_states_pass(tyre_ring):
     """Analytic: inflating the tyre-ring, hoop strain ≈ p b a / EA = 0.7 % at the preset's 2e5 Pa
     (measured 0.70 % max principal); at 2 MPa it is 7 %, beyond the 5 % of the small-strain
     material, and refused. A normal load (3000 N) is valid on every count."""
-    from solver.static.equilibrium import ValidityError, solve_loaded
-    from solver.static.validity import max_principal_strain, validity_report
+    from tyremodal.solver.static.equilibrium import ValidityError, solve_loaded
+    from tyremodal.solver.static.validity import max_principal_strain, validity_report
 
     p = load_preset("tyre-ring")
     state = solve_inflation(tyre_ring)

@@ -7,12 +7,12 @@ time, and a type-only import still says which module knows about which.
 
 An edge ``a -> b`` means module ``a`` names module ``b`` in an import. ``from pkg import name``
 is an edge to ``pkg.name`` when that is a module, otherwise to ``pkg``. The implicit import of a
-module's parent packages is not an edge (``solver.fe.mesh`` does not "import" ``solver``).
+module's parent packages is not an edge (``tyremodal.solver.fe.mesh`` does not "import" ``solver``).
 
-Modules are named by their folders (``solver.fe.mesh``), whatever name the distribution imports
-them under: where ``pyproject.toml`` maps the folders into a namespace with setuptools'
+Modules are named by their folders (``tyremodal.solver.fe.mesh``), whatever name the distribution
+imports them under: where ``pyproject.toml`` maps the folders into a namespace with setuptools'
 ``package-dir`` (``tyremodal.solver`` -> ``solver/``), imports of ``tyremodal.solver.fe.mesh``
-are edges to ``solver.fe.mesh`` (:func:`import_prefix`).
+are edges to ``tyremodal.solver.fe.mesh`` (:func:`import_prefix`).
 """
 
 from __future__ import annotations

@@ -14,8 +14,8 @@ import sys
 import time
 from collections.abc import Sequence
 
-from solver.presets import PresetError, list_presets, load_preset
-from solver.static.equilibrium import ConvergenceError
+from tyremodal.solver.presets import PresetError, list_presets, load_preset
+from tyremodal.solver.static.equilibrium import ConvergenceError
 
 from .argtypes import OneLineParser, count
 from .checks import UsageError, check_args
@@ -45,7 +45,7 @@ def cmd_presets(args) -> int:
 
 
 def cmd_modes(args) -> int:
-    from solver.pipeline import modal_basis
+    from tyremodal.solver.pipeline import modal_basis
 
     preset = load_model(args)
     t0 = time.perf_counter()

@@ -1,4 +1,4 @@
-"""``python -m explorer.cli``: the ``tyremodal`` command."""
+"""``python -m tyremodal.explorer.cli``: the ``tyremodal`` command."""
 
 import sys
 

@@ -2,7 +2,8 @@
 
 Every numeric option has a range: the types here check what is known from the text alone (a
 finite number, a sign, a fixed physical bound); the bounds that depend on the model (speeds,
-loads, mesh sizes, mode counts) are checked by :mod:`explorer.cli.checks` before any computation.
+loads, mesh sizes, mode counts) are checked by :mod:`tyremodal.explorer.cli.checks` before any
+computation.
 :class:`OneLineParser` reports a bad value in one line on stderr with exit status 2.
 """
 

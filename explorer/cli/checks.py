@@ -11,12 +11,13 @@ Limits (each message names the option and the range)
   ``c_L = sqrt(E/ρ)`` (ring: ``sqrt(EA/ρA)``), the speed at which any elastic model of a rolling
   tyre has long lost its meaning (the belt's critical speeds lie far below it);
 * deflection: [0, δ_max), δ_max the largest road rise of
-  :func:`solver.static.equilibrium.solve_loaded` (ring: half the radius; torus: tread to rim);
+  :func:`tyremodal.solver.static.equilibrium.solve_loaded` (ring: half the radius; torus: tread to
+  rim);
 * load: (0, F_max], F_max the force a *rigid* tread pressed δ_max into the road's Winkler bed
   would feel, and for a ring at most what its foundation passes to the hub at δ_max (a
   deformable tyre at δ_max carries less, so a larger load cannot be in range);
 * mesh and modes: the preset's schema ranges, fewer modes than free DOFs, and the memory the
-  model would need (:func:`solver.memory.check_fits`);
+  model would need (:func:`tyremodal.solver.memory.check_fits`);
 * simulate: ``duration`` ≤ :data:`MAX_DURATION_S`, at least :data:`MIN_STEPS` and at most
   :data:`MAX_STEPS` time steps, a road whose heights stay within ±δ_max;
 * frf / dispersion: at least two frequencies, drive and response nodes inside the mesh, orders
@@ -28,10 +29,10 @@ from __future__ import annotations
 import argparse
 import math
 
-from solver.memory import ModelTooLargeError, check_fits, mesh_counts
-from solver.presets import PresetError, RingPreset, TorusPreset, load_preset
-from solver.rolling.speed import KMH_PER_M_S, omega_from_kmh
-from solver.static.validity import deflection_limit, section_height
+from tyremodal.solver.memory import ModelTooLargeError, check_fits, mesh_counts
+from tyremodal.solver.presets import PresetError, RingPreset, TorusPreset, load_preset
+from tyremodal.solver.rolling.speed import KMH_PER_M_S, omega_from_kmh
+from tyremodal.solver.static.validity import deflection_limit, section_height
 
 from .common import MAX_FREQUENCY_HZ, MAX_PRESSURE_PA
 
@@ -61,7 +62,8 @@ MAX_STEPS = 1_000_000
 """Most time steps of one transient (a CLI run of minutes, its histories well within memory)."""
 
 DEFAULT_DT_S = 1e-4
-"""The time step of :func:`solver.transient.stepping.simulate` when ``--dt`` is not given (s)."""
+"""The time step of :func:`tyremodal.solver.transient.stepping.simulate` when ``--dt`` is not given
+(s)."""
 
 _OVERRIDES = {
     "pressure": "--pressure",
@@ -94,14 +96,15 @@ def speed_limit(p: RingPreset | TorusPreset) -> float:
 
 def largest_road_rise(p: RingPreset | TorusPreset) -> float:
     """The largest physical road rise (m): the section height H of
-    :func:`solver.static.validity.section_height` (half the radius for a ring, tread to rim for the
-    torus); road profiles stay within ±H."""
+    :func:`tyremodal.solver.static.validity.section_height` (half the radius for a ring, tread to
+    rim for the torus); road profiles stay within ±H."""
     return section_height(p)
 
 
 def largest_deflection(p: RingPreset | TorusPreset) -> float:
-    """δ_max (m): the largest valid deflection, :func:`solver.static.validity.deflection_limit`
-    (0.4 × section height), the same limit the solver checks after each loaded solve."""
+    """δ_max (m): the largest valid deflection,
+    :func:`tyremodal.solver.static.validity.deflection_limit` (0.4 × section height), the same limit
+    the solver checks after each loaded solve."""
     return deflection_limit(p)
 
 
@@ -316,7 +319,7 @@ def _check_transient(args, preset) -> None:
             f"{args.duration / MIN_STEPS:.3g}] s (--duration/{MAX_STEPS} to "
             f"--duration/{MIN_STEPS}: {MIN_STEPS} to {MAX_STEPS} steps; it gives {steps})"
         )
-    from solver.transient.road_profiles import parse_road
+    from tyremodal.solver.transient.road_profiles import parse_road
 
     # before the solve δ is unknown: the road's speed uses R_e = R (it only sets its timing)
     omega = omega_from_kmh(args.speed, radius_m=_tread_radius(preset)) if args.kmh else args.speed

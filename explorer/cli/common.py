@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 
-from solver.presets import RingPreset, TorusPreset, load_preset
+from tyremodal.solver.presets import RingPreset, TorusPreset, load_preset
 
 from .argtypes import count, number
 
@@ -34,7 +34,8 @@ MAX_PRESSURE_PA = 5.0e6
 
 
 def positive_int(name: str):
-    """Argument type: an integer ≥ 1 for option ``name`` (:func:`explorer.cli.argtypes.count`)."""
+    """Argument type: an integer ≥ 1 for option ``name``
+    (:func:`tyremodal.explorer.cli.argtypes.count`)."""
     return count(name)
 
 
@@ -61,7 +62,7 @@ def load_model(args: argparse.Namespace) -> RingPreset | TorusPreset:
     """The preset ``args.model`` with the command line's overrides applied.
 
     Overrides: ``--pressure`` (Pa) and ``--circumferential-elements``, when given; the preset's
-    own validation checks their ranges (:class:`solver.presets.PresetError` otherwise).
+    own validation checks their ranges (:class:`tyremodal.solver.presets.PresetError` otherwise).
     """
     preset = load_preset(args.model)
     changes = {}

@@ -57,12 +57,12 @@ def _frf_request(args):
 
 
 def cmd_export(args) -> int:
-    from solver.fe.mesh import ring_mesh, torus_mesh
-    from solver.interop.uff import write_uff55, write_uff58
-    from solver.interop.vtk import complex_mode_frames, write_mode_vtus, write_xdmf_series
-    from solver.presets import RingPreset
-    from solver.rolling.rotating import rotating_model
-    from solver.rolling.speed import rolling_radius_of
+    from tyremodal.solver.fe.mesh import ring_mesh, torus_mesh
+    from tyremodal.solver.interop.uff import write_uff55, write_uff58
+    from tyremodal.solver.interop.vtk import complex_mode_frames, write_mode_vtus, write_xdmf_series
+    from tyremodal.solver.presets import RingPreset
+    from tyremodal.solver.rolling.rotating import rotating_model
+    from tyremodal.solver.rolling.speed import rolling_radius_of
 
     from .rotating import (
         command_basis,
@@ -109,7 +109,7 @@ def cmd_export(args) -> int:
             "of the basis)"
         )
     if preset.kind == "mesh":  # an imported mesh: its mesh comes with its model
-        from solver.fe.model import build_model
+        from tyremodal.solver.fe.model import build_model
 
         mesh = build_model(preset).mesh
     elif isinstance(preset, RingPreset):
@@ -163,7 +163,7 @@ def cmd_export(args) -> int:
         written["xdmf"] = args.xdmf
     frf_info = None
     if request is not None:
-        from solver.rolling.frf import frf
+        from tyremodal.solver.rolling.frf import frf
 
         grid, drive_loc, resp_loc = request
         drive = resolve_location(basis, drive_loc, "--drive")

@@ -48,8 +48,8 @@ def add_load_arguments(p: argparse.ArgumentParser, *, required: bool) -> None:
 
 
 def cmd_static(args) -> int:
-    from solver.fe.model import build_model
-    from solver.static.equilibrium import solve_loaded
+    from tyremodal.solver.fe.model import build_model
+    from tyremodal.solver.static.equilibrium import solve_loaded
 
     from .common import load_model
 
@@ -106,8 +106,8 @@ def _static_reduced(args, preset) -> int:
 
 
 def cmd_load_sweep(args) -> int:
-    from solver.eigen.modes import mac
-    from solver.pipeline import modal_basis
+    from tyremodal.solver.eigen.modes import mac
+    from tyremodal.solver.pipeline import modal_basis
 
     from .common import load_model
 

@@ -2,9 +2,10 @@
 ``--plot FILE.png``.
 
 Each file is written by the result itself (``result.save``, ``result.to_csv``,
-:mod:`solver.results_io`) or by the one plotting module (:func:`explorer.plots.figure`); the
-paths are checked when the options are parsed (the folder exists and is writable, the path is
-not a folder, the extension is right), before any computation.
+:mod:`tyremodal.solver.results_io`) or by the one plotting module
+(:func:`tyremodal.explorer.plots.figure`); the paths are checked when the options are parsed (the
+folder exists and is writable, the path is not a folder, the extension is right), before any
+computation.
 """
 
 from __future__ import annotations

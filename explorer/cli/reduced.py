@@ -1,5 +1,5 @@
 """``--reduced``: answer ``modes``, ``static``, ``campbell`` and ``frf`` from the parametric reduced
-model over load (:mod:`solver.eigen.reduced`) instead of a full loaded solve.
+model over load (:mod:`tyremodal.solver.eigen.reduced`) instead of a full loaded solve.
 
 The offline stage (full solves at a few sample loads over 0 … 4500 N at the preset's pressure) is
 computed once and cached; every later load is the online answer, with its error indicators in the
@@ -60,7 +60,7 @@ def reduced_answer(args, preset, n_modes: int):
     ValueError
         Bad options (see :func:`check_reduced_args`) or an answer its indicators do not trust.
     """
-    from solver.eigen.reduced import build_reduced, reduced_basis
+    from tyremodal.solver.eigen.reduced import build_reduced, reduced_basis
 
     load = check_reduced_args(args)
     t0 = time.perf_counter()

@@ -1,27 +1,27 @@
 """``tyremodal campbell``, ``tyremodal frf`` and ``tyremodal dispersion``: the rolling tyre.
 
-Each command builds the modal basis of a preset (:func:`solver.pipeline.modal_basis`, cached on
-disk), removes its rigid-body modes and evaluates the rotating reduced model at the requested
-speed(s). Speeds are in rad/s (Ω about the axle, positive counter-clockwise about +z) unless
-``--kmh`` says they are vehicle speeds in km/h, converted with the effective rolling radius
-R_e = R − δ/3 (R the tread radius, δ the static deflection; :mod:`solver.rolling.speed`, the same
-conversion as ``simulate`` and the explorer): Ω = v / 3.6 / R_e. The JSON of every command
+Each command builds the modal basis of a preset (:func:`tyremodal.solver.pipeline.modal_basis`,
+cached on disk), removes its rigid-body modes and evaluates the rotating reduced model at the
+requested speed(s). Speeds are in rad/s (Ω about the axle, positive counter-clockwise about +z)
+unless ``--kmh`` says they are vehicle speeds in km/h, converted with the effective rolling radius
+R_e = R − δ/3 (R the tread radius, δ the static deflection; :mod:`tyremodal.solver.rolling.speed`,
+the same conversion as ``simulate`` and the explorer): Ω = v / 3.6 / R_e. The JSON of every command
 reports both Ω (rad/s) and v (km/h). The centrifugal prestress is on by default, and by default
 consistent (``--prestress consistent``): at each speed the model of the consistent spinning state
-serving it (:func:`solver.pipeline.spinning_states`, bases cached on disk), the linear Ω²ΦᵀK_σΦ
-model about the rest state at low speed, each certified within 0.5 %; the JSON says per speed which
-state gave it and its error bound. ``--prestress linear`` is the Ω²K_σ model at every speed,
-unchecked; ``--prestress auto`` measures, once per basis (cached), the speed range where it
-is within 0.5 % of the consistent spinning state (:mod:`solver.rolling.spinning`) and refuses speeds
-outside it; ``--spinning-state Ω`` expands it about the spinning state at Ω; ``--no-centrifugal``
-gives the thesis's model. ``frf`` refuses a speed at which the model is
-unstable (:mod:`solver.rolling.stability`) unless ``--allow-unstable``; ``campbell`` sweeps through
-such speeds and names the first one. Angles are in degrees about the axle from +x, counter-
-clockwise; the contact patch is at -90.
+serving it (:func:`tyremodal.solver.pipeline.spinning_states`, bases cached on disk), the linear
+Ω²ΦᵀK_σΦ model about the rest state at low speed, each certified within 0.5 %; the JSON says per
+speed which state gave it and its error bound. ``--prestress linear`` is the Ω²K_σ model at every
+speed, unchecked; ``--prestress auto`` measures, once per basis (cached), the speed range where it
+is within 0.5 % of the consistent spinning state (:mod:`tyremodal.solver.rolling.spinning`) and
+refuses speeds outside it; ``--spinning-state Ω`` expands it about the spinning state at Ω;
+``--no-centrifugal`` gives the thesis's model. ``frf`` refuses a speed at which the model is
+unstable (:mod:`tyremodal.solver.rolling.stability`) unless ``--allow-unstable``; ``campbell``
+sweeps through such speeds and names the first one. Angles are in degrees about the axle from +x,
+counter- clockwise; the contact patch is at -90.
 
 As for every subcommand: a readable table by default, exactly one JSON object on stdout with
 ``--json``, progress on stderr, and bad values end with a message naming the option and exit 2
-(a ``ValueError``, caught by :func:`explorer.cli.main`).
+(a ``ValueError``, caught by :func:`tyremodal.explorer.cli.main`).
 """
 
 from __future__ import annotations
@@ -126,14 +126,14 @@ def frequency_grid(fmin: float, fmax: float, df: float) -> np.ndarray:
 
 def _radii(basis) -> tuple[float, float]:
     """(R, R_e): tread radius and effective rolling radius R − δ/3 of the basis (m)."""
-    from solver.rolling.speed import rolling_radius_of, tread_radius
+    from tyremodal.solver.rolling.speed import rolling_radius_of, tread_radius
 
     return tread_radius(basis.coords, basis.tread_nodes), rolling_radius_of(basis)
 
 
 def _speed_fields(omega: float, rolling: float) -> dict:
     """``speed_rad_s`` and ``speed_kmh`` (v = 3.6 Ω R_e) of one speed."""
-    from solver.rolling.speed import kmh_from_omega
+    from tyremodal.solver.rolling.speed import kmh_from_omega
 
     return {
         "speed_rad_s": float(omega),
@@ -149,7 +149,7 @@ def command_preset(args):
 
 def _spin_checks(args) -> int:
     """Checks of the prestress model's certified range: only for ``--prestress auto``."""
-    from solver.rolling.spinning import CHECK_STEPS
+    from tyremodal.solver.rolling.spinning import CHECK_STEPS
 
     wants = getattr(args, "prestress", "linear") == "auto" and getattr(args, "centrifugal", True)
     return CHECK_STEPS if wants else 0
@@ -157,7 +157,7 @@ def _spin_checks(args) -> int:
 
 def command_basis(args):
     """The elastic modal basis of the command's preset, with progress on stderr."""
-    from solver.pipeline import modal_basis
+    from tyremodal.solver.pipeline import modal_basis
 
     preset = command_preset(args)
     n_modes = args.modes if args.modes is not None else DEFAULT_MODES.get(preset.kind, 40)
@@ -191,14 +191,14 @@ def command_basis(args):
 
 
 def damping_arg(zeta: float):
-    from solver.rolling.damping import Damping
+    from tyremodal.solver.rolling.damping import Damping
 
     return Damping.modal(zeta) if zeta else None
 
 
 def speed_from_args(args, rolling: float) -> float:
     """Ω (rad/s) of ``--speed``: as given, or with ``--kmh`` v / 3.6 / R_e."""
-    from solver.rolling.speed import omega_from_kmh
+    from tyremodal.solver.rolling.speed import omega_from_kmh
 
     om = omega_from_kmh(args.speed, radius_m=rolling) if args.kmh else args.speed
     if not math.isfinite(om):
@@ -208,7 +208,8 @@ def speed_from_args(args, rolling: float) -> float:
 
 def _prime(rot) -> None:
     """Diagonalise once; the block-wise eigenvector condition number is cached with it, so
-    :mod:`solver.rolling.frf` does not recompute it by an SVD of the full eigenvector matrix."""
+    :mod:`tyremodal.solver.rolling.frf` does not recompute it by an SVD of the full eigenvector
+    matrix."""
     rot.diagonalise()
     rot.eigenvector_condition()
 
@@ -313,7 +314,7 @@ def _consistent_wanted(args) -> bool:
 
 def _states(args, omega):
     """The consistent spinning states covering |Ω| ≤ max |omega| (None when not asked for)."""
-    from solver.pipeline import spinning_states
+    from tyremodal.solver.pipeline import spinning_states
 
     if not _consistent_wanted(args):
         return None
@@ -375,7 +376,7 @@ def _state_fields(states, omega) -> dict:
 def _check_prestress_range(basis, omega, args) -> None:
     """With ``--prestress auto``, refuse before the sweep a speed outside the basis's certified
     prestress range (measured by :func:`_basis` for that option)."""
-    from solver.rolling.speed import kmh_from_omega, rolling_radius_of
+    from tyremodal.solver.rolling.speed import kmh_from_omega, rolling_radius_of
 
     if not args.centrifugal or getattr(args, "prestress", "linear") != "auto":
         return
@@ -393,7 +394,7 @@ def _check_prestress_range(basis, omega, args) -> None:
             f"of this basis: {lo:.5g} ≤ |Ω| ≤ {hi:.5g} rad/s "
             f"({kmh_from_omega(lo, radius_m=r):.4g} … {kmh_from_omega(hi, radius_m=r):.4g} km/h), "
             "where it is within 0.5 % of the consistent spinning state "
-            "(solver.rolling.spinning); use --spinning-state near that speed, "
+            "(tyremodal.solver.rolling.spinning); use --spinning-state near that speed, "
             "or leave out --prestress auto for the unchecked linear model"
         )
 
@@ -418,7 +419,7 @@ def _signed(harmonic, direction: str) -> str:
 
 def _n2_pair(basis, speed: float, args, states=None) -> dict:
     """The n = 2 pair of the tyre at rest, continued to ``speed`` (:func:`track_pair`)."""
-    from solver.rolling.campbell import TrackingError, track_pair
+    from tyremodal.solver.rolling.campbell import TrackingError, track_pair
 
     opts = _model_options(basis, args, states)
     opts.setdefault("extra_stiffness", basis.road_stiffness())
@@ -443,11 +444,11 @@ def _n2_pair(basis, speed: float, args, states=None) -> dict:
 
 
 def cmd_campbell(args) -> int:
-    from solver.rolling.campbell import campbell
-    from solver.rolling.rotating import PURITY_THRESHOLD
+    from tyremodal.solver.rolling.campbell import campbell
+    from tyremodal.solver.rolling.rotating import PURITY_THRESHOLD
 
     speeds = parse_speeds(args.speeds)
-    from solver.rolling.speed import kmh_from_omega, omega_from_kmh
+    from tyremodal.solver.rolling.speed import kmh_from_omega, omega_from_kmh
 
     preset, basis = command_basis(args)
     radius, rolling = _radii(basis)
@@ -550,7 +551,7 @@ def location_arg(text: str, option: str) -> tuple[str, float]:
 
 
 def resolve_location(basis, loc: tuple[str, float], option: str) -> dict:
-    from solver.rolling.frf import tread_node_at
+    from tyremodal.solver.rolling.frf import tread_node_at
 
     kind, value = loc
     if kind == "node":
@@ -569,7 +570,7 @@ def resolve_location(basis, loc: tuple[str, float], option: str) -> dict:
 
 
 def probe_vector(basis, node: int, direction: str, option: str) -> np.ndarray:
-    from solver.rolling.frf import probe
+    from tyremodal.solver.rolling.frf import probe
 
     if direction == "axial" and basis.dim != 3:
         raise ValueError(f"{option} axial: the {basis.model} model is 2D (radial or tangential)")
@@ -588,8 +589,8 @@ def _peaks(freq: np.ndarray, mag: np.ndarray, count: int = 12) -> list[int]:
 
 
 def cmd_frf(args) -> int:
-    from solver.rolling.frf import frf, hub_frf
-    from solver.rolling.rotating import rotating_model
+    from tyremodal.solver.rolling.frf import frf, hub_frf
+    from tyremodal.solver.rolling.rotating import rotating_model
 
     if not math.isfinite(args.speed):
         raise ValueError(f"--speed {args.speed!r} must be finite")
@@ -685,8 +686,8 @@ def cmd_frf(args) -> int:
 
 
 def cmd_dispersion(args) -> int:
-    from solver.rolling.frf import dispersion
-    from solver.rolling.rotating import rotating_model
+    from tyremodal.solver.rolling.frf import dispersion
+    from tyremodal.solver.rolling.rotating import rotating_model
 
     if not math.isfinite(args.speed):
         raise ValueError(f"--speed {args.speed!r} must be finite")

@@ -1,8 +1,9 @@
 """``tyremodal simulate``: the rolling, loaded tyre on a road, in the time domain.
 
-``--kmh`` converts with the effective rolling radius R_e = R − δ/3 (:mod:`solver.rolling.speed`, as
-``campbell`` and ``frf``); the JSON reports Ω (rad/s) and v (km/h). An unstable speed is refused
-(:mod:`solver.rolling.stability`) unless ``--allow-unstable``; a non-finite result is an error.
+``--kmh`` converts with the effective rolling radius R_e = R − δ/3
+(:mod:`tyremodal.solver.rolling.speed`, as ``campbell`` and ``frf``); the JSON reports Ω (rad/s) and
+v (km/h). An unstable speed is refused (:mod:`tyremodal.solver.rolling.stability`) unless
+``--allow-unstable``; a non-finite result is an error.
 """
 
 from __future__ import annotations
@@ -20,12 +21,12 @@ from .progress import FractionBar
 
 
 def cmd_simulate(args) -> int:
-    from solver.pipeline import modal_basis
-    from solver.rolling.damping import Damping
-    from solver.rolling.rotating import rotating_model
-    from solver.rolling.speed import omega_from_kmh, rolling_radius_of
-    from solver.transient.road_profiles import parse_road
-    from solver.transient.stepping import simulate
+    from tyremodal.solver.pipeline import modal_basis
+    from tyremodal.solver.rolling.damping import Damping
+    from tyremodal.solver.rolling.rotating import rotating_model
+    from tyremodal.solver.rolling.speed import omega_from_kmh, rolling_radius_of
+    from tyremodal.solver.transient.road_profiles import parse_road
+    from tyremodal.solver.transient.stepping import simulate
 
     from .common import load_model
 

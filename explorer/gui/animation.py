@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from solver.presets import is_mounted
+from tyremodal.solver.presets import is_mounted
 
 from .describe import colour_legend
 from .scene import band_of_faces, vertex_colours

@@ -3,21 +3,21 @@
 Threads (all state lives in one :class:`ExplorerApp` per server; GUI elements are the server's,
 so every client sees and edits the same state):
 
-* viser's callbacks record the new value (:class:`~explorer.gui.state.Params` or
-  :class:`~explorer.gui.state.ViewState`) and return;
-* one worker (:class:`~explorer.gui.state.Worker`) computes the newest request: the basis (if new),
-  the complex modes at the requested speed and the mode table (the fast stage), then, once the
-  sliders rest for :data:`SETTLE_SECONDS`, the slower panels (Campbell, FRF, dispersion); stale
+* viser's callbacks record the new value (:class:`~tyremodal.explorer.gui.state.Params` or
+  :class:`~tyremodal.explorer.gui.state.ViewState`) and return;
+* one worker (:class:`~tyremodal.explorer.gui.state.Worker`) computes the newest request: the basis
+  (if new), the complex modes at the requested speed and the mode table (the fast stage), then, once
+  the sliders rest for :data:`SETTLE_SECONDS`, the slower panels (Campbell, FRF, dispersion); stale
   requests are dropped between stages;
 * a renderer thread draws the slower panels' figures from the worker's data (:class:`Renderer`;
   presentation only, the newest data wins);
 * the animation loop sends the tyre's vertex positions at a paced rate (:class:`AnimationLoop`).
 
-The results panel is a list of :class:`~explorer.gui.panels.base.Panel` objects; a new analysis adds
-a tab with ``app.add_panel(MyPanel())`` and gets its ``compute`` called on the worker and ``show``
-called with the result, like the built-in ones (the transient response:
-:mod:`explorer.gui.panels.transient`). A panel that draws the tyre itself sets ``app.scene_owner``
-to itself; the animation loop then waits.
+The results panel is a list of :class:`~tyremodal.explorer.gui.panels.base.Panel` objects; a new
+analysis adds a tab with ``app.add_panel(MyPanel())`` and gets its ``compute`` called on the worker
+and ``show`` called with the result, like the built-in ones (the transient response:
+:mod:`tyremodal.explorer.gui.panels.transient`). A panel that draws the tyre itself sets
+``app.scene_owner`` to itself; the animation loop then waits.
 """
 
 from __future__ import annotations
@@ -31,8 +31,8 @@ from collections.abc import Iterator
 import numpy as np
 import viser
 
-from solver.presets import is_free_ring, load_preset
-from solver.rolling.stability import UnstableSpeedError
+from tyremodal.solver.presets import is_free_ring, load_preset
+from tyremodal.solver.rolling.stability import UnstableSpeedError
 
 from ..recording import LiveLogger, start_live
 from . import describe, export
@@ -118,8 +118,8 @@ class ExplorerApp:
     fps : float
         Animation frame rate (30-60).
     memory_limit_bytes : int, optional
-        Largest estimated peak memory of a model (``solver.memory.check_fits``; default: its
-        share of the physical memory); a bigger one is refused before it is built.
+        Largest estimated peak memory of a model (``tyremodal.solver.memory.check_fits``; default:
+        its share of the physical memory); a bigger one is refused before it is built.
     user_dir : path, optional
         A directory of the server's whose ``.toml`` presets and ``.csv`` roads clients may
         choose by name (``--user-dir``); clients never name a path.
@@ -310,8 +310,8 @@ class ExplorerApp:
     def set_params(self, **changes) -> int:
         """Record new physics inputs and queue them (what every GUI callback does).
 
-        Every value is checked against :data:`~explorer.gui.state.PARAM_FIELDS` (and the model
-        against the catalogue) first; a refused request changes nothing.
+        Every value is checked against :data:`~tyremodal.explorer.gui.state.PARAM_FIELDS` (and the
+        model against the catalogue) first; a refused request changes nothing.
 
         Raises
         ------
@@ -354,8 +354,9 @@ class ExplorerApp:
         return model
 
     def set_view(self, **changes) -> None:
-        """Record new animation inputs, checked against :data:`~explorer.gui.state.VIEW_FIELDS`;
-        a new selection or playing state updates every text that describes it at once."""
+        """Record new animation inputs, checked against
+        :data:`~tyremodal.explorer.gui.state.VIEW_FIELDS`; a new selection or playing state updates
+        every text that describes it at once."""
         checked = validate(changes, VIEW_FIELDS)
         res = self.result
         if "mode_index" in checked and res is not None:
@@ -718,11 +719,12 @@ class ExplorerApp:
         self.set_view(mode_index=self._mode_labels[label])
 
     def load_scene(self, name: str) -> int:
-        """Load the scene ``name`` (:func:`explorer.gui.panels.lecture.load_scene`)."""
+        """Load the scene ``name`` (:func:`tyremodal.explorer.gui.panels.lecture.load_scene`)."""
         return lecture.load_scene(self, name)
 
     def add_preset_upload(self, upload: tuple[str, bytes]) -> str:
-        """An uploaded preset (:func:`explorer.gui.panels.model_folder.add_preset_upload`)."""
+        """An uploaded preset
+        (:func:`tyremodal.explorer.gui.panels.model_folder.add_preset_upload`)."""
         return model_folder.add_preset_upload(self, upload)
 
     # ------------------------------------------------------------------ recording

@@ -134,7 +134,7 @@ class SideBySide:
         """Switch the option (a GUI value: only True or False is accepted).
 
         With ``camera``, every client's camera (and the start camera) moves out to
-        :data:`~explorer.gui.scenes.PAIR_CAMERA` when the option goes on and back to the
+        :data:`~tyremodal.explorer.gui.scenes.PAIR_CAMERA` when the option goes on and back to the
         camera before it when it goes off (a scene or a reset sets its own camera instead).
 
         Raises

@@ -1,8 +1,8 @@
 """What the explorer says about a result, in words: the status lines, the 3D view's description,
 the notes under the model and operating-point controls, the mode labels and the colour legend.
 
-Pure functions of a :class:`~explorer.gui.engine.FastResult` (and the view state): the app and
-its panels call them, none of them touches a GUI element.
+Pure functions of a :class:`~tyremodal.explorer.gui.engine.FastResult` (and the view state): the app
+and its panels call them, none of them touches a GUI element.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from solver.presets import has_foundation, is_free_ring
+from tyremodal.solver.presets import has_foundation, is_free_ring
 
 from .engine import mode_rows, prestress_text, split_text
 from .scenes import bryan_split_hz
@@ -46,7 +46,8 @@ def fmt_harmonic(h: int, direction: str) -> str:
 
 
 def mode_label(row: dict) -> str:
-    """The Mode dropdown's entry of one mode row (:func:`~explorer.gui.engine.mode_rows`)."""
+    """The Mode dropdown's entry of one mode row
+    (:func:`~tyremodal.explorer.gui.engine.mode_rows`)."""
     flag = "" if row["stable"] else "  ⚠ unstable"
     return (
         f"#{row['index'] + 1}  {row['frequency_hz']:.2f} Hz  "
@@ -84,7 +85,7 @@ def status_text(
     owner_title : str or None
         The title of the panel drawing the 3D view, or None (the mode animation).
     split : dict
-        :func:`~explorer.gui.engine.split_summary` of ``fast`` for n = 2.
+        :func:`~tyremodal.explorer.gui.engine.split_summary` of ``fast`` for n = 2.
     """
     b = fast.bundle
     rows = mode_rows(fast.modes)

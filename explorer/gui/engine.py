@@ -1,11 +1,11 @@
 """The explorer's calls into the solver, with in-memory caches; no physics of its own.
 
-Everything here runs on the explorer's single worker thread (:mod:`explorer.gui.state`). A request
-(:class:`~explorer.gui.state.Params`) becomes, in stages:
+Everything here runs on the explorer's single worker thread (:mod:`tyremodal.explorer.gui.state`). A
+request (:class:`~tyremodal.explorer.gui.state.Params`) becomes, in stages:
 
 1. a :class:`BasisBundle`: the modal basis about the (loaded) state
-   (``solver.pipeline.modal_basis``, disk-cached), the display surface, the static deformed
-   shape and the contact patch;
+   (``tyremodal.solver.pipeline.modal_basis``, disk-cached), the display surface, the static
+   deformed shape and the contact patch;
 2. a :class:`FastResult`: the rotating model at the requested speed and its complex modes (this is
    the part that must follow a slider within 150 ms);
 3. the slower plots' data: Campbell diagram, point FRF at the contact patch, dispersion map.
@@ -30,18 +30,25 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from solver.eigen.modes import ModalBasis
-from solver.fe.mesh import ring_mesh, torus_mesh
-from solver.fe.model import build_model
-from solver.memory import check_fits
-from solver.pipeline import modal_basis, spinning_states
-from solver.presets import is_free_ring
-from solver.rolling.campbell import CampbellResult, TrackingError, campbell, track_pair
-from solver.rolling.damping import Damping
-from solver.rolling.frf import DispersionResult, FRFResult, dispersion, frf, probe, tread_node_at
-from solver.rolling.rotating import ComplexModes, RotatingModel, rotating_model
-from solver.rolling.speed import KMH_PER_M_S, omega_from_kmh, rolling_radius_of
-from solver.static.equilibrium import solve_inflation, solve_loaded
+from tyremodal.solver.eigen.modes import ModalBasis
+from tyremodal.solver.fe.mesh import ring_mesh, torus_mesh
+from tyremodal.solver.fe.model import build_model
+from tyremodal.solver.memory import check_fits
+from tyremodal.solver.pipeline import modal_basis, spinning_states
+from tyremodal.solver.presets import is_free_ring
+from tyremodal.solver.rolling.campbell import CampbellResult, TrackingError, campbell, track_pair
+from tyremodal.solver.rolling.damping import Damping
+from tyremodal.solver.rolling.frf import (
+    DispersionResult,
+    FRFResult,
+    dispersion,
+    frf,
+    probe,
+    tread_node_at,
+)
+from tyremodal.solver.rolling.rotating import ComplexModes, RotatingModel, rotating_model
+from tyremodal.solver.rolling.speed import KMH_PER_M_S, omega_from_kmh, rolling_radius_of
+from tyremodal.solver.static.equilibrium import solve_inflation, solve_loaded
 
 from .reduced import ReducedSource
 from .scene import ContactGeometry, TyreSurface, surface_for
@@ -99,7 +106,8 @@ class BasisBundle:
     radius : float
         Mean tread radius R (m) (the display's length scale).
     rolling_radius : float
-        Effective rolling radius R_e = R − δ/3 (m): Ω = v / R_e (``solver.rolling.speed``).
+        Effective rolling radius R_e = R − δ/3 (m): Ω = v / R_e
+        (``tyremodal.solver.rolling.speed``).
     inflatable : bool
         The model's own preset is inflated (p > 0): the pressure control applies, also when
         it is set to 0.
@@ -164,8 +172,8 @@ def mode_rows(modes: ComplexModes) -> list[dict]:
     """One row per complex mode: frequency, signed harmonic, wave kind and purity, ζ, stability.
 
     ``harmonic`` is the dominant signed harmonic (+n forward, −n backward,
-    :func:`solver.rolling.rotating.travelling_wave_labels`), ``purity`` its energy share and
-    ``label`` "forward" / "backward" / "standing", or "mixed" below :data:`PURITY_THRESHOLD`.
+    :func:`tyremodal.solver.rolling.rotating.travelling_wave_labels`), ``purity`` its energy share
+    and ``label`` "forward" / "backward" / "standing", or "mixed" below :data:`PURITY_THRESHOLD`.
     """
     rows = []
     labels = modes.labels
@@ -199,9 +207,9 @@ def follow_mode(prev: ComplexModes, new: ComplexModes, index: int) -> int:
 def split_summary(fast: FastResult, n: int = 2) -> dict:
     """The n-wave pair of the unloaded tyre at rest, continued to the shown state, and its split.
 
-    The pair comes from :func:`solver.rolling.campbell.track_pair` on the shown basis with the shown
-    model's damping, road springs and centrifugal option (continued in load at rest, then in
-    speed; cached per basis). It is reported as ``tracked`` only while its members are still
+    The pair comes from :func:`tyremodal.solver.rolling.campbell.track_pair` on the shown basis with
+    the shown model's damping, road springs and centrifugal option (continued in load at rest, then
+    in speed; cached per basis). It is reported as ``tracked`` only while its members are still
     n-waves: the backward member's dominant part −n (or a standing n wave) and the forward
     member's +n (or standing n); their purities are part of the answer. Otherwise, or when the
     continuation itself fails, ``tracked`` is False and ``reason`` says why; there is no
@@ -282,7 +290,7 @@ def split_text(split: dict) -> str:
 def _basis_child(spec: dict) -> None:  # pragma: no cover - runs in the child process
     """Child process body: compute a basis into the disk cache, report one JSON line."""
     try:
-        from solver.presets import RingPreset, TorusPreset
+        from tyremodal.solver.presets import RingPreset, TorusPreset
 
         cls = {"ring": RingPreset, "torus": TorusPreset}[spec["kind"]]
         preset = cls(**spec["preset"])  # exactly the parent's preset: the same cache key
@@ -308,7 +316,9 @@ class Engine:
     ):
         self.reduced = reduced if reduced is not None else ReducedSource()  # tori under load
         self.catalogue = catalogue if catalogue is not None else Catalogue()
-        self.memory_limit_bytes = memory_limit_bytes  # None: solver.memory's default share
+        self.memory_limit_bytes = (
+            memory_limit_bytes  # None: tyremodal.solver.memory's default share
+        )
         self._bases: OrderedDict[tuple, BasisBundle] = OrderedDict()
         self._max_bases = max_bases
         self._campbell: OrderedDict[tuple, CampbellResult] = OrderedDict()
@@ -458,7 +468,7 @@ class Engine:
             "load": load,
         }
         code = (
-            "import json, sys; from explorer.gui.engine import _basis_child; "
+            "import json, sys; from tyremodal.explorer.gui.engine import _basis_child; "
             "_basis_child(json.loads(sys.argv[1]))"
         )
         proc = subprocess.Popen(

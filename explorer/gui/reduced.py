@@ -2,15 +2,15 @@
 
 On a torus preset a load change would otherwise rebuild the loaded state and its modes (about a
 minute of CPU on ``seed-torus``). :class:`ReducedSource` keeps, per preset (pressure included) and
-mode count, the offline stage of :mod:`solver.eigen.reduced` (sample loads 0 …
+mode count, the offline stage of :mod:`tyremodal.solver.eigen.reduced` (sample loads 0 …
 :data:`REDUCED_MAX_LOAD` N), computed once in a child process that fills the disk cache (so that
 it can be cancelled, and its progress shown), and answers each new load by the online stage
-(:func:`solver.eigen.reduced.reduced_basis`) on the worker thread.
+(:func:`tyremodal.solver.eigen.reduced.reduced_basis`) on the worker thread.
 
 Every answer carries its error indicators (static and eigen-residuals of the full operators) and
-whether they are within their limits; the GUI shows them (:mod:`explorer.gui.panels.reduced`) and
-offers the exact solve, after which :meth:`ReducedSource.request_exact` sends that basis key
-through the full solve instead.
+whether they are within their limits; the GUI shows them
+(:mod:`tyremodal.explorer.gui.panels.reduced`) and offers the exact solve, after which
+:meth:`ReducedSource.request_exact` sends that basis key through the full solve instead.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ import time
 from collections import OrderedDict
 from collections.abc import Callable
 
-from solver.eigen.reduced import ReducedAnswer, ReducedModel, build_reduced, reduced_basis
+from tyremodal.solver.eigen.reduced import ReducedAnswer, ReducedModel, build_reduced, reduced_basis
 
 __all__ = ["REDUCED_MAX_LOAD", "SAMPLE_MARGIN", "ReducedSource"]
 
@@ -43,7 +43,7 @@ def _reduced_child(spec: dict) -> None:  # pragma: no cover - runs in the child 
     """Child process body: build the offline stage into the disk cache; JSON lines on stdout
     (``{"progress": …}`` per sample, then ``{"status": …}``)."""
     try:
-        from solver.presets import RingPreset, TorusPreset
+        from tyremodal.solver.presets import RingPreset, TorusPreset
 
         cls = {"ring": RingPreset, "torus": TorusPreset}[spec["kind"]]
         preset = cls(**spec["preset"])  # exactly the parent's preset: the same cache key
@@ -162,7 +162,7 @@ class ReducedSource:
         """Run the offline stage in a child process (it fills the disk cache; a cache hit there
         returns at once), showing its progress; terminate it when the request goes stale."""
         code = (
-            "import json, sys; from explorer.gui.reduced import _reduced_child; "
+            "import json, sys; from tyremodal.explorer.gui.reduced import _reduced_child; "
             "_reduced_child(json.loads(sys.argv[1]))"
         )
         proc = subprocess.Popen(

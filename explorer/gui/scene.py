@@ -284,7 +284,7 @@ def torus_surface(coords: np.ndarray, grid: np.ndarray, tube_centre_radius: floa
 
 
 def surface_for(preset, mesh) -> TyreSurface:
-    """The surface of a preset's FE mesh (``solver.fe.mesh.StructuredMesh``)."""
+    """The surface of a preset's FE mesh (``tyremodal.solver.fe.mesh.StructuredMesh``)."""
     if preset.kind == "ring":
         width = max(float(preset.width), 3.0 * float(preset.thickness))
         return ring_surface(mesh.coords, mesh.grid, width, float(preset.thickness))

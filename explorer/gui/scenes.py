@@ -44,7 +44,7 @@ class Scene:
         Transient panel inputs (``road`` and its numbers) to run once the scene is loaded.
     side_by_side : bool
         Show the forward and backward waves of the mode's order side by side (two copies of
-        the tyre, :mod:`explorer.gui.compare`).
+        the tyre, :mod:`tyremodal.explorer.gui.compare`).
     """
 
     name: str

@@ -31,8 +31,9 @@ def track_mode(
     Returns
     -------
     int
-        On the same basis the mode of largest MAC (:func:`~explorer.gui.engine.follow_mode`);
-        on another basis the same n and travel direction, nearest in frequency.
+        On the same basis the mode of largest MAC
+        (:func:`~tyremodal.explorer.gui.engine.follow_mode`); on another basis the same n and travel
+        direction, nearest in frequency.
     """
     m = fast.modes
     if wanted is not None:  # a scene's mode: order n, travel direction, nearest frequency

@@ -192,12 +192,12 @@ class Params:
     Attributes
     ----------
     model : str
-        Catalogue name of the model (:class:`explorer.gui.userfiles.Catalogue`): a shipped preset
-        (``tyre-ring``), an upload (``upload: NAME``), a ``--user-dir`` file (``dir: NAME``) or
-        the operator's command-line file (``file: NAME``); never a path from a client.
+        Catalogue name of the model (:class:`tyremodal.explorer.gui.userfiles.Catalogue`): a shipped
+        preset (``tyre-ring``), an upload (``upload: NAME``), a ``--user-dir`` file (``dir: NAME``)
+        or the operator's command-line file (``file: NAME``); never a path from a client.
     speed_kmh : float
         Rolling speed v (km/h); Ω = v / R_e with R_e = R − δ/3 the effective rolling radius
-        (``solver.rolling.speed``).
+        (``tyremodal.solver.rolling.speed``).
     load_n : float
         Vertical hub load F (N); 0 is the inflated, unloaded tyre.
     pressure_kpa : float or None

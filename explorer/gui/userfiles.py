@@ -18,8 +18,8 @@ import stat
 import threading
 from pathlib import Path
 
-from solver.presets import PresetError, list_presets, load_preset, preset_from_text
-from solver.transient.road_profiles import RoadProfile, profile_from_csv_text
+from tyremodal.solver.presets import PresetError, list_presets, load_preset, preset_from_text
+from tyremodal.solver.transient.road_profiles import RoadProfile, profile_from_csv_text
 
 __all__ = [
     "DIR_PREFIX",

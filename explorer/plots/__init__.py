@@ -4,19 +4,20 @@
 type (:func:`functools.singledispatch`): a ``CampbellResult``, ``FRFResult``,
 ``DispersionResult``, ``ComplexModes`` or ``TransientResult``; ``figure(result, **options)``
 returns the matplotlib figure of that diagram (what ``--plot FILE.png`` saves). The drawing
-functions live in :mod:`explorer.plots.diagrams`; :mod:`explorer.plots.gui_images` renders the
-same figures to RGB arrays at the GUI panel's size. The results have no ``plot`` method: the
-solver does not import matplotlib or the explorer (docs/design.md, "Results and their output").
+functions live in :mod:`tyremodal.explorer.plots.diagrams`;
+:mod:`tyremodal.explorer.plots.gui_images` renders the same figures to RGB arrays at the GUI panel's
+size. The results have no ``plot`` method: the solver does not import matplotlib or the explorer
+(docs/design.md, "Results and their output").
 """
 
 from __future__ import annotations
 
 import functools
 
-from solver.rolling.campbell import CampbellResult
-from solver.rolling.frf import DispersionResult, FRFResult
-from solver.rolling.rotating import ComplexModes
-from solver.transient.stepping import TransientResult
+from tyremodal.solver.rolling.campbell import CampbellResult
+from tyremodal.solver.rolling.frf import DispersionResult, FRFResult
+from tyremodal.solver.rolling.rotating import ComplexModes
+from tyremodal.solver.transient.stepping import TransientResult
 
 from .diagrams import (
     BACKWARD_COLOUR,

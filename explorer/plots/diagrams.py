@@ -4,8 +4,8 @@ dispersion map, complex-mode chart, transient time series.
 Each ``plot_*`` function takes a result object and an optional matplotlib ``Axes`` (a new figure
 on an Agg canvas when None: no pyplot, no display) and returns the axes it drew on. The command
 line saves these figures (``--plot``); the GUI renders the same figures to RGB arrays at its
-panel's size (:mod:`explorer.plots.gui_images`). matplotlib is imported only by the functions
-that draw.
+panel's size (:mod:`tyremodal.explorer.plots.gui_images`). matplotlib is imported only by the
+functions that draw.
 
 One colour convention everywhere (docs/design.md, "Conventions"): waves travelling **forward**
 (with the rotation, +n) are :data:`FORWARD_COLOUR` (red), **backward** (−n) are
@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from solver.rolling.speed import kmh_from_omega, omega_from_kmh
+from tyremodal.solver.rolling.speed import kmh_from_omega, omega_from_kmh
 
 __all__ = [
     "BACKWARD_COLOUR",

@@ -1,7 +1,7 @@
-"""The explorer's plots as images: the diagrams of :mod:`explorer.plots.diagrams` (the same as
-the command line's ``--plot`` figures) rendered to RGB ``uint8`` arrays at the results panel's
-size and style, for ``viser``'s ``add_image``; plus the transient panel's hub-force spectrum.
-Nothing here computes physics.
+"""The explorer's plots as images: the diagrams of :mod:`tyremodal.explorer.plots.diagrams` (the
+same as the command line's ``--plot`` figures) rendered to RGB ``uint8`` arrays at the results
+panel's size and style, for ``viser``'s ``add_image``; plus the transient panel's hub-force
+spectrum. Nothing here computes physics.
 """
 
 from __future__ import annotations
@@ -78,9 +78,9 @@ def campbell_image(
     selected_hz: float | None = None,
     fmax_hz: float | None = None,
 ) -> np.ndarray:
-    """Campbell diagram over speed (km/h) (:func:`explorer.plots.diagrams.plot_campbell`), the
-    current speed as a vertical line. ``radius`` is the effective rolling radius R_e (m) of
-    :func:`solver.rolling.speed.rolling_radius_of`: v = 3.6 Ω R_e.
+    """Campbell diagram over speed (km/h) (:func:`tyremodal.explorer.plots.diagrams.plot_campbell`),
+    the current speed as a vertical line. ``radius`` is the effective rolling radius R_e (m) of
+    :func:`tyremodal.solver.rolling.speed.rolling_radius_of`: v = 3.6 Ω R_e.
 
     ``selected_hz`` (the animated mode's frequency at the current speed) highlights its branch
     (:func:`campbell_branch`) and marks the point; ``fmax_hz`` sets the top of the frequency
@@ -118,7 +118,7 @@ def frf_image(result, markers: dict, *, title: str = "", where: str = "") -> np.
 
 def dispersion_image(result, *, title: str = "") -> np.ndarray:
     """|Ĥ(n, f)| (dB) over signed order n and frequency, with the Kim–Bolton reference
-    (:func:`explorer.plots.diagrams.plot_dispersion`)."""
+    (:func:`tyremodal.explorer.plots.diagrams.plot_dispersion`)."""
     return _image(
         lambda axes: plot_dispersion(
             result, axes[0], x="order", title="drive at β = −90°" + (f", {title}" if title else "")

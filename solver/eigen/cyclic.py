@@ -19,7 +19,7 @@ so the lowest modes of the 54 720-DOF seed torus take a couple of seconds instea
 
 Whether a model qualifies is checked, not assumed: :func:`cyclic_blocks` rebuilds the whole matrix
 from its sector blocks and returns ``None`` when they differ (graded mesh, loaded state, …), and
-:func:`solver.eigen.modes.compute_modes` then falls back to the full-size Lanczos solve.
+:func:`tyremodal.solver.eigen.modes.compute_modes` then falls back to the full-size Lanczos solve.
 """
 
 from __future__ import annotations

@@ -3,10 +3,10 @@
 :func:`solve_eigen` picks, for ``method="auto"``:
 
 1. ``"cyclic"`` when K and M are block circulant (a uniform mesh in an axisymmetric state): one
-   sector-sized problem per harmonic (:mod:`solver.eigen.cyclic`) and a Rayleigh–Ritz step on the
-   original matrices (:func:`ritz_refine`);
+   sector-sized problem per harmonic (:mod:`tyremodal.solver.eigen.cyclic`) and a Rayleigh–Ritz step
+   on the original matrices (:func:`ritz_refine`);
 2. ``"mirror"`` when they commute with the reflection about the mid-plane (a tyre on a flat
-   road): the even and odd halves (:func:`mirror_eigsh`, :mod:`solver.eigen.mirror`);
+   road): the even and odd halves (:func:`mirror_eigsh`, :mod:`tyremodal.solver.eigen.mirror`);
 3. ``"splu"``: full-size shift-invert Lanczos (ARPACK) with SuperLU (MMD ordering on AᵀA + A,
    symmetric mode) as the operator (:func:`shift_invert_operator`).
 
@@ -170,7 +170,8 @@ def ritz_refine(K: sp.spmatrix, M, vals: np.ndarray, vecs: np.ndarray, harmonic:
 
 
 def mirror_eigsh(K, M, split: MirrorSplit, n_modes: int, *, sigma: float, tol: float):
-    """The lowest modes from the mirror-even and mirror-odd halves (:mod:`solver.eigen.mirror`).
+    """The lowest modes from the mirror-even and mirror-odd halves
+    (:mod:`tyremodal.solver.eigen.mirror`).
 
     Each half is solved for about 0.55 n modes by shift-invert Lanczos; a half whose highest
     computed eigenvalue lies below the global cut-off is solved again for more, so that no

@@ -1,7 +1,7 @@
 """Dataclass fields that know their mode axes, and storage derived from ``dataclasses.fields``.
 
-A modal object (:class:`solver.eigen.modes.ModalBasis` and its parts) declares each per-mode
-array with ``field(metadata=...)`` naming the axes that run over the modes (:data:`MODES`,
+A modal object (:class:`tyremodal.solver.eigen.modes.ModalBasis` and its parts) declares each
+per-mode array with ``field(metadata=...)`` naming the axes that run over the modes (:data:`MODES`,
 :data:`MODE_COLUMNS`, :data:`MODE_PAIRS`). :func:`select_modes` takes a subset of the modes of
 such an object, and :func:`dataclass_to_arrays` / :func:`dataclass_from_arrays` store it as flat
 named arrays (an ``.npz`` cache entry), recursing into nested dataclasses; no field list is

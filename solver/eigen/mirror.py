@@ -138,7 +138,7 @@ def split_for_solves(model) -> MirrorSplit | None:
 
 def factor_mirror(a: sp.spmatrix, split: MirrorSplit | None):
     """:class:`SymmetricFactor` of A when ``split`` is given and A decouples the halves, else
-    the full SPD factorisation (:func:`solver.fe.assembly.factor_spd`)."""
+    the full SPD factorisation (:func:`tyremodal.solver.fe.assembly.factor_spd`)."""
     if split is not None and split.decouples(a):
         return SymmetricFactor(a, split)
     return factor_spd(a)

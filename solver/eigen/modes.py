@@ -61,7 +61,7 @@ DIRECTIONS = ("radial", "tangential", "axial")
 @dataclass(frozen=True, eq=False)
 class RotatingOperators:
     """Projected Eulerian operators of a basis and the hub-force rows (see
-    :mod:`solver.rolling.convection`); m is the number of modes, dim the space dimension.
+    :mod:`tyremodal.solver.rolling.convection`); m is the number of modes, dim the space dimension.
 
     Attributes
     ----------
@@ -84,7 +84,7 @@ class RotatingOperators:
         prestress model is ``Λ + (Ω² − Ω_s²) ΦᵀK_σΦ``.
     spin_range : (float, float) or None
         Speeds (rad/s) between which that linear model is within 0.5 % of the consistent
-        spinning state (:func:`solver.rolling.spinning.with_certified_range`);
+        spinning state (:func:`tyremodal.solver.rolling.spinning.with_certified_range`);
         ``rotating_model(prestress="auto")`` refuses outside. None: not measured.
     """
 
@@ -127,7 +127,8 @@ class RoadLinearisation:
         Projections [ΦᵀW̃u_d, ΦᵀBu_d, ΦᵀM(e_z×)u_d, ΦᵀK_σu_d] of the road's static deformation
         u_d (loaded minus inflated state, m), K_σ the centrifugal prestress stiffness per unit
         Ω²: the steady convective load on a rolling loaded tyre (see
-        :func:`solver.rolling.steady_load.steady_rolling_force`). None for an unloaded state.
+        :func:`tyremodal.solver.rolling.steady_load.steady_rolling_force`). None for an unloaded
+        state.
     """
 
     nodes: np.ndarray
@@ -244,7 +245,7 @@ class ModalBasis:
 
     def select(self, index) -> ModalBasis:
         """A basis with a subset of the modes (index array or boolean mask); every field
-        declared with mode axes (see :mod:`solver.eigen.fields`) is indexed."""
+        declared with mode axes (see :mod:`tyremodal.solver.eigen.fields`) is indexed."""
         return select_modes(self, np.arange(self.nmodes)[index])
 
     def elastic(self) -> ModalBasis:
@@ -561,11 +562,11 @@ def compute_modes(
         Number of modes, rigid-body modes included.
     method : {"auto", "cyclic", "mirror", "splu", "cholespy", "scipy-default"}
         ``"auto"`` (default): ``"cyclic"`` when the model and its state are cyclically symmetric
-        (uniform mesh, no road; checked on the matrices, see :mod:`solver.eigen.cyclic`), else
-        ``"mirror"`` when they are mirror symmetric (a loaded tyre on a flat road, see
-        :mod:`solver.eigen.mirror`), else ``"splu"``. ``"cyclic"``: one sector-sized problem per
-        harmonic; ``"mirror"``: the even and odd halves (each an error when the symmetry is
-        missing). The full-size shift-invert Lanczos solves factorise
+        (uniform mesh, no road; checked on the matrices, see :mod:`tyremodal.solver.eigen.cyclic`),
+        else ``"mirror"`` when they are mirror symmetric (a loaded tyre on a flat road, see
+        :mod:`tyremodal.solver.eigen.mirror`), else ``"splu"``. ``"cyclic"``: one sector-sized
+        problem per harmonic; ``"mirror"``: the even and odd halves (each an error when the symmetry
+        is missing). The full-size shift-invert Lanczos solves factorise
         K - σM by SuperLU with MMD ordering in symmetric mode (``"splu"``);
         sparse Cholesky by CHOLMOD through the optional ``cholespy`` package (falls back to
         "splu" when K - σM is not positive definite); or scipy's default ``eigsh(sigma=...)``

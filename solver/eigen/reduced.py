@@ -1,9 +1,10 @@
 """A parametric reduced model of a preset over hub load and inflation pressure.
 
 OFFLINE (:func:`build_reduced`, cached on disk): full loaded solutions at a few sample
-(load, pressure) pairs — the static state (:func:`solver.static.equilibrium.solve_loaded`), its
-modes (:func:`solver.eigen.modes.compute_modes`) and the static response to the centrifugal load —
-and, from them, every projected matrix the online stage needs.
+(load, pressure) pairs — the static state
+(:func:`tyremodal.solver.static.equilibrium.solve_loaded`), its modes
+(:func:`tyremodal.solver.eigen.modes.compute_modes`) and the static response to the centrifugal load
+— and, from them, every projected matrix the online stage needs.
 
 ONLINE (:func:`reduced_basis`), for a new (F, p):
 
@@ -403,7 +404,7 @@ def _offline(
         out[f"cell{c}_rolling"] = np.stack([Q.T @ (Wt @ V), Q.T @ (B @ V), Q.T @ (M @ (E @ V))])
         # K_σ of each sample state, projected: on Q for the prestress stiffness, and on (Q, V)
         # for the prestress row of the steady rolling load (ΦᵀK_σu_d, see
-        # solver.rolling.steady_load)
+        # tyremodal.solver.rolling.steady_load)
         kgs = [
             centrifugal_geometric(
                 model, states[m], static_solve=lambda rhs, m=m: centrifugal_u[m][free]
@@ -446,7 +447,7 @@ def build_reduced(
         Modes per sample basis; the online answer offers up to as many (ask a margin of ~20 over
         the modes you need: the top of a Ritz spectrum is its least accurate part).
     use_cache : bool
-        Read and write the disk cache (:mod:`solver.cache`).
+        Read and write the disk cache (:mod:`tyremodal.solver.cache`).
     progress : callable, optional
         ``progress(message)`` before each sample solve.
 

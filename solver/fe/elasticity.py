@@ -112,8 +112,8 @@ def internal_force_and_tangent(
     """Element internal forces and tangents of the SVK solid.
 
     Evaluated in chunks of :data:`CHUNK` elements over the worker threads of
-    :mod:`solver.threads` (the chunks' temporaries stay in cache: about 3x faster than one pass
-    over all elements on two cores).
+    :mod:`tyremodal.solver.threads` (the chunks' temporaries stay in cache: about 3x faster than one
+    pass over all elements on two cores).
 
     Parameters
     ----------

@@ -3,7 +3,8 @@
 ``build_model(preset)`` is the single entry point; the result is a frozen :class:`FEModel` holding
 the reference mass matrix, the linear stiffness, the foundation, the pressure surface, the
 constrained DOFs and the named node lines used downstream (tread-centre line for dispersion and
-contact). Geometrically nonlinear states are computed from it by :mod:`solver.static.equilibrium`.
+contact). Geometrically nonlinear states are computed from it by
+:mod:`tyremodal.solver.static.equilibrium`.
 """
 
 from __future__ import annotations
@@ -57,8 +58,8 @@ class FEModel:
         Caches of derived operators (filled by the solvers).
     tread_surface : ndarray of int, shape (nfaces, 9), or None
         An imported mesh's tread faces, 3×3 tensor-ordered like the pressure surface: the road's
-        candidate nodes and their areas (:func:`solver.static.road_contact.road_for`). None for
-        the structured meshes, whose lattice gives them.
+        candidate nodes and their areas (:func:`tyremodal.solver.static.road_contact.road_for`).
+        None for the structured meshes, whose lattice gives them.
     """
 
     preset: RingPreset | TorusPreset
@@ -234,8 +235,8 @@ def _torus(preset: TorusPreset) -> FEModel:
 def build_model(preset: RingPreset | TorusPreset) -> FEModel:
     """Build the FE model of a preset (reference configuration, no prestress).
 
-    A preset of another kind (an imported mesh, :mod:`solver.interop.mesh_preset`) builds its
-    own through its ``build_fe_model()`` method.
+    A preset of another kind (an imported mesh, :mod:`tyremodal.solver.interop.mesh_preset`) builds
+    its own through its ``build_fe_model()`` method.
     """
     own = getattr(preset, "build_fe_model", None)
     if own is not None:

@@ -14,8 +14,8 @@ The tolerance is a Newton forcing term: an inexact Newton step with relative lin
 reduces the nonlinear residual by about η (Eisenstat & Walker, SIAM J. Sci. Comput. 17, 1996), so
 the caller asks for η no smaller than its current nonlinear residual needs.
 
-Mirror-symmetric states solve on the even half only (:mod:`solver.eigen.mirror`), as
-:func:`solver.eigen.mirror.factor_mirror` does.
+Mirror-symmetric states solve on the even half only (:mod:`tyremodal.solver.eigen.mirror`), as
+:func:`tyremodal.solver.eigen.mirror.factor_mirror` does.
 """
 
 from __future__ import annotations
@@ -47,8 +47,8 @@ class ReusedFactor:
     Parameters
     ----------
     split : MirrorSplit or None
-        Mirror bases (:func:`solver.eigen.mirror.split_for_solves`); a matrix that decouples the
-        halves is solved on its even half (right-hand sides must then be mirror-even).
+        Mirror bases (:func:`tyremodal.solver.eigen.mirror.split_for_solves`); a matrix that
+        decouples the halves is solved on its even half (right-hand sides must then be mirror-even).
     max_iter : int
         CG iterations before the matrix is factorised itself.
 

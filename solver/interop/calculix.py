@@ -5,7 +5,7 @@ The deck reproduces our torus model node for node: the 20-node serendipity hexah
 positions (CalculiX has no 27-node brick, so the face and centre nodes are dropped), the rim
 clamp fixes the same nodes (both end faces of the free arc), and the inflation pressure acts as
 ``*DLOAD`` ``P6`` on the inner face (K = 0) of the innermost wall layer over the whole free arc,
-the faces our :class:`solver.fe.pressure.PressureSurface` loads.
+the faces our :class:`tyremodal.solver.fe.pressure.PressureSurface` loads.
 
 An inflated deck has two steps::
 
@@ -165,7 +165,7 @@ def torus_deck(
     print_nodes: np.ndarray | None = None,
     increments: int = 2,
 ) -> tuple[str, np.ndarray]:
-    """A CalculiX deck of a torus :class:`solver.fe.model.FEModel`.
+    """A CalculiX deck of a torus :class:`tyremodal.solver.fe.model.FEModel`.
 
     Parameters
     ----------

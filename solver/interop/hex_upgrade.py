@@ -1,6 +1,6 @@
 """8- and 20-node hexahedral decks (C3D8, C3D20) on 27-node elements: the nodes they lack added.
 
-:func:`solver.interop.inp_mesh.solid_model` computes with scikit-fem's 27-node Lagrange
+:func:`tyremodal.solver.interop.inp_mesh.solid_model` computes with scikit-fem's 27-node Lagrange
 hexahedron (the element of our torus, with its pressure surfaces and road faces). A C3D20 or C3D8
 deck is therefore completed into C3D27 on the element's own geometry:
 

@@ -5,14 +5,14 @@
 has no C3D27 and its errors name neither line nor set, which this module must.
 
 :func:`solid_model` turns the deck into matrices on scikit-fem's ``MeshHex2`` (the element our
-seed-torus uses, so the same quadrature and element code of :mod:`solver.fe.elasticity`):
+seed-torus uses, so the same quadrature and element code of :mod:`tyremodal.solver.fe.elasticity`):
 
 * element type C3D27 (Abaqus node order: corners 1-8, edges 9-20 as C3D20, face nodes 21-26
   on faces 1-2-3-4, 5-6-7-8, 1-2-6-5, 2-3-7-6, 3-4-8-7, 4-1-5-8, centre 27); an element whose
   isoparametric map folds (det J changing sign inside it, the mark of a wrong node order) is
   refused, and neighbouring elements must share their edge and face nodes;
-* ``materials``: element set name -> :class:`solver.fe.elasticity.Material`; every element in
-  exactly one of them;
+* ``materials``: element set name -> :class:`tyremodal.solver.fe.elasticity.Material`; every element
+  in exactly one of them;
 * ``rim``: the node set clamped (all three components);
 * ``axis``, ``centre``: the axle; coordinates are turned into our frame (axle +z through the
   origin);
@@ -53,8 +53,8 @@ NODES_PER_TYPE = {
     "C3D27": 27, "CAX8": 8, "CAX8R": 8, "CAX4": 4, "CAX4R": 4, "C3D20": 20, "C3D8": 8,
 }  # fmt: skip
 """Element types read (name -> nodes per element): the 3D solids, and axisymmetric sections
-(:mod:`solver.interop.revolve` turns those into C3D27 solids, as
-:mod:`solver.interop.hex_upgrade` does the 8- and 20-node hexahedra)."""
+(:mod:`tyremodal.solver.interop.revolve` turns those into C3D27 solids, as
+:mod:`tyremodal.solver.interop.hex_upgrade` does the 8- and 20-node hexahedra)."""
 
 # Abaqus C3D27 local node -> (ξ, η, ζ)
 C3D27_NODES = np.array(
@@ -420,12 +420,12 @@ def solid_model(
     if deck.element_type.startswith("C3D") and deck.element_type != "C3D27":
         raise InteropError(
             f"{src}: {deck.element_type} elements: complete them to C3D27 first "
-            "(solver.interop.hex_upgrade.upgrade_to_c3d27)"
+            "(tyremodal.solver.interop.hex_upgrade.upgrade_to_c3d27)"
         )
     if deck.element_type != "C3D27":
         raise InteropError(
             f"{src}: {deck.element_type} elements are an axisymmetric section: revolve it into "
-            "a solid first (solver.interop.revolve.revolve_section)"
+            "a solid first (tyremodal.solver.interop.revolve.revolve_section)"
         )
     if deck.nodes.dim != 3:
         raise InteropError(f"{src}: a solid mesh needs 3 coordinates per node")
@@ -555,7 +555,7 @@ def facet_patches(skm, facet_ids: np.ndarray) -> np.ndarray:
 
     Corners c0..c3 (cyclic, as scikit-fem stores quadrilateral facets) sit at (a, b) = (0, 0),
     (2, 0), (2, 2), (0, 2); edge nodes between them, the facet-centre node at (1, 1): the
-    layout of :class:`solver.fe.pressure.PressureSurface` and the road's surface weights.
+    layout of :class:`tyremodal.solver.fe.pressure.PressureSurface` and the road's surface weights.
     """
     facet_ids = np.asarray(facet_ids, dtype=np.int64)
     nv = int(skm.t.max()) + 1

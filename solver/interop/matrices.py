@@ -24,10 +24,10 @@ what is wrong; nothing is half-loaded.
 The modal basis
 ---------------
 :func:`basis_from_matrices` solves ``K φ = ω² M φ`` on the free DOFs by shift-invert Lanczos
-(SuperLU, the project's ``splu`` path of :mod:`solver.eigen.eigensolvers`), mass-normalises the
-shapes (ΦᵀMΦ = I) and labels them (wave number n along the tread line, dominant direction) in the
-axle frame given by ``axis`` and ``centre``. Node positions and the axle also give the spin
-operator ΦᵀM(e_z×)Φ exactly; the convective operators ΦᵀBΦ and ΦᵀW̃Φ need the element shape
+(SuperLU, the project's ``splu`` path of :mod:`tyremodal.solver.eigen.eigensolvers`),
+mass-normalises the shapes (ΦᵀMΦ = I) and labels them (wave number n along the tread line, dominant
+direction) in the axle frame given by ``axis`` and ``centre``. Node positions and the axle also give
+the spin operator ΦᵀM(e_z×)Φ exactly; the convective operators ΦᵀBΦ and ΦᵀW̃Φ need the element shape
 functions, which a matrix file does not carry, so such a basis is for the standing tyre
 (``rotating_model`` refuses it, naming the missing operators).
 """

@@ -5,7 +5,7 @@ dataset-55 record of a file: real normal modes (analysis type 2) or complex mode
 records must carry the same nodes, each defined in the geometry, with three translational
 values per node (r1..r3 = x, y, z components, m).
 
-Mass normalisation (ΦᵀMΦ = I, as in :class:`solver.eigen.modes.ModalBasis`):
+Mass normalisation (ΦᵀMΦ = I, as in :class:`tyremodal.solver.eigen.modes.ModalBasis`):
 
 * a real mode whose record gives a modal mass m > 0 is scaled by 1/√m;
 * a record with modal mass 0 (pyuff's and many exporters' "not given") is *assumed* to be

@@ -1,8 +1,8 @@
 """Presets of ``kind = "mesh"``: an imported solid tyre as a full FE model (bring your own tyre).
 
 The preset names a C3D27 deck (C3D8 and C3D20 decks are completed to 27 nodes on their own
-geometry, :mod:`solver.interop.hex_upgrade`), or a CAX4/CAX8 axisymmetric section revolved into
-one (:mod:`solver.interop.revolve`), and what the mesh alone does not say::
+geometry, :mod:`tyremodal.solver.interop.hex_upgrade`), or a CAX4/CAX8 axisymmetric section revolved
+into one (:mod:`tyremodal.solver.interop.revolve`), and what the mesh alone does not say::
 
     [model]
     name = "passenger-205-55r16"
@@ -28,18 +28,18 @@ one (:mod:`solver.interop.revolve`), and what the mesh alone does not say::
     [road]
     bed_stiffness_n_m3 = 1.0e8
 
-:meth:`MeshPreset.build_fe_model` gives an :class:`solver.fe.model.FEModel` like the native
-torus's: element sets -> materials (:class:`solver.fe.elasticity.MaterialSet`), the rim set
-clamped, the pressure faces (boundary faces whose nine nodes are all in ``pressure_set``, the
-force pointing into the wall), the tread faces (given, or the boundary faces facing away from the
-axle outside the mid radius) as the road's candidates, the tread line, the node coordinates in
+:meth:`MeshPreset.build_fe_model` gives an :class:`tyremodal.solver.fe.model.FEModel` like the
+native torus's: element sets -> materials (:class:`tyremodal.solver.fe.elasticity.MaterialSet`), the
+rim set clamped, the pressure faces (boundary faces whose nine nodes are all in ``pressure_set``,
+the force pointing into the wall), the tread faces (given, or the boundary faces facing away from
+the axle outside the mid radius) as the road's candidates, the tread line, the node coordinates in
 the axle frame (axle +z through the origin). Inflation, the loaded state, modes, the rotating
 operators, Campbell, FRF and the transient then run on it unchanged.
 
 The file is checked by one declarative schema, :class:`MeshFile` (pydantic tables: every key's
 type, range and unit stated once, unknown keys refused), registered with
-:func:`solver.presets.register_preset_kind`; :meth:`MeshPreset.with_options` checks an override
-against the same schema (:func:`solver.presets.checked_replace`).
+:func:`tyremodal.solver.presets.register_preset_kind`; :meth:`MeshPreset.with_options` checks an
+override against the same schema (:func:`tyremodal.solver.presets.checked_replace`).
 
 The mesh file is read when the preset is loaded (the sets are checked and the sizes the CLI
 checks need are counted before anything is assembled); it must lie in the preset's folder tree

@@ -2,8 +2,9 @@
 
 Tyre engineers usually mesh the cross-section (Abaqus axisymmetric elements: coordinate 1 is
 the radius r, coordinate 2 the axial position z) and revolve it. :func:`revolve_section` does
-that in memory and returns an :class:`~solver.interop.inp_mesh.InpDeck` of 27-node hexahedra,
-ready for :func:`solver.interop.inp_mesh.solid_model` (axle +z through the origin):
+that in memory and returns an :class:`~tyremodal.solver.interop.inp_mesh.InpDeck` of 27-node
+hexahedra, ready for :func:`tyremodal.solver.interop.inp_mesh.solid_model` (axle +z through the
+origin):
 
 * each section element becomes a 9-node quadrilateral: CAX8 keeps its corner and midside
   nodes and gets the centre node of its serendipity map, x(0, 0) = ½ Σ midsides − ¼ Σ corners
@@ -68,7 +69,7 @@ def revolve_section(section: InpDeck, *, elements: int) -> InpDeck:
     Parameters
     ----------
     section : InpDeck
-        From :func:`solver.interop.inp_mesh.read_inp` of a deck of CAX4/CAX4R/CAX8/CAX8R
+        From :func:`tyremodal.solver.interop.inp_mesh.read_inp` of a deck of CAX4/CAX4R/CAX8/CAX8R
         elements with 2 coordinates (r, z) per node (m).
     elements : int
         Elements around the circumference (≥ 3).

@@ -174,7 +174,8 @@ def modal_frames(
     shapes : ndarray, shape (ndof, nmodes)
         The basis the transient ran on.
     modal : ndarray, shape (nmodes, nt)
-        Modal coordinates η (e.g. :attr:`solver.transient.stepping.TransientResult.modal`).
+        Modal coordinates η (e.g.
+        :attr:`tyremodal.solver.transient.stepping.TransientResult.modal`).
     time : ndarray, shape (nt,)
         Times (s).
 

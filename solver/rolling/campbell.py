@@ -86,10 +86,10 @@ class CampbellResult(SavedResult):
         Lowest speed at which some branch is unstable (Re λ > 0), None if stable throughout.
     harmonic : ndarray of int, shape (ns, nb)
         Signed harmonic of each branch's dominant wave part at each speed (+n forward, −n
-        backward; :func:`solver.rolling.rotating.travelling_wave_labels`).
+        backward; :func:`tyremodal.solver.rolling.rotating.travelling_wave_labels`).
     purity : ndarray, shape (ns, nb)
         Energy share of that part (0..1); "mixed" below
-        :data:`solver.rolling.rotating.PURITY_THRESHOLD`.
+        :data:`tyremodal.solver.rolling.rotating.PURITY_THRESHOLD`.
     labels : tuple of tuple of str, (ns, nb)
         "forward" / "backward" / "standing" / "mixed" per speed and branch.
     directions : tuple of tuple of str, (ns, nb)
@@ -97,7 +97,7 @@ class CampbellResult(SavedResult):
         also where the label is "mixed".
     prestress : tuple of str
         The prestress model of each speed ("linear" or "none", see
-        :func:`solver.rolling.rotating.rotating_model`).
+        :func:`tyremodal.solver.rolling.rotating.rotating_model`).
     context : dict
         Where the result comes from, JSON-ready (:meth:`with_context`): e.g. ``model``,
         ``tread_radius_m``, ``rolling_radius_m`` (R_e, m: adds the speeds in km/h to
@@ -106,10 +106,10 @@ class CampbellResult(SavedResult):
     Notes
     -----
     :meth:`to_dict` is the ``tyremodal campbell --json`` object; :meth:`save` / :meth:`load`
-    write and read every field as npz (:mod:`solver.results_io`); :meth:`to_csv` writes the
-    table speed × branch (``speed_rad_s``, ``speed_kmh`` with a rolling radius in the context,
-    then ``b{j}_n{n}{F|B|S}_hz`` per branch). Plots: ``explorer.plots.plot_campbell`` (the solver
-    does not draw).
+    write and read every field as npz (:mod:`tyremodal.solver.results_io`); :meth:`to_csv` writes
+    the table speed × branch (``speed_rad_s``, ``speed_kmh`` with a rolling radius in the context,
+    then ``b{j}_n{n}{F|B|S}_hz`` per branch). Plots: ``tyremodal.explorer.plots.plot_campbell`` (the
+    solver does not draw).
     """
 
     speeds: np.ndarray
@@ -212,11 +212,12 @@ class CampbellResult(SavedResult):
 
 
 def _mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """:func:`solver.eigen.modes.mac` (unweighted), with sparse products for block-structured
-    vectors.
+    """:func:`tyremodal.solver.eigen.modes.mac` (unweighted), with sparse products for
+    block-structured vectors.
 
     With an axisymmetric basis the complex modes have non-zeros only in their own block of
-    modal coordinates (:func:`solver.rolling.rotating.coupling_blocks`); the products are the same.
+    modal coordinates (:func:`tyremodal.solver.rolling.rotating.coupling_blocks`); the products are
+    the same.
     """
     sparse = 0.25 * a.size
     if a.size and np.count_nonzero(a) < sparse and np.count_nonzero(b) < sparse:
@@ -277,19 +278,20 @@ def campbell(
     damping : Damping, optional
     centrifugal : bool
         Include the centrifugal prestress stiffness Ω² ΦᵀK_σΦ at each speed (default True;
-        False: the thesis's model, see :func:`solver.rolling.rotating.rotating_model`).
+        False: the thesis's model, see :func:`tyremodal.solver.rolling.rotating.rotating_model`).
     prestress : {"linear", "auto", "none"}
-        The prestress model (see :func:`solver.rolling.rotating.rotating_model`): "linear" (default)
-        Λ + (Ω² − Ω_s²) ΦᵀK_σΦ at every speed, unchecked; "auto" the same, but every speed is
-        first checked against ``basis.rotating.spin_range`` (where that model is within 0.5 % of the
-        consistent spinning state) and the sweep is refused, before it starts, when one is
+        The prestress model (see :func:`tyremodal.solver.rolling.rotating.rotating_model`): "linear"
+        (default) Λ + (Ω² − Ω_s²) ΦᵀK_σΦ at every speed, unchecked; "auto" the same, but every speed
+        is first checked against ``basis.rotating.spin_range`` (where that model is within 0.5 % of
+        the consistent spinning state) and the sweep is refused, before it starts, when one is
         outside it or the range was not measured; "consistent" the model of the consistent
         spinning state serving each speed (``states``), also refused before the sweep when a
         speed is above the states' range. Where the sweep changes state (another basis), the
         branches are continued by the MAC of the physical shapes Φη instead of the modal
         coordinates (``CampbellResult.prestress`` names the state of each speed).
     states : SpinningStates, optional
-        The states of ``prestress="consistent"`` (:func:`solver.pipeline.spinning_states`).
+        The states of ``prestress="consistent"``
+        (:func:`tyremodal.solver.pipeline.spinning_states`).
     extra_stiffness : ndarray, optional
         Added reduced stiffness (road springs; with "consistent" each state brings its own).
     progress : callable, optional
@@ -305,7 +307,7 @@ def campbell(
     if centrifugal and prestress == "consistent":
         if states is None:
             raise ValueError(
-                "prestress = 'consistent' needs states (solver.pipeline.spinning_states)"
+                "prestress = 'consistent' needs states (tyremodal.solver.pipeline.spinning_states)"
             )
         physical = len({states.index(float(om)) for om in speeds}) > 1  # refuses out of range
     models: dict[float, str] = {}
@@ -552,8 +554,8 @@ def track_pair(
     followed, as a two-dimensional subspace of modal coordinates, along
 
     1. the load: K̃ = Λ + s ΦᵀK_roadΦ at Ω = 0, s = 0 → 1 (skipped without ``extra_stiffness``);
-    2. the speed: the rotating model of :func:`solver.rolling.rotating.rotating_model` (with the
-       same damping, road and centrifugal options) from Ω = 0 to ``speed``.
+    2. the speed: the rotating model of :func:`tyremodal.solver.rolling.rotating.rotating_model`
+       (with the same damping, road and centrifugal options) from Ω = 0 to ``speed``.
 
     Each step solves the full reduced eigenproblem and keeps the two modes with the largest share
     ||Qᴴv||² of their (unit) vector in the previous pair's span Q; the step is bisected where that
@@ -571,7 +573,7 @@ def track_pair(
     n : int
         Wave number of the pair.
     damping, extra_stiffness, centrifugal, prestress
-        As for :func:`solver.rolling.rotating.rotating_model`; "auto": the whole path 0 …
+        As for :func:`tyremodal.solver.rolling.rotating.rotating_model`; "auto": the whole path 0 …
         ``speed`` must lie in ``basis.rotating.spin_range`` (checked first), and is then followed
         with the linear model. "consistent" (with ``states``): the pair is continued with the
         linear model on ``basis`` (the rest state) as above, which only identifies it; where
@@ -691,7 +693,9 @@ def track_pair(
 def _consistent_pair(basis, speed, n, damping, extra_stiffness, states) -> PairTrack:
     """:func:`track_pair` with ``prestress="consistent"`` (see there)."""
     if states is None:
-        raise ValueError("prestress = 'consistent' needs states (solver.pipeline.spinning_states)")
+        raise ValueError(
+            "prestress = 'consistent' needs states (tyremodal.solver.pipeline.spinning_states)"
+        )
     path = track_pair(
         basis, speed, n=n, damping=damping, extra_stiffness=extra_stiffness, prestress="linear"
     )

@@ -105,7 +105,7 @@ class FRFResult(SavedResult):
     speed : float
         Ω (rad/s).
     stability : StabilityReport or None
-        Stability of the model at Ω (:mod:`solver.rolling.stability`).
+        Stability of the model at Ω (:mod:`tyremodal.solver.rolling.stability`).
     context : dict
         Where the result comes from, JSON-ready (:meth:`with_context`): e.g. ``model``,
         ``rolling_radius_m`` (R_e, m: adds ``speed_kmh`` to :meth:`to_dict`), ``drive``,
@@ -114,9 +114,10 @@ class FRFResult(SavedResult):
     Notes
     -----
     :meth:`to_dict` is the ``tyremodal frf --json`` object; :meth:`save` / :meth:`load` write
-    and read every field as npz (:mod:`solver.results_io`); :meth:`to_csv` writes frequency ×
-    (``real``, ``imag``, ``magnitude`` in the unit of :attr:`units`, ``phase_deg``) per output,
-    prefixed by the output's name when there are several. Plots: ``explorer.plots.plot_frf``.
+    and read every field as npz (:mod:`tyremodal.solver.results_io`); :meth:`to_csv` writes
+    frequency × (``real``, ``imag``, ``magnitude`` in the unit of :attr:`units`, ``phase_deg``) per
+    output, prefixed by the output's name when there are several. Plots:
+    ``tyremodal.explorer.plots.plot_frf``.
     """
 
     omega: np.ndarray
@@ -274,7 +275,8 @@ def frf(
     kind : {"receptance", "mobility", "accelerance"}
     allow_unstable : bool
         Compute even when the model is unstable at its speed (an FRF then describes no steady
-        state); by default that raises :class:`solver.rolling.stability.UnstableSpeedError`.
+        state); by default that raises
+        :class:`tyremodal.solver.rolling.stability.UnstableSpeedError`.
     """
     omega = _check_omega(omega)
     stability = check_stable(rot, allow_unstable=allow_unstable)
@@ -349,8 +351,8 @@ class DispersionResult(SavedResult):
     -----
     :meth:`to_dict` is the ``tyremodal dispersion --json`` object; :meth:`save` / :meth:`load`
     write and read every field as npz (``magnitude`` etc. under their own names,
-    :mod:`solver.results_io`); :meth:`to_csv` writes frequency × order (``frequency_hz``, then
-    ``n{±k}_magnitude_m_per_n``). Plots: ``explorer.plots.plot_dispersion``.
+    :mod:`tyremodal.solver.results_io`); :meth:`to_csv` writes frequency × order (``frequency_hz``,
+    then ``n{±k}_magnitude_m_per_n``). Plots: ``tyremodal.explorer.plots.plot_dispersion``.
     """
 
     omega: np.ndarray

@@ -5,9 +5,9 @@ Projected on a mass-normalised basis Φ about the (loaded) state, with modal coo
     η̈ + (D + 2Ω B_r) η̇ + (Λ − Ω² W̃_r + Ω D (B_r − E_r) + K_road) η = Φᵀ f
 
 where Λ = diag(ω²), B_r = ΦᵀBΦ (skew, G = 2ΩB_r), W̃_r = ΦᵀW̃Φ, E_r = ΦᵀM(e_z×)Φ and
-D = ΦᵀCΦ = diag(d) (:mod:`solver.rolling.damping`). Inertia uses the material derivative of the
-inertial Cartesian components; damping the co-rotational rate (docs/design.md). There are no Ω̂
-component-rotation terms: the thesis's eqs. 5.44–5.51 had them, and they are wrong in inertial
+D = ΦᵀCΦ = diag(d) (:mod:`tyremodal.solver.rolling.damping`). Inertia uses the material derivative
+of the inertial Cartesian components; damping the co-rotational rate (docs/design.md). There are no
+Ω̂ component-rotation terms: the thesis's eqs. 5.44–5.51 had them, and they are wrong in inertial
 components.
 
 The first-order form x = [η, η̇], ẋ = A x + [0; Φᵀf] is diagonalised for complex modes (Campbell)
@@ -265,8 +265,8 @@ class ComplexModes(SavedResult):
     -----
     :meth:`to_dict` gives ``speed_rad_s`` and one row per mode (:meth:`rows`, as the
     ``modes`` list of ``tyremodal dispersion --json``); :meth:`save` / :meth:`load` write and
-    read every field as npz (:mod:`solver.results_io`); :meth:`to_csv` writes the mode table
-    (``mode``, ``n``, ``direction``, ``harmonic``, ``purity``, ``label``, ``frequency_hz``,
+    read every field as npz (:mod:`tyremodal.solver.results_io`); :meth:`to_csv` writes the mode
+    table (``mode``, ``n``, ``direction``, ``harmonic``, ``purity``, ``label``, ``frequency_hz``,
     ``damping_ratio``, ``growth_rate_1_s`` = Re λ, ``stable``).
     """
 
@@ -381,7 +381,7 @@ class RotatingModel:
     centrifugal : bool
         Whether ``stiffness`` contains a centrifugal prestress (so that the model can be
         rebuilt at other speeds with the same options, e.g. by
-        :func:`solver.rolling.campbell.track_pair`).
+        :func:`tyremodal.solver.rolling.campbell.track_pair`).
     prestress : str
         Which: "linear" (Λ + (Ω² − Ω_s²) ΦᵀK_σΦ about the basis's state Ω_s), "none", or, for
         ``prestress="consistent"``, the state that served the speed: "linear" (the rest state)
@@ -409,7 +409,8 @@ class RotatingModel:
 
     def memo(self, key: tuple, build: Callable[[], Any]) -> Any:
         """``build()`` computed once per ``key`` and kept as long as this model (e.g. the
-        transient's step operators, :func:`solver.transient.stepping.transient_operators`).
+        transient's step operators,
+        :func:`tyremodal.solver.transient.stepping.transient_operators`).
 
         Parameters
         ----------
@@ -480,8 +481,8 @@ class RotatingModel:
 
         For a block-structured V (see :meth:`_eig`) the singular values of V are those of its
         blocks, so the condition number is max σ / min σ over the blocks, without an SVD of
-        the full 2m × 2m matrix. :func:`solver.rolling.frf` reads the same cache entry to decide
-        whether the modal expansion is usable (a defective state matrix has cond(V) → ∞).
+        the full 2m × 2m matrix. :func:`tyremodal.solver.rolling.frf` reads the same cache entry to
+        decide whether the modal expansion is usable (a defective state matrix has cond(V) → ∞).
         """
         if "condition" not in self._cache:
             _, v = self._eig()
@@ -619,18 +620,19 @@ def rotating_model(
         ``basis.rotating.state_speed``: 0, or the speed of a basis computed about the consistent
         spinning state, ``modal_basis(centrifugal_speed=Ω_s)``), unchecked. ``"auto"``: the
         same inside ``basis.rotating.spin_range`` (where it is within 0.5 % of the consistent
-        spinning state, :mod:`solver.rolling.spinning`; measured by
-        ``modal_basis(spin_checks=...)`` or :func:`solver.rolling.spinning.with_certified_range`),
-        an error outside it that names the range and an error on an unloaded basis whose range
-        was not measured; a loaded basis (road contact, no range can be measured) gets the linear
-        model. ``"none"``: no prestress (as ``centrifugal=False``). ``"consistent"``: the model
-        of the consistent spinning state that serves the speed, from ``states``
-        (:class:`solver.rolling.spinning.SpinningStates`, :func:`solver.pipeline.spinning_states`):
-        the rest basis with Ω²K_σ at low speed, above it the basis about the nearest spinning
-        state below Ω with its own first-order correction, each certified within 0.5 % for its
-        interval; ``basis`` is then only checked to have the same FE mesh, and the model is
-        built on the state's basis (with that state's own road springs when loaded).
-        ``RotatingModel.prestress`` says which model was used.
+        spinning state, :mod:`tyremodal.solver.rolling.spinning`; measured by
+        ``modal_basis(spin_checks=...)`` or
+        :func:`tyremodal.solver.rolling.spinning.with_certified_range`), an error outside it that
+        names the range and an error on an unloaded basis whose range was not measured; a loaded
+        basis (road contact, no range can be measured) gets the linear model. ``"none"``: no
+        prestress (as ``centrifugal=False``). ``"consistent"``: the model of the consistent spinning
+        state that serves the speed, from ``states``
+        (:class:`tyremodal.solver.rolling.spinning.SpinningStates`,
+        :func:`tyremodal.solver.pipeline.spinning_states`): the rest basis with Ω²K_σ at low speed,
+        above it the basis about the nearest spinning state below Ω with its own first-order
+        correction, each certified within 0.5 % for its interval; ``basis`` is then only checked to
+        have the same FE mesh, and the model is built on the state's basis (with that state's own
+        road springs when loaded). ``RotatingModel.prestress`` says which model was used.
     states : SpinningStates, optional
         Required by (and only used with) ``prestress="consistent"``.
     extra_stiffness : ndarray, shape (m, m), optional
@@ -693,7 +695,7 @@ def _consistent_choice(basis: ModalBasis, speed: float, states, extra_stiffness)
     if states is None:
         raise ValueError(
             "prestress = 'consistent' needs the consistent spinning states of the model "
-            "(states=solver.pipeline.spinning_states(...))"
+            "(states=tyremodal.solver.pipeline.spinning_states(...))"
         )
     if extra_stiffness is not None and np.any(extra_stiffness):
         raise ValueError(
@@ -723,7 +725,7 @@ def check_spin_range(basis: ModalBasis, speed: float) -> None:
                 "prestress = 'auto' needs the certified speed range of this basis's prestress "
                 "model, which was not measured: compute the basis with "
                 "modal_basis(..., spin_checks=8) or "
-                "solver.rolling.spinning.with_certified_range"
+                "tyremodal.solver.rolling.spinning.with_certified_range"
             )
         return
     lo, hi = rng
@@ -732,6 +734,6 @@ def check_spin_range(basis: ModalBasis, speed: float) -> None:
             f"speed = {speed:.6g} rad/s is outside the spinning model's range: the centrifugal "
             f"prestress of this basis (about Ω_s = {ops.state_speed:.6g} rad/s) is within "
             f"0.5 % of the consistent spinning state only for {lo:.6g} ≤ |Ω| ≤ {hi:.6g} rad/s "
-            "(solver.rolling.spinning); use a basis about the spinning state "
+            "(tyremodal.solver.rolling.spinning); use a basis about the spinning state "
             "(modal_basis(centrifugal_speed=Ω)), or prestress='linear' (the default, unchecked)"
         )

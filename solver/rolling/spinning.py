@@ -11,7 +11,7 @@ with Newton's tangent ``K_T(u) + K_f − Ω² W̃``: the centrifugal load on the
 position, −Ω² W̃ u, is the same W that the rotating model subtracts for the perturbations, so the
 steady state and its linearisation share one operator and nothing is counted twice.
 
-About that state the perturbation η obeys (see :mod:`solver.rolling.rotating`)
+About that state the perturbation η obeys (see :mod:`tyremodal.solver.rolling.rotating`)
 
     M ü + (G + C) u̇ + (K_T(u_s) − Ω² W̃ + Ω C_β) u = f,
 
@@ -102,8 +102,8 @@ def solve_spinning(
     speed : float
         Ω (rad/s), finite.
     inflated : Equilibrium, optional
-        The inflated state (default :func:`solver.static.equilibrium.solve_inflation`); the
-        foundation's natural length is its displacement.
+        The inflated state (default :func:`tyremodal.solver.static.equilibrium.solve_inflation`);
+        the foundation's natural length is its displacement.
     start : Equilibrium, optional
         Initial guess (e.g. the state at a lower speed).
     tol : float
@@ -278,11 +278,12 @@ def certify_linear(
     """Error of ``rotating_model(basis, Ω, prestress="linear")`` against the consistent model.
 
     The consistent model at Ω: the spinning state (:func:`solve_spinning`), the modes re-solved
-    about it (the same number as ``basis`` holds, :func:`solver.eigen.modes.compute_modes`) and the
-    rotating model on them without added prestress. Both undamped; compared on the lower half of
-    the spectrum (:func:`frequency_error`), where neither basis's truncation shows. Speeds are
-    visited in the given order (ascending away from the basis's own speed) and the ladder stops
-    after the first error above ``tolerance``, or where no valid state exists.
+    about it (the same number as ``basis`` holds,
+    :func:`tyremodal.solver.eigen.modes.compute_modes`) and the rotating model on them without added
+    prestress. Both undamped; compared on the lower half of the spectrum (:func:`frequency_error`),
+    where neither basis's truncation shows. Speeds are visited in the given order (ascending away
+    from the basis's own speed) and the ladder stops after the first error above ``tolerance``, or
+    where no valid state exists.
 
     Returns
     -------
@@ -443,8 +444,8 @@ class SpinningStates:
     re-solved about that state) and the other way round. ``bounds[i]``, the error of state i at
     Ω_s,i+1, bounds its error over its interval: the error grows with Ω² − Ω_s,i² (measured:
     about linearly for the K_σ model of the rest state, quadratically for the tangent rate of a
-    spinning state), the assumption every certified range in :mod:`solver.rolling.spinning`
-    makes between its checks.
+    spinning state), the assumption every certified range in
+    :mod:`tyremodal.solver.rolling.spinning` makes between its checks.
 
     Attributes
     ----------

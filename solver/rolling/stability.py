@@ -1,14 +1,15 @@
 """Stability of the rolling tyre: a response at an unstable speed is an error, not a result.
 
-The reduced rotating model (:mod:`solver.rolling.rotating`) in first-order form ẋ = A(Ω) x has the
-eigenvalues λ_k(Ω). Its free response grows as e^{max Re λ · t} when some Re λ > 0 (divergence
-or flutter above a critical speed): a transient then grows without bound and an FRF describes
-no steady state. :func:`check_stable` refuses such a speed with :class:`UnstableSpeedError`,
-naming the speed, the first unstable speed below it and the growth rate; callers that want the
-numbers anyway pass ``allow_unstable=True`` and carry the :class:`StabilityReport`.
+The reduced rotating model (:mod:`tyremodal.solver.rolling.rotating`) in first-order form ẋ = A(Ω) x
+has the eigenvalues λ_k(Ω). Its free response grows as e^{max Re λ · t} when some Re λ > 0
+(divergence or flutter above a critical speed): a transient then grows without bound and an FRF
+describes no steady state. :func:`check_stable` refuses such a speed with
+:class:`UnstableSpeedError`, naming the speed, the first unstable speed below it and the growth
+rate; callers that want the numbers anyway pass ``allow_unstable=True`` and carry the
+:class:`StabilityReport`.
 
-"Unstable" is Re λ > 10⁻⁸ max|λ| (:func:`solver.rolling.rotating.is_stable`; a neutrally stable free
-rigid rotation shows round-off of that size).
+"Unstable" is Re λ > 10⁻⁸ max|λ| (:func:`tyremodal.solver.rolling.rotating.is_stable`; a neutrally
+stable free rigid rotation shows round-off of that size).
 """
 
 from __future__ import annotations

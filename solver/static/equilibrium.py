@@ -96,8 +96,8 @@ class Equilibrium(SavedResult):
     -----
     :meth:`to_dict` is the ``tyremodal static --json`` object (a loaded state);
     :meth:`save` / :meth:`load` write and read every field as npz, the sparse tangent and the
-    contact state included (:mod:`solver.results_io`); :meth:`to_csv` writes the node table
-    (``node``, ``u_{x,y,z}_m``, and ``contact_force_n`` of a loaded state).
+    contact state included (:mod:`tyremodal.solver.results_io`); :meth:`to_csv` writes the node
+    table (``node``, ``u_{x,y,z}_m``, and ``contact_force_n`` of a loaded state).
     """
 
     displacement: np.ndarray
@@ -234,7 +234,7 @@ def solve_inflation(
 
     Solves ``f_int(u) = f_p(u)`` (SVK solid, follower pressure on the current inner surface) and
     returns the symmetric tangent ``K_T = K_mat(u) + K_σ(u) + c K_p(u)`` with the pressure's load
-    stiffness ``K_p = -∂f_p/∂x`` (:mod:`solver.fe.pressure`).
+    stiffness ``K_p = -∂f_p/∂x`` (:mod:`tyremodal.solver.fe.pressure`).
 
     Parameters
     ----------
@@ -249,7 +249,8 @@ def solve_inflation(
     max_iter : int
         Newton iterations allowed per load step.
     limits : ValidityLimits
-        Range of validity of the state (:mod:`solver.static.validity`: strain ≤ 5 % by default).
+        Range of validity of the state (:mod:`tyremodal.solver.static.validity`: strain ≤ 5 % by
+        default).
     load_stiffness : float
         Factor c on the load stiffness in the *returned* tangent (the Newton iterations always
         use the consistent one, so the state does not depend on it). 1 (default): the
@@ -389,7 +390,7 @@ def solve_loaded(
     ----------
     deflection : float, optional
         Road rise δ (m), 0 ≤ δ ≤ ``limits.deflection_fraction`` × section height
-        (:func:`solver.static.validity.section_height`: 0.06 m for tyre-ring by default).
+        (:func:`tyremodal.solver.static.validity.section_height`: 0.06 m for tyre-ring by default).
     load : float, optional
         Vertical hub load F (N) > 0 instead of δ.
     pressure : float, optional
@@ -397,10 +398,12 @@ def solve_loaded(
     speed : float
         Ω (rad/s): the steady rolling state at that spin (undamped, in the axle-fixed frame): the
         centrifugal load Ω²(M X_⊥ + W̃u) of the displaced material joins the residual, and
-        −Ω²W̃ Newton's tangent (:mod:`solver.rolling.spinning`; W̃ u carries the convective part of
-        the road's deformation). The returned ``tangent`` stays the structural one.
+        −Ω²W̃ Newton's tangent (:mod:`tyremodal.solver.rolling.spinning`; W̃ u carries the
+        convective part of the road's deformation). The returned ``tangent`` stays the structural
+        one.
     road : Road, optional
-        Candidate nodes and bed springs (default :func:`solver.static.road_contact.road_for`).
+        Candidate nodes and bed springs (default
+        :func:`tyremodal.solver.static.road_contact.road_for`).
     steps : int, optional
         Load steps. Default: one step, and on a failure to converge the load is cut into
         2, 4 and 8 steps before giving up (one step is the fastest where it converges: 12 Newton
@@ -410,8 +413,9 @@ def solve_loaded(
     contact : bool
         False: no road at all (only with ``deflection=0``), for the centrifugal prestress alone.
     limits : ValidityLimits
-        Range of validity of the result (:mod:`solver.static.validity`): deflection ≤ 0.4 × section
-        height, contact length ≤ 0.2 × circumference, Green–Lagrange strain ≤ 5 % by default.
+        Range of validity of the result (:mod:`tyremodal.solver.static.validity`): deflection ≤ 0.4
+        × section height, contact length ≤ 0.2 × circumference, Green–Lagrange strain ≤ 5 % by
+        default.
 
     Raises
     ------
@@ -533,7 +537,7 @@ def _loaded_setup(
         raise ValueError(
             f"deflection = {deflection!r} m is out of range [0, {d_max:.4g}] "
             f"({limits.deflection_fraction:g} × the section height {height_max:.4g} m of this "
-            "model, solver.static.validity)"
+            "model, tyremodal.solver.static.validity)"
         )
     if load is not None and not (np.isfinite(load) and load > 0):
         raise ValueError(f"load = {load!r} N must be > 0")
@@ -689,7 +693,7 @@ class _Newton:
         self.run = run
         self.lu, self.lu_active, self.res_prev = None, None, np.inf
         # one factorisation serves many Newton iterations: CG on the current tangent,
-        # preconditioned by it, until CG drifts (solver.fe.reused_factor)
+        # preconditioned by it, until CG drifts (tyremodal.solver.fe.reused_factor)
         self.linear = ReusedFactor(run.split)
 
     def _factor(self, res: _Residual):
@@ -745,7 +749,7 @@ class _Newton:
                     f"load = {run.load:.4g} N needs a deflection beyond the section height "
                     f"{run.height_max:.4g} m (valid: δ ≤ {run.d_max:.4g} m, "
                     f"{run.limits.deflection_fraction:g} × the section height, "
-                    "solver.static.validity); use a smaller load"
+                    "tyremodal.solver.static.validity); use a smaller load"
                 )
         run.u[free] += du
 

@@ -32,14 +32,14 @@ if TYPE_CHECKING:  # pragma: no cover
 
 
 class StaticState(Protocol):
-    """What the checks read of a static state (:class:`solver.static.equilibrium.Equilibrium` is
-    one; a protocol, so that this module, which the equilibrium solver calls, does not import
-    it)."""
+    """What the checks read of a static state
+    (:class:`tyremodal.solver.static.equilibrium.Equilibrium` is one; a protocol, so that this
+    module, which the equilibrium solver calls, does not import it)."""
 
     displacement: np.ndarray
     """Nodal displacement (n_nodes, dim) (m)."""
     contact: Any
-    """The road contact (``solver.static.road_contact.ContactState``) or None."""
+    """The road contact (``tyremodal.solver.static.road_contact.ContactState``) or None."""
 
 
 __all__ = [
@@ -207,6 +207,6 @@ def check_validity(
         raise ValidityError(
             f"the {what}{load} is outside the model's range of validity: "
             + "; ".join(rep.violations)
-            + " (solver.static.validity; use a smaller load, deflection or pressure)"
+            + " (tyremodal.solver.static.validity; use a smaller load, deflection or pressure)"
         )
     return rep

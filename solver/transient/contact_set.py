@@ -138,7 +138,8 @@ class ActiveSetContact:
 
     def stepper(self, beta: np.ndarray) -> None:
         """Prepare :meth:`step` for a stepping loop: ``beta`` (nz,) weighs the modal force of a
-        contact residual in the next step's state (see :func:`solver.transient.stepping.simulate`).
+        contact residual in the next step's state (see
+        :func:`tyremodal.solver.transient.stepping.simulate`).
         """
         self._p_beta = beta[:, None] * self.P
         self._steps = {}

@@ -5,7 +5,7 @@ The same equations as the reduced model, without reduction, on the free DOFs:
     M ü + (γ₁M + 2ΩB) u̇ + (K_T − Ω²W̃ + Ωγ₁(B − M e_z×)) u = Sᵀ(f_c − f_c0) + f_ext + F_s
 
 with F_s = (Ω²W̃ − Ωγ₁(B − M e_z×)) u_d the steady load of the road's static deformation u_d
-(:mod:`solver.rolling.steady_load`)
+(:mod:`tyremodal.solver.rolling.steady_load`)
 (mass-proportional damping γ₁ acting on the co-rotational rate; stiffness-proportional damping
 would need M⁻¹ in full order and is left out here). Newmark's average-acceleration scheme with a
 constant, factorised effective stiffness; the contact forces at the candidate nodes are solved each
@@ -74,7 +74,8 @@ def fullorder_transient(
     g1 = float(mass_damping)
     C = g1 * M + 2 * om * B
     Ks = Kt - om**2 * Wt + om * g1 * (B - M @ E)
-    # the steady convective load of the road's static deformation (see solver.rolling.steady_load)
+    # the steady convective load of the road's static deformation (see
+    # tyremodal.solver.rolling.steady_load)
     f_roll = np.zeros(model.ndof)
     if state.reference_displacement is not None:
         ud = (state.displacement - state.reference_displacement).ravel()

@@ -1,4 +1,4 @@
-"""The compiled step loop of :func:`solver.transient.stepping.simulate` (numba).
+"""The compiled step loop of :func:`tyremodal.solver.transient.stepping.simulate` (numba).
 
 One call advances the stepped state z* over a chunk of steps,
 
@@ -8,8 +8,9 @@ with the contact of each step solved consistently with that step: the free gap
 g* = gap_k − Re(A_c z*), the active set A = {g > 0} and the residual of the springs outside the
 linear system, r = k (max(g, 0) − s g), from (I + K_d D) r_a = K_d g*_a on the nodes a off their
 static state (K_d = diag(k (1_A − s))), iterated until A is consistent with g = g* − D r. It is the
-same algorithm as the numpy loop in :mod:`solver.transient.stepping` (which caches one operator per
-active set instead of solving the small system per step); both give the same result to round-off.
+same algorithm as the numpy loop in :mod:`tyremodal.solver.transient.stepping` (which caches one
+operator per active set instead of solving the small system per step); both give the same result to
+round-off.
 
 Complex vectors are passed as their interleaved (re, im) float views: z*, q and the outputs are
 ``complex128`` arrays seen as ``float64`` of twice the length, so nothing is copied.
@@ -17,7 +18,8 @@ Complex vectors are passed as their interleaved (re, im) float views: z*, q and 
 Compiled on first use with ``cache=True``: the machine code is stored beside this file (or in
 ``NUMBA_CACHE_DIR``), so only the first call on a machine pays the compilation (seconds); later
 processes load it (tens of ms, see ``benchmarks/transient.py``). Importing this module imports
-numba (a few hundred ms), which :mod:`solver.transient.stepping` does only when a simulation runs.
+numba (a few hundred ms), which :mod:`tyremodal.solver.transient.stepping` does only when a
+simulation runs.
 """
 
 from __future__ import annotations

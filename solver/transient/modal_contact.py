@@ -57,7 +57,7 @@ class ModalContactResult:
 
 def _active_set(H: np.ndarray, k: np.ndarray, gap: np.ndarray, max_iter: int):
     """f = k max(gap − H f, 0) by the active-set iteration of thesis §5.7.1
-    (:class:`solver.transient.contact_set.ActiveSetContact`, the transient's solver).
+    (:class:`tyremodal.solver.transient.contact_set.ActiveSetContact`, the transient's solver).
 
     Returns (f, iterations, converged): on an active set A, (I + K_A H_AA) f_A = K_A gap_A; the
     set is updated from the new penetration until it reproduces itself.
@@ -138,10 +138,10 @@ def stationary_rolling_contact(rot, *, max_iter: int = 100) -> ModalContactResul
 
     The steady state of the reduced rolling equations on a flat road solves
     ``K̃ η = Φ_cᵀ (f_c − f_c0) + F_s`` (F_s from
-    :func:`solver.rolling.steady_load.steady_rolling_force`), with f_c = k max(g₀ − Φ_c η, 0) and K̃
-    the rotating model's stiffness (Λ − Ω²W̃_r + rotating damping): the modal scheme with ``H_roll =
-    Φ_c K̃⁻¹ Φ_cᵀ`` (the corrected thesis eq. 5.55). The transient on a flat road settles to this
-    state.
+    :func:`tyremodal.solver.rolling.steady_load.steady_rolling_force`), with f_c = k max(g₀ − Φ_c η,
+    0) and K̃ the rotating model's stiffness (Λ − Ω²W̃_r + rotating damping): the modal scheme with
+    ``H_roll = Φ_c K̃⁻¹ Φ_cᵀ`` (the corrected thesis eq. 5.55). The transient on a flat road settles
+    to this state.
     """
     b = rot.basis
     if b.road is None or b.road.nodes.size == 0:

@@ -1,8 +1,8 @@
 """Transient response of the rolling tyre on a road: exact discrete-time modal integration.
 
-The reduced rotating model (:mod:`solver.rolling.rotating`) in first-order form, ẋ = A x + [0;
-F(t)], is diagonalised once (A = V Λ V⁻¹) and stepped exactly in complex modal coordinates z = V⁻¹x
-with a first-order hold on the generalised force:
+The reduced rotating model (:mod:`tyremodal.solver.rolling.rotating`) in first-order form, ẋ = A x +
+[0; F(t)], is diagonalised once (A = V Λ V⁻¹) and stepped exactly in complex modal coordinates z =
+V⁻¹x with a first-order hold on the generalised force:
 
     z_{k+1} = e^{λΔt} z_k + γ₀ q_k + γ₁ (q_{k+1} − q_k),   q = (V⁻¹)₂ F,
     γ₀ = (e^{λΔt} − 1)/λ,   γ₁ = (e^{λΔt} − 1 − λΔt)/(λ²Δt).
@@ -21,9 +21,9 @@ instead of lagging it one step.
 What depends on neither the road nor the duration (the discrete-time operators, the output
 projections, the hub rows) is a :class:`TransientOperators`, built once per rotating model,
 candidate set and step (:func:`transient_operators`, memoised on the model). The step loop is
-compiled (:mod:`solver.transient.kernel`, numba) with this module's numpy loop as the fallback
-(same result to round-off); the displacements and the hub force are projected inside the loop,
-and η, η̇ of all modes are built from the saved state only when asked for
+compiled (:mod:`tyremodal.solver.transient.kernel`, numba) with this module's numpy loop as the
+fallback (same result to round-off); the displacements and the hub force are projected inside the
+loop, and η, η̇ of all modes are built from the saved state only when asked for
 (:class:`ModalHistory`). Every product runs with BLAS at one thread.
 
 Also here: the thesis's own approach as a baseline and cross-check, the same reduced equations
@@ -99,7 +99,7 @@ class TransientResult(SavedResult):
     belt_speed : float
         v = Ω R (m/s), with R the rolling radius.
     rolling_radius : float
-        R_e = R − δ/3 (m), :func:`solver.rolling.speed.rolling_radius_of`.
+        R_e = R − δ/3 (m), :func:`tyremodal.solver.rolling.speed.rolling_radius_of`.
     dt : float
         Time step (s).
     steps : int
@@ -109,7 +109,7 @@ class TransientResult(SavedResult):
         Road description.
     info : dict
     stability : StabilityReport or None
-        Stability of the stepped linear system at Ω (:mod:`solver.rolling.stability`).
+        Stability of the stepped linear system at Ω (:mod:`tyremodal.solver.rolling.stability`).
     context : dict
         Where the result comes from, JSON-ready (:meth:`with_context`), printed after
         :meth:`to_dict`'s own fields.
@@ -118,10 +118,10 @@ class TransientResult(SavedResult):
     -----
     :meth:`to_dict` is the ``tyremodal simulate --json`` summary; :meth:`save` / :meth:`load`
     write and read every field as npz, the saved stepped state of ``history`` included, so
-    η and η̇ are rebuilt exactly (:mod:`solver.results_io`); :meth:`to_csv` writes the time
-    series (``time_s``, ``contact_force_n``, ``patch_length_m``, ``hub_force_{x,y,z}_n``, and
+    η and η̇ are rebuilt exactly (:mod:`tyremodal.solver.results_io`); :meth:`to_csv` writes the
+    time series (``time_s``, ``contact_force_n``, ``patch_length_m``, ``hub_force_{x,y,z}_n``, and
     ``centre_u{x,y,z}_m`` / ``node{N}_u{x,y,z}_m`` per output node). Plots:
-    ``explorer.plots.plot_transient``.
+    ``tyremodal.explorer.plots.plot_transient``.
     """
 
     time: np.ndarray
@@ -156,8 +156,8 @@ class TransientResult(SavedResult):
 
     def summary(self) -> dict:
         """The CLI's ``--json`` summary: speed as Ω (rad/s) and v = 3.6 Ω R_e (km/h), the
-        stability fields of :meth:`solver.rolling.stability.StabilityReport.to_dict`, and the
-        outputs."""
+        stability fields of :meth:`tyremodal.solver.rolling.stability.StabilityReport.to_dict`, and
+        the outputs."""
         hub = self.hub_force[1] - self.hub_force[1].mean()
         out = {
             "speed_rad_s": float(self.speed),
@@ -537,8 +537,8 @@ def simulate(
     allow_unstable : bool
         Run even when the stepped linear system (the model plus the static patch's road
         springs) is unstable at Ω; by default that raises
-        :class:`solver.rolling.stability.UnstableSpeedError` before any stepping (its free response
-        grows as e^{max Re λ t}: a result the model cannot stand behind).
+        :class:`tyremodal.solver.rolling.stability.UnstableSpeedError` before any stepping (its free
+        response grows as e^{max Re λ t}: a result the model cannot stand behind).
 
     Notes
     -----
@@ -859,8 +859,8 @@ benchmarks/transient.py): the break-even is near 40 000 steps."""
 
 
 def _kernel(nsteps: int):
-    """The compiled step loop (:func:`solver.transient.kernel.step_chunk`), or None for the
-    numpy loop. ``TYREMODAL_NUMBA`` chooses: ``1`` compiled whenever numba is installed, ``0``
+    """The compiled step loop (:func:`tyremodal.solver.transient.kernel.step_chunk`), or None for
+    the numpy loop. ``TYREMODAL_NUMBA`` chooses: ``1`` compiled whenever numba is installed, ``0``
     numpy, ``auto`` (default) compiled once numba is loaded in this process or for runs of at
     least :data:`JIT_MIN_STEPS` steps (so that a short command-line run does not pay for it)."""
     mode = os.environ.get("TYREMODAL_NUMBA", "auto").strip().lower()
@@ -878,8 +878,8 @@ def _kernel(nsteps: int):
 
 
 def _numpy_kernel(ops: TransientOperators):
-    """The step loop in numpy, with :func:`solver.transient.kernel.step_chunk`'s arguments:
-    used without numba. Each active set's contact operator is computed once per call and
+    """The step loop in numpy, with :func:`tyremodal.solver.transient.kernel.step_chunk`'s
+    arguments: used without numba. Each active set's contact operator is computed once per call and
     cached (the set changes only when a node enters or leaves the patch)."""
     solver = ActiveSetContact(ops.stiffness, ops.D, static=ops.static_on, rows=ops.Pc)
     solver.stepper(ops.beta)
@@ -921,7 +921,7 @@ def _numpy_kernel(ops: TransientOperators):
 
 def _save_rows(rows, g, k, s, proj, proj_r, proj_f, zs_out, fc_out, r_out, y_out):
     """The saved outputs of the steps in ``rows`` from their gaps g (len(rows), nc), as
-    :func:`solver.transient.kernel.step_chunk` computes them: f = k max(g, 0),
+    :func:`tyremodal.solver.transient.kernel.step_chunk` computes them: f = k max(g, 0),
     r = f − k s g, y = proj z* + proj_r r + proj_f f."""
     f = k[None, :] * np.maximum(g, 0.0)
     r = f - (k * s)[None, :] * g

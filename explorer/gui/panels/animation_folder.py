@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import viser
 
-from solver.presets import is_mounted
+from tyremodal.solver.presets import is_mounted
 
 from ..compare import SideBySide
 from ..compare import partner_index as compare_partner
@@ -27,7 +27,8 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["COLOUR_MODES", "build", "partner_index", "step_index", "wire"]
 
 COLOUR_MODES = {"instantaneous |u(t)|": "instantaneous", "amplitude |shape|": "amplitude"}
-"""The Colour by dropdown's labels and the :class:`~explorer.gui.state.ViewState` values."""
+"""The Colour by dropdown's labels and the :class:`~tyremodal.explorer.gui.state.ViewState`
+values."""
 
 _FIELD = {f.name: f for f in VIEW_FIELDS}
 
@@ -110,6 +111,6 @@ def step_index(count: int, index: int, step: int) -> int:
 def partner_index(modes, index: int) -> int:
     """The mode of the same order n as ``index`` travelling the other way, nearest in frequency
     (``index`` itself for a standing mode or one without partner; the rule is
-    :func:`explorer.gui.compare.partner_index`, which says None there)."""
+    :func:`tyremodal.explorer.gui.compare.partner_index`, which says None there)."""
     k = compare_partner(modes, index)
     return min(int(index), modes.n.size - 1) if k is None else k

@@ -1,11 +1,11 @@
 """The interface between the explorer and its result panels.
 
 :class:`Panel` is one tab of the results window; :class:`PanelHost` is what a panel may use of
-the app that hosts it (:class:`explorer.gui.app.ExplorerApp` is one): the viser server, the engine
-and worker, the tyre view, and the two rules a panel must follow — GUI values it sets go inside
-``host.muted()`` (so they do not count as user input), and a panel drawing the tyre itself sets
-``host.scene_owner`` to itself (the mode animation then waits). Panels import this module, never
-the app, so the app can import its panels without an import cycle.
+the app that hosts it (:class:`tyremodal.explorer.gui.app.ExplorerApp` is one): the viser server,
+the engine and worker, the tyre view, and the two rules a panel must follow — GUI values it sets go
+inside ``host.muted()`` (so they do not count as user input), and a panel drawing the tyre itself
+sets ``host.scene_owner`` to itself (the mode animation then waits). Panels import this module,
+never the app, so the app can import its panels without an import cycle.
 """
 
 from __future__ import annotations
@@ -59,10 +59,13 @@ class PanelHost(Protocol):
     """What a :class:`Panel` may use of the app that hosts it.
 
     The controls of the side bar are public attributes of the host too, each built by the module
-    of its folder (:mod:`~explorer.gui.panels.lecture`, :mod:`~explorer.gui.panels.model_folder`,
-    :mod:`~explorer.gui.panels.operating_point`, :mod:`~explorer.gui.panels.animation_folder`,
-    :mod:`~explorer.gui.panels.markers_folder`, :mod:`~explorer.gui.panels.rerun_folder`), which
-    names them; a result panel uses only those listed here.
+    of its folder (:mod:`~tyremodal.explorer.gui.panels.lecture`,
+    :mod:`~tyremodal.explorer.gui.panels.model_folder`,
+    :mod:`~tyremodal.explorer.gui.panels.operating_point`,
+    :mod:`~tyremodal.explorer.gui.panels.animation_folder`,
+    :mod:`~tyremodal.explorer.gui.panels.markers_folder`,
+    :mod:`~tyremodal.explorer.gui.panels.rerun_folder`), which names them; a result panel uses only
+    those listed here.
     """
 
     server: Any
@@ -75,11 +78,12 @@ class PanelHost(Protocol):
     mode_dd: Any
     play_button: Any
     live: Any
-    """The live rerun logger (``explorer.recording.LiveLogger``) or None."""
+    """The live rerun logger (``tyremodal.explorer.recording.LiveLogger``) or None."""
     scene_owner: Panel | None
     """The panel drawing the tyre, or None (then the mode animation does)."""
     catalogue: Any
-    """The models and roads a client may pick by name (``explorer.gui.userfiles.Catalogue``)."""
+    """The models and roads a client may pick by name
+    (``tyremodal.explorer.gui.userfiles.Catalogue``)."""
     refused: int
     """How many GUI values were refused (a panel counts its own refusals here too)."""
     params: Params
@@ -144,9 +148,10 @@ class Panel:
     and ``show`` (push the data to the GUI). ``fast`` panels run right after the complex modes, in
     the 150 ms budget; the others once the sliders rest.
 
-    A transient panel looks like this (``solver.transient.stepping.simulate`` polls ``cancel``, so a
-    slider moved during a long run stops it at once; the full one, with a Run button, playback
-    and rerun logging, is :class:`explorer.gui.panels.transient.TransientPanel`)::
+    A transient panel looks like this (``tyremodal.solver.transient.stepping.simulate`` polls
+    ``cancel``, so a slider moved during a long run stops it at once; the full one, with a Run
+    button, playback and rerun logging, is
+    :class:`tyremodal.explorer.gui.panels.transient.TransientPanel`)::
 
         class TransientPanel(Panel):
             title = "Transient"
@@ -164,7 +169,7 @@ class Panel:
 
         app.add_panel(TransientPanel())
 
-    and ``explorer.recording.record_transient`` logs its series to rerun.
+    and ``tyremodal.explorer.recording.record_transient`` logs its series to rerun.
     """
 
     title = "Panel"

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import viser
 
-from solver.rolling.speed import kmh_from_omega
+from tyremodal.solver.rolling.speed import kmh_from_omega
 
 from ...plots import gui_images as plots
 from ..state import PARAM_FIELDS

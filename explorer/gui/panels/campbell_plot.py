@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solver.rolling.speed import kmh_from_omega
+from tyremodal.solver.rolling.speed import kmh_from_omega
 
 from ...plots.diagrams import DIRECTION_COLOURS, campbell_branch, campbell_top_hz
 
@@ -93,7 +93,7 @@ def campbell_series(
 
     Parameters
     ----------
-    result : solver.rolling.campbell.CampbellResult
+    result : tyremodal.solver.rolling.campbell.CampbellResult
     speed_kmh : float
         The current speed (km/h): the vertical line and the animated mode's dot.
     radius : float

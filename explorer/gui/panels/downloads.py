@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from solver.fe.mesh import ring_mesh, torus_mesh
-from solver.interop.uff import write_uff55, write_uff58
-from solver.interop.vtk import write_mode_vtus
-from solver.rolling.frf import tread_node_at
+from tyremodal.solver.fe.mesh import ring_mesh, torus_mesh
+from tyremodal.solver.interop.uff import write_uff55, write_uff58
+from tyremodal.solver.interop.vtk import write_mode_vtus
+from tyremodal.solver.rolling.frf import tread_node_at
 
 from .base import Panel, PanelHost
 

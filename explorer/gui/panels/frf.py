@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import viser
 
-from solver.rolling.mechanisms import mechanism_frequencies
+from tyremodal.solver.rolling.mechanisms import mechanism_frequencies
 
 from ...plots import gui_images as plots
 from ..state import PARAM_FIELDS

@@ -106,7 +106,7 @@ def set_camera(app: PanelHost, position, look_at) -> None:
 
 
 def load_scene(app: PanelHost, name: str) -> int:
-    """Load the scene ``name`` (:mod:`explorer.gui.scenes`): its model and operating point
+    """Load the scene ``name`` (:mod:`tyremodal.explorer.gui.scenes`): its model and operating point
     (validated like any input), the mode to animate, the camera and its text; a scene with a
     transient run configures and starts it. The request number."""
     scene: Scene = get_scene(name)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from solver.presets import is_free_ring
+from tyremodal.solver.presets import is_free_ring
 
 from ..state import PARAM_FIELDS
 from .base import as_number, on_input

@@ -1,6 +1,7 @@
 """The reduced model in the GUI: its error indicators under the load slider, and the exact solve.
 
-A loaded torus's basis comes from the parametric reduced model (:mod:`explorer.gui.reduced`).
+A loaded torus's basis comes from the parametric reduced model
+(:mod:`tyremodal.explorer.gui.reduced`).
 :class:`ReducedView` says so under the load slider, with the indicators the answer carries (the
 relative static residual and the largest eigen-residual of the full operators, against their
 limits), and offers the exact solve: its button sends the shown basis key through the full solve

@@ -1,12 +1,12 @@
 """The Transient tab: the loaded, rolling tyre on a road, in the time domain.
 
 :class:`TransientPanel` is one panel (a tab of the results window,
-:class:`explorer.gui.panels.base.Panel`) made of four parts, one module each: the road form
-(:mod:`.road_form`), run control (:mod:`.run_control`), the view with its playback
+:class:`tyremodal.explorer.gui.panels.base.Panel`) made of four parts, one module each: the road
+form (:mod:`.road_form`), run control (:mod:`.run_control`), the view with its playback
 (:mod:`.view`, the presentation of a finished run in :mod:`.present`) and the rerun recording
 (:mod:`.recording`). Errors (a bad road, an unloaded tyre) are shown in the panel; the worker
 lives on. Nothing here computes physics: the response comes from ``simulate``, the road from the
-``solver.transient.road_profiles`` constructors; these modules map both onto the display.
+``tyremodal.solver.transient.road_profiles`` constructors; these modules map both onto the display.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ log = logging.getLogger(__name__)
 
 
 class TransientPanel(RoadForm, RunControl, Presentation, Playback, Recorder, Panel):
-    """The Transient tab (registered by :class:`~explorer.gui.app.ExplorerApp`).
+    """The Transient tab (registered by :class:`~tyremodal.explorer.gui.app.ExplorerApp`).
 
     A finished run is kept on the panel (:attr:`run`) and presented at once: the time-series
     plots, a time scrubber with play/pause, and the tyre in the 3D view.
@@ -96,7 +96,7 @@ class TransientPanel(RoadForm, RunControl, Presentation, Playback, Recorder, Pan
         self._wire_recording(app)
 
     def _numbers(self) -> dict:
-        """The numeric inputs, by :data:`~explorer.gui.state.TRANSIENT_FIELDS` name."""
+        """The numeric inputs, by :data:`~tyremodal.explorer.gui.state.TRANSIENT_FIELDS` name."""
         return {**self._road_numbers(), **self._playback_numbers()}
 
     # ------------------------------------------------------------------ input callbacks

@@ -98,8 +98,8 @@ class TimeSeriesPlot:
 
 
 class Presentation:
-    """The part of :class:`~explorer.gui.panels.transient.panel.TransientPanel` that presents a
-    finished run (on the renderer, or at once on a thread of its own)."""
+    """The part of :class:`~tyremodal.explorer.gui.panels.transient.panel.TransientPanel` that
+    presents a finished run (on the renderer, or at once on a thread of its own)."""
 
     def show(self, app: PanelHost, fast: FastResult, data) -> None:
         """On the renderer: present a newly finished run; note whether the settings changed."""

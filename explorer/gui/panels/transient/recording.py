@@ -1,7 +1,7 @@
 """The recording part of the Transient tab: every run is logged to rerun
-(``explorer.recording.record_transient``) on a background thread, an ``.rrd`` for the download
-button and, when the explorer streams live (``--rerun spawn|serve``), a recording of its own sent
-to the same viewer.
+(``tyremodal.explorer.recording.record_transient``) on a background thread, an ``.rrd`` for the
+download button and, when the explorer streams live (``--rerun spawn|serve``), a recording of its
+own sent to the same viewer.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ log = logging.getLogger(__name__)
 
 
 class Recorder:
-    """The rerun part of :class:`~explorer.gui.panels.transient.panel.TransientPanel`."""
+    """The rerun part of :class:`~tyremodal.explorer.gui.panels.transient.panel.TransientPanel`."""
 
     def _build_recording(self, gui, app) -> None:
         """The Recording folder: the download button and a note on what is logged."""

@@ -1,10 +1,10 @@
 """The road form of the Transient tab: the road choice and its inputs, the duration and time
 step of a run, and the road a run uses.
 
-The GUI builds the road object itself (:func:`make_road`: the ``solver.transient.road_profiles``
-constructors, called with the accepted inputs in SI units); :func:`road_spec` is the same road as
-a ``parse_road`` spec, the text shown under the form and passed to the CLI. Only a road typed as
-a spec ("custom spec") is parsed.
+The GUI builds the road object itself (:func:`make_road`: the
+``tyremodal.solver.transient.road_profiles`` constructors, called with the accepted inputs in SI
+units); :func:`road_spec` is the same road as a ``parse_road`` spec, the text shown under the form
+and passed to the CLI. Only a road typed as a spec ("custom spec") is parsed.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from collections.abc import Callable
 
 import viser
 
-from solver.transient.road_profiles import (
+from tyremodal.solver.transient.road_profiles import (
     ISO8608_CLASSES,
     RoadProfile,
     cleat,
@@ -41,8 +41,8 @@ ROAD_KINDS = (
     "CSV file",
 )
 """The road choices of the GUI (each but "CSV file" becomes a
-``solver.transient.road_profiles.parse_road`` spec; a CSV file is one the client uploaded or one of
-the server's ``--user-dir``, by name)."""
+``tyremodal.solver.transient.road_profiles.parse_road`` spec; a CSV file is one the client uploaded
+or one of the server's ``--user-dir``, by name)."""
 
 NO_FILE = "—"
 
@@ -122,8 +122,9 @@ def make_road(kind: str, **v) -> Callable[[float], RoadProfile]:
 
 
 class RoadForm:
-    """The road and run inputs of :class:`~explorer.gui.panels.transient.panel.TransientPanel`
-    (a part of the panel: it keeps the accepted values in ``self.values``)."""
+    """The road and run inputs of
+    :class:`~tyremodal.explorer.gui.panels.transient.panel.TransientPanel` (a part of the panel: it
+    keeps the accepted values in ``self.values``)."""
 
     def _build_road_form(self, gui, app) -> None:
         """The road choice, its inputs, duration and time step (inside the current folder)."""
@@ -174,7 +175,8 @@ class RoadForm:
         self.spec_note = gui.add_markdown("")
 
     def _road_numbers(self) -> dict:
-        """The form's numeric inputs, by :data:`~explorer.gui.state.TRANSIENT_FIELDS` name."""
+        """The form's numeric inputs, by :data:`~tyremodal.explorer.gui.state.TRANSIENT_FIELDS`
+        name."""
         return {
             "sine_amp": self.sine_amp,
             "sine_wl": self.sine_wl,
@@ -294,8 +296,8 @@ class RoadForm:
 
     def configure_run(self, values: dict, *, run: bool = False) -> int | None:
         """Set the road and run inputs (``road`` one of the road kinds, numbers by
-        :data:`~explorer.gui.state.TRANSIENT_FIELDS` name), checked like the GUI's; with ``run``
-        press Run. Returns the worker generation of the run (None if none was queued).
+        :data:`~tyremodal.explorer.gui.state.TRANSIENT_FIELDS` name), checked like the GUI's; with
+        ``run`` press Run. Returns the worker generation of the run (None if none was queued).
 
         Raises
         ------

@@ -1,5 +1,5 @@
 """Run control of the Transient tab: the Run and Cancel buttons, the run request, and the run on
-the worker (``solver.transient.stepping.simulate`` at the current operating point).
+the worker (``tyremodal.solver.transient.stepping.simulate`` at the current operating point).
 
 A click records a :class:`RunRequest` and submits the current parameters to the worker, like a
 slider does; the worker reaches the panel's ``compute`` once the sliders rest. ``simulate`` polls
@@ -22,10 +22,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 import viser
 
-from solver.rolling.rotating import rotating_model
-from solver.rolling.speed import kmh_from_omega
-from solver.transient.road_profiles import RoadProfile
-from solver.transient.stepping import Cancelled, TransientResult, simulate
+from tyremodal.solver.rolling.rotating import rotating_model
+from tyremodal.solver.rolling.speed import kmh_from_omega
+from tyremodal.solver.transient.road_profiles import RoadProfile
+from tyremodal.solver.transient.stepping import Cancelled, TransientResult, simulate
 
 from ...state import Superseded
 
@@ -206,8 +206,8 @@ _RUN_NUMBERS = itertools.count(1)
 
 
 class RunControl:
-    """The run part of :class:`~explorer.gui.panels.transient.panel.TransientPanel`: requests,
-    the worker's run, progress and errors."""
+    """The run part of :class:`~tyremodal.explorer.gui.panels.transient.panel.TransientPanel`:
+    requests, the worker's run, progress and errors."""
 
     def _build_run_control(self, gui) -> None:
         """The Run and Cancel buttons, progress bar and status (inside the current folder)."""

@@ -16,7 +16,7 @@ import time
 import numpy as np
 import viser
 
-from solver.static.road_contact import patch_points
+from tyremodal.solver.static.road_contact import patch_points
 
 from ....plots import gui_images as plots
 from ...scene import ContactGeometry, band_of_faces
@@ -34,7 +34,7 @@ PLOT_PERIOD_PLAYING = 0.25
 
 class Playback:
     """The 3D view and playback part of
-    :class:`~explorer.gui.panels.transient.panel.TransientPanel`."""
+    :class:`~tyremodal.explorer.gui.panels.transient.panel.TransientPanel`."""
 
     def _build_playback(self, gui) -> None:
         """The Playback folder: scrubber, play button, readout, plots, 3D switch, rate, scale."""
@@ -76,7 +76,8 @@ class Playback:
             )
 
     def _playback_numbers(self) -> dict:
-        """The playback's numeric inputs, by :data:`~explorer.gui.state.TRANSIENT_FIELDS` name."""
+        """The playback's numeric inputs, by :data:`~tyremodal.explorer.gui.state.TRANSIENT_FIELDS`
+        name."""
         return {"rate": self.rate, "exaggeration": self.exaggeration}
 
     def _wire_playback(self, app) -> None:
