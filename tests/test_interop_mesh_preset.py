@@ -297,7 +297,10 @@ def test_passenger_mesh_preset_runs_the_pipeline(passenger, capsys):
     assert main(["static", p, "--load", "2000", "--json"]) == 0
     static = json.loads(capsys.readouterr().out)
     assert_allclose(static["force_n"], 2000.0, rtol=1e-6)
-    assert main(["campbell", p, "--speeds", "0:40:3", "--modes", "16", "--json"]) == 0
+    # the linear prestress: this checks that the pipeline runs on a mesh preset; the consistent
+    # spinning states (a nonlinear solve and modes per state, minutes here) are tested on rings
+    campbell = ["campbell", p, "--speeds", "0:40:3", "--modes", "16", "--prestress", "linear"]
+    assert main([*campbell, "--json"]) == 0
     camp = json.loads(capsys.readouterr().out)
     assert len(camp["speeds_rad_s"]) == 3
     argv = ["simulate", p, "--speed", "20", "--load", "2000", "--duration", "0.02",

@@ -67,6 +67,7 @@ MAPPING: tuple[Move, ...] = (
     _m("solver/memory.py", "solver/memory.py", "memory estimate before allocation"),
     _m("solver/pipeline.py", "solver/pipeline.py", "preset -> modal basis, cached"),
     _m("solver/threads.py", "solver/threads.py", "BLAS at one thread; element chunks over cores"),
+    _m("solver/results_io.py", "solver/results_io.py", "results as dicts, npz and CSV"),
     # ---- fe: the finite-element model of a preset
     _m("solver/mesh.py", "solver/fe/mesh.py", "ring (Q9) and torus (Hex27) meshes"),
     _m("solver/shape1d.py", "solver/fe/shape1d.py", "1D Lagrange shapes, Gauss points"),

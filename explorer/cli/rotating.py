@@ -255,7 +255,8 @@ def add_common_options(p: argparse.ArgumentParser, *, damping_default: float) ->
         default="consistent",
         help="consistent (default): at each speed the model of the consistent spinning state "
         "serving it (a few bases about spinning states, computed once and cached; the linear "
-        "model about rest at low speed), each within 0.5 %% of the consistent state; linear: "
+        "model about rest at low speed), each within 0.5 %% of the consistent state (a free "
+        "ring keeps the linear model, which matches Bryan's split); linear: "
         "the Ω²K_σ model at every speed, unchecked; auto: measure (once, then cached; minutes "
         "on a torus) the speed range where the linear model is within 0.5 %% of the consistent "
         "spinning state, and refuse speeds outside it",
@@ -303,12 +304,18 @@ def _context(preset, basis, args, **more) -> dict:
 def _consistent_wanted(args) -> bool:
     """``--prestress consistent`` on a basis it applies to: centrifugal prestress on, an FE
     basis (not ``--reduced``: no spinning states of a reduced model) about the rest state (not
-    ``--spinning-state``: the user chose the state)."""
+    ``--spinning-state``: the user chose the state), and not a free ring: its backward n = 2
+    wave passes standstill, where 0.5 % of a near-zero frequency needs a state every few rad/s
+    (16 states reach 124 rad/s on seed-ring), while the linear model there reproduces thin-ring
+    theory (Bryan's split); the JSON then names "linear" at every speed."""
+    from tyremodal.solver.presets import is_free_ring
+
     return (
         getattr(args, "prestress", "linear") == "consistent"
         and getattr(args, "centrifugal", True)
         and not getattr(args, "reduced", False)
         and not getattr(args, "spinning_state", 0.0)
+        and not is_free_ring(command_preset(args))
     )
 
 
