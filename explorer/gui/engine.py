@@ -46,9 +46,16 @@ from tyremodal.solver.rolling.frf import (
     probe,
     tread_node_at,
 )
+from tyremodal.solver.rolling.mechanisms import cavity_radius
 from tyremodal.solver.rolling.rotating import ComplexModes, RotatingModel, rotating_model
-from tyremodal.solver.rolling.speed import KMH_PER_M_S, omega_from_kmh, rolling_radius_of
+from tyremodal.solver.rolling.speed import (
+    KMH_PER_M_S,
+    omega_from_kmh,
+    rolling_radius_of,
+    tread_radius,
+)
 from tyremodal.solver.static.equilibrium import solve_inflation, solve_loaded
+from tyremodal.solver.static.road_contact import patch_points
 
 from .reduced import ReducedSource
 from .scene import ContactGeometry, TyreSurface, surface_for
@@ -56,7 +63,6 @@ from .state import Check, Params, Superseded
 from .userfiles import Catalogue
 
 __all__ = [
-    "SPEED_OF_SOUND",
     "BasisBundle",
     "Engine",
     "FastResult",
@@ -68,13 +74,6 @@ __all__ = [
 ]
 
 log = logging.getLogger(__name__)
-
-SPEED_OF_SOUND = 343.0
-"""c (m/s) of the cavity-resonance marker f = c / l_cav."""
-
-RING_CAVITY_FRACTION = 0.8
-"""A ring preset has no cavity geometry: its default mean cavity radius is this share of the
-tread radius (a passenger tyre's cavity centre sits at about 0.8 R); the GUI can override it."""
 
 Progress = Callable[[float | None, str], None]
 
@@ -358,11 +357,7 @@ class Engine:
         # refuse, before any allocation, a model whose estimated peak memory does not fit
         check_fits(preset, n_modes=int(params.n_modes), limit_bytes=self.memory_limit_bytes)
         load = float(params.load_n) if params.load_n > 0 else None
-        if (
-            load is not None
-            and preset.kind == "ring"
-            and not (preset.foundation_radial > 0 or preset.foundation_tangential > 0)
-        ):
+        if load is not None and is_free_ring(preset):
             raise ValueError(
                 f"model {preset.name!r} is a free ring (no foundation): it cannot carry a road "
                 "load; set the load to 0 or choose a ring on a foundation (tyre-ring)"
@@ -397,12 +392,7 @@ class Engine:
         shapes = basis.shapes.reshape(-1, dim, basis.nmodes)[surface.nodes]
         if dim == 2:
             shapes = np.concatenate([shapes, np.zeros((shapes.shape[0], 1, shapes.shape[2]))], 1)
-        radius = float(np.mean(np.hypot(*basis.coords[basis.tread_nodes, :2].T)))
-        cavity = (
-            float(preset.tube_centre_radius)
-            if preset.kind == "torus"
-            else RING_CAVITY_FRACTION * radius
-        )
+        radius = tread_radius(basis.coords, basis.tread_nodes)
         k_road = basis.road_stiffness() if load is not None else None
         bundle = BasisBundle(
             key=key,
@@ -417,7 +407,7 @@ class Engine:
             rolling_radius=rolling_radius_of(basis),
             inflatable=bool(base.pressure > 0),
             surface_shapes=shapes,
-            cavity_radius=cavity,
+            cavity_radius=cavity_radius(preset, radius),
             info={
                 "basis_seconds": t1 - t0,
                 "total_seconds": time.perf_counter() - t0,
@@ -572,11 +562,8 @@ class Engine:
             surface.nodes[np.minimum(idx, surface.nodes.size - 1)] == nodes
         )
         c[ok] += static_u[idx[ok]]
-        if basis.dim == 2:  # spread the line contact of the ring across its width
-            zs = np.linspace(-0.45, 0.45, 7) * surface.width
-            c = np.concatenate([c + np.array([0.0, 0.0, z]) for z in zs])
-        c[:, 1] = np.maximum(c[:, 1], road_y) + 1e-4
-        return ContactGeometry(road_y=road_y, loaded=True, patch_points=c)
+        points = patch_points(c, road_height=road_y, width=surface.width, dim=basis.dim)
+        return ContactGeometry(road_y=road_y, loaded=True, patch_points=points)
 
     # ---------------------------------------------------------------- fast stage
     @staticmethod
@@ -779,19 +766,6 @@ class Engine:
         self.dispersion_count += 1
         with self._lock:
             return self._remember(self._dispersion, key, res)
-
-    @staticmethod
-    def markers(fast: FastResult) -> dict:
-        """Mechanism frequencies (Hz): tread impact v/λ and cavity resonance c/(2π r_cav)."""
-        p = fast.params
-        r_cav = p.cavity_radius_m if p.cavity_radius_m else fast.bundle.cavity_radius
-        lam = max(float(p.block_length_m), 1e-6)
-        return {
-            "tread_impact_hz": fast.speed_ms / lam,
-            "cavity_hz": SPEED_OF_SOUND / (2 * np.pi * r_cav),
-            "cavity_radius_m": float(r_cav),
-            "block_length_m": lam,
-        }
 
 
 def instability_text(fast: FastResult) -> str | None:
