@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from tyremodal.solver.rolling.speed import tread_radius
+
 __all__ = [
     "ContactGeometry",
     "TyreSurface",
@@ -217,7 +219,7 @@ def ring_surface(coords: np.ndarray, grid: np.ndarray, width: float, thickness: 
         a, b = bld.rail(outer, s * hw * ez), bld.rail(inner, s * hw * ez)
         bld.strip(a, b, lambda x, s=s: np.tile(s * ez, (x.shape[0], 1)))
     uniq, inv, pos, faces = bld.build()
-    radius = float(np.mean(np.hypot(*coords[outer].T)))
+    radius = tread_radius(coords, outer)
     r_in = float(np.mean(np.hypot(*coords[inner].T)))
     r_rim = 0.62 * r_in
     rim_v, rim_f = _merge(_band(r_rim, -0.45 * width, 0.45 * width), _disk(r_rim, 0.0))
@@ -262,7 +264,7 @@ def torus_surface(coords: np.ndarray, grid: np.ndarray, tube_centre_radius: floa
         bld.strip(rails[i], rails[i + 1], away_from_tube_centre)
     uniq, inv, pos, faces = bld.build()
     tread = surf[:, nI // 2]
-    radius = float(np.mean(np.hypot(*coords[tread, :2].T)))
+    radius = tread_radius(coords, tread)
     edge0, edge1 = coords[surf[:, 0]], coords[surf[:, -1]]
     r_rim = float(np.mean(np.hypot(edge0[:, 0], edge0[:, 1])))
     z0, z1 = float(edge0[:, 2].mean()), float(edge1[:, 2].mean())
