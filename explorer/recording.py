@@ -47,6 +47,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from tyremodal.solver.rolling.speed import KMH_PER_M_S
+from tyremodal.solver.static.road_contact import patch_points
 
 __all__ = [
     "APP_LIVE",
@@ -939,17 +940,12 @@ def _log_contact_patch(rec, times, basis, surf, nodes, force, u_shown, road_y) -
     idx = np.searchsorted(surf.nodes, nodes)
     idx_c = np.minimum(idx, surf.nodes.size - 1)
     on_surface = surf.nodes[idx_c] == nodes
-    zs = np.linspace(-0.45, 0.45, 7) * surf.width if basis.dim == 2 else np.zeros(1)
     pts, counts = [], []
     for k in range(times.size):
         on = force[:, k] > 0
         p = c.copy()
         p[on_surface] += u_shown[k, idx_c[on_surface]]
-        p = p[on]
-        p[:, 1] = np.maximum(p[:, 1], road_y) + 1e-4
-        if zs.size > 1:
-            p = p[None, :, :] + np.array([0.0, 0.0, 1.0])[None, None] * zs[:, None, None]
-            p = p.reshape(-1, 3)
+        p = patch_points(p[on], road_height=road_y, width=surf.width, dim=basis.dim)
         pts.append(p)
         counts.append(p.shape[0])
     rec.send_columns(
