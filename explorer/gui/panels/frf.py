@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import viser
 
-from tyremodal.solver.rolling.mechanisms import mechanism_frequencies
+from tyremodal.solver.rolling.mechanisms import SPEED_OF_SOUND, mechanism_frequencies
 
 from ...plots import gui_images as plots
 from ..state import PARAM_FIELDS
@@ -95,5 +95,5 @@ class FRFPanel(FigurePanel):
             "β is the angle about the axle, −90° the contact patch. "
             f"Tread impact v/λ = **{markers['tread_impact_hz']:.0f} Hz**, "
             f"cavity resonance c/(2π r) = **{markers['cavity_hz']:.0f} Hz** "
-            f"(c = 343 m/s, r = {markers['cavity_radius_m'] * 1e3:.0f} mm)."
+            f"(c = {SPEED_OF_SOUND:.0f} m/s, r = {markers['cavity_radius_m'] * 1e3:.0f} mm)."
         )
