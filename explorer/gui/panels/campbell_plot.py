@@ -80,6 +80,33 @@ class CampbellSeries:
     first_branch: int = 4
 
 
+def _marker_series(selected_label: str, speed_kmh: float) -> list[dict]:
+    """The x axis and the three marker series before the branches: the animated mode's branch,
+    the current speed's line and the animated mode's dot."""
+    return [
+        {"label": "v (km/h)"},
+        {
+            "label": f"animated mode's branch ({selected_label}), f (Hz)",
+            "stroke": SELECTED_COLOUR,
+            "width": 7,
+            "points": {"show": False},
+        },
+        {
+            "label": f"current speed {speed_kmh:.0f} km/h",
+            "stroke": SPEED_COLOUR,
+            "width": 1.5,
+            "dash": [6, 4],
+            "points": {"show": False},
+        },
+        {
+            "label": f"animated mode ({selected_label}) at {speed_kmh:.0f} km/h, f (Hz)",
+            "stroke": "#000000",
+            "width": 1.5,
+            "points": {"show": True, "size": 11, "fill": SELECTED_COLOUR, "stroke": "#000000"},
+        },
+    ]
+
+
 def campbell_series(
     result,
     *,
@@ -129,28 +156,7 @@ def campbell_series(
     dot = nan.copy()
     dot[at] = selected_hz
     data = [x, on_grid(f[:, sel]), line, dot]
-    series = [
-        {"label": "v (km/h)"},
-        {
-            "label": f"animated mode's branch ({selected_label}), f (Hz)",
-            "stroke": SELECTED_COLOUR,
-            "width": 7,
-            "points": {"show": False},
-        },
-        {
-            "label": f"current speed {speed_kmh:.0f} km/h",
-            "stroke": SPEED_COLOUR,
-            "width": 1.5,
-            "dash": [6, 4],
-            "points": {"show": False},
-        },
-        {
-            "label": f"animated mode ({selected_label}) at {speed_kmh:.0f} km/h, f (Hz)",
-            "stroke": "#000000",
-            "width": 1.5,
-            "points": {"show": True, "size": 11, "fill": SELECTED_COLOUR, "stroke": "#000000"},
-        },
-    ]
+    series = _marker_series(selected_label, speed_kmh)
     for b in range(f.shape[1]):
         d = result.direction[b]
         data.append(on_grid(f[:, b]))
