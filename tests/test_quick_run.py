@@ -31,7 +31,9 @@ def folder(tmp_path):
 
 
 def _outcome(folder: Path, *args: str, ci: str | None) -> tuple[int, int]:
-    env = {k: v for k, v in os.environ.items() if k != "CI"}
+    # neither this run's CI flag nor its options (.ci/run's PYTEST_ADDOPTS="-n 2 ...") reach
+    # the inner pytest, whose own selection is what is checked
+    env = {k: v for k, v in os.environ.items() if k not in ("CI", "PYTEST_ADDOPTS")}
     if ci is not None:
         env["CI"] = ci
     run = subprocess.run(
