@@ -16,12 +16,10 @@ cancelled (the child fills the disk cache; the worker then loads it from there).
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import json
 import logging
 import subprocess
-import sys
 import threading
 import time
 from collections import OrderedDict
@@ -57,6 +55,7 @@ from tyremodal.solver.rolling.speed import (
 from tyremodal.solver.static.equilibrium import solve_inflation, solve_loaded
 from tyremodal.solver.static.road_contact import patch_points
 
+from .child import run_child
 from .reduced import ReducedSource
 from .scene import ContactGeometry, TyreSurface, surface_for
 from .state import Check, Params, Superseded
@@ -446,8 +445,7 @@ class Engine:
     def _basis_in_child(self, params, preset, pressure, load, check: Check, progress) -> None:
         """Fill the disk cache from a child process; terminate it when the request goes stale.
 
-        A plain ``python -c`` child (not multiprocessing): it does not re-import the caller's
-        main module, and it can be killed at any point without harm (cache writes are atomic).
+        The child and its cancellation: :func:`tyremodal.explorer.gui.child.run_child`.
         """
         key = params.basis_key()
         spec = {
@@ -457,51 +455,24 @@ class Engine:
             "pressure": pressure,
             "load": load,
         }
-        code = (
-            "import json, sys; from tyremodal.explorer.gui.engine import _basis_child; "
-            "_basis_child(json.loads(sys.argv[1]))"
-        )
-        proc = subprocess.Popen(
-            [sys.executable, "-c", code, json.dumps(spec)],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        self.child = proc
         t0 = time.monotonic()
-        try:
-            while proc.poll() is None:
-                try:
-                    proc.wait(0.25)
-                except subprocess.TimeoutExpired:
-                    pass
-                if check.basis_stale(key):
-                    raise Superseded()
-                progress(
-                    None,
-                    f"computing the modal basis of {preset.name}: "
-                    f"{time.monotonic() - t0:.0f} s (Cancel stops it)",
-                )
-            out, err = proc.communicate(timeout=10)
-        finally:
-            if proc.poll() is None:
-                proc.terminate()
-                try:
-                    proc.wait(5)
-                except subprocess.TimeoutExpired:  # pragma: no cover - defensive
-                    proc.kill()
-                    proc.wait()
-        report = {}
-        for line in out.splitlines()[::-1]:
-            with contextlib.suppress(ValueError):
-                report = json.loads(line)
-                break
-        if report.get("status") != "ok":
-            tail = err.strip().splitlines()[-1:] if err else []
-            raise RuntimeError(
-                report.get("message")
-                or (tail[0] if tail else f"the basis computation ended with code {proc.returncode}")
+
+        def on_poll(_lines: list[str]) -> None:
+            if check.basis_stale(key):
+                raise Superseded()
+            progress(
+                None,
+                f"computing the modal basis of {preset.name}: "
+                f"{time.monotonic() - t0:.0f} s (Cancel stops it)",
             )
+
+        run_child(
+            "tyremodal.explorer.gui.engine:_basis_child",
+            spec,
+            on_poll=on_poll,
+            what="the basis computation",
+            owner=self,
+        )
 
     def _mesh(self, preset):
         k = ("mesh", preset.kind, preset.source or preset.name, repr(preset))

@@ -15,17 +15,17 @@ whether they are within their limits; the GUI shows them
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import json
 import subprocess
-import sys
 import threading
 import time
 from collections import OrderedDict
 from collections.abc import Callable
 
 from tyremodal.solver.eigen.reduced import ReducedAnswer, ReducedModel, build_reduced, reduced_basis
+
+from .child import run_child
 
 __all__ = ["REDUCED_MAX_LOAD", "SAMPLE_MARGIN", "ReducedSource"]
 
@@ -161,63 +161,24 @@ class ReducedSource:
     def _build_in_child(self, spec: dict, name: str, check, progress: Progress) -> None:
         """Run the offline stage in a child process (it fills the disk cache; a cache hit there
         returns at once), showing its progress; terminate it when the request goes stale."""
-        code = (
-            "import json, sys; from tyremodal.explorer.gui.reduced import _reduced_child; "
-            "_reduced_child(json.loads(sys.argv[1]))"
-        )
-        proc = subprocess.Popen(
-            [sys.executable, "-c", code, json.dumps(spec)],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        self.child = proc
-        lines: list[str] = []
-        errors: list[str] = []
-        readers = [
-            threading.Thread(target=lambda: lines.extend(proc.stdout), daemon=True),
-            threading.Thread(target=lambda: errors.extend(proc.stderr), daemon=True),
-        ]
-        for r in readers:
-            r.start()
         t0 = time.monotonic()
-        try:
-            while proc.poll() is None:
-                with contextlib.suppress(subprocess.TimeoutExpired):
-                    proc.wait(0.25)
-                check()
-                last = next(
-                    (
-                        json.loads(x)["progress"]
-                        for x in reversed(lines)
-                        if x.startswith('{"progress"')
-                    ),
-                    "starting",
-                )
-                progress(
-                    None,
-                    f"offline stage of the reduced model of {name} (once, then cached): {last}, "
-                    f"{time.monotonic() - t0:.0f} s (Cancel stops it)",
-                )
-        finally:
-            if proc.poll() is None:
-                proc.terminate()
-                try:
-                    proc.wait(5)
-                except subprocess.TimeoutExpired:  # pragma: no cover - defensive
-                    proc.kill()
-                    proc.wait()
-        for r in readers:
-            r.join(5)
-        report: dict = {}
-        for line in reversed(lines):
-            with contextlib.suppress(ValueError):
-                report = json.loads(line)
-                if "status" in report:
-                    break
-        if report.get("status") != "ok":
-            raise RuntimeError(
-                report.get("message")
-                or (errors[-1].strip() if errors else None)
-                or f"the offline stage ended with code {proc.returncode}"
+
+        def on_poll(lines: list[str]) -> None:
+            check()
+            last = next(
+                (json.loads(x)["progress"] for x in reversed(lines) if x.startswith('{"progress"')),
+                "starting",
             )
+            progress(
+                None,
+                f"offline stage of the reduced model of {name} (once, then cached): {last}, "
+                f"{time.monotonic() - t0:.0f} s (Cancel stops it)",
+            )
+
+        run_child(
+            "tyremodal.explorer.gui.reduced:_reduced_child",
+            spec,
+            on_poll=on_poll,
+            what="the offline stage",
+            owner=self,
+        )
