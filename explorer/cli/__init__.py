@@ -17,9 +17,9 @@ from collections.abc import Sequence
 from tyremodal.solver.presets import PresetError, list_presets, load_preset
 from tyremodal.solver.static.equilibrium import ConvergenceError
 
-from .argtypes import OneLineParser, count
+from .argtypes import OneLineParser
 from .checks import UsageError, check_args
-from .common import load_model, positive_int, pressure_arg
+from .common import add_model_overrides, load_model, positive_int
 from .explore import add_explore_command
 from .export import add_export_command
 from .json_output import print_json
@@ -113,20 +113,8 @@ def build_parser() -> argparse.ArgumentParser:
         default=30,
         help="number of modes to compute, rigid-body modes included (default 30)",
     )
-    p.add_argument(
-        "--pressure",
-        type=pressure_arg(),
-        default=None,
-        help="inflation pressure in Pa (default: the preset's)",
-    )
-    p.add_argument(
-        "--circumferential-elements",
-        type=count("--circumferential-elements", low=8, high=4000),
-        default=None,
-        help="override the mesh density around the tyre",
-    )
+    add_model_overrides(p)
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    p.add_argument("--no-cache", action="store_true", help="recompute, do not use the disk cache")
     add_load_arguments(p, required=False)
     add_reduced_argument(p)
     p.add_argument(

@@ -71,3 +71,23 @@ def load_model(args: argparse.Namespace) -> RingPreset | TorusPreset:
     if getattr(args, "circumferential_elements", None) is not None:
         changes["circumferential_elements"] = args.circumferential_elements
     return preset.with_options(**changes) if changes else preset
+
+
+def add_model_overrides(p: argparse.ArgumentParser) -> None:
+    """The options every model command shares: ``--pressure`` (Pa), ``--circumferential-elements``
+    (8–4000) and ``--no-cache`` (read by :func:`load_model` and the pipeline)."""
+    from .argtypes import count
+
+    p.add_argument(
+        "--pressure",
+        type=pressure_arg(),
+        default=None,
+        help="inflation pressure in Pa (default: the preset's)",
+    )
+    p.add_argument(
+        "--circumferential-elements",
+        type=count("--circumferential-elements", low=8, high=4000),
+        default=None,
+        help="override the mesh density around the tyre",
+    )
+    p.add_argument("--no-cache", action="store_true", help="recompute, do not use the disk cache")

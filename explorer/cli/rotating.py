@@ -35,7 +35,7 @@ import time
 import numpy as np
 
 from .argtypes import count, number, output_file
-from .common import MAX_FREQUENCY_HZ, damping_ratio_arg, pressure_arg
+from .common import MAX_FREQUENCY_HZ, add_model_overrides, damping_ratio_arg
 from .json_output import print_json
 from .outputs import add_output_options, write_outputs
 from .progress import StepBar
@@ -229,19 +229,7 @@ def add_common_options(p: argparse.ArgumentParser, *, damping_default: float) ->
         metavar="ZETA",
         help=f"modal damping ratio ζ of every mode (default {damping_default:g})",
     )
-    p.add_argument(
-        "--pressure",
-        type=pressure_arg(),
-        default=None,
-        help="inflation pressure in Pa (default: the preset's)",
-    )
-    p.add_argument(
-        "--circumferential-elements",
-        type=_count("--circumferential-elements", low=8, high=4000),
-        default=None,
-        help="override the mesh density around the tyre",
-    )
-    p.add_argument("--no-cache", action="store_true", help="recompute, do not use the disk cache")
+    add_model_overrides(p)
     p.add_argument(
         "--centrifugal",
         action=argparse.BooleanOptionalAction,
