@@ -6,7 +6,10 @@
    sector-sized problem per harmonic (:mod:`tyremodal.solver.eigen.cyclic`) and a Rayleigh–Ritz step
    on the original matrices (:func:`ritz_refine`);
 2. ``"mirror"`` when they commute with the reflection about the mid-plane (a tyre on a flat
-   road): the even and odd halves (:func:`mirror_eigsh`, :mod:`tyremodal.solver.eigen.mirror`);
+   road): the even and odd halves (:func:`mirror_eigsh`, :mod:`tyremodal.solver.eigen.mirror`),
+   each by block shift-invert Lanczos on a CHOLMOD factor (:mod:`tyremodal.solver.eigen.block`);
+   ``"mirror-arpack"`` is the same split solved by ARPACK with single SuperLU solves (the
+   previous default, kept for comparison);
 3. ``"splu"``: full-size shift-invert Lanczos (ARPACK) with SuperLU (MMD ordering on AᵀA + A,
    symmetric mode) as the operator (:func:`shift_invert_operator`).
 
@@ -28,6 +31,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..fe.assembly import factor_spd
+from ..fe.block_factor import factor_spd_blocks
+from .block import block_lanczos, inertia_check
 from .cyclic import cyclic_blocks, cyclic_modes, solve_axisymmetric
 from .mirror import MirrorSplit, mirror_split
 from .spectrum import lowest_over_groups
@@ -44,7 +49,7 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-METHODS = ("auto", "cyclic", "mirror", "splu", "cholespy", "scipy-default")
+METHODS = ("auto", "cyclic", "mirror", "mirror-arpack", "splu", "cholespy", "scipy-default")
 
 
 @dataclass(frozen=True, eq=False)
@@ -169,14 +174,33 @@ def ritz_refine(K: sp.spmatrix, M, vals: np.ndarray, vecs: np.ndarray, harmonic:
     return vals[order], out[:, order], harmonic[order]
 
 
-def mirror_eigsh(K, M, split: MirrorSplit, n_modes: int, *, sigma: float, tol: float):
+def mirror_eigsh(
+    K,
+    M,
+    split: MirrorSplit,
+    n_modes: int,
+    *,
+    sigma: float,
+    tol: float,
+    solver: str = "block",
+    verify: bool = False,
+):
     """The lowest modes from the mirror-even and mirror-odd halves
     (:mod:`tyremodal.solver.eigen.mirror`).
 
     Each half is solved for about 0.55 n modes by shift-invert Lanczos; a half whose highest
     computed eigenvalue lies below the global cut-off is solved again for more, so that no
     mode can be missing.
+
+    ``solver``: ``"block"`` (default) block shift-invert Lanczos on a CHOLMOD factor where
+    available (:func:`tyremodal.solver.eigen.block.block_lanczos`), ``"arpack"`` ARPACK with
+    single-vector SuperLU solves (the previous path, kept for the benchmarks' ratio).
+    ``verify``: after the solve, Sylvester's inertia of each half at a shift above the global
+    cut-off confirms that no mode below it is missing
+    (:func:`tyremodal.solver.eigen.block.inertia_check`; one extra factorisation per half).
     """
+    if solver not in ("block", "arpack"):
+        raise ValueError(f"unknown mirror solver {solver!r}: use 'block' or 'arpack'")
     parts = {}
     for name, q in split.halves():
         qt = sp.csr_matrix(q.T)
@@ -188,13 +212,18 @@ def mirror_eigsh(K, M, split: MirrorSplit, n_modes: int, *, sigma: float, tol: f
             "q": q,
             "K": kh,
             "M": mh,
-            "lu": factor_spd((kh - sigma * mh).tocsc()),
+            "lu": (factor_spd if solver == "arpack" else factor_spd_blocks)(
+                (kh - sigma * mh).tocsc()
+            ),
         }
 
     def solve(name, k):
         p = parts[name]
         if k >= p["K"].shape[0] - 1:  # a small half: all of it, dense
             return sla.eigh(p["K"].toarray(), p["M"].toarray())
+        if solver == "block":
+            r = block_lanczos(p["K"], p["M"], k, sigma=sigma, tol=tol, solve=p["lu"].solve)
+            return r.eigenvalues, r.vectors
         op = spla.LinearOperator(p["K"].shape, matvec=p["lu"].solve, matmat=p["lu"].solve)
         w, v = spla.eigsh(p["K"], k=k, M=p["M"], sigma=sigma, which="LM", OPinv=op, tol=tol)
         order = np.argsort(w)
@@ -211,6 +240,12 @@ def mirror_eigsh(K, M, split: MirrorSplit, n_modes: int, *, sigma: float, tol: f
     vals = np.concatenate([found[name][0] for name in parts])
     vecs = np.hstack([parts[name]["q"] @ found[name][1] for name in parts])
     order = np.argsort(vals, kind="stable")[:n_modes]
+    if verify:
+        cut = float(vals[order[-1]])
+        for name, p in parts.items():
+            lam = found[name][0]
+            if lam.size < p["K"].shape[0]:  # a half solved in full has nothing to miss
+                inertia_check(p["K"], p["M"], lam, above=min(cut, float(lam[-1])))
     even = parts["symmetric"]
 
     def even_solve(b: np.ndarray) -> np.ndarray:
@@ -228,7 +263,15 @@ def mirror_eigsh(K, M, split: MirrorSplit, n_modes: int, *, sigma: float, tol: f
 
 
 def solve_eigen(
-    model, K: sp.spmatrix, M: sp.spmatrix, n_modes: int, *, method: str, sigma: float, tol: float
+    model,
+    K: sp.spmatrix,
+    M: sp.spmatrix,
+    n_modes: int,
+    *,
+    method: str,
+    sigma: float,
+    tol: float,
+    verify: bool = False,
 ) -> EigenSolution:
     """The ``n_modes`` lowest eigenpairs of free-DOF K, M by ``method`` (see module docstring).
 
@@ -252,10 +295,12 @@ def solve_eigen(
         method = "mirror" if blocks is None and method == "auto" else method
         method = "cyclic" if blocks is not None else method
     split = None
+    half_solver = "arpack" if method == "mirror-arpack" else "block"
+    method = "mirror" if method == "mirror-arpack" else method
     if method == "mirror":
         split = mirror_split(model)
         if split is None or not (split.decouples(K) and split.decouples(M)):
-            if requested == "mirror":
+            if requested in ("mirror", "mirror-arpack"):
                 raise ValueError(
                     f"method 'mirror': {model.name} in this state is not mirror symmetric "
                     "(mesh, constraints or load); use method='splu'"
@@ -269,7 +314,9 @@ def solve_eigen(
             return solve_axisymmetric(blocks, b)
 
     elif method == "mirror":
-        vals, vecs, static_solve = mirror_eigsh(K, M, split, n_modes, sigma=sigma, tol=tol)
+        vals, vecs, static_solve = mirror_eigsh(
+            K, M, split, n_modes, sigma=sigma, tol=tol, solver=half_solver, verify=verify
+        )
     elif method == "scipy-default":
         vals, vecs = spla.eigsh(K, k=n_modes, M=M, sigma=sigma, which="LM", tol=tol)
     else:

@@ -548,6 +548,7 @@ def compute_modes(
     sigma: float | None = None,
     tol: float = 1e-10,
     with_road: bool = False,
+    verify: bool = False,
 ) -> ModalBasis:
     """Lowest modes of a model about a static state.
 
@@ -560,7 +561,7 @@ def compute_modes(
         (the reference state when the preset has no pressure).
     n_modes : int
         Number of modes, rigid-body modes included.
-    method : {"auto", "cyclic", "mirror", "splu", "cholespy", "scipy-default"}
+    method : {"auto", "cyclic", "mirror", "mirror-arpack", "splu", "cholespy", "scipy-default"}
         ``"auto"`` (default): ``"cyclic"`` when the model and its state are cyclically symmetric
         (uniform mesh, no road; checked on the matrices, see :mod:`tyremodal.solver.eigen.cyclic`),
         else ``"mirror"`` when they are mirror symmetric (a loaded tyre on a flat road, see
@@ -582,6 +583,10 @@ def compute_modes(
         Put the linearised road springs of a loaded state into the eigenproblem (the thesis's
         chapter-4 "tyre on the road" modes). Off by default: the structural basis excludes them
         and the frequency-domain and transient models add the road explicitly.
+    verify : bool
+        ``"mirror"`` only: confirm by Sylvester's law of inertia that no mode below the highest
+        returned one is missing (one extra factorisation per half; raises
+        :class:`tyremodal.solver.eigen.block.MissedModesError` otherwise).
     """
     if n_modes < 1:
         raise ValueError(f"n_modes = {n_modes} must be >= 1")
@@ -605,7 +610,7 @@ def compute_modes(
         diag_ratio = np.median(K.diagonal() / M.diagonal())
         sigma = -1e-6 * diag_ratio
     t1 = time.perf_counter()
-    sol = solve_eigen(model, K, M, n_modes, method=method, sigma=sigma, tol=tol)
+    sol = solve_eigen(model, K, M, n_modes, method=method, sigma=sigma, tol=tol, verify=verify)
     vals, vecs, method = sol.eigenvalues, sol.vectors, sol.method
     t_eig = time.perf_counter() - t1
     order = np.argsort(vals, kind="stable")
