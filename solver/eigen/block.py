@@ -146,14 +146,15 @@ def block_lanczos(
         Convergence: the Ritz pair's residual ``‖A x − θ x‖_M ≤ tol · θ`` (ARPACK's criterion
         on the shift-inverted operator A).
     block : int, optional
-        Block size b; default ``clip(k // 6, 8, 24)``.
+        Block size b; default ``clip(k // 8, 4, 16)``.
     solve : callable, optional
         ``B -> (K − σM)⁻¹ B`` for blocks B (n, b); default a factorisation by
         :func:`tyremodal.solver.fe.block_factor.factor_spd_blocks` (``backend``).
     backend : {"auto", "cholmod", "superlu"}
         See :func:`tyremodal.solver.fe.block_factor.factor_spd_blocks`.
     max_dim : int, optional
-        Largest Krylov basis; default ``min(n, 4k + 4b)``. Not converged by then: ARPACK
+        Largest Krylov basis; default ``min(n, max(4k + 4b, k + 200))`` (measured need:
+        k + 60 … k + 140 for k ≤ 60, 3k for k = 116). Not converged by then: ARPACK
         (``scipy.sparse.linalg.eigsh``) with the same operator finishes the job (logged).
     seed : int
         Seed of the random start block.
@@ -190,9 +191,9 @@ def block_lanczos(
 
 def _block_lanczos(K, M, k, *, sigma, tol, block, solve, backend, max_dim, seed, verify):
     n = K.shape[0]
-    b = int(block) if block is not None else int(np.clip(k // 6, 8, 24))
+    b = int(block) if block is not None else int(np.clip(k // 8, 4, 16))
     b = max(1, min(b, n))
-    cap = int(min(n, max_dim if max_dim is not None else 4 * k + 4 * b))
+    cap = int(min(n, max_dim if max_dim is not None else max(4 * k + 4 * b, k + 200)))
     cap = max(cap, min(n, k + b))
     name = "given"
     if solve is None:

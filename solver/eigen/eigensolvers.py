@@ -70,6 +70,8 @@ class EigenSolution:
         ``b -> K⁻¹ b`` on the free DOFs for a load with the matrices' symmetry (axisymmetric for
         ``"cyclic"``: one sector; mirror-even for ``"mirror"``: conjugate gradients on the even
         half preconditioned by its shifted factorisation), reusing the solve's set-up.
+    parity : ndarray of int or None
+        Mirror parity of each mode, +1 even, −1 odd (``"mirror"`` only).
     """
 
     eigenvalues: np.ndarray
@@ -77,6 +79,7 @@ class EigenSolution:
     method: str
     harmonic: np.ndarray | None = None
     static_solve: Callable[[np.ndarray], np.ndarray] | None = None
+    parity: np.ndarray | None = None
 
 
 def shift_invert_operator(A: sp.csc_matrix, method: str):
@@ -198,6 +201,9 @@ def mirror_eigsh(
     ``verify``: after the solve, Sylvester's inertia of each half at a shift above the global
     cut-off confirms that no mode below it is missing
     (:func:`tyremodal.solver.eigen.block.inertia_check`; one extra factorisation per half).
+
+    Returns the eigenvalues (ascending), the vectors on the free DOFs, the even-half static
+    solve (``even_solve`` below) and the mirror parity of each mode (+1 even, −1 odd).
     """
     if solver not in ("block", "arpack"):
         raise ValueError(f"unknown mirror solver {solver!r}: use 'block' or 'arpack'")
@@ -240,6 +246,8 @@ def mirror_eigsh(
     vals = np.concatenate([found[name][0] for name in parts])
     vecs = np.hstack([parts[name]["q"] @ found[name][1] for name in parts])
     order = np.argsort(vals, kind="stable")[:n_modes]
+    sign = {"symmetric": 1, "antisymmetric": -1}
+    parity = np.concatenate([np.full(found[name][0].size, sign[name]) for name in parts])[order]
     if verify:
         cut = float(vals[order[-1]])
         for name, p in parts.items():
@@ -259,7 +267,7 @@ def mirror_eigsh(
             x = factor_spd(even["K"]).solve(bh)
         return q @ x
 
-    return vals[order], vecs[:, order], even_solve
+    return vals[order], vecs[:, order], even_solve, parity
 
 
 def solve_eigen(
@@ -281,7 +289,7 @@ def solve_eigen(
         An unknown method, or ``"cyclic"`` / ``"mirror"`` requested where the matrices lack
         that symmetry.
     """
-    harmonic = blocks = static_solve = None
+    harmonic = blocks = static_solve = parity = None
     requested = method
     if method not in METHODS:
         raise ValueError(f"unknown eigen method {method!r}: use one of {', '.join(METHODS)}")
@@ -314,7 +322,7 @@ def solve_eigen(
             return solve_axisymmetric(blocks, b)
 
     elif method == "mirror":
-        vals, vecs, static_solve = mirror_eigsh(
+        vals, vecs, static_solve, parity = mirror_eigsh(
             K, M, split, n_modes, sigma=sigma, tol=tol, solver=half_solver, verify=verify
         )
     elif method == "scipy-default":
@@ -330,4 +338,5 @@ def solve_eigen(
         method=method,
         harmonic=harmonic,
         static_solve=static_solve,
+        parity=parity,
     )

@@ -48,6 +48,7 @@ __all__ = [
     "compute_modes",
     "label_modes",
     "mac",
+    "modal_basis",
 ]
 
 log = logging.getLogger(__name__)
@@ -302,6 +303,40 @@ def mac(a: np.ndarray, b: np.ndarray, m: sp.spmatrix | np.ndarray | None = None)
     return np.abs(cross) ** 2 / np.outer(na, nb)
 
 
+def modal_basis(model: FEModel, omega: np.ndarray, shapes: np.ndarray, **fields) -> ModalBasis:
+    """A :class:`ModalBasis` of ``model``'s modes, the fields that follow from the model filled in.
+
+    The preset name, node coordinates, free DOFs and tread line come from ``model``; the wave
+    number and direction of each mode from :func:`label_model_modes`; the rigid-body flag from
+    f = ω/2π < :data:`RIGID_BODY_HZ`. Used by :func:`compute_modes` and the reduced model's
+    online stage (:func:`tyremodal.solver.eigen.reduced.reduced_basis`).
+
+    Parameters
+    ----------
+    model : FEModel
+    omega : ndarray, shape (m,)
+        Angular frequencies ω (rad/s), ascending.
+    shapes : ndarray, shape (ndof, m)
+        Mass-normalised shapes on all DOFs of ``model``.
+    **fields
+        The other :class:`ModalBasis` fields (state, operators, road, info).
+    """
+    n, direction = label_model_modes(model, shapes)
+    return ModalBasis(
+        model=model.name,
+        omega=omega,
+        shapes=shapes,
+        coords=model.coords,
+        free_dofs=model.free_dofs,
+        n=n,
+        direction=direction,
+        rigid=omega / (2 * np.pi) < RIGID_BODY_HZ,
+        tread_nodes=model.tread_nodes,
+        tread_beta=model.tread_beta,
+        **fields,
+    )
+
+
 def cylindrical_components(coords: np.ndarray, shapes: np.ndarray) -> np.ndarray:
     """Cylindrical components (r, θ, z) of nodal vectors, shape (3, nnodes, nmodes)."""
     dim = coords.shape[1]
@@ -436,14 +471,41 @@ def centrifugal_geometric(
     return model.pattern.assemble(geometric_matrices(model.quad, model.material, stress / scale))
 
 
+def _project(phi: np.ndarray, xphi: np.ndarray, parity: np.ndarray | None) -> np.ndarray:
+    """Φᵀ(XΦ) (m × m); block-diagonal by ``parity`` when X is checked not to couple the groups
+    (|φ_oᵀ X φ_e| ≤ 1e-11 ‖φ_o‖‖Xφ_e‖ on random combinations, both ways)."""
+    if parity is None:
+        return phi.T @ xphi
+    groups = [np.flatnonzero(parity == s) for s in (1, -1)]
+    if min(g.size for g in groups) == 0:
+        return phi.T @ xphi
+    rng = np.random.default_rng(0)
+    for a, b in (groups, groups[::-1]):
+        xa = xphi[:, a] @ rng.standard_normal(a.size)
+        pb = phi[:, b] @ rng.standard_normal(b.size)
+        if abs(pb @ xa) > 1e-11 * np.linalg.norm(pb) * np.linalg.norm(xa):
+            return phi.T @ xphi  # X couples the parities: the full product
+    out = np.zeros((phi.shape[1], phi.shape[1]))
+    for g in groups:
+        out[np.ix_(g, g)] = phi[:, g].T @ xphi[:, g]
+    return out
+
+
 def project_rotating_operators(
     model: FEModel,
     state: Equilibrium,
     shapes: np.ndarray,
     *,
     static_solve: Callable[[np.ndarray], np.ndarray] | None = None,
+    parity: np.ndarray | None = None,
 ) -> tuple[RotatingOperators, np.ndarray | None]:
     """Projected Eulerian operators and hub-force rows of a basis, and its rolling load.
+
+    With ``parity`` (the mirror parity ±1 of each mode, from the ``"mirror"`` eigen-solve) the
+    dense projections ΦᵀXΦ are formed block by block: B, W̃, M(e_z×) and K_σ of a mirror-symmetric
+    state map even fields to even and odd to odd, so the even–odd blocks are zero and half the
+    flops of the products go (checked on random combinations of each pair of groups; where the
+    check fails the full product is formed).
 
     Parameters
     ----------
@@ -454,6 +516,8 @@ def project_rotating_operators(
         Mode shapes on all DOFs.
     static_solve : callable, optional
         See :func:`centrifugal_geometric`.
+    parity : ndarray of ±1, shape (m,), optional
+        Mirror parity of each mode (see above).
 
     Returns
     -------
@@ -466,8 +530,12 @@ def project_rotating_operators(
     E = spin_operator(model.ndof, model.dim)
     M = model.mass
     phi = shapes
-    convective = phi.T @ (B @ phi)
-    convective2 = phi.T @ (Wt @ phi)
+
+    def project(X):
+        return _project(phi, X @ phi, parity)
+
+    convective = project(B)
+    convective2 = project(Wt)
     if model.fixed_dofs.size:  # clamped rim: minus the reactions at the clamped DOFs
         S = component_sum(model.dim, model.ndof, model.fixed_dofs)
         rows = [-((S @ A) @ phi) for A in (state.tangent, M, B, Wt)]  # S A: a few rows
@@ -476,9 +544,9 @@ def project_rotating_operators(
         zero = np.zeros((model.dim, phi.shape[1]))
         rows = [S @ (model.foundation @ phi), zero, zero, zero]
     kg = centrifugal_geometric(model, state, static_solve=static_solve)
-    cent = phi.T @ (kg @ phi)
+    cent = project(kg)
     operators = RotatingOperators(
-        spin=phi.T @ (mass_operator(M, model.dim) @ (E @ phi)),
+        spin=_project(phi, mass_operator(M, model.dim) @ (E @ phi), parity),
         convective=0.5 * (convective - convective.T),
         convective2=0.5 * (convective2 + convective2.T),
         centrifugal=0.5 * (cent + cent.T),
@@ -618,24 +686,19 @@ def compute_modes(
     # mass-normalise exactly (ARPACK's M-orthonormality is to its tolerance)
     vecs = vecs / np.sqrt(np.einsum("ij,ij->j", vecs, M @ vecs))
     omega = np.sqrt(np.clip(vals, 0.0, None))
-    rigid = omega / (2 * np.pi) < RIGID_BODY_HZ
     shapes = model.expand(vecs)
-    n, direction = label_model_modes(model, shapes)
     ops, rolling_load = project_rotating_operators(
-        model, state, shapes, static_solve=sol.static_solve
+        model,
+        state,
+        shapes,
+        static_solve=sol.static_solve,
+        parity=None if sol.parity is None else sol.parity[order],
     )
     log.info("modes of %s: %d DOF, eigen %.2f s", model.name, nfree, t_eig)
-    return ModalBasis(
-        model=model.name,
-        omega=omega,
-        shapes=shapes,
-        coords=model.coords,
-        free_dofs=model.free_dofs,
-        n=n,
-        direction=direction,
-        rigid=rigid,
-        tread_nodes=model.tread_nodes,
-        tread_beta=model.tread_beta,
+    return modal_basis(
+        model,
+        omega,
+        shapes,
         pressure=state.pressure,
         static_displacement=state.displacement.copy(),
         road_height=None if state.contact is None else float(state.contact.road_height),

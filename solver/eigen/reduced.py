@@ -58,7 +58,7 @@ from .modes import (
     centrifugal_geometric,
     component_sum,
     compute_modes,
-    label_model_modes,
+    modal_basis,
 )
 
 __all__ = [
@@ -778,20 +778,11 @@ def _reduced_basis(rm: ReducedModel, *, load: float, pressure: float | None, n_m
         footprint_area=float((road.area * width)[g > 0].sum()),
         max_pressure=float(pressures.max()) if pressures.size else 0.0,
     )
-    n_lab, direction = label_model_modes(model, shapes)
     trusted = not reasons
-    seconds = time.perf_counter() - t_start
-    basis = ModalBasis(
-        model=model.name,
-        omega=omega,
-        shapes=shapes,
-        coords=model.coords,
-        free_dofs=model.free_dofs,
-        n=n_lab,
-        direction=direction,
-        rigid=rigid,
-        tread_nodes=model.tread_nodes,
-        tread_beta=model.tread_beta,
+    basis = modal_basis(
+        model,
+        omega,
+        shapes,
         pressure=p,
         rotating=RotatingOperators(
             spin=spin,
@@ -827,9 +818,10 @@ def _reduced_basis(rm: ReducedModel, *, load: float, pressure: float | None, n_m
             "reduced_loads": rm.loads.tolist(),
             "reduced_pressures": rm.pressures.tolist(),
             "ritz_dimension": int(Q.shape[1]),
-            "online_seconds": seconds,
         },
     )
+    seconds = time.perf_counter() - t_start
+    basis.info["online_seconds"] = seconds
     return ReducedAnswer(
         basis=basis,
         load=float(load),

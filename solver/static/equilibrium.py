@@ -712,7 +712,11 @@ class _Newton:
             _, K_T, _, _ = pressure_state(model, run.u, run.pressure)
             K_all = K_T + res.K_c + model.foundation
             A = model.restrict(K_all if run.w_spin is None else K_all - run.w_spin)
-            A = 0.5 * (A + A.T.tocsr())
+            if run.pressure != 0.0 and model.pressure_surface is not None:
+                # the follower-pressure stiffness is not symmetric; without it the tangent is
+                # symmetric up to round-off and forming A + Aᵀ (two passes over 16 M non-zeros
+                # on the seed torus, 0.25 s per iteration) is skipped
+                A = 0.5 * (A + A.T.tocsr())
             self.linear.update(A)  # the even half when mirror symmetric
             self.lu, self.lu_active = self.linear, res.active.copy()
         return self.lu
