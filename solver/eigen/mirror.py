@@ -25,6 +25,7 @@ import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
 from ..fe.assembly import factor_spd
+from ..fe.block_factor import factor_spd_blocks
 
 __all__ = [
     "MirrorSplit",
@@ -116,14 +117,16 @@ class SymmetricFactor:
     ``x = Q_s (Q_sᵀ A Q_s)⁻¹ Q_sᵀ b`` is exact when A does not couple the halves and b is even.
     The odd part of b is dropped: use it where b is even by the symmetry of the problem (a
     symmetric state's residual, a symmetric load), so that its odd part is round-off; callers
-    that iterate check the full residual, which exposes any misuse.
+    that iterate check the full residual, which exposes any misuse. ``blocks=True`` factorises
+    for many right-hand sides at once (:func:`tyremodal.solver.fe.block_factor.factor_spd_blocks`).
     """
 
-    def __init__(self, a: sp.spmatrix, split: MirrorSplit):
+    def __init__(self, a: sp.spmatrix, split: MirrorSplit, *, blocks: bool = False):
         self._a = a
         self._split = split
         q = split.symmetric
-        self._lu = factor_spd(split.symmetric_t @ sp.csr_matrix(a) @ q)
+        half = split.symmetric_t @ sp.csr_matrix(a) @ q
+        self._lu = factor_spd_blocks(half) if blocks else factor_spd(half)
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         q = self._split.symmetric
@@ -136,9 +139,11 @@ def split_for_solves(model) -> MirrorSplit | None:
     return mirror_split(model) if model.free_dofs.size >= MIN_DOF else None
 
 
-def factor_mirror(a: sp.spmatrix, split: MirrorSplit | None):
+def factor_mirror(a: sp.spmatrix, split: MirrorSplit | None, *, blocks: bool = False):
     """:class:`SymmetricFactor` of A when ``split`` is given and A decouples the halves, else
-    the full SPD factorisation (:func:`tyremodal.solver.fe.assembly.factor_spd`)."""
+    the full SPD factorisation (:func:`tyremodal.solver.fe.assembly.factor_spd`; with
+    ``blocks=True`` :func:`tyremodal.solver.fe.block_factor.factor_spd_blocks`, for solves with
+    many right-hand sides)."""
     if split is not None and split.decouples(a):
-        return SymmetricFactor(a, split)
-    return factor_spd(a)
+        return SymmetricFactor(a, split, blocks=blocks)
+    return factor_spd_blocks(a) if blocks else factor_spd(a)

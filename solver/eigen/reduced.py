@@ -351,7 +351,8 @@ def _offline(
                 st = solve_loaded(model, load=float(F), pressure=float(p))
             b = compute_modes(model, st, n_modes=n_modes)
             uc = np.zeros(model.ndof)
-            lu = factor_mirror(sp.csc_matrix(model.restrict(st.tangent)), split)
+            # the patch's correction vectors are ~100 right-hand sides: a block factor
+            lu = factor_mirror(sp.csc_matrix(model.restrict(st.tangent)), split, blocks=True)
             uc[free] = lu.solve(f_cent)
             if F > 0 and corrections:
                 corrections_u.append(_contact_corrections(model, st, lu))
