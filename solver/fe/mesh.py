@@ -51,12 +51,19 @@ class StructuredMesh:
         torus ``grid[J, I, K]`` (J around, I along the section arc, K through the wall).
     beta : ndarray, shape (nJ,)
         Angle of each circumferential lattice line (rad).
+    cells : ndarray of int, shape (nel, nen), or None
+        An imported mesh of elements scikit-fem has no isoparametric mesh for (C3D8, C3D20,
+        C3D10; ``skfem_mesh`` is then None): node indices per element in the Abaqus order.
+    cell_type : str
+        The meshio/VTK cell type of ``cells`` ("hexahedron", "hexahedron20", "tetra10").
     """
 
     skfem_mesh: object
     coords: np.ndarray
     grid: np.ndarray
     beta: np.ndarray
+    cells: np.ndarray | None = None
+    cell_type: str = ""
 
     @property
     def dim(self) -> int:

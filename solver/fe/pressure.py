@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .shape1d import gauss, lagrange2, quad9_rule
+from .shape1d import gauss, lagrange2
+from .solid_elements import surface_rule
 
 __all__ = ["PressureSurface", "pressure_force_and_stiffness"]
 
@@ -27,7 +28,8 @@ class PressureSurface:
     ----------
     nodes : ndarray, shape (nel, 3) for curves or (nel, 9) for surfaces
         Node indices; surfaces are 3×3 tensor-ordered ``nodes[:, 3*a + b]`` (a along the first
-        parameter, b along the second).
+        parameter, b along the second). An imported mesh of other elements has faces of 8, 6
+        or 4 nodes (:func:`tyremodal.solver.fe.solid_elements.surface_rule`).
     sign : ndarray, shape (nel,)
         ±1 so that the force points from the cavity into the wall.
     width : float
@@ -65,7 +67,7 @@ def _cross_matrix(v: np.ndarray) -> np.ndarray:
 
 
 def _surface(x: np.ndarray, surf: PressureSurface, p: float):
-    w, N, Nx, Ny = quad9_rule()
+    w, N, Nx, Ny = surface_rule(x.shape[1])  # 9-node faces: quad9_rule
     xs = np.einsum("qa,eai->eqi", Nx, x)
     ys = np.einsum("qa,eai->eqi", Ny, x)
     normal = np.cross(xs, ys)

@@ -23,7 +23,7 @@ import numpy as np
 from .inp_mesh import C3D27_NODES, InpDeck
 from .matrices import NodeTable
 
-__all__ = ["UPGRADABLE", "upgrade_to_c3d27"]
+__all__ = ["REDUCED", "UPGRADABLE", "reduce_c3d27", "upgrade_to_c3d27"]
 
 UPGRADABLE = {"C3D8": 8, "C3D20": 20}
 """Element types completed to C3D27 (name -> nodes per element). The reduced-integration
@@ -111,4 +111,42 @@ def upgrade_to_c3d27(deck: InpDeck) -> InpDeck:
         nsets=nsets,
         elsets=dict(deck.elsets),
         source=f"{deck.source} ({deck.element_type} completed to C3D27)",
+    )
+
+
+REDUCED = {"C3D20": 20, "C3D8": 8}
+"""Lower orders a C3D27 deck can be reduced to (its first 20 or 8 nodes, Abaqus order)."""
+
+
+def reduce_c3d27(deck: InpDeck, element: str) -> InpDeck:
+    """A C3D27 deck as C3D20 or C3D8 elements on the same nodes (the inverse of the completion).
+
+    Abaqus's C3D27 lists the C3D20 nodes first (corners 1-8, edges 9-20): C3D20 keeps those
+    and drops the face and centre nodes, C3D8 keeps the corners. The nodes no element uses any
+    more leave the node table and the node sets (a revolved CAX8 section becomes C3D20: the
+    serendipity element of the section's own family).
+    """
+    if deck.element_type != "C3D27":
+        raise ValueError(f"not a C3D27 deck: {deck.element_type}")
+    if element not in REDUCED:
+        raise ValueError(f"element {element!r} is not one of {', '.join(REDUCED)}")
+    conn = deck.connectivity[:, : REDUCED[element]]
+    keep = np.isin(deck.nodes.labels, conn)
+    nodes = NodeTable(
+        labels=deck.nodes.labels[keep], coords=deck.nodes.coords[keep], source=deck.nodes.source
+    )
+    kept = set(int(v) for v in nodes.labels)
+    nsets = {
+        name: np.array([v for v in lab if int(v) in kept], dtype=np.int64)
+        for name, lab in deck.nsets.items()
+    }
+    return InpDeck(
+        nodes=nodes,
+        element_type=element,
+        element_labels=deck.element_labels,
+        connectivity=np.ascontiguousarray(conn),
+        element_lines=deck.element_lines,
+        nsets=nsets,
+        elsets=dict(deck.elsets),
+        source=f"{deck.source} (as {element})",
     )

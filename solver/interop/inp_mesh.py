@@ -47,14 +47,24 @@ from .matrices import (
     tread_line,
 )
 
-__all__ = ["InpDeck", "SolidModel", "read_inp", "solid_basis", "solid_model", "write_inp_hex27"]
+__all__ = [
+    "InpDeck",
+    "SolidModel",
+    "element_materials",
+    "read_inp",
+    "solid_basis",
+    "solid_model",
+    "write_inp_hex27",
+]
 
 NODES_PER_TYPE = {
     "C3D27": 27, "CAX8": 8, "CAX8R": 8, "CAX4": 4, "CAX4R": 4, "C3D20": 20, "C3D8": 8,
+    "C3D10": 10,
 }  # fmt: skip
 """Element types read (name -> nodes per element): the 3D solids, and axisymmetric sections
 (:mod:`tyremodal.solver.interop.revolve` turns those into C3D27 solids, as
-:mod:`tyremodal.solver.interop.hex_upgrade` does the 8- and 20-node hexahedra)."""
+:mod:`tyremodal.solver.interop.hex_upgrade` does the 8- and 20-node hexahedra; those and the
+10-node tetrahedra are also computed natively, :mod:`tyremodal.solver.interop.native_solid`)."""
 
 # Abaqus C3D27 local node -> (ξ, η, ζ)
 C3D27_NODES = np.array(
@@ -295,7 +305,14 @@ class SolidModel:
     tread_facets : ndarray of int
         scikit-fem facet index of each tread face (``tread_faces`` rows).
     connectivity : ndarray of int, shape (nel, 27)
-        Our node indices per element in the file's (Abaqus C3D27) order.
+        Our node indices per element in the file's (Abaqus C3D27) order; (nel, nen) for a
+        native C3D8/C3D20/C3D10 model.
+    boundary : BoundaryFaces or None
+        A native model's boundary faces
+        (:class:`tyremodal.solver.interop.native_solid.BoundaryFaces`); None for C3D27, whose
+        faces are scikit-fem's facets.
+    element : str
+        The element computed: "C3D27", or the native type.
     """
 
     mesh: StructuredMesh
@@ -315,6 +332,8 @@ class SolidModel:
     material_set: MaterialSet | None = None
     tread_facets: np.ndarray | None = None
     connectivity: np.ndarray | None = None
+    boundary: object | None = None
+    element: str = "C3D27"
 
     @property
     def coords(self) -> np.ndarray:
@@ -389,6 +408,47 @@ def _check_node_order(deck: InpDeck, skm) -> None:
         )
 
 
+def element_materials(
+    deck: InpDeck, materials: Mapping[str, Material], rim: str
+) -> tuple[tuple, np.ndarray]:
+    """The material sets' names (upper-case) and the index of each element's material.
+
+    Raises
+    ------
+    InteropError
+        No materials, a material or rim set that does not exist, an element in two or in none
+        of the material sets.
+    """
+    src = deck.source
+    if not materials:
+        raise InteropError(f"{src}: materials: give at least one element set -> Material")
+    names = tuple(k.upper() for k in materials)
+    for name in (*names, rim.upper()):
+        book = deck.nsets if name == rim.upper() else deck.elsets
+        kind = "*NSET" if name == rim.upper() else "*ELSET"
+        if name not in book:
+            have = ", ".join(sorted(book)) or "none"
+            raise InteropError(f"{src}: {kind} {name} does not exist (the file has: {have})")
+    el_pos = {int(k): i for i, k in enumerate(deck.element_labels)}
+    mat_of = -np.ones(deck.element_labels.size, dtype=np.int64)
+    for m, name in enumerate(names):
+        idx = np.array([el_pos[int(k)] for k in deck.elsets[name]], dtype=np.int64)
+        twice = idx[mat_of[idx] >= 0]
+        if twice.size:
+            raise InteropError(
+                f"{src}: element {deck.element_labels[twice[0]]} is in material sets "
+                f"{names[mat_of[twice[0]]]} and {name}"
+            )
+        mat_of[idx] = m
+    if (mat_of < 0).any():
+        e = int(np.flatnonzero(mat_of < 0)[0])
+        raise InteropError(
+            f"{src}, line {deck.element_lines[e]}: element {deck.element_labels[e]} is in none "
+            f"of the material sets {', '.join(names)}"
+        )
+    return names, mat_of
+
+
 def solid_model(
     path_or_deck: str | Path | InpDeck,
     *,
@@ -418,9 +478,13 @@ def solid_model(
     deck = path_or_deck if isinstance(path_or_deck, InpDeck) else read_inp(path_or_deck)
     src = deck.source
     if deck.element_type.startswith("C3D") and deck.element_type != "C3D27":
+        hint = "" if deck.element_type == "C3D10" else (
+            "complete them to C3D27 first (tyremodal.solver.interop.hex_upgrade."
+            "upgrade_to_c3d27), or "
+        )  # fmt: skip
         raise InteropError(
-            f"{src}: {deck.element_type} elements: complete them to C3D27 first "
-            "(tyremodal.solver.interop.hex_upgrade.upgrade_to_c3d27)"
+            f"{src}: {deck.element_type} elements: {hint}compute them natively "
+            "(tyremodal.solver.interop.native_solid.native_solid_model)"
         )
     if deck.element_type != "C3D27":
         raise InteropError(
@@ -429,32 +493,7 @@ def solid_model(
         )
     if deck.nodes.dim != 3:
         raise InteropError(f"{src}: a solid mesh needs 3 coordinates per node")
-    if not materials:
-        raise InteropError(f"{src}: materials: give at least one element set -> Material")
-    names = tuple(k.upper() for k in materials)
-    for name in (*names, rim.upper()):
-        book = deck.nsets if name == rim.upper() else deck.elsets
-        kind = "*NSET" if name == rim.upper() else "*ELSET"
-        if name not in book:
-            have = ", ".join(sorted(book)) or "none"
-            raise InteropError(f"{src}: {kind} {name} does not exist (the file has: {have})")
-    el_pos = {int(k): i for i, k in enumerate(deck.element_labels)}
-    mat_of = -np.ones(deck.element_labels.size, dtype=np.int64)
-    for m, name in enumerate(names):
-        idx = np.array([el_pos[int(k)] for k in deck.elsets[name]], dtype=np.int64)
-        twice = idx[mat_of[idx] >= 0]
-        if twice.size:
-            raise InteropError(
-                f"{src}: element {deck.element_labels[twice[0]]} is in material sets "
-                f"{names[mat_of[twice[0]]]} and {name}"
-            )
-        mat_of[idx] = m
-    if (mat_of < 0).any():
-        e = int(np.flatnonzero(mat_of < 0)[0])
-        raise InteropError(
-            f"{src}, line {deck.element_lines[e]}: element {deck.element_labels[e]} is in none "
-            f"of the material sets {', '.join(names)}"
-        )
+    names, mat_of = element_materials(deck, materials, rim)
     rot, c = axle_frame(axis, centre, 3)
     coords_all = (deck.nodes.coords - c) @ rot.T
     skm, node_of_dof, used = _skfem_mesh(deck, coords_all)

@@ -11,6 +11,7 @@ into one (:mod:`tyremodal.solver.interop.revolve`), and what the mesh alone does
     [mesh]
     mesh_file = "../sections/passenger-205-55r16.inp"  # relative to this file's folder
     revolve_elements = 16       # a 2D section: elements around; omit for a 3D deck
+    element = "upgrade27"       # or "native": C3D8/C3D20 (revolved: CAX4/CAX8) kept as they are
     rim_set = "BEAD"            # node set clamped to the rim (all components)
     pressure_set = "INNER"      # node set of the cavity wall: its boundary faces carry p
     tread_set = "TREAD_NODES"   # optional: node set of the tread faces (default: found)
@@ -54,7 +55,7 @@ import functools
 import hashlib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import scipy.sparse as sp
@@ -63,6 +64,7 @@ from pydantic import Field, Strict, ValidationError
 from ..fe.elasticity import Material
 from ..fe.model import FEModel
 from ..fe.pressure import PressureSurface
+from ..fe.solid_elements import ELEMENTS
 from ..presets import (
     Inflation,
     ModelTable,
@@ -74,9 +76,10 @@ from ..presets import (
     quantity,
     register_preset_kind,
 )
-from .hex_upgrade import UPGRADABLE, upgrade_to_c3d27
+from .hex_upgrade import UPGRADABLE, reduce_c3d27, upgrade_to_c3d27
 from .inp_mesh import InpDeck, boundary_facets_within, facet_patches, read_inp, solid_model
 from .matrices import InteropError, axle_frame, tread_line
+from .native_solid import NATIVE, native_solid_model, pressure_sign
 from .revolve import revolve_section
 
 __all__ = ["MeshFile", "MeshPreset"]
@@ -92,6 +95,16 @@ class MeshTable(Table):
         int | None,
         quantity("", "elements around the axle of a revolved CAX4/CAX8 section", ge=3, le=720),
     ] = None
+    element: Annotated[
+        Literal["upgrade27", "native"],
+        Field(
+            description=(
+                'hexahedra: "upgrade27" computes C3D8/C3D20 (and a revolved section) on 27-node '
+                'elements, "native" on the file\'s own (a revolved CAX8 as C3D20, CAX4 as C3D8); '
+                "C3D27 and C3D10 have one form"
+            )
+        ),
+    ] = "upgrade27"
     rim_set: Annotated[
         str, Field(min_length=1, description="node set clamped to the rim (all components)")
     ]
@@ -171,6 +184,9 @@ class MeshPreset:
         Axle direction and a point on it (m), in the file's coordinates.
     revolve_elements : int or None
         Elements around the axle for a revolved section; None for a 3D deck.
+    element : str
+        "upgrade27" (C3D8/C3D20 and revolved sections on 27-node hexahedra) or "native" (the
+        file's element, :mod:`tyremodal.solver.interop.native_solid`).
     pressure : float
         Inflation pressure (Pa).
     road_stiffness : float
@@ -194,6 +210,7 @@ class MeshPreset:
     axis: tuple = _toml("mesh.axis", default=(0.0, 0.0, 1.0))
     centre: tuple = _toml("mesh.centre_m", default=(0.0, 0.0, 0.0))
     revolve_elements: int | None = _toml("mesh.revolve_elements", default=None)
+    element: str = _toml("mesh.element", default="upgrade27")
     pressure: float = _toml("inflation.pressure_pa", default=0.0)
     road_stiffness: float = _toml("road.bed_stiffness_n_m3", default=1.0e8)
     nodes: int = 0
@@ -265,8 +282,9 @@ class MeshPreset:
 
 
 @functools.lru_cache(maxsize=8)
-def _deck(path: str, sha: str, revolve: int) -> InpDeck:
-    """The (revolved) deck; cached by the file's hash, so an edited file is read again."""
+def _deck(path: str, sha: str, revolve: int, element: str = "upgrade27") -> InpDeck:
+    """The (revolved) deck on the elements computed; cached by the file's hash, so an edited
+    file is read again."""
     deck = read_inp(path)
     if deck.element_type.startswith("CAX"):
         if not revolve:
@@ -274,13 +292,16 @@ def _deck(path: str, sha: str, revolve: int) -> InpDeck:
                 f"{path}: {deck.element_type} elements are an axisymmetric section: give "
                 "mesh.revolve_elements (elements around the axle)"
             )
-        return revolve_section(deck, elements=revolve)
+        solid = revolve_section(deck, elements=revolve)
+        if element == "native":  # the section's own family: CAX8 -> C3D20, CAX4 -> C3D8
+            return reduce_c3d27(solid, "C3D20" if deck.element_type.startswith("CAX8") else "C3D8")
+        return solid
     if revolve:
         raise InteropError(
             f"{path}: mesh.revolve_elements is for CAX4/CAX8 sections, the file has "
             f"{deck.element_type} solids"
         )
-    if deck.element_type in UPGRADABLE:  # C3D8 / C3D20: on 27-node elements
+    if deck.element_type in UPGRADABLE and element == "upgrade27":  # on 27-node elements
         return upgrade_to_c3d27(deck)
     return deck
 
@@ -311,7 +332,7 @@ def _set_positions(deck: InpDeck, name: str, where: str) -> np.ndarray:
 def _deck_info(p: MeshPreset) -> _Info:
     where = p.source or p.name
     try:
-        deck = _deck(p.mesh_file, p.mesh_sha256, p.revolve_elements)
+        deck = _deck(p.mesh_file, p.mesh_sha256, p.revolve_elements, p.element)
     except InteropError as exc:
         raise PresetError(f"{where}: mesh.mesh_file: {exc}") from None
     for name, _, _, _ in p.materials:
@@ -444,6 +465,7 @@ def _build_mesh(f: MeshFile, where: str) -> MeshPreset:
         axis=m.axis,
         centre=m.centre_m,
         revolve_elements=m.revolve_elements,
+        element=m.element,
         pressure=f.inflation.pressure_pa,
         road_stiffness=f.road.bed_stiffness_n_m3,
     )
@@ -477,15 +499,43 @@ def _pressure_sign(coords: np.ndarray, patches: np.ndarray, skm, facet_ids) -> n
     return np.sign(np.einsum("ei,ei->e", n, inward))
 
 
+def _native_surfaces(p: MeshPreset, sm, set_nodes, where: str):
+    """Pressure surface and tread faces of a native C3D8/C3D20/C3D10 model (its boundary
+    faces whose nodes are all in the set; the tread, if no set is given, as found)."""
+    bf = sm.boundary
+    nn = sm.coords.shape[0]
+
+    def within(name: str, field: str) -> np.ndarray:
+        inside = np.zeros(nn, bool)
+        inside[set_nodes(name)] = True
+        rows = np.flatnonzero(inside[bf.nodes].all(axis=1))
+        if rows.size == 0:
+            raise PresetError(
+                f"{where}: mesh.{field} {name}: no boundary face has all its nodes in the set"
+            )
+        return rows
+
+    surf = None
+    element = ELEMENTS[sm.element]
+    if p.pressure_set:
+        rows = within(p.pressure_set, "pressure_set")
+        sign = pressure_sign(sm.coords, bf, rows, sm.connectivity, element)
+        surf = PressureSurface(nodes=bf.nodes[rows], sign=sign)
+    tread_rows = within(p.tread_set, "tread_set") if p.tread_set else sm.tread_facets
+    return surf, bf.nodes[tread_rows]
+
+
 def _build(p: MeshPreset) -> FEModel:
     where = p.source or p.name
-    deck = _deck(p.mesh_file, p.mesh_sha256, p.revolve_elements)
+    deck = _deck(p.mesh_file, p.mesh_sha256, p.revolve_elements, p.element)
     mats = {name: Material(e, nu, rho) for name, e, nu, rho in p.materials}
+    native = deck.element_type in NATIVE
     try:
-        sm = solid_model(deck, materials=mats, rim=p.rim_set, axis=p.axis, centre=p.centre)
+        sm = (native_solid_model if native else solid_model)(
+            deck, materials=mats, rim=p.rim_set, axis=p.axis, centre=p.centre
+        )
     except InteropError as exc:
         raise PresetError(f"{where}: {exc}") from None
-    skm = sm.mesh.skfem_mesh
     ours = -np.ones(deck.nodes.labels.size, dtype=np.int64)  # node-table row -> our node
     pos = deck.nodes.positions()
     ours[[pos[int(k)] for k in sm.node_labels]] = np.arange(sm.node_labels.size)
@@ -493,28 +543,15 @@ def _build(p: MeshPreset) -> FEModel:
     def set_nodes(name: str) -> np.ndarray:
         return ours[_set_positions(deck, name, where)]
 
-    surf = None
-    if p.pressure_set:
-        faces = boundary_facets_within(skm, set_nodes(p.pressure_set))
-        if faces.size == 0:
-            raise PresetError(
-                f"{where}: mesh.pressure_set {p.pressure_set}: no boundary face has all its nodes "
-                "in the set"
-            )
-        patches = facet_patches(skm, faces)
-        surf = PressureSurface(nodes=patches, sign=_pressure_sign(sm.coords, patches, skm, faces))
+    if native:
+        surf, tread_surface = _native_surfaces(p, sm, set_nodes, where)
+    else:
+        surf, tread_surface = _hex27_surfaces(p, sm, set_nodes, where)
     if p.tread_set:
-        tread_faces = boundary_facets_within(skm, set_nodes(p.tread_set))
-        if tread_faces.size == 0:
-            raise PresetError(
-                f"{where}: mesh.tread_set {p.tread_set}: no boundary face has all its nodes in "
-                "the set"
-            )
-        tnodes = np.unique(facet_patches(skm, tread_faces))
+        tnodes = np.unique(tread_surface)
         line, beta = tread_line(sm.coords[tnodes])
         tread_nodes, tread_beta = tnodes[line], beta
     else:
-        tread_faces = sm.tread_facets
         tread_nodes, tread_beta = sm.tread_nodes, sm.tread_beta
     order = np.argsort(tread_beta, kind="stable")
     ndof = sm.mesh.ndof
@@ -533,5 +570,30 @@ def _build(p: MeshPreset) -> FEModel:
         tread_nodes=tread_nodes[order],
         tread_beta=tread_beta[order],
         centre_nodes=tread_nodes[order],
-        tread_surface=facet_patches(skm, tread_faces),
+        tread_surface=tread_surface,
     )
+
+
+def _hex27_surfaces(p: MeshPreset, sm, set_nodes, where: str):
+    """Pressure surface and tread faces (3×3 patches) of a C3D27 model."""
+    skm = sm.mesh.skfem_mesh
+    surf = None
+    if p.pressure_set:
+        faces = boundary_facets_within(skm, set_nodes(p.pressure_set))
+        if faces.size == 0:
+            raise PresetError(
+                f"{where}: mesh.pressure_set {p.pressure_set}: no boundary face has all its nodes "
+                "in the set"
+            )
+        patches = facet_patches(skm, faces)
+        surf = PressureSurface(nodes=patches, sign=_pressure_sign(sm.coords, patches, skm, faces))
+    if p.tread_set:
+        tread_faces = boundary_facets_within(skm, set_nodes(p.tread_set))
+        if tread_faces.size == 0:
+            raise PresetError(
+                f"{where}: mesh.tread_set {p.tread_set}: no boundary face has all its nodes in "
+                "the set"
+            )
+    else:
+        tread_faces = sm.tread_facets
+    return surf, facet_patches(skm, tread_faces)

@@ -18,6 +18,7 @@ import scipy.sparse as sp
 
 from ..fe.model import FEModel
 from ..fe.shape1d import gauss, lagrange2, quad9_rule
+from ..fe.solid_elements import lumped_surface_weights
 
 __all__ = ["ContactState", "Road", "patch_points", "road_for"]
 
@@ -102,7 +103,10 @@ def road_for(model: FEModel, *, stiffness: float | None = None) -> Road:
     grid = model.mesh.grid
     nn = model.mesh.nnodes
     if model.tread_surface is not None:  # an imported mesh: its tread faces
-        area = _surface_weights(model.coords, model.tread_surface, nn)
+        nine = model.tread_surface.shape[1] == 9  # else 8-, 6- or 4-node faces
+        area = (_surface_weights if nine else lumped_surface_weights)(
+            model.coords, model.tread_surface, nn
+        )
         cand = np.unique(model.tread_surface)
     elif model.dim == 2:
         nJ = grid.shape[0]
