@@ -14,21 +14,29 @@ is not made.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
+from numpy.testing import assert_allclose
 
 from tyremodal.solver.eigen.modes import compute_modes
 from tyremodal.solver.fe.elasticity import Material
 from tyremodal.solver.fe.model import build_model
 from tyremodal.solver.interop.calculix import c3d20_of_c3d27, ccx_available, run_ccx, solid_deck
+from tyremodal.solver.interop.calculix_section import pressure_faces, section_deck
 from tyremodal.solver.interop.inp_mesh import read_inp, solid_model
 from tyremodal.solver.interop.revolve import revolve_section
 from tyremodal.solver.presets import assets_dir, load_preset
+from tyremodal.solver.static.equilibrium import solve_inflation
 
 needs_ccx = pytest.mark.skipif(ccx_available() is None, reason="CalculiX ccx is not installed")
 N_MODES = 30
 F_MAX_HZ = 250.0
 PRESET = assets_dir() / "presets" / "passenger-205-55r16.toml"
+N_REST = 60
+N_INFLATED = 60
+INFLATED_RTOL = 5e-3
 
 
 def _compare(elements: int) -> tuple[np.ndarray, np.ndarray]:
@@ -76,3 +84,85 @@ def test_revolved_section_against_calculix():
     assert diff[12] < 0.02
     # the element difference converges: h² would give (8/12)² = 0.44, measured 0.50
     assert diff[12] < 0.6 * diff[8]
+
+
+# ------------------------------------------------------------ the native 20-node element
+
+
+def _native(elements: int, pressure: float):
+    p = load_preset(PRESET).with_options(
+        pressure=pressure, revolve_elements=elements, element="native"
+    )
+    return build_model(p)
+
+
+def _ours(fe, pressure: float, n_modes: int, load_stiffness: float = 1.0):
+    state = solve_inflation(fe, pressure=pressure, load_stiffness=load_stiffness)
+    return state, np.sort(compute_modes(fe, state, n_modes=n_modes).frequencies_hz)
+
+
+def test_section_deck_faces_and_refusals():
+    """The deck's pressure loads are the model's cavity faces, each on its own element with
+    the face number whose nodes it has (after the mirroring CalculiX's Jacobian needs); a
+    model on 27-node elements is refused."""
+    fe = _native(4, 1.0e5)
+    element, face = pressure_faces(fe)
+    assert element.size == fe.pressure_surface.nodes.shape[0] and set(face) <= set(range(1, 7))
+    deck, printed = section_deck(fe, pressure=1.0e5, frequency_pressure=5.0e4, n_modes=5)
+    conn = c3d20_of_c3d27(fe.coords, fe.mesh.cells)
+    corners = {1: [0, 1, 2, 3], 2: [4, 7, 6, 5], 3: [0, 4, 5, 1], 4: [1, 5, 6, 2],
+               5: [2, 6, 7, 3], 6: [3, 7, 4, 0]}  # fmt: skip
+    for e, f, nodes in zip(element, face, fe.pressure_surface.nodes, strict=True):
+        assert sorted(conn[e, corners[f]]) == sorted(nodes[:4])
+    loads = re.findall(r"^\d+, P[1-6], (\S+)$", deck, flags=re.M)
+    assert sorted(set(loads)) == ["100000", "50000"]  # the static step's p, then p/2
+    assert len(loads) == 2 * element.size
+    assert "*STEP, NLGEOM" in deck and "*STEP, PERTURBATION" in deck
+    assert np.array_equal(printed, np.unique(fe.tread_nodes))
+    with pytest.raises(ValueError, match="writes native C3D20 models"):
+        torus = load_preset("seed-torus").with_options(
+            circumferential_elements=8, section_elements=8
+        )
+        section_deck(build_model(torus))
+
+
+@needs_ccx
+@pytest.mark.slow
+def test_native_c3d20_section_against_calculix_at_rest():
+    """Peer code, same element and Gauss rule on the same nodes: the revolved section at rest
+    (8 around; measured 2.6e-7 at 12 around, the .dat's printed digits)."""
+    fe = _native(8, 0.0)
+    ours = np.sort(compute_modes(fe, n_modes=N_REST).frequencies_hz)
+    deck, nodes = section_deck(fe, n_modes=N_REST)
+    theirs = np.sort(run_ccx(deck, nodes).frequencies_hz)
+    keep = theirs < 400.0
+    assert keep.sum() >= 30
+    # peer code: solver-level agreement, ≪ the issue's 0.5 %
+    assert_allclose(ours[keep], theirs[keep], rtol=1e-5)
+
+
+@needs_ccx
+@pytest.mark.slow
+def test_native_c3d20_section_inflated_against_calculix():
+    """Peer code, the inflated section: NLGEOM *STATIC under the cavity pressure, then
+    *FREQUENCY, PERTURBATION, on the same C3D20 mesh. With CalculiX's doubled load stiffness
+    halved (p/2 in its frequency step) it gives our modes (consistent tangent); with its
+    default, ours with the load stiffness doubled (docs/validation/calculix-inflation.md)."""
+    p = 1.0e5
+    fe = _native(8, p)
+    state, ours = _ours(fe, p, N_INFLATED)
+    deck, nodes = section_deck(fe, pressure=p, n_modes=N_INFLATED, frequency_pressure=p / 2)
+    res = run_ccx(deck, nodes)
+    theirs = np.sort(res.frequencies_hz)
+    keep = theirs < 400.0
+    assert keep.sum() >= 30
+    # peer code below 400 Hz: the issue's 0.5 %
+    assert_allclose(ours[keep], theirs[keep], rtol=INFLATED_RTOL)
+    # peer code: the inflated state itself (tread line)
+    u = state.displacement[nodes]
+    assert np.abs(res.static_displacement - u).max() < 1e-3 * np.abs(u).max()
+    _, ours2 = _ours(fe, p, N_INFLATED, load_stiffness=2.0)
+    deck, nodes = section_deck(fe, pressure=p, n_modes=N_INFLATED)
+    default = np.sort(run_ccx(deck, nodes).frequencies_hz)
+    keep = default < 400.0
+    assert_allclose(ours2[keep], default[keep], rtol=INFLATED_RTOL)
