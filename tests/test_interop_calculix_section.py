@@ -1,15 +1,17 @@
 """Peer code: the shipped passenger section, revolved, against CalculiX on the same nodes.
 
-Our model is the mesh preset ``assets/presets/passenger-205-55r16.toml`` at rest (27-node
-Lagrange hexahedra, two materials by element set, clamped at the bead). CalculiX gets the same
-nodes as C3D20 elements (the serendipity element: the face and centre nodes dropped, written by
-:func:`tyremodal.solver.interop.calculix.c3d20_of_c3d27` and
-:func:`tyremodal.solver.interop.calculix.solid_deck`), ``*FREQUENCY``. The element difference is
-circumferential: with 8 and 12 elements around (45° and 30° per element) the C3D20 mesh is stiffer,
-by up to 3.5 % and 1.8 % below 250 Hz (measured, CalculiX 2.20), shrinking like h²; the first ten
-modes (to 83 Hz) agree within 0.25 % at 12 around. The brief's 0.5 % below 400 Hz would need about
-24 elements around, beyond this test's time budget; the inflated (NLGEOM + PERTURBATION) comparison
-is not made.
+Our model is the mesh preset ``assets/presets/passenger-205-55r16.toml`` (two materials by
+element set, clamped at the bead). On 27-node Lagrange hexahedra (the default,
+``element = "upgrade27"``) at rest, against CalculiX's C3D20 on the same nodes (the face and
+centre nodes dropped, :func:`tyremodal.solver.interop.calculix.c3d20_of_c3d27`): the element
+difference, circumferential, 3.5 % and 1.8 % below 250 Hz with 8 and 12 elements around.
+
+With ``element = "native"`` our model is the same C3D20 mesh (the revolved CAX8 section's own
+family, the 27-point Gauss rule of CalculiX's C3D20), and the codes agree to solver level:
+at rest 2.6e-7, inflated (NLGEOM ``*STATIC`` under the cavity pressure, ``*FREQUENCY,
+PERTURBATION``, CalculiX's doubled load stiffness halved by p/2 in its frequency step) 1.3e-5
+below 400 Hz, and CalculiX's default against ours with the load stiffness doubled 3.4e-5
+(12 around, measured; docs/validation/calculix-section.md). The tests run 8 around.
 """
 
 from __future__ import annotations
@@ -166,3 +168,25 @@ def test_native_c3d20_section_inflated_against_calculix():
     default = np.sort(run_ccx(deck, nodes).frequencies_hz)
     keep = default < 400.0
     assert_allclose(ours2[keep], default[keep], rtol=INFLATED_RTOL)
+
+
+@pytest.mark.slow
+def test_element_difference_27_vs_20_nodes():
+    """Cross-method, ours against ours on the same nodes: the 27-node Lagrange element (the
+    completed C3D20, ``element = "upgrade27"``) against the native 20-node one. The Lagrange
+    element is the softer (more nodes, more modes of deformation); the difference shrinks with
+    refinement around (docs/validation/calculix-section.md: below 100 Hz 0.55 %, 0.51 %, 0.27 %
+    at 8, 12, 16 around; below 250 Hz 3.5 %, 3.2 %, 2.5 %)."""
+    worst = {}
+    for elements in (8, 16):
+        f = {}
+        for kind in ("upgrade27", "native"):
+            p = load_preset(PRESET).with_options(
+                pressure=0.0, revolve_elements=elements, element=kind
+            )
+            f[kind] = np.sort(compute_modes(build_model(p), n_modes=12).frequencies_hz)
+        rel = f["upgrade27"] / f["native"] - 1
+        assert (rel < 1e-6).all()
+        worst[elements] = np.abs(rel).max()
+    # measured 0.554 % (8 around) and 0.269 % (16 around) on the 12 lowest modes (< 100 Hz)
+    assert worst[8] < 7e-3 and worst[16] < 0.6 * worst[8]

@@ -87,13 +87,18 @@ def deck_text(coords, conn, etype, *, nsets=None, elsets=None) -> str:
     return "\n".join(out) + "\n"
 
 
+OFFSET = np.array([1.0, 0.5, 0.0])
+"""Moves the brick off the z axis (the modes' labels divide by the radius)."""
+
+
 def _brick(n: int = 2):
-    """A (2n+1)³ lattice on [0, 2]³, skewed by an affine map; returns coords, grid, map."""
+    """A (2n+1)³ lattice on [0, 2]³, skewed by an affine map and moved by OFFSET; returns
+    coords, grid, map."""
     a = np.array([[1.0, 0.2, 0.1], [0.0, 1.1, 0.3], [0.1, 0.0, 0.9]])
     g = np.linspace(0.0, 2.0, 2 * n + 1)
     x = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3)
     grid = np.arange(x.shape[0]).reshape(2 * n + 1, 2 * n + 1, 2 * n + 1)
-    return x @ a.T, grid, a
+    return x @ a.T + OFFSET, grid, a
 
 
 @pytest.mark.parametrize("etype", ["C3D8", "C3D20", "C3D10"])
@@ -159,13 +164,24 @@ def test_native_brick_patch_test_and_mass(tmp_path, etype):
     grad = np.array([[1e-3, 2e-4, -3e-4], [5e-4, -2e-3, 1e-4], [0.0, 3e-4, 1.5e-3]])
     u = (sm.coords @ grad.T).ravel()
     f = (sm.stiffness @ u).reshape(-1, 3)
-    lat = np.linalg.solve(a, sm.coords.T).T  # back on [0, 2]³
+    lat = np.linalg.solve(a, (sm.coords - OFFSET).T).T  # back on [0, 2]³
     inner = np.all((lat > 1e-9) & (lat < 2 - 1e-9), axis=1)
     assert inner.sum() >= 1
     assert np.abs(f[inner]).max() <= 1e-9 * np.abs(f).max()
     assert sm.fixed_dofs.size == 3 * bottom.size
-    # the stiffness is symmetric, and singular only by the rigid motions when free
+    # the stiffness is symmetric
     assert abs(sm.stiffness - sm.stiffness.T).max() <= 1e-12 * abs(sm.stiffness).max()
+    # its modes go to ParaView as the element's own VTK cell (Abaqus's node order is VTK's)
+    import meshio
+
+    from tyremodal.solver.interop.vtk import write_mode_vtus
+
+    basis = solid_basis(sm, n_modes=2)
+    (path,) = write_mode_vtus(
+        tmp_path, mesh=sm.mesh, shapes=basis.shapes[:, :1], frequencies_hz=basis.frequencies_hz[:1]
+    )
+    back = meshio.read(path)
+    assert back.cells[0].type == sm.mesh.cell_type and back.points.shape[0] == sm.coords.shape[0]
 
 
 @pytest.fixture(scope="module")

@@ -47,6 +47,8 @@ def mesh_cells(mesh: StructuredMesh) -> tuple[str, np.ndarray]:
     from skfem import MeshHex2, MeshQuad2
     from skfem.io.meshio import HEX_MAPPING
 
+    if mesh.cells is not None:  # a native C3D8/C3D20/C3D10 mesh: Abaqus's order is VTK's
+        return mesh.cell_type, np.ascontiguousarray(mesh.cells)
     sk = mesh.skfem_mesh
     t = sk.dofs.element_dofs
     if isinstance(sk, MeshHex2):
