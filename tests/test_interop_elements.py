@@ -287,6 +287,11 @@ def test_element_option_native_or_upgrade27(tmp_path, torus_lattice):
     assert nat.nodes == np.unique(conn).size
     model = build_model(nat)
     assert model.ndof == 3 * np.unique(conn).size and model.pressure_surface.nodes.shape[1] == 8
+    # the road on 8-node tread faces: positive springs everywhere (the lumped areas)
+    from tyremodal.solver.static.road_contact import road_for
+
+    road = road_for(model)
+    assert model.tread_surface.shape[1] == 8 and (road.stiffness > 0).all()
     bad = text.replace('rim_set = "RIM"', 'rim_set = "RIM"\nelement = "serendipity"')
     (tmp_path / "b.toml").write_text(bad, encoding="utf-8")
     allowed = r"mesh\.element = 'serendipity' must be \"upgrade27\" or \"native\""

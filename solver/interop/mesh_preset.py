@@ -1,8 +1,10 @@
 """Presets of ``kind = "mesh"``: an imported solid tyre as a full FE model (bring your own tyre).
 
 The preset names a C3D27 deck (C3D8 and C3D20 decks are completed to 27 nodes on their own
-geometry, :mod:`tyremodal.solver.interop.hex_upgrade`), or a CAX4/CAX8 axisymmetric section revolved
-into one (:mod:`tyremodal.solver.interop.revolve`), and what the mesh alone does not say::
+geometry, :mod:`tyremodal.solver.interop.hex_upgrade`, or with ``element = "native"`` computed on
+their own element, :mod:`tyremodal.solver.interop.native_solid`; C3D10 tetrahedra always are), or
+a CAX4/CAX8 axisymmetric section revolved into one (:mod:`tyremodal.solver.interop.revolve`; native:
+C3D8/C3D20), and what the mesh alone does not say::
 
     [model]
     name = "passenger-205-55r16"
@@ -31,11 +33,12 @@ into one (:mod:`tyremodal.solver.interop.revolve`), and what the mesh alone does
 
 :meth:`MeshPreset.build_fe_model` gives an :class:`tyremodal.solver.fe.model.FEModel` like the
 native torus's: element sets -> materials (:class:`tyremodal.solver.fe.elasticity.MaterialSet`), the
-rim set clamped, the pressure faces (boundary faces whose nine nodes are all in ``pressure_set``,
-the force pointing into the wall), the tread faces (given, or the boundary faces facing away from
-the axle outside the mid radius) as the road's candidates, the tread line, the node coordinates in
-the axle frame (axle +z through the origin). Inflation, the loaded state, modes, the rotating
-operators, Campbell, FRF and the transient then run on it unchanged.
+rim set clamped, the pressure faces (boundary faces whose nodes, nine of a C3D27 face, are all
+in ``pressure_set``, the force pointing into the wall), the tread faces (given, or the boundary
+faces facing away from the axle outside the mid radius) as the road's candidates, the tread
+line, the node coordinates in the axle frame (axle +z through the origin). Inflation, the
+loaded state, modes, the rotating operators, Campbell, FRF and the transient then run on it
+unchanged.
 
 The file is checked by one declarative schema, :class:`MeshFile` (pydantic tables: every key's
 type, range and unit stated once, unknown keys refused), registered with
