@@ -143,7 +143,7 @@ MAPPING: tuple[Move, ...] = (
     # ---- explorer: plots and recordings
     _m("explorer/plots.py", "explorer/plots/gui_images.py", "GUI plots as RGB images"),
     _m("explorer/figures.py", "explorer/plots/cli_figures.py", "figures for `--plot` files"),
-    _m("explorer/recording.py", "explorer/recording.py", "rerun recordings (.rrd, live)"),
+    _m("explorer/recording.py", "explorer/recording/__init__.py", "rerun recordings (.rrd, live)"),
 )
 """Every module's place. A ``solver/*.py`` or ``explorer/*.py`` file not listed stops the run."""
 
