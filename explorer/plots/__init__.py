@@ -17,7 +17,7 @@ import functools
 from tyremodal.solver.rolling.campbell import CampbellResult
 from tyremodal.solver.rolling.frf import DispersionResult, FRFResult
 from tyremodal.solver.rolling.rotating import ComplexModes
-from tyremodal.solver.transient.stepping import TransientResult
+from tyremodal.solver.transient.result import TransientResult
 
 from .diagrams import (
     BACKWARD_COLOUR,

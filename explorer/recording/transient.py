@@ -164,7 +164,7 @@ def record_transient(
     road=None,
     damping=None,
 ):
-    """Log a transient response (``tyremodal.solver.transient.stepping.TransientResult``) to rerun.
+    """Log a transient response (``tyremodal.solver.transient.result.TransientResult``) to rerun.
 
     Series (physical time): hub force and its dynamic part (mean removed), total contact force,
     contact-patch length, the road height under the patch centre h(x = 0, t), the largest

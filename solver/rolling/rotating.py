@@ -410,7 +410,7 @@ class RotatingModel:
     def memo(self, key: tuple, build: Callable[[], Any]) -> Any:
         """``build()`` computed once per ``key`` and kept as long as this model (e.g. the
         transient's step operators,
-        :func:`tyremodal.solver.transient.stepping.transient_operators`).
+        :func:`tyremodal.solver.transient.operators.transient_operators`).
 
         Parameters
         ----------
