@@ -90,6 +90,17 @@ def _resolve(name: str, path: str) -> type:
     return obj
 
 
+def _names_class(name: str, cls: type, path: str) -> bool:
+    """Whether a file's type ``name`` is ``cls``: its own ``module:qualname``, or the name of a
+    module it was moved out of that still re-exports it (a file saved before the move)."""
+    if name == _type_name(cls):
+        return True
+    try:
+        return _resolve(name, path) is cls
+    except ResultFileError:
+        return False
+
+
 class _Writer:
     """Encodes a value into JSON-ready data, moving arrays into ``self.arrays``."""
 
@@ -274,7 +285,7 @@ def read_result(cls: type, path: str | os.PathLike):
     with npz:
         manifest = _manifest(npz, text)
         held = manifest.get("type", "?")
-        if held != _type_name(cls):
+        if not _names_class(held, cls, text):
             raise ResultFileError(
                 f"{text} holds a {held.rpartition(':')[2]} ({held}), not a {cls.__qualname__}: "
                 f"load it with that class"

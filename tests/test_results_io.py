@@ -182,6 +182,49 @@ def test_transient_round_trip_rebuilds_the_modal_history_exactly(tmp_path):
     assert back.to_dict() == res.to_dict()
 
 
+def test_a_file_naming_the_module_a_result_moved_out_of_still_loads(tmp_path):
+    """Files saved before ``TransientResult`` and ``ModalHistory`` moved from ``stepping`` to
+    ``transient.result`` name them ``transient.stepping:...``, which re-exports them: they load
+    (exact, rtol 0); a name that resolves to another class is still refused."""
+    history = ModalHistory(
+        np.arange(12.0).reshape(3, 4), np.zeros((3, 0)), np.eye(4), np.zeros((4, 0))
+    )
+    res = TransientResult(
+        time=np.arange(3.0),
+        history=history,
+        displacement=np.zeros((1, 2, 3)),
+        output_nodes=np.array([0]),
+        contact_nodes=np.zeros(0, dtype=int),
+        contact_force=np.zeros((0, 3)),
+        total_contact_force=np.zeros(3),
+        patch_length=np.zeros(3),
+        hub_force=np.zeros((2, 3)),
+        speed=1.0,
+        belt_speed=0.3,
+        rolling_radius=0.3,
+        dt=1e-4,
+        steps=2,
+        wall_time=0.1,
+        road="flat",
+    )
+    path = tmp_path / "old.npz"
+    res.save(path)
+    with np.load(path) as raw:
+        arrays = {k: raw[k] for k in raw.files}
+    manifest = json.loads(str(arrays.pop("__manifest__")[()]))
+    assert manifest["type"] == "transient.result:TransientResult"
+    manifest["type"] = "transient.stepping:TransientResult"
+    manifest["fields"]["history"]["__object__"] = "transient.stepping:ModalHistory"
+    np.savez(path, **arrays, __manifest__=np.array(json.dumps(manifest)))
+    back = TransientResult.load(path)
+    assert_allclose(back.modal, res.modal, rtol=0, atol=0)
+    assert back.to_dict() == res.to_dict()
+    manifest["type"] = "transient.stepping:TransientOperators"
+    np.savez(path, **arrays, __manifest__=np.array(json.dumps(manifest)))
+    with pytest.raises(ResultFileError, match=r"holds a TransientOperators"):
+        TransientResult.load(path)
+
+
 def test_a_file_of_another_type_is_refused(campbell_result, tmp_path):
     path = tmp_path / "c.npz"
     campbell_result.save(path)
