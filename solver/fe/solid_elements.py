@@ -11,8 +11,9 @@ it, so that a comparison with that code on the same nodes differs only at solver
 * ``C3D10``: quadratic tetrahedron on the barycentric L₁ = 1 − ξ − η − ζ, L₂ = ξ, L₃ = η,
   L₄ = ζ: corners N = L(2L − 1), edge nodes 5-10 on edges 1-2, 2-3, 3-1, 1-4, 2-4, 3-4,
   N = 4 LᵢLⱼ, and the 14-point degree-5 rule (positive weights; the consistent mass, of
-  degree 4, is exact on a straight-sided element; CalculiX integrates C3D10 stiffness with 4
-  points, exact there as well).
+  degree 4, is exact on a straight-sided element). CalculiX integrates C3D10 with 4 points,
+  stiffness and mass alike (``e_c3d.f``): the same stiffness on a straight-sided element, a
+  different (under-integrated) mass, so a C3D10 comparison with it is not a same-quadrature one.
 
 Their faces (Abaqus face numbering, nodes listed with the outward normal by the right-hand
 rule for an element of positive Jacobian) are the pressure and road surfaces; a face's nodes

@@ -21,6 +21,7 @@ for it), so that our results on a C3D20 deck are a peer code's on the same eleme
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -47,6 +48,7 @@ VTK_CELL = {"C3D8": "hexahedron", "C3D20": "hexahedron20", "C3D10": "tetra10"}
 """meshio/VTK cell type per element (the Abaqus node order is VTK's for these three)."""
 
 
+@dataclass(frozen=True, eq=False)
 class BoundaryFaces:
     """The faces of a mesh that belong to one element only.
 
@@ -60,10 +62,9 @@ class BoundaryFaces:
         Its face number in that element (0-based, Abaqus's face order).
     """
 
-    def __init__(self, nodes: np.ndarray, element: np.ndarray, local: np.ndarray):
-        self.nodes = nodes
-        self.element = element
-        self.local = local
+    nodes: np.ndarray
+    element: np.ndarray
+    local: np.ndarray
 
 
 def boundary_faces(conn: np.ndarray, element: SolidElement) -> BoundaryFaces:
