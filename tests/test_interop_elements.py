@@ -347,3 +347,32 @@ def test_malformed_native_decks(tmp_path):
         solid_model(tmp_path / "ok.inp", materials={"EALL": MAT}, rim="BOTTOM")
     with pytest.raises(InteropError, match=r"\*NSET RIM does not exist \(the file has: BOTTOM"):
         native_solid_model(tmp_path / "ok.inp", materials={"EALL": MAT}, rim="RIM")
+
+
+def test_revolved_section_reduced_to_c3d20_and_c3d8():
+    """The revolved C3D27 deck as C3D20 (face and centre nodes dropped) and C3D8 (corners):
+    the same elements and sets on fewer nodes, each computed natively; the node counts are
+    those of the lattices (analytic: per section node of the CAX8 mesh, 2 planes per element
+    around for its midside nodes, and also the half-way planes for its corners)."""
+    from tyremodal.solver.interop.hex_upgrade import reduce_c3d27
+    from tyremodal.solver.interop.revolve import revolve_section
+    from tyremodal.solver.presets import assets_dir
+
+    section = read_inp(assets_dir() / "sections" / "passenger-205-55r16.inp")
+    around = 6
+    deck27 = revolve_section(section, elements=around)
+    corners = np.unique(section.connectivity[:, :4])
+    mids = np.unique(section.connectivity[:, 4:8])
+    for etype, nodes in (
+        ("C3D20", corners.size * 2 * around + mids.size * around),
+        ("C3D8", corners.size * around),
+    ):
+        deck = reduce_c3d27(deck27, etype)
+        assert deck.element_type == etype and deck.nodes.labels.size == nodes
+        assert np.array_equal(deck.element_labels, deck27.element_labels)
+        assert set(deck.nsets["BEAD"]) <= set(deck.nodes.labels.tolist())
+        mats = {name: MAT for name in ("TREAD", "SIDEWALL")}
+        sm = native_solid_model(deck, materials=mats, rim="BEAD")
+        assert sm.element == etype and sm.tread_nodes.size > 0
+    with pytest.raises(ValueError, match="not a C3D27 deck"):
+        reduce_c3d27(section, "C3D20")
