@@ -31,6 +31,7 @@ import numpy as np
 from tyremodal.solver.eigen.modes import ModalBasis
 from tyremodal.solver.fe.mesh import ring_mesh, torus_mesh
 from tyremodal.solver.fe.model import build_model
+from tyremodal.solver.interop.mesh_surface import model_surface
 from tyremodal.solver.memory import check_fits
 from tyremodal.solver.pipeline import modal_basis, spinning_states
 from tyremodal.solver.presets import is_free_ring
@@ -285,13 +286,23 @@ def split_text(split: dict) -> str:
     )
 
 
+def _child_preset(kind: str, fields: dict):
+    """The parent's preset rebuilt from its JSON fields (the same cache key): JSON made the
+    tuples of a mesh preset (materials, axis, centre) lists; they are tuples again."""
+    from tyremodal.solver.interop.mesh_preset import MeshPreset
+    from tyremodal.solver.presets import RingPreset, TorusPreset
+
+    if kind == "mesh":
+        fields = dict(fields)
+        fields["materials"] = tuple(tuple(m) for m in fields["materials"])
+        fields["axis"], fields["centre"] = tuple(fields["axis"]), tuple(fields["centre"])
+    return {"ring": RingPreset, "torus": TorusPreset, "mesh": MeshPreset}[kind](**fields)
+
+
 def _basis_child(spec: dict) -> None:  # pragma: no cover - runs in the child process
     """Child process body: compute a basis into the disk cache, report one JSON line."""
     try:
-        from tyremodal.solver.presets import RingPreset, TorusPreset
-
-        cls = {"ring": RingPreset, "torus": TorusPreset}[spec["kind"]]
-        preset = cls(**spec["preset"])  # exactly the parent's preset: the same cache key
+        preset = _child_preset(spec["kind"], spec["preset"])
         modal_basis(preset, n_modes=spec["n_modes"], pressure=spec["pressure"], load=spec["load"])
         print(json.dumps({"status": "ok"}), flush=True)
     except Exception as exc:
@@ -307,7 +318,7 @@ class Engine:
         self,
         *,
         max_bases: int = 6,
-        subprocess_kinds: tuple[str, ...] = ("torus",),
+        subprocess_kinds: tuple[str, ...] = ("torus", "mesh"),
         catalogue: Catalogue | None = None,
         memory_limit_bytes: int | None = None,
         reduced: ReducedSource | None = None,
@@ -475,9 +486,20 @@ class Engine:
         )
 
     def _mesh(self, preset):
-        k = ("mesh", preset.kind, preset.source or preset.name, repr(preset))
+        """The preset's FE mesh (ring, torus), or an imported mesh's boundary surface (its FE
+        model built once per mesh; the pressure does not change it)."""
+        if preset.kind == "mesh":
+            geometry = dataclasses.replace(preset, pressure=0.0, road_stiffness=1.0, materials=())
+            k = ("mesh", preset.kind, repr(geometry))
+        else:
+            k = ("mesh", preset.kind, preset.source or preset.name, repr(preset))
         if k not in self._models:
-            self._models[k] = ring_mesh(preset) if preset.kind == "ring" else torus_mesh(preset)
+            if preset.kind == "mesh":
+                self._models[k] = model_surface(build_model(preset))
+            elif preset.kind == "ring":
+                self._models[k] = ring_mesh(preset)
+            else:
+                self._models[k] = torus_mesh(preset)
         return self._models[k]
 
     def _static(self, preset, basis, surface, pressure, load, check: Check, key):

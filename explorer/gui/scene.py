@@ -4,7 +4,9 @@ its display in viser (colour bands, road, contact patch, rim).
 Geometry only, no physics: node displacements come from the solver, this module maps them onto
 surface vertices. The 2D ring is extruded in z over ±width/2 from its outer (tread) and inner node
 layers (``mesh.grid[J, K]``); the 3D torus shows its outer wall surface ``grid[:, :, -1]`` and a
-rim between the two clamped edges.
+rim between the two clamped edges; an imported mesh (``kind = "mesh"``) shows the outer boundary
+of its volume mesh (:mod:`tyremodal.solver.interop.mesh_surface`: every boundary face's 9 nodes
+as 8 triangles, normals outward) and a rim along its clamped nodes.
 
 viser's ``add_mesh_simple`` takes one colour per mesh, so "colour by displacement magnitude" is
 drawn as a banded contour plot: the faces are sorted into ``n_bands`` meshes by the magnitude at
@@ -25,6 +27,7 @@ __all__ = [
     "TyreSurface",
     "band_colours",
     "band_meshes",
+    "mesh_surface",
     "ring_surface",
     "surface_for",
     "torus_surface",
@@ -38,7 +41,7 @@ class TyreSurface:
     Attributes
     ----------
     kind : str
-        "ring" or "torus".
+        "ring", "torus" or "mesh".
     nodes : ndarray of int, (ns,)
         The FE nodes the surface uses (unique).
     node_of_vertex : ndarray of int, (V,)
@@ -285,8 +288,48 @@ def torus_surface(coords: np.ndarray, grid: np.ndarray, tube_centre_radius: floa
     )
 
 
+def mesh_surface(boundary) -> TyreSurface:
+    """The display surface of an imported solid: its outer boundary faces and a rim.
+
+    Parameters
+    ----------
+    boundary : tyremodal.solver.interop.mesh_surface.MeshSurface
+        The boundary triangles (normals outward) and the clamped (rim) nodes.
+
+    One vertex per boundary node (shared by its triangles: smooth shading); the rim is a band
+    at the clamped nodes' mean radius over their axial extent, with a hub disk.
+    """
+    c = boundary.coords
+    uniq = boundary.nodes
+    faces = np.searchsorted(uniq, boundary.triangles)
+    rim = c[boundary.rim_nodes]
+    r_rim = float(np.mean(np.hypot(rim[:, 0], rim[:, 1]))) if rim.size else 0.0
+    rim_v, rim_f = np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+    if r_rim > 0:
+        z0, z1 = float(rim[:, 2].min()), float(rim[:, 2].max())
+        if z1 - z0 < 1e-6:  # a rim set on one circle: give the band the tyre's width
+            z0, z1 = float(c[:, 2].min()), float(c[:, 2].max())
+        rim_v, rim_f = _merge(_band(0.99 * r_rim, z0, z1), _disk(0.97 * r_rim, 0.5 * (z0 + z1)))
+    return TyreSurface(
+        kind="mesh",
+        nodes=uniq,
+        node_of_vertex=np.arange(uniq.size),
+        reference=c[uniq].astype(float),
+        faces=faces.astype(np.int64),
+        dim=3,
+        radius=boundary.radius,
+        width=boundary.width,
+        node_reference=c[uniq].astype(float),
+        rim_vertices=rim_v,
+        rim_faces=rim_f,
+    )
+
+
 def surface_for(preset, mesh) -> TyreSurface:
-    """The surface of a preset's FE mesh (``tyremodal.solver.fe.mesh.StructuredMesh``)."""
+    """The surface of a preset's FE mesh (``tyremodal.solver.fe.mesh.StructuredMesh``; for an
+    imported mesh its :class:`~tyremodal.solver.interop.mesh_surface.MeshSurface`)."""
+    if preset.kind == "mesh":
+        return mesh_surface(mesh)
     if preset.kind == "ring":
         width = max(float(preset.width), 3.0 * float(preset.thickness))
         return ring_surface(mesh.coords, mesh.grid, width, float(preset.thickness))

@@ -9,20 +9,29 @@ The explorer's websocket is untrusted input. A client chooses a model or a road 
 * files of a directory named by whoever starts the server (``tyremodal explore --user-dir DIR``),
   listed by name (``dir: NAME``) and opened strictly inside DIR (:class:`UserDir`: no
   separators, no ``..``, no hidden names, no symbolic links, regular files only).
+
+A mesh preset (``kind = "mesh"``) of the user directory names its mesh deck (``mesh.mesh_file``):
+that name is resolved strictly inside the directory (:meth:`UserDir.mesh_path`: a relative
+path, no ``..``, no hidden part, no link anywhere on the way, a regular file of at most
+:data:`MAX_MESH_BYTES`), never against the package's assets or anywhere else on the server; an
+uploaded preset (held in memory) cannot name a mesh at all.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import stat
 import threading
-from pathlib import Path
+import tomllib
+from pathlib import Path, PurePosixPath
 
 from tyremodal.solver.presets import PresetError, list_presets, load_preset, preset_from_text
 from tyremodal.solver.transient.road_profiles import RoadProfile, profile_from_csv_text
 
 __all__ = [
     "DIR_PREFIX",
+    "MAX_MESH_BYTES",
     "MAX_UPLOAD_BYTES",
     "SERVER_PREFIX",
     "UPLOAD_PREFIX",
@@ -35,6 +44,11 @@ __all__ = [
 MAX_UPLOAD_BYTES = 1_000_000
 """Largest uploaded or user-directory file (bytes): a preset is ~2 kB, a 10 km road CSV at 1 cm
 spacing ~20 MB is beyond what the GUI's transient runs anyway; 1 MB holds 50,000 (x, h) rows."""
+
+MAX_MESH_BYTES = 50_000_000
+"""Largest mesh deck of a user-directory mesh preset (bytes): the shipped 205/55 R16 section is
+13 kB; a 3D deck of 50 MB has some 10⁶ nodes, far beyond what the server's memory estimate
+admits (:func:`tyremodal.solver.memory.check_fits`), so nothing larger is ever read."""
 
 UPLOAD_PREFIX = "upload: "
 DIR_PREFIX = "dir: "
@@ -142,6 +156,74 @@ class UserDir:
             data = fh.read(self.limit + 1)
         return decode_upload(name, data, suffix=suffix, limit=self.limit)
 
+    def mesh_path(self, text: str, *, preset: str) -> Path:
+        """The mesh deck a user-directory preset names (``mesh.mesh_file``), strictly inside.
+
+        Parameters
+        ----------
+        text : str
+            The preset's ``mesh.mesh_file``: a relative path with ``/`` separators.
+        preset : str
+            The preset's catalogue name (for the messages).
+
+        Raises
+        ------
+        UserFileError
+            An absolute path, a ``..``, hidden or empty part, a backslash, a link anywhere on
+            the way, a path outside the directory, not a regular file, or more than
+            :data:`MAX_MESH_BYTES`; the message names the preset and the field.
+        """
+        where = f"{preset}: field mesh.mesh_file = {text!r}"
+        rel = PurePosixPath(text)
+        if (
+            not text
+            or "\\" in text
+            or not text.isprintable()
+            or rel.is_absolute()
+            or Path(text).is_absolute()
+        ):
+            raise UserFileError(
+                f"{where} refused: a mesh preset of the user directory names its mesh by a "
+                "relative path inside that directory"
+            )
+        if any(part in ("", ".", "..") or part.startswith(".") for part in text.split("/")):
+            raise UserFileError(
+                f"{where} refused: the path must stay inside the user directory (no '..', no "
+                "hidden or empty parts)"
+            )
+        path = self.root
+        for part in rel.parts:
+            path = path / part
+            if path.is_symlink():
+                raise UserFileError(f"{where} refused: {part!r} is a symbolic link")
+        try:
+            st = os.lstat(path)
+        except OSError:
+            raise UserFileError(f"{where}: no such file in the user directory") from None
+        if not stat.S_ISREG(st.st_mode):
+            raise UserFileError(f"{where}: not a regular file")
+        if not path.resolve().is_relative_to(self.root):
+            raise UserFileError(f"{where} refused: it is not inside the user directory")
+        if st.st_size > MAX_MESH_BYTES:
+            raise UserFileError(
+                f"{where}: {st.st_size:,} bytes refused: the limit is {MAX_MESH_BYTES:,} bytes"
+            )
+        return path
+
+
+def _mesh_file_of(text: str) -> str | None:
+    """``mesh.mesh_file`` of a preset text whose ``model.kind`` is "mesh"; None otherwise (also
+    for a text that is not TOML: the preset parser then says what is wrong with it)."""
+    try:
+        data = tomllib.loads(text.removeprefix("\ufeff"))
+    except tomllib.TOMLDecodeError:
+        return None
+    model, mesh = data.get("model"), data.get("mesh")
+    if not isinstance(model, dict) or model.get("kind") != "mesh":
+        return None
+    value = mesh.get("mesh_file") if isinstance(mesh, dict) else None
+    return value if isinstance(value, str) else None
+
 
 class Catalogue:
     """The models and road profiles a client can choose, by name (thread-safe).
@@ -180,12 +262,28 @@ class Catalogue:
                 raise UserFileError("no user directory: start the server with --user-dir DIR")
             fname = name[len(DIR_PREFIX) :]
             text = self.user_dir.read_text(fname, suffix=".toml")
-            return preset_from_text(text, source=name)
+            mesh_file = _mesh_file_of(text)
+            if mesh_file is None:
+                return preset_from_text(text, source=name)
+            return self._dir_mesh_preset(name, fname, text, mesh_file)
         if name not in list_presets():
             raise PresetError(
                 f"model {name!r} refused: choose one of {', '.join(self.model_names())}"
             )
         return load_preset(name)
+
+    def _dir_mesh_preset(self, name: str, fname: str, text: str, mesh_file: str):
+        """A mesh preset of the user directory: its mesh checked strictly inside the directory
+        (:meth:`UserDir.mesh_path`), then the checked text parsed as the file it is (the mesh
+        is resolved against the directory); messages name ``dir: NAME``, not server paths."""
+        self.user_dir.mesh_path(mesh_file, preset=name)
+        path = self.user_dir.root / fname
+        try:
+            preset = preset_from_text(text, source=str(path))
+        except PresetError as exc:
+            msg = str(exc).replace(str(path), name).replace(str(self.user_dir.root) + os.sep, "")
+            raise PresetError(msg) from None
+        return dataclasses.replace(preset, source=name)
 
     def add_server_preset(self, path: str | os.PathLike) -> str:
         """A preset file named by whoever starts the server (the command line's MODEL); it is
