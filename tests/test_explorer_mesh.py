@@ -17,6 +17,7 @@ Analytic references of its boundary (:mod:`tyremodal.solver.interop.mesh_surface
 from __future__ import annotations
 
 import os
+import time
 from pathlib import Path
 
 import numpy as np
@@ -290,3 +291,94 @@ def test_mode_recording_of_a_mesh_preset_opens(loaded, tmp_path):
     t, pos = read_vertex_positions(path, MESH_PATH)
     assert pos.shape[1:] == (loaded.bundle.surface.nvertices, 3) and t.size == pos.shape[0] > 1
     assert np.isfinite(pos).all() and np.ptp(pos[:, :, 1], axis=0).max() > 0
+
+
+# ---------------------------------------------------------------------------------- the browser
+
+CHROMIUM = Path("/usr/bin/chromium")
+ARTIFACTS = Path(__file__).resolve().parent.parent / "artifacts"
+
+
+def _first_row_hz(fast) -> str:
+    return f"{fast.frequencies_hz[0]:.2f}"
+
+
+@pytest.mark.slow  # about 60 s wall at load 5 (two child bases, software WebGL)
+@pytest.mark.skipif(
+    not CHROMIUM.exists(), reason="needs Debian's chromium at /usr/bin/chromium (apt-get install)"
+)
+def test_mesh_preset_in_chromium(user_dir):
+    """A user-directory mesh preset in a real page: the mode table shows, and a load change
+    made in the page (keyboard on the Load slider) reaches the server and updates the table."""
+    sync_api = pytest.importorskip("playwright.sync_api")
+    from explorer_helpers import free_port, wait_for
+
+    from tyremodal.explorer.gui.app import ExplorerApp
+
+    app = ExplorerApp(
+        f"dir: {NAME}.toml",
+        port=free_port(),
+        n_modes=MODES,
+        light=True,
+        speed_kmh=60.0,
+        load_n=0.0,
+        user_dir=user_dir,
+    )
+    try:
+        assert wait_for(lambda: app.result is not None or app.error, 120), "no first result"
+        assert app.error is None, app.error
+        assert app.wait_idle(120)
+        assert app.tyre_view.surface.kind == "mesh"
+        ARTIFACTS.mkdir(exist_ok=True)
+        with sync_api.sync_playwright() as p:
+            browser = p.chromium.launch(
+                executable_path=str(CHROMIUM),
+                args=["--headless", "--no-sandbox", "--disable-gpu"],
+            )
+            page = browser.new_page(viewport={"width": 1600, "height": 900})
+            page.goto(app.url)
+            page.wait_for_selector("canvas", timeout=30_000)
+            page.get_by_role("tab", name="Modes").wait_for(timeout=10_000)
+
+            def body() -> str:
+                return page.inner_text("body")
+
+            first = _first_row_hz(app.result)
+            head = f"{len(mode_rows(app.result.modes))} complex modes at 60 km/h"
+            assert wait_for(lambda: head in body() and "unloaded" in body(), 30), body()[:2000]
+            assert wait_for(lambda: first in body(), 30), "the mode table is not shown"
+            time.sleep(1.0)
+            page.screenshot(path=str(ARTIFACTS / "explorer-mesh-unloaded.png"))
+
+            thumb = page.locator(f'[id="{app.load._impl.uuid}"] [role=slider]')
+            thumb.focus()
+            for _ in range(round(LOAD_N / 100.0)):  # the Load slider's step: 100 N
+                thumb.press("ArrowRight")
+            assert wait_for(lambda: app.result.params.load_n == LOAD_N, 120)
+            assert app.wait_idle(120) and app.result.bundle.contact.loaded
+            loaded = _first_row_hz(app.result)
+            assert loaded != first
+            assert wait_for(lambda: f"load {LOAD_N:.0f} N" in body() and loaded in body(), 30)
+            time.sleep(1.0)
+            page.screenshot(path=str(ARTIFACTS / "explorer-mesh-loaded.png"))
+            browser.close()
+    finally:
+        app.stop()
+
+
+def test_downloads_of_a_mesh_preset(loaded, tmp_path):
+    """The Downloads tab's files on a mesh preset: VTU zip (27-node hexahedra), UFF 55."""
+    import io
+    import zipfile
+
+    import meshio
+
+    from tyremodal.explorer.gui.panels.downloads import complex_modes_uff55, mode_shapes_vtu_zip
+
+    with zipfile.ZipFile(io.BytesIO(mode_shapes_vtu_zip(loaded))) as zf:
+        names = zf.namelist()
+        assert len(names) == loaded.modes.eigenvalues.size
+        zf.extract(names[0], tmp_path)
+    m = meshio.read(tmp_path / names[0])
+    assert m.cells[0].type == "hexahedron27" and len(m.cells[0].data) == AROUND * NR * NZ
+    assert len(complex_modes_uff55(loaded)) > 0
