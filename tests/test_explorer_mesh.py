@@ -382,3 +382,16 @@ def test_downloads_of_a_mesh_preset(loaded, tmp_path):
     m = meshio.read(tmp_path / names[0])
     assert m.cells[0].type == "hexahedron27" and len(m.cells[0].data) == AROUND * NR * NZ
     assert len(complex_modes_uff55(loaded)) > 0
+
+
+def test_too_large_mesh_is_refused_before_building(user_dir):
+    """The server refuses a mesh preset whose estimated peak memory exceeds its limit before
+    any assembly (no FE model built, no child started)."""
+    from tyremodal.solver.memory import ModelTooLargeError, estimate_model_bytes
+
+    cat = Catalogue(user_dir=UserDir(user_dir))
+    need = estimate_model_bytes(cat.preset(f"dir: {NAME}.toml"), n_modes=MODES)
+    eng = Engine(catalogue=cat, memory_limit_bytes=need // 2)
+    with pytest.raises(ModelTooLargeError, match=f"model {NAME} .* would need about"):
+        _fast(eng, speed_kmh=60.0)
+    assert eng.child is None and not eng._models
