@@ -30,7 +30,11 @@ from tyremodal.explorer.gui.state import Check, Params, RequestSlot, ViewState
 from tyremodal.explorer.gui.userfiles import Catalogue, UserDir, UserFileError
 from tyremodal.solver.fe.model import build_model
 from tyremodal.solver.interop.matrices import InteropError
-from tyremodal.solver.interop.mesh_surface import boundary_patches, model_surface
+from tyremodal.solver.interop.mesh_surface import (
+    boundary_patches,
+    model_surface,
+    patch_triangles,
+)
 from tyremodal.solver.presets import PresetError, load_preset, preset_from_text
 
 NR, NZ, AROUND = 2, 2, 12
@@ -142,12 +146,35 @@ def test_boundary_normals_point_out_of_the_solid(surface):
     assert_allclose(surface.volume(), exact, rtol=1e-12)  # analytic
 
 
-def test_boundary_needs_27_node_hexahedra():
+def test_boundary_needs_quadratic_solids():
     from skfem import MeshHex
 
     skm = MeshHex()
-    with pytest.raises(InteropError, match="27-node hexahedral mesh"):
+    with pytest.raises(InteropError, match="27-node hexahedral or 10-node tetrahedral mesh"):
         boundary_patches(skm, skm.p.T)
+
+
+def test_boundary_of_10_node_tetrahedra():
+    """Analytic: a 2 × 3 × 4 box of cubes, each split into 6 tetrahedra, has 2 triangles per
+    boundary square, 2 (2·3 + 3·4 + 2·4) = 52 squares; the triangles enclose the box's volume
+    24 (divergence theorem, normals outward) and cover its surface area 2·26 = 52."""
+    from skfem import MeshTet, MeshTet2
+
+    skm = MeshTet2.from_mesh(MeshTet.init_tensor(*(np.arange(k + 1.0) for k in (2, 3, 4))))
+    coords = skm.doflocs.T
+    patches, facets = boundary_patches(skm, coords)
+    assert patches.shape == (2 * 52, 6) and np.unique(facets).size == facets.size
+    tri = patch_triangles(patches)
+    assert tri.shape == (4 * 2 * 52, 3)
+    t = coords[tri]
+    n2a = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+    assert_allclose(np.einsum("ti,ti->", t.mean(axis=1), n2a) / 6.0, 24.0, rtol=1e-12)
+    assert_allclose(0.5 * np.linalg.norm(n2a, axis=1).sum(), 52.0, rtol=1e-12)
+    # each triangle's normal is the outward normal of the box face it lies on
+    c = t.mean(axis=1)
+    lo, hi = np.isclose(c, 0.0), np.isclose(c, [2.0, 3.0, 4.0])
+    assert np.all((lo | hi).sum(axis=1) == 1)
+    assert np.all(np.sign(n2a[lo]) == -1) and np.all(np.sign(n2a[hi]) == 1)
 
 
 def test_display_surface_of_the_mesh(surface):

@@ -17,6 +17,11 @@ inside the arc, the centre node does not). A patch pointing inward is transposed
 then has its right-hand normal outward, so that for the closed boundary of the solid the
 divergence theorem gives its volume, V = (1/3) Σ_t (x_t · n_t) A_t (tested).
 
+10-node tetrahedra (scikit-fem ``MeshTet2``: vertices, then one node per edge) have 6-node
+triangular faces, split into their 4 sub-triangles; a face is outward when (x1 − x0) × (x2 − x0)
+points away from its element's vertex centroid (straight-sided tetrahedra: the centroid is
+inside), else two of its corners (and their edge nodes) are swapped.
+
 Geometry only (numpy); the explorer draws it (:mod:`tyremodal.explorer.gui.scene`).
 """
 
@@ -45,46 +50,49 @@ _SUB = np.array(
 _TRANSPOSE = np.array([3 * b + a for a in range(3) for b in range(3)], dtype=np.int64)
 
 
-def _check_hex27(skm) -> None:
-    from skfem import MeshHex2
-
-    if not isinstance(skm, MeshHex2):
-        raise InteropError(
-            f"the boundary surface needs a 27-node hexahedral mesh (scikit-fem MeshHex2), got "
-            f"{type(skm).__name__}"
-        )
+def _check_nodes(coords: np.ndarray, n: int) -> np.ndarray:
+    coords = np.asarray(coords, dtype=float)
+    if coords.shape != (n, 3):
+        raise InteropError(f"coordinates of shape {coords.shape} do not match the mesh's {n} nodes")
+    return coords
 
 
 def boundary_patches(skm, coords: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The boundary faces of a 27-node hexahedral mesh as outward 9-node patches.
+    """The boundary faces of a quadratic solid mesh as outward node patches.
 
     Parameters
     ----------
-    skm : skfem.MeshHex2
-        The mesh (global node i sits at ``coords[i]``).
+    skm : skfem.MeshHex2 or skfem.MeshTet2
+        The mesh (global node i sits at ``coords[i]``): 27-node hexahedra, or 10-node
+        tetrahedra (nodes: vertices, then one per edge, scikit-fem's P2 numbering).
     coords : ndarray, (nnodes, 3)
         Node coordinates (m), in the mesh's node numbering.
 
     Returns
     -------
-    patches : ndarray of int, (nf, 9)
-        Node indices per boundary face, ``3 a + b`` ordered, x,a × x,b pointing out of the solid.
+    patches : ndarray of int, (nf, 9) or (nf, 6)
+        Node indices per boundary face: a hexahedron's 9, ``3 a + b`` ordered, x,a × x,b
+        pointing out of the solid; a tetrahedron's 6 (corners c0 c1 c2, then the edge nodes
+        c0c1, c1c2, c2c0), (x1 − x0) × (x2 − x0) pointing out.
     facets : ndarray of int, (nf,)
         The scikit-fem facet index of each row (each boundary facet once).
 
     Raises
     ------
     InteropError
-        A mesh that is not ``MeshHex2``, or coordinates that do not cover its nodes.
+        Another kind of mesh, or coordinates that do not cover its nodes.
     """
-    _check_hex27(skm)
-    coords = np.asarray(coords, dtype=float)
-    nv, ne, nf = int(skm.t.max()) + 1, skm.edges.shape[1], skm.facets.shape[1]
-    if coords.shape != (nv + ne + nf + skm.t.shape[1], 3):
+    from skfem import MeshHex2, MeshTet2
+
+    if isinstance(skm, MeshTet2):
+        return _tet10_patches(skm, coords)
+    if not isinstance(skm, MeshHex2):
         raise InteropError(
-            f"coordinates of shape {coords.shape} do not match the mesh's "
-            f"{nv + ne + nf + skm.t.shape[1]} nodes"
+            "the boundary surface needs a 27-node hexahedral or 10-node tetrahedral mesh "
+            f"(scikit-fem MeshHex2 / MeshTet2), got {type(skm).__name__}"
         )
+    nv, ne, nf = int(skm.t.max()) + 1, skm.edges.shape[1], skm.facets.shape[1]
+    coords = _check_nodes(coords, nv + ne + nf + skm.t.shape[1])
     facets = np.asarray(skm.boundary_facets(), dtype=np.int64)
     patches = facet_patches(skm, facets)
     x = coords[patches]  # (nf, 9, 3)
@@ -98,10 +106,39 @@ def boundary_patches(skm, coords: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return patches, facets
 
 
+# the 4 triangles of a 6-node triangle (c0 c1 c2 e01 e12 e20), oriented like c0 -> c1 -> c2
+_SUB6 = np.array([[0, 3, 5], [3, 1, 4], [5, 4, 2], [3, 4, 5]], dtype=np.int64)
+_FLIP6 = np.array([0, 2, 1, 5, 4, 3], dtype=np.int64)  # c0 c2 c1 e20 e12 e01
+
+
+def _tet10_patches(skm, coords: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`boundary_patches` of a ``MeshTet2``: the faces' 6 nodes, outward."""
+    nv = int(skm.t.max()) + 1
+    coords = _check_nodes(coords, nv + skm.edges.shape[1])
+    facets = np.asarray(skm.boundary_facets(), dtype=np.int64)
+    c = skm.facets[:, facets].T  # (nf, 3) vertices
+    edge_of = {tuple(e): i for i, e in enumerate(np.sort(skm.edges, axis=0).T.tolist())}
+
+    def edge(a: int, b: int) -> np.ndarray:
+        pairs = np.sort(c[:, [a, b]], axis=1).tolist()
+        return nv + np.array([edge_of[tuple(p)] for p in pairs], dtype=np.int64)
+
+    patches = np.column_stack([c, edge(0, 1), edge(1, 2), edge(2, 0)])
+    x = coords[c]
+    normal = np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0])
+    owner = skm.f2t[0, facets]
+    outward = x.mean(axis=1) - coords[skm.t[:, owner].T].mean(axis=1)
+    inward = np.einsum("fi,fi->f", normal, outward) < 0
+    patches[inward] = patches[inward][:, _FLIP6]
+    return patches, facets
+
+
 def patch_triangles(patches: np.ndarray) -> np.ndarray:
-    """The 8 triangles (node indices, (8 nf, 3)) of 9-node patches, oriented like the patches."""
+    """The triangles (node indices) of face patches, oriented like the patches: 8 per 9-node
+    quadrilateral, 4 per 6-node triangle."""
     patches = np.asarray(patches, dtype=np.int64)
-    return patches[:, _SUB].reshape(-1, 3)
+    sub = _SUB if patches.shape[1] == 9 else _SUB6
+    return patches[:, sub].reshape(-1, 3)
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,13 +149,13 @@ class MeshSurface:
     ----------
     coords : ndarray, (nnodes, 3)
         Reference coordinates of all the model's nodes (m), axle frame (axle +z).
-    patches : ndarray of int, (nf, 9)
+    patches : ndarray of int, (nf, 9) or (nf, 6)
         Outward boundary faces (:func:`boundary_patches`).
-    triangles : ndarray of int, (8 nf, 3)
+    triangles : ndarray of int, (8 nf, 3) or (4 nf, 3)
         Their triangles (node indices), normals outward.
     rim_nodes : ndarray of int
         The clamped nodes (the rim set).
-    tread_patches : ndarray of int, (nt, 9)
+    tread_patches : ndarray of int, (nt, 9) or (nt, 6)
         The tread faces the model offers the road (``FEModel.tread_surface``).
     tread_nodes : ndarray of int
         The tread line (nodes at the largest radius nearest the mid-plane, by angle).
@@ -155,13 +192,13 @@ class MeshSurface:
 
 
 def model_surface(model) -> MeshSurface:
-    """The :class:`MeshSurface` of an FE model on a 27-node hexahedral mesh (a mesh preset's
+    """The :class:`MeshSurface` of an FE model on a quadratic solid mesh (a mesh preset's
     :meth:`~tyremodal.solver.interop.mesh_preset.MeshPreset.build_fe_model`).
 
     Raises
     ------
     InteropError
-        The model's mesh is not a 27-node hexahedral mesh.
+        The model's mesh is neither 27-node hexahedra nor 10-node tetrahedra.
     """
     skm = model.mesh.skfem_mesh
     coords = np.asarray(model.coords, dtype=float)
@@ -173,6 +210,8 @@ def model_surface(model) -> MeshSurface:
         patches=patches,
         triangles=patch_triangles(patches),
         rim_nodes=np.unique(np.asarray(model.fixed_dofs, dtype=np.int64) // dim),
-        tread_patches=np.zeros((0, 9), np.int64) if tread is None else np.asarray(tread),
+        tread_patches=(
+            np.zeros((0, patches.shape[1]), np.int64) if tread is None else np.asarray(tread)
+        ),
         tread_nodes=np.asarray(model.tread_nodes, dtype=np.int64),
     )
