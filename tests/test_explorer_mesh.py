@@ -422,3 +422,18 @@ def test_too_large_mesh_is_refused_before_building(user_dir):
     with pytest.raises(ModelTooLargeError, match=f"model {NAME} .* would need about"):
         _fast(eng, speed_kmh=60.0)
     assert eng.child is None and not eng._models
+
+
+@pytest.mark.parametrize("model", ["tyre-ring", "seed-torus", "mesh"])
+def test_basis_child_rebuilds_the_parents_preset(model, user_dir):
+    """The basis child gets the preset as JSON (tuples become lists); it rebuilds exactly the
+    parent's preset, so it fills the cache entry the parent then reads."""
+    import dataclasses
+    import json
+
+    from tyremodal.explorer.gui.engine import _child_preset
+    from tyremodal.solver.pipeline import preset_inputs
+
+    p = load_preset(user_dir / f"{NAME}.toml" if model == "mesh" else model)
+    q = _child_preset(p.kind, json.loads(json.dumps(dataclasses.asdict(p))))
+    assert q == p and preset_inputs(q) == preset_inputs(p)
