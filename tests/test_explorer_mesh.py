@@ -17,6 +17,7 @@ Analytic references of its boundary (:mod:`tyremodal.solver.interop.mesh_surface
 from __future__ import annotations
 
 import os
+import re
 import time
 from pathlib import Path
 
@@ -437,3 +438,41 @@ def test_basis_child_rebuilds_the_parents_preset(model, user_dir):
     p = load_preset(user_dir / f"{NAME}.toml" if model == "mesh" else model)
     q = _child_preset(p.kind, json.loads(json.dumps(dataclasses.asdict(p))))
     assert q == p and preset_inputs(q) == preset_inputs(p)
+
+
+def test_shipped_mesh_preset_by_name():
+    """``tyremodal explore passenger-205-55r16``: the shipped mesh preset is a catalogue name
+    (the GUI's Preset list offers it; the command line's check accepts it)."""
+    from tyremodal.explorer.gui.app import check_model
+
+    cat = Catalogue()
+    assert "passenger-205-55r16" in cat.model_names()
+    p = cat.preset("passenger-205-55r16")
+    assert p.kind == "mesh" and p.revolve_elements == 12
+    check_model("passenger-205-55r16")  # no error
+    with pytest.raises(PresetError, match=r"refused: choose one of .*passenger-205-55r16"):
+        cat.preset("passenger-205-55r17")
+
+
+def test_explore_command_line_takes_the_explorers_names(user_dir):
+    """``tyremodal explore "dir: NAME" --user-dir DIR`` and ``explore passenger-205-55r16`` pass
+    the command line's checks (they once failed as "no such preset file" / "unknown model");
+    a user-directory mesh naming a file outside is refused there with its message."""
+    from tyremodal.explorer.cli import build_parser
+    from tyremodal.explorer.cli.checks import check_args
+
+    for argv in (
+        ["explore", f"dir: {NAME}.toml", "--user-dir", str(user_dir)],
+        ["explore", "passenger-205-55r16"],
+        ["explore", str(user_dir / f"{NAME}.toml")],
+    ):
+        check_args(build_parser().parse_args(argv))
+    write_annulus(user_dir, name="outside", mesh_file="../annulus.inp")
+    try:
+        argv = ["explore", "dir: outside.toml", "--user-dir", str(user_dir)]
+        args = build_parser().parse_args(argv)
+        with pytest.raises(UserFileError, match=re.escape("mesh_file = '../annulus.inp' refused")):
+            check_args(args)
+    finally:
+        for suffix in (".toml", ".inp"):
+            (user_dir / f"outside{suffix}").unlink()

@@ -151,8 +151,23 @@ def free_dofs(p: RingPreset | TorusPreset) -> int:
 # ------------------------------------------------------------------------ the checks
 
 
+def _load(args: argparse.Namespace) -> RingPreset | TorusPreset:
+    """``args.model``'s preset; ``explore`` names it as the explorer's catalogue does (shipped
+    presets and mesh presets, ``dir: NAME`` of --user-dir) unless it is a ``.toml`` path."""
+    model = str(args.model)
+    prefixes = ("dir: ", "upload: ", "file: ")
+    if getattr(args, "command", None) != "explore" or (
+        model.endswith(".toml") and not model.startswith(prefixes)
+    ):
+        return load_preset(args.model)
+    from ..gui.userfiles import Catalogue, UserDir
+
+    user_dir = getattr(args, "user_dir", None)
+    return Catalogue(user_dir=UserDir(user_dir) if user_dir is not None else None).preset(model)
+
+
 def _preset(args: argparse.Namespace) -> RingPreset | TorusPreset:
-    preset = load_preset(args.model)
+    preset = _load(args)
     for attr, option in _OVERRIDES.items():
         value = getattr(args, attr, None)
         if value is None:

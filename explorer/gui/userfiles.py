@@ -3,7 +3,8 @@
 The explorer's websocket is untrusted input. A client chooses a model or a road CSV by a
 *catalogue name*, never by a path:
 
-* the shipped presets (``tyre-ring``);
+* the shipped presets (``tyre-ring``), and the shipped mesh presets of ``assets/presets``
+  (``passenger-205-55r16``: an imported section, :func:`shipped_mesh_presets`);
 * files the client uploaded through viser's upload button (``upload: NAME``), parsed in memory
   with a size limit (:data:`MAX_UPLOAD_BYTES`), no file written;
 * files of a directory named by whoever starts the server (``tyremodal explore --user-dir DIR``),
@@ -26,7 +27,13 @@ import threading
 import tomllib
 from pathlib import Path, PurePosixPath
 
-from tyremodal.solver.presets import PresetError, list_presets, load_preset, preset_from_text
+from tyremodal.solver.presets import (
+    PresetError,
+    assets_dir,
+    list_presets,
+    load_preset,
+    preset_from_text,
+)
 from tyremodal.solver.transient.road_profiles import RoadProfile, profile_from_csv_text
 
 __all__ = [
@@ -39,6 +46,7 @@ __all__ = [
     "UserDir",
     "UserFileError",
     "decode_upload",
+    "shipped_mesh_presets",
 ]
 
 MAX_UPLOAD_BYTES = 1_000_000
@@ -211,6 +219,13 @@ class UserDir:
         return path
 
 
+def shipped_mesh_presets() -> list[str]:
+    """Names of the mesh presets (``kind = "mesh"``) shipped in ``assets/presets``: offered by
+    name like the shipped models, though not among :func:`tyremodal.solver.presets.list_presets`
+    (the commands take them by path)."""
+    return sorted(p.stem for p in (assets_dir() / "presets").glob("*.toml"))
+
+
 def _mesh_file_of(text: str) -> str | None:
     """``mesh.mesh_file`` of a preset text whose ``model.kind`` is "mesh"; None otherwise (also
     for a text that is not TOML: the preset parser then says what is wrong with it)."""
@@ -242,11 +257,12 @@ class Catalogue:
 
     # ------------------------------------------------------------------ models
     def model_names(self) -> list[str]:
-        """Shipped presets, then uploads, then the user directory's ``.toml`` files."""
+        """Shipped presets and mesh presets, then uploads, then the user directory's ``.toml``
+        files."""
         with self._lock:
             uploads = list(self._presets)
         local = [DIR_PREFIX + n for n in self.user_dir.names(".toml")] if self.user_dir else []
-        return [*list_presets(), *uploads, *local]
+        return [*list_presets(), *shipped_mesh_presets(), *uploads, *local]
 
     def preset(self, name: str):
         """The preset of catalogue name ``name`` (raises PresetError / UserFileError)."""
@@ -266,6 +282,8 @@ class Catalogue:
             if mesh_file is None:
                 return preset_from_text(text, source=name)
             return self._dir_mesh_preset(name, fname, text, mesh_file)
+        if name in shipped_mesh_presets():
+            return load_preset(assets_dir() / "presets" / f"{name}.toml")
         if name not in list_presets():
             raise PresetError(
                 f"model {name!r} refused: choose one of {', '.join(self.model_names())}"
