@@ -10,8 +10,10 @@ request (:class:`~tyremodal.explorer.gui.state.Params`) becomes, in stages:
    the part that must follow a slider within 150 ms);
 3. the slower plots' data: Campbell diagram, point FRF at the contact patch, dispersion map.
 
-A basis of the 3D torus takes minutes; it is computed in a child process so that it can be
-cancelled (the child fills the disk cache; the worker then loads it from there).
+A basis of the 3D torus or of an imported mesh (``kind = "mesh"``) takes minutes; it is computed
+in a child process so that it can be cancelled (the child fills the disk cache; the worker then
+loads it from there). An imported mesh is drawn as the outer boundary of its volume mesh
+(:func:`tyremodal.solver.interop.mesh_surface.model_surface`).
 """
 
 from __future__ import annotations
@@ -601,8 +603,9 @@ class Engine:
     def states(self, bundle: BasisBundle, params: Params, speed: float):
         """The consistent spinning states of a bundle up to the Campbell top speed (and at
         least ``speed``), computed once per bundle (disk-cached bases); None for the kinds whose
-        bases are computed in a child process (the torus: minutes per state, not cancellable
-        here), which keep the linear model and say so (:func:`prestress_text`); None for the free
+        bases are computed in a child process (the torus, an imported mesh: minutes per state,
+        not cancellable here), which keep the linear model and say so (:func:`prestress_text`);
+        None for the free
         ring too: its backward n = 2 wave passes standstill, where 0.5 % of a near-zero frequency
         needs a state every few rad/s (16 states reach 124 rad/s of the explorer's 213), while the
         linear model there reproduces thin-ring theory (Bryan's factor, tests/test_rotating.py)."""
