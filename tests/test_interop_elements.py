@@ -182,6 +182,17 @@ def test_native_brick_patch_test_and_mass(tmp_path, etype):
     )
     back = meshio.read(path)
     assert back.cells[0].type == sm.mesh.cell_type and back.points.shape[0] == sm.coords.shape[0]
+    # the explorer's surface: outward faces enclose the brick's volume (divergence theorem)
+    from types import SimpleNamespace
+
+    from tyremodal.solver.interop.mesh_surface import model_surface
+
+    model = SimpleNamespace(
+        mesh=sm.mesh, coords=sm.coords, fixed_dofs=sm.fixed_dofs, tread_surface=None,
+        tread_nodes=sm.tread_nodes,
+    )  # fmt: skip
+    surface = model_surface(model)
+    assert_allclose(surface.volume(), 8.0 * np.linalg.det(a), rtol=1e-12)
 
 
 @pytest.fixture(scope="module")

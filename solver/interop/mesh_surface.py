@@ -34,6 +34,7 @@ import numpy as np
 from ..rolling.speed import tread_radius
 from .inp_mesh import facet_patches
 from .matrices import InteropError
+from .native_solid import outward_faces
 
 __all__ = ["MeshSurface", "boundary_patches", "model_surface", "patch_triangles"]
 
@@ -109,6 +110,10 @@ def boundary_patches(skm, coords: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 # the 4 triangles of a 6-node triangle (c0 c1 c2 e01 e12 e20), oriented like c0 -> c1 -> c2
 _SUB6 = np.array([[0, 3, 5], [3, 1, 4], [5, 4, 2], [3, 4, 5]], dtype=np.int64)
 _FLIP6 = np.array([0, 2, 1, 5, 4, 3], dtype=np.int64)  # c0 c2 c1 e20 e12 e01
+# a native model's 8-node (c0..c3, e01 e12 e23 e30) and 4-node faces
+# (:func:`tyremodal.solver.interop.native_solid.outward_faces`), oriented like c0 -> c1 -> c2
+_SUB8 = np.array([[0, 4, 7], [4, 1, 5], [5, 2, 6], [6, 3, 7], [4, 5, 6], [4, 6, 7]], dtype=np.int64)
+_SUB4 = np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int64)
 
 
 def _tet10_patches(skm, coords: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -135,9 +140,10 @@ def _tet10_patches(skm, coords: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def patch_triangles(patches: np.ndarray) -> np.ndarray:
     """The triangles (node indices) of face patches, oriented like the patches: 8 per 9-node
-    quadrilateral, 4 per 6-node triangle."""
+    quadrilateral, 4 per 6-node triangle (and 6 per 8-node, 2 per 4-node quadrilateral of a
+    native model)."""
     patches = np.asarray(patches, dtype=np.int64)
-    sub = _SUB if patches.shape[1] == 9 else _SUB6
+    sub = {9: _SUB, 6: _SUB6, 8: _SUB8, 4: _SUB4}[patches.shape[1]]
     return patches[:, sub].reshape(-1, 3)
 
 
@@ -202,7 +208,10 @@ def model_surface(model) -> MeshSurface:
     """
     skm = model.mesh.skfem_mesh
     coords = np.asarray(model.coords, dtype=float)
-    patches, _ = boundary_patches(skm, coords)
+    if getattr(model.mesh, "cells", None) is not None:  # native C3D8/C3D20/C3D10 elements
+        patches = outward_faces(model)
+    else:
+        patches, _ = boundary_patches(skm, coords)
     dim = coords.shape[1]
     tread = model.tread_surface
     return MeshSurface(

@@ -39,7 +39,14 @@ from .calculix import C3D20_LOCAL
 from .inp_mesh import InpDeck, SolidModel, element_materials, read_inp
 from .matrices import InteropError, axle_frame, tread_line
 
-__all__ = ["NATIVE", "BoundaryFaces", "boundary_faces", "native_solid_model", "pressure_sign"]
+__all__ = [
+    "NATIVE",
+    "BoundaryFaces",
+    "boundary_faces",
+    "native_solid_model",
+    "outward_faces",
+    "pressure_sign",
+]
 
 NATIVE = tuple(ELEMENTS)
 """Element types computed on their own element (C3D8, C3D20, C3D10)."""
@@ -255,3 +262,28 @@ def native_solid_model(
         boundary=bf,
         element=element.name,
     )
+
+
+_REVERSE = {
+    4: [0, 3, 2, 1],
+    6: [0, 2, 1, 5, 4, 3],
+    8: [0, 3, 2, 1, 7, 6, 5, 4],
+}
+"""Face node permutations that reverse a face's orientation (corners backwards, with their
+mid-edge nodes)."""
+
+
+def outward_faces(model) -> np.ndarray:
+    """The boundary faces of a native model (``model.mesh.cells``), oriented outward.
+
+    Each row lists a face's corners and mid-edge nodes (:func:`boundary_faces`) such that
+    x,s × x,t points out of the solid (:func:`pressure_sign` gives the inward sign).
+    """
+    by_cell = {v: k for k, v in VTK_CELL.items()}
+    element = ELEMENTS[by_cell[model.mesh.cell_type]]
+    conn = np.asarray(model.mesh.cells)
+    bf = boundary_faces(conn, element)
+    faces = bf.nodes.copy()
+    inward = pressure_sign(model.coords, bf, np.arange(faces.shape[0]), conn, element) > 0
+    faces[inward] = faces[inward][:, _REVERSE[faces.shape[1]]]
+    return faces
