@@ -121,7 +121,7 @@ def test_section_deck_faces_and_refusals():
     assert len(loads) == 2 * element.size
     assert "*STEP, NLGEOM" in deck and "*STEP, PERTURBATION" in deck
     assert np.array_equal(printed, np.unique(fe.tread_nodes))
-    with pytest.raises(ValueError, match="writes native C3D20 models"):
+    with pytest.raises(ValueError, match="writes native C3D20 and C3D10 models"):
         torus = load_preset("seed-torus").with_options(
             circumferential_elements=8, section_elements=8
         )

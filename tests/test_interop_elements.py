@@ -13,6 +13,7 @@ with their message.
 from __future__ import annotations
 
 import itertools
+import shutil
 
 import numpy as np
 import pytest
@@ -205,12 +206,12 @@ def torus_lattice():
     return fe, compute_modes(fe, n_modes=12).frequencies_hz
 
 
-@pytest.mark.parametrize(("etype", "tol"), [("C3D20", 0.04), ("C3D10", 0.2)])
+@pytest.mark.parametrize(("etype", "tol"), [("C3D20", 0.04), ("C3D10", 0.08)])
 def test_native_torus_decks_against_the_27_node_model(tmp_path, torus_lattice, etype, tol):
     """Cross-method: the torus's nodes as C3D20 (the lattice's vertex and edge nodes) and as
     C3D10 (six Kuhn tetrahedra per block) give its modes within the element difference, the
     lower-order elements being stiffer on this coarse mesh with one element through the wall
-    (first 12 modes, measured: C3D20 +0.03 … +3.49 %, C3D10 +0.04 … +17.5 %, largest for the
+    (first 12 modes, measured: C3D20 +0.03 … +3.49 %, C3D10 +0.04 … +6.39 %, largest for the
     n = 0 axial mode)."""
     fe, f27 = torus_lattice
     grid = fe.mesh.grid
@@ -222,6 +223,30 @@ def test_native_torus_decks_against_the_27_node_model(tmp_path, torus_lattice, e
     f = solid_basis(sm, n_modes=12).frequencies_hz
     rel = f / f27 - 1
     assert (rel > -1e-6).all() and rel.max() < tol
+
+
+@pytest.mark.skipif(shutil.which("ccx") is None, reason="CalculiX ccx is not installed")
+def test_native_c3d10_against_calculix(tmp_path, torus_lattice):
+    """Peer code, same element and 4-point rule on the same nodes: the C3D10 torus at rest
+    against CalculiX's C3D10 (measured 1.5e-7 over 30 modes to 625 Hz, the .dat's digits)."""
+    from tyremodal.solver.interop.calculix import run_ccx
+    from tyremodal.solver.interop.calculix_section import section_deck
+
+    fe, _ = torus_lattice
+    conn = lattice_cells(fe.mesh.grid, "C3D10", periodic=True)
+    rim = np.intersect1d(np.unique(fe.fixed_dofs // 3), conn)
+    (tmp_path / "tet.inp").write_text(
+        deck_text(fe.coords, conn, "C3D10", nsets={"RIM": rim}), encoding="utf-8"
+    )
+    m = fe.material
+    text = TET_TOML.format(e=m.youngs_modulus, nu=m.poisson_ratio, rho=m.density)
+    text = text.replace('pressure_set = "INNER"', "").replace("pressure_pa = 5.0e4", "")
+    (tmp_path / "tet.toml").write_text(text, encoding="utf-8")
+    model = build_model(load_preset(tmp_path / "tet.toml"))
+    ours = np.sort(compute_modes(model, n_modes=30).frequencies_hz)
+    deck, nodes = section_deck(model, n_modes=30)
+    theirs = np.sort(run_ccx(deck, nodes).frequencies_hz)
+    assert_allclose(ours, theirs, rtol=1e-5)
 
 
 def test_native_c3d10_preset_pipeline(tmp_path, torus_lattice):

@@ -10,10 +10,12 @@ it, so that a comparison with that code on the same nodes differs only at solver
   mid-edge nodes (here ξᵢ = 0) N = ¼ (1 − ξ²)(1 + ηηᵢ)(1 + ζζᵢ), 3 × 3 × 3 Gauss points;
 * ``C3D10``: quadratic tetrahedron on the barycentric L₁ = 1 − ξ − η − ζ, L₂ = ξ, L₃ = η,
   L₄ = ζ: corners N = L(2L − 1), edge nodes 5-10 on edges 1-2, 2-3, 3-1, 1-4, 2-4, 3-4,
-  N = 4 LᵢLⱼ, and the 14-point degree-5 rule (positive weights; the consistent mass, of
-  degree 4, is exact on a straight-sided element). CalculiX integrates C3D10 with 4 points,
-  stiffness and mass alike (``e_c3d.f``): the same stiffness on a straight-sided element, a
-  different (under-integrated) mass, so a C3D10 comparison with it is not a same-quadrature one.
+  N = 4 LᵢLⱼ, and the 4-point rule (Lᵢ = 0.5854…, the others 0.1382…, w = 1/24) that
+  CalculiX (``e_c3d.f``) and Abaqus use for stiffness and mass alike: exact for the stiffness
+  of a straight-sided element, not for its mass (degree 4), whose total ρV it keeps. On the
+  coarse, curved tetrahedra of a thin wall it is also the more accurate one: the seed-torus's
+  lowest mode lies 6 % above the 27-node hexahedra's with it, 17 % with a 14-point degree-5
+  rule (tests/test_interop_elements.py).
 
 Their faces (Abaqus face numbering, nodes listed with the outward normal by the right-hand
 rule for an element of positive Jacobian) are the pressure and road surfaces; a face's nodes
@@ -116,11 +118,11 @@ def _gauss_cube(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _tet_rule() -> tuple[np.ndarray, np.ndarray]:
-    from skfem.quadrature import get_quadrature
-    from skfem.refdom import RefTet
-
-    x, w = get_quadrature(RefTet, 5)  # on the unit tetrahedron, Σw = 1/6
-    return np.ascontiguousarray(x.T), np.asarray(w)
+    """CalculiX's ``gauss3d5`` on the unit tetrahedron (Σw = 1/6)."""
+    a = (5.0 + 3.0 * np.sqrt(5.0)) / 20.0
+    b = (5.0 - np.sqrt(5.0)) / 20.0
+    pts = np.array([[b, b, b], [a, b, b], [b, a, b], [b, b, a]])
+    return pts, np.full(4, 1.0 / 24.0)
 
 
 @dataclass(frozen=True, eq=False)

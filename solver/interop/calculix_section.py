@@ -1,4 +1,5 @@
-"""CalculiX decks of a native C3D20 mesh model: at rest, or inflated on the model's own faces.
+"""CalculiX decks of a native C3D20 mesh model: at rest, or inflated on the model's own faces
+(and of a native C3D10 model at rest).
 
 :func:`tyremodal.solver.interop.calculix.solid_deck` writes one face label for every loaded
 element (the torus's cavity side is always face ``P6``). An imported or revolved mesh has its
@@ -38,16 +39,28 @@ def _rows(values, per_line: int = 16) -> list[str]:
     return [", ".join(v[s : s + per_line]) for s in range(0, len(v), per_line)]
 
 
-def _c3d20(model: FEModel) -> tuple[np.ndarray, np.ndarray]:
-    """CalculiX connectivity (positive Jacobian) and whether each element was mirrored."""
-    if model.mesh.cell_type != "hexahedron20" or model.mesh.cells is None:
+_TET_MIRROR = [0, 2, 1, 3, 6, 5, 4, 7, 9, 8]
+"""C3D10 corners 2 and 3 swapped, with their edge nodes: the mirror of a left-handed tet."""
+
+
+def _cells(model: FEModel) -> tuple[str, np.ndarray, np.ndarray]:
+    """Element type, CalculiX connectivity (positive Jacobian) and the mirrored elements."""
+    kind = model.mesh.cell_type
+    if kind not in ("hexahedron20", "tetra10") or model.mesh.cells is None:
         raise ValueError(
-            'section_deck writes native C3D20 models (a mesh preset with element = "native" '
-            f"on a C3D20 deck or a CAX8 section), not {model.mesh.cell_type or 'this mesh'}"
+            "section_deck writes native C3D20 and C3D10 models (a mesh preset with element = "
+            f'"native" on such a deck or a CAX8 section), not {kind or "this mesh"}'
         )
     cells = np.asarray(model.mesh.cells)
-    conn = c3d20_of_c3d27(model.coords, cells)
-    return conn, (conn[:, 0] != cells[:, 0]) | (conn[:, 4] != cells[:, 4])
+    if kind == "hexahedron20":
+        conn = c3d20_of_c3d27(model.coords, cells)
+        return "C3D20", conn, (conn[:, 0] != cells[:, 0]) | (conn[:, 4] != cells[:, 4])
+    x = model.coords[cells[:, :4]]
+    det = np.linalg.det(np.stack([x[:, 1] - x[:, 0], x[:, 2] - x[:, 0], x[:, 3] - x[:, 0]], 1))
+    mirrored = det < 0
+    conn = cells.copy()
+    conn[mirrored] = cells[mirrored][:, _TET_MIRROR]
+    return "C3D10", conn, mirrored
 
 
 def pressure_faces(model: FEModel) -> tuple[np.ndarray, np.ndarray]:
@@ -61,7 +74,9 @@ def pressure_faces(model: FEModel) -> tuple[np.ndarray, np.ndarray]:
     """
     if model.pressure_surface is None:
         raise ValueError(f"{model.name}: the model has no pressure surface (mesh.pressure_set)")
-    _, mirrored = _c3d20(model)
+    etype, _, mirrored = _cells(model)
+    if etype != "C3D20":
+        raise ValueError(f"{model.name}: the pressure faces are written for C3D20 models only")
     bf = boundary_faces(np.asarray(model.mesh.cells), ELEMENTS["C3D20"])
     book = {tuple(sorted(f[:4].tolist())): i for i, f in enumerate(bf.nodes)}
     rows = []
@@ -86,13 +101,14 @@ def section_deck(
     increments: int = 2,
     print_nodes: np.ndarray | None = None,
 ) -> tuple[str, np.ndarray]:
-    """A CalculiX deck of a native C3D20 model (module docstring).
+    """A CalculiX deck of a native C3D20 model, or of a C3D10 one at rest (module docstring).
 
     Parameters
     ----------
     model : FEModel
-        A mesh preset's model with ``element = "native"`` on 20-node hexahedra; its materials
-        (per element), rim clamp and pressure surface are written.
+        A mesh preset's model with ``element = "native"`` on 20-node hexahedra (or 10-node
+        tetrahedra, without pressure); its materials (per element), rim clamp and pressure
+        surface are written.
     pressure : float
         Cavity pressure p (Pa), 0 ≤ p ≤ 5e6; 0 writes one linear ``*FREQUENCY`` step.
     n_modes : int
@@ -124,15 +140,18 @@ def section_deck(
             f"frequency_pressure = {frequency_pressure!r} Pa needs pressure > 0 and is out of "
             "range [0, 5e6]"
         )
-    conn, _ = _c3d20(model)
+    etype, conn, _ = _cells(model)
     x = model.coords
     printed = np.unique(model.tread_nodes if print_nodes is None else print_nodes)
-    out = ["*HEADING", f"tyre-modal {model.name}: native C3D20", "*NODE"]
+    out = ["*HEADING", f"tyre-modal {model.name}: native {etype}", "*NODE"]
     out += [f"{n + 1}, {_num(x[n, 0])}, {_num(x[n, 1])}, {_num(x[n, 2])}" for n in range(len(x))]
-    out.append("*ELEMENT, TYPE=C3D20, ELSET=EALL")
+    out.append(f"*ELEMENT, TYPE={etype}, ELSET=EALL")
     for e, row in enumerate(conn + 1):
-        out.append(f"{e + 1}, " + ", ".join(str(v) for v in row[:15]) + ",")
-        out.append(", ".join(str(v) for v in row[15:]))
+        out.append(
+            f"{e + 1}, " + ", ".join(str(v) for v in row[:15]) + ("," if row.size > 15 else "")
+        )
+        if row.size > 15:
+            out.append(", ".join(str(v) for v in row[15:]))
     out.append("*NSET, NSET=RIM")
     out += _rows(np.unique(model.fixed_dofs // 3) + 1)
     out.append("*NSET, NSET=OUT")

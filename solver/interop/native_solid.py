@@ -8,7 +8,7 @@ for it), so that our results on a C3D20 deck are a peer code's on the same eleme
 
 * our nodes are the file's, in the file's order (a node in no element is refused);
 * an element whose isoparametric map folds (det J changing sign, or below 1e-3 of its largest
-  value, at a Gauss point: the mark of a wrong node order) is refused;
+  value, at a Gauss point or a node: the mark of a wrong node order) is refused;
 * the boundary faces are the faces of one element only (keyed by their corner nodes); the
   tread faces are those whose outward normal points away from the axle (radial component
   > 0.5) with their centre outside the mesh's mid radius, as for C3D27;
@@ -162,8 +162,11 @@ def _tread(coords: np.ndarray, bf: BoundaryFaces, conn, element) -> np.ndarray:
 
 
 def _check_folds(deck: InpDeck, coords: np.ndarray, conn: np.ndarray, element) -> None:
-    _, _, J = element_jacobians(coords, conn, element)
-    det = np.linalg.det(J)
+    """det J of one sign at the Gauss points and the nodes (a 4-point rule alone misses a
+    tetrahedron with two corners swapped)."""
+    pts = np.vstack([element.points, _REFERENCE[element.name]])
+    _, dNr = element.shape(pts)
+    det = np.linalg.det(np.einsum("qak,eai->eqik", dNr, coords[conn]))
     big = np.abs(det).max(axis=1)
     ok = (det > 1e-3 * big[:, None]).all(axis=1) | (det < -1e-3 * big[:, None]).all(axis=1)
     if not ok.all():
