@@ -350,7 +350,14 @@ def solid_deck(
     return "\n".join(out) + "\n", print_nodes
 
 
-_FLOAT = r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[EeDd][-+]?\d+)?"
+_FLOAT = r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[EeDd][-+]?\d+|[-+]\d{3})?"
+"""A Fortran number: with an exponent letter, or without one for three-digit exponents
+(``-1.714694-105``, how ccx prints |x| < 1e-99)."""
+
+
+def _float(text: str) -> float:
+    """A :data:`_FLOAT` match as a float."""
+    return float(re.sub(r"(?<=\d)([-+]\d{3})$", r"E\1", text.replace("D", "E")))
 
 
 def parse_dat(text: str, nprint: int) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
@@ -388,13 +395,13 @@ def parse_dat(text: str, nprint: int) -> tuple[np.ndarray, np.ndarray | None, np
     for line in body[1:]:
         m = row.match(line)
         if m:
-            eigenvalue = float(m.group(2).replace("D", "E"))
+            eigenvalue = _float(m.group(2))
             if eigenvalue < 0.0:
                 raise CalculixError(
                     f"CalculiX reports eigenvalue {eigenvalue:.6g} (mode {m.group(1)}) < 0: the "
                     "state is unstable, it has no real frequency"
                 )
-            freqs.append(float(m.group(4).replace("D", "E")))
+            freqs.append(_float(m.group(4)))
             started = True
         elif started and line.strip() and not line.strip().startswith("MODE"):
             break
@@ -421,7 +428,7 @@ def _displacement_blocks(text: str, nprint: int) -> list[tuple[int, np.ndarray]]
             v = vec.match(line)
             if not v:
                 break
-            values.append([float(g.replace("D", "E")) for g in v.groups()[1:]])
+            values.append([_float(g) for g in v.groups()[1:]])
         if len(values) != nprint:
             raise CalculixError(
                 f"a displacement block of the .dat file has {len(values)} rows, not {nprint}"
