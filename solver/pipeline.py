@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import time
+from collections.abc import Callable
 
 import scipy.sparse as sp
 
@@ -213,6 +214,7 @@ def spinning_states(
     load: float | None = None,
     method: str = "auto",
     use_cache: bool = True,
+    progress: Callable[[float], None] | None = None,
 ) -> SpinningStates:
     """Bases about consistent spinning states from rest to ``top_speed`` (rad/s), certified.
 
@@ -230,6 +232,9 @@ def spinning_states(
         Highest |Ω| the states must cover (rad/s).
     n_modes, pressure, deflection, load, method, use_cache
         As for :func:`modal_basis` (the road springs stay out of the eigenproblem).
+    progress : callable, optional
+        ``progress(Ω)`` after each basis of the ladder (rad/s), kept or not (a GUI's child
+        process reports it).
 
     Returns
     -------
@@ -255,6 +260,8 @@ def spinning_states(
             rate=True,
             use_cache=use_cache,
         ).elastic()
+        if progress is not None:
+            progress(float(speed))
         return seen[speed]
 
     t0, c0 = time.perf_counter(), time.process_time()

@@ -150,6 +150,7 @@ class ExplorerApp:
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.light = light
         self.engine = Engine(catalogue=self.catalogue, memory_limit_bytes=memory_limit_bytes)
+        self.engine.spin_jobs.on_change = self._spin_states_changed
         self.slot = RequestSlot()
         self.cancel_event = threading.Event()
         self.view = ViewState()
@@ -256,6 +257,14 @@ class ExplorerApp:
             split=split,
         )
 
+    def _spin_states_changed(self, ready: bool) -> None:
+        """A torus's background spinning states (:mod:`tyremodal.explorer.gui.spin_states`):
+        ready, recompute the shown request with them; else refresh the status line's progress."""
+        if ready:
+            self.submit(self.params)
+        elif self.result is not None:
+            self.status.content = self._status_text(self.result)
+
     def _view_text(self, fast: FastResult) -> str:
         text = describe.view_text(
             fast, mode_index=self.view.mode_index, owner_title=self._owner_title()
@@ -278,6 +287,7 @@ class ExplorerApp:
         self.submit(self.params)
 
     def stop(self) -> None:
+        self.engine.spin_jobs.cancel()  # no background child outlives the server
         self.syncer.stop()
         self.animation.stop()
         self.worker.stop()

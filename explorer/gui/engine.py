@@ -58,6 +58,7 @@ from tyremodal.solver.static.road_contact import patch_points
 from .child import run_child
 from .reduced import ReducedSource
 from .scene import ContactGeometry, TyreSurface, surface_for
+from .spin_states import BackgroundStates, StatesJob
 from .state import Check, Params, Superseded
 from .userfiles import Catalogue
 
@@ -156,6 +157,7 @@ class FastResult:
     rot: RotatingModel
     modes: ComplexModes
     seconds: float
+    prestress_job: StatesJob | str | None = None  # why the linear model is shown (slow kinds)
 
     @property
     def speed_ms(self) -> float:
@@ -255,16 +257,25 @@ def split_summary(fast: FastResult, n: int = 2) -> dict:
 
 
 def prestress_text(fast: FastResult) -> str:
-    """One short line: which prestress model gave the shown speed, and its certified bound."""
+    """One short line: which prestress model gave the shown speed, and its certified bound.
+
+    While a torus's consistent states are computed in the background (or where they are not
+    computed, a loaded torus) the line says that the linear model is shown and why
+    (``FastResult.prestress_job``, read live: its progress shows on every refresh)."""
     rot = fast.rot
     if not rot.centrifugal:
         return "Prestress: none (the thesis's model)"
     if rot.states is None and is_free_ring(fast.bundle.preset):
         return "Prestress: linear Ω²K_σ (the free thin ring: Bryan's split, see README)"
+    job = fast.prestress_job
+    if rot.states is None and job is not None:
+        why = job if isinstance(job, str) else job.text()
+        return f"Prestress: linear Ω²K_σ about rest, unchecked; {why}"
     if rot.states is None:
         return "Prestress: linear Ω²K_σ, not certified at this speed (no spinning states)"
     d = rot.states.describe(rot.speed)
-    model = "linear Ω²K_σ about rest" if d["prestress_model"] == "linear" else d["prestress_model"]
+    om = d["prestress_state_speed_rad_s"]
+    model = "linear Ω²K_σ about rest" if om == 0.0 else f"spinning state at Ω_s = {om:.1f} rad/s"
     bound = 100 * d["prestress_error_bound"]
     return f"Prestress: {model} (within {bound:.2f} % of the spinning state)"
 
@@ -331,6 +342,9 @@ class Engine:
         self.subprocess_kinds = subprocess_kinds
         self.fast_count = 0
         self.child: subprocess.Popen | None = None  # the last basis child process
+        # the consistent spinning states of the subprocess kinds (the torus), in the background;
+        # the app sets ``spin_jobs.on_change`` to recompute when they are ready
+        self.spin_jobs = BackgroundStates()
 
     # ---------------------------------------------------------------- presets and bases
     def base_preset(self, params: Params):
@@ -547,6 +561,7 @@ class Engine:
         t0 = time.perf_counter()
         speed = omega_from_kmh(float(params.speed_kmh), radius_m=bundle.rolling_radius)
         states = self.states(bundle, params, speed) if params.centrifugal else None
+        job = None if states is not None else self.states_note(bundle, params, speed)
         if states is not None:
             rot = rotating_model(
                 bundle.basis,
@@ -574,25 +589,65 @@ class Engine:
             rot=rot,
             modes=modes,
             seconds=time.perf_counter() - t0,
+            prestress_job=job,
         )
+
+    def _states_top(self, bundle: BasisBundle, params: Params, speed: float) -> float:
+        """The top speed (rad/s) the states must cover: the Campbell top speed, at least Ω."""
+        top = omega_from_kmh(float(params.max_speed_kmh), radius_m=bundle.rolling_radius)
+        return max(top, abs(speed))
+
+    def states_note(self, bundle: BasisBundle, params: Params, speed: float):
+        """Why a subprocess kind shows the linear model: its background job
+        (:class:`~tyremodal.explorer.gui.spin_states.StatesJob`, read live), or a reason (str);
+        None for the other kinds."""
+        if bundle.preset.kind not in self.subprocess_kinds or not params.centrifugal:
+            return None
+        if params.load_n > 0:
+            return (
+                "the consistent states of a loaded torus are not computed here (a loaded "
+                "spinning state each takes minutes beyond the reduced model's basis; set the load "
+                "to 0 for them)"
+            )
+        key = BackgroundStates.key(bundle.key, self._states_top(bundle, params, speed))
+        return self.spin_jobs.job(key)
+
+    def _states_spec(self, bundle: BasisBundle, params: Params, top: float) -> dict:
+        preset = bundle.preset
+        return {
+            "kind": preset.kind,
+            "preset": dataclasses.asdict(preset),
+            "n_modes": int(params.n_modes),
+            "pressure": preset.pressure if preset.pressure > 0 else None,
+            "top_speed": float(top),
+        }
 
     def states(self, bundle: BasisBundle, params: Params, speed: float):
         """The consistent spinning states of a bundle up to the Campbell top speed (and at
-        least ``speed``), computed once per bundle (disk-cached bases); None for the kinds whose
-        bases are computed in a child process (the torus: minutes per state, not cancellable
-        here), which keep the linear model and say so (:func:`prestress_text`); None for the free
-        ring too: its backward n = 2 wave passes standstill, where 0.5 % of a near-zero frequency
-        needs a state every few rad/s (16 states reach 124 rad/s of the explorer's 213), while the
-        linear model there reproduces thin-ring theory (Bryan's factor, tests/test_rotating.py)."""
-        if bundle.preset.kind in self.subprocess_kinds or is_free_ring(bundle.preset):
+        least ``speed``), computed once per bundle (disk-cached bases).
+
+        The kinds whose bases are computed in a child process (the torus: minutes per state)
+        get them from a background child (:class:`~tyremodal.explorer.gui.spin_states.
+        BackgroundStates`): None (the linear model, :func:`prestress_text` says so) until that
+        child has filled the disk cache, then the states, loaded from there; a loaded torus keeps
+        the linear model. None for the free ring too: its backward n = 2 wave passes standstill,
+        where 0.5 % of a near-zero frequency needs a state every few rad/s (16 states reach
+        124 rad/s of the explorer's 213), while the linear model there reproduces thin-ring
+        theory (Bryan's factor, tests/test_rotating.py)."""
+        if is_free_ring(bundle.preset):
             return None
-        top = max(
-            omega_from_kmh(float(params.max_speed_kmh), radius_m=bundle.rolling_radius), abs(speed)
-        )
+        top = self._states_top(bundle, params, speed)
         with self._lock:
             have = self._states.get(bundle.key)
         if have is not None and have.top_speed >= top:
             return have
+        if bundle.preset.kind in self.subprocess_kinds:
+            if params.load_n > 0:
+                return None
+            key = BackgroundStates.key(bundle.key, top)
+            if not self.spin_jobs.ready(key):
+                self.spin_jobs.request(key, self._states_spec(bundle, params, top))
+                return None
         load = float(params.load_n) if params.load_n > 0 else None
         pressure = bundle.preset.pressure if bundle.preset.pressure > 0 else None
         states = spinning_states(
@@ -625,18 +680,20 @@ class Engine:
     # ---------------------------------------------------------------- plots' data
     def campbell(self, fast: FastResult, check: Check, n_speeds: int = 41) -> CampbellResult:
         p = fast.params
+        top = omega_from_kmh(float(p.max_speed_kmh), radius_m=fast.bundle.rolling_radius)
+        # the states of the fast stage (Campbell top and shown speed): one background job
+        states = self.states(fast.bundle, p, fast.speed) if p.centrifugal else None
         key = (
             fast.bundle.key,
             float(p.damping_pct),
             float(p.max_speed_kmh),
             n_speeds,
             bool(p.centrifugal),
+            states is not None,  # a torus's linear sweep is replaced once its states are ready
         )
         if key in self._campbell:
             return self._campbell[key]
-        top = omega_from_kmh(float(p.max_speed_kmh), radius_m=fast.bundle.rolling_radius)
         speeds = np.linspace(0.0, top, n_speeds)
-        states = self.states(fast.bundle, p, top) if p.centrifugal else None
         opts = (
             {"prestress": "consistent", "states": states}
             if states is not None
@@ -665,7 +722,13 @@ class Engine:
     def _operating_key(fast: FastResult) -> tuple:
         """What the rotating model of a result depends on: basis, speed, damping, prestress."""
         p = fast.params
-        return (fast.bundle.key, float(fast.speed), float(p.damping_pct), bool(p.centrifugal))
+        return (
+            fast.bundle.key,
+            float(fast.speed),
+            float(p.damping_pct),
+            bool(p.centrifugal),
+            fast.rot.prestress,  # the model of the speed (a torus's changes when states arrive)
+        )
 
     @staticmethod
     def _remember(cache: OrderedDict, key: tuple, value, size: int = 8):

@@ -289,6 +289,18 @@ def campbell(
         speed is above the states' range. Where the sweep changes state (another basis), the
         branches are continued by the MAC of the physical shapes Φη instead of the modal
         coordinates (``CampbellResult.prestress`` names the state of each speed).
+
+        Why the bare-basis default stays "linear" (the CLI and the explorer default to the
+        consistent model): a :class:`ModalBasis` does not know its model well enough to build
+        the states. It carries the preset's name, pressure and load, not the preset itself
+        (mesh options, an uploaded or imported model, the ``n_modes`` it was cut from), so
+        states rebuilt from it could belong to another mesh; and the states cost minutes per
+        state for a torus, which a sweep must not start unasked. The consistent sweep is one
+        call more: ``states = spinning_states(preset, top_speed=max(speeds), n_modes=...)``
+        (:func:`tyremodal.solver.pipeline.spinning_states`, disk-cached), then
+        ``campbell(basis, speeds, prestress="consistent", states=states)``. The linear model
+        is within 0.5 % up to about 94 km/h on seed-torus (40 modes), 101 km/h on seed-ring and
+        156 km/h on tyre-ring (docs/design.md, "Spinning prestress").
     states : SpinningStates, optional
         The states of ``prestress="consistent"``
         (:func:`tyremodal.solver.pipeline.spinning_states`).

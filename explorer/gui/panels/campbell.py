@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import viser
 
+from tyremodal.solver.presets import is_free_ring
 from tyremodal.solver.rolling.speed import kmh_from_omega
 
 from ...plots import gui_images as plots
+from ..engine import prestress_text
 from ..state import PARAM_FIELDS
 from .campbell_plot import CampbellChart
 from .figure import FigurePanel
@@ -73,4 +75,26 @@ class CampbellPanel(FigurePanel):
                 if crit is not None
                 else "Stable over the whole range."
             )
+            + " "
+            + prestress_note(fast, data)
         )
+
+
+def prestress_note(fast, data) -> str:
+    """Which prestress model the sweep used, and why the free ring keeps the linear one."""
+    if not fast.params.centrifugal:
+        return "No centrifugal prestress (the thesis's model)."
+    if is_free_ring(fast.bundle.preset):
+        return (
+            "Prestress: the linear Ω²K_σ model at every speed, by design for the free ring: its "
+            "backward n = 2 wave passes standstill, where 0.5 % of a near-zero frequency would "
+            "need a consistent state every few rad/s, and the linear model reproduces thin-ring "
+            "theory there (Bryan's factor)."
+        )
+    states = sorted({m for m in data.prestress if m.startswith("spinning state")})
+    if states:
+        return (
+            f"Prestress: consistent, from {len(states) + 1} spinning states (each speed served by "
+            "the nearest state at or below it, within 0.5 %)."
+        )
+    return prestress_text(fast).removeprefix("Prestress: ").join(("Prestress of the sweep: ", "."))
