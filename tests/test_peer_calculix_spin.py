@@ -128,3 +128,29 @@ def test_calculix_perturbation_step_includes_spin_softening_only_with_centrif(tm
     assert shift_ccx > 0.0  # spin softening lowers the spectrum
     # cross-method: measured 0.19 % apart
     assert shift_ccx == pytest.approx(shift_ours, rel=0.02)
+
+
+@needs_ccx
+@pytest.mark.slow
+def test_inflated_spinning_torus_matches_calculix_with_half_the_pressure_in_its_frequency_step(
+    tmp_path,
+):
+    """Inflation (2e5 Pa) and spin together: CalculiX 2.20's doubled pressure load stiffness
+    (docs/validation/calculix-inflation.md) is undone by p / 2 in its frequency step, the
+    default of ``spin_deck``; with p kept (CalculiX's usual set-up) it was 1.68 % off."""
+    pressure = 2e5
+    model = build_model(
+        load_preset("seed-torus").with_options(
+            circumferential_elements=16, section_elements=32, wall_elements=2, pressure=pressure
+        )
+    )
+    state = solve_spinning(model, speed=OMEGA)
+    ours = rotating_frame_frequencies(model, state, speed=OMEGA, n_modes=N_MODES)
+    deck, printed = spin_deck(model, speed=OMEGA, pressure=pressure, n_modes=N_MODES)
+    ccx = run_ccx(deck, printed, workdir=tmp_path, timeout=1800)
+    print("\nours vs ccx", np.round(100 * (ours / ccx.frequencies_hz - 1), 2), "%")
+    # peer code: measured 0.44 % (element difference of the inflated torus at rest: 0.25 %)
+    assert frequency_error(ccx.frequencies_hz, ours) < 0.01
+    scale = np.abs(ccx.static_displacement).max()
+    # measured: within 0.68 % of the largest displacement (5.31 mm)
+    assert np.abs(state.displacement[printed] - ccx.static_displacement).max() < 0.015 * scale
