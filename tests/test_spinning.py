@@ -18,6 +18,7 @@ from tyremodal.solver import build_model, compute_modes, load_preset, solve_infl
 from tyremodal.solver.pipeline import modal_basis
 from tyremodal.solver.rolling.campbell import campbell
 from tyremodal.solver.rolling.rotating import rotating_model
+from tyremodal.solver.rolling.speed import omega_from_kmh
 from tyremodal.solver.rolling.spinning import (
     LINEAR_TOLERANCE,
     certify_linear,
@@ -396,3 +397,30 @@ def test_cli_default_names_the_state_and_its_bound_per_speed(tmp_path):
     f = json.loads(frf.stdout)
     assert f["prestress_model"] == model[-1]
     assert f["prestress_error_bound"] == pytest.approx(out["prestress_error_bound"][-1])
+
+
+@pytest.mark.slow  # 200 s wall at load 8 (the ladder and the re-solves of a 3D model)
+def test_coarse_torus_consistent_sweep_stays_within_half_a_percent(tmp_path, monkeypatch):
+    """The torus's ladder (what the explorer's background child computes) on a coarse
+    seed-torus, 0 … 200 km/h: the Campbell sweep of the consistent default against modes
+    re-solved about the spinning state at every speed; the linear Ω²K_σ model leaves 0.5 %."""
+    from tyremodal.solver.pipeline import spinning_states
+
+    monkeypatch.setenv("TYREMODAL_CACHE", str(tmp_path))
+    preset = load_preset("seed-torus").with_options(
+        circumferential_elements=16, section_elements=16
+    )
+    top = omega_from_kmh(200.0, radius_m=0.3)
+    states = spinning_states(preset, top_speed=top, n_modes=24)
+    assert states.speeds.size >= 3 and states.top_speed >= top
+    assert np.all(states.bounds <= LINEAR_TOLERANCE) and np.all(states.back <= LINEAR_TOLERANCE)
+    rest = modal_basis(preset, n_modes=24).elastic()
+    speeds = np.linspace(0.0, top, 4)  # passed on 7 speeds too
+    camp = campbell(rest, speeds, prestress="consistent", states=states)
+    lin = campbell(rest, speeds, prestress="linear")
+    err = _sweep_error(preset, camp, 24)
+    lin_err = _sweep_error(preset, lin, 24)
+    print("\nconsistent", np.round(100 * err, 3), "linear", np.round(100 * lin_err, 3), "%")
+    # cross-method: re-solved modes at every speed of the sweep
+    assert err.max() <= LINEAR_TOLERANCE
+    assert lin_err[-1] > LINEAR_TOLERANCE  # the cheap model does not hold to 200 km/h
