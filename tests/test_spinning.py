@@ -399,7 +399,7 @@ def test_cli_default_names_the_state_and_its_bound_per_speed(tmp_path):
     assert f["prestress_error_bound"] == pytest.approx(out["prestress_error_bound"][-1])
 
 
-@pytest.mark.slow  # 200 s wall at load 8 (the ladder and the re-solves of a 3D model)
+@pytest.mark.slow  # 134 s wall (the ladder and the re-solves of a 3D model)
 def test_coarse_torus_consistent_sweep_stays_within_half_a_percent(tmp_path, monkeypatch):
     """The torus's ladder (what the explorer's background child computes) on a coarse
     seed-torus, 0 … 200 km/h: the Campbell sweep of the consistent default against modes
@@ -423,4 +423,5 @@ def test_coarse_torus_consistent_sweep_stays_within_half_a_percent(tmp_path, mon
     print("\nconsistent", np.round(100 * err, 3), "linear", np.round(100 * lin_err, 3), "%")
     # cross-method: re-solved modes at every speed of the sweep
     assert err.max() <= LINEAR_TOLERANCE
+    # measured: consistent ≤ 0.20 %, linear 2.04 % at 200 km/h (0.83 % at 133 km/h)
     assert lin_err[-1] > LINEAR_TOLERANCE  # the cheap model does not hold to 200 km/h
