@@ -481,3 +481,20 @@ def test_explore_command_line_takes_the_explorers_names(user_dir):
     finally:
         for suffix in (".toml", ".inp"):
             (user_dir / f"outside{suffix}").unlink()
+
+
+def test_simulate_recording_of_a_mesh_preset_has_mesh_frames(user_dir, tmp_path):
+    """``tyremodal simulate MESH.toml --rrd`` records the deforming boundary surface, not only
+    the series (the CLI hands the recording its preset: a mesh preset is not found by name)."""
+    pytest.importorskip("rerun")
+    from tyremodal.explorer.cli import main
+    from tyremodal.explorer.recording import MESH_PATH, read_vertex_positions
+
+    path = tmp_path / "run.rrd"
+    argv = ["simulate", str(user_dir / f"{NAME}.toml"), "--speed", "10", "--load", str(LOAD_N)]
+    argv += ["--modes", str(MODES), "--duration", "0.01", "--rrd", str(path)]
+    assert main(argv) == 0
+    t, pos = read_vertex_positions(path, MESH_PATH)
+    faces = mesh_surface(model_surface(build_model(load_preset(user_dir / f"{NAME}.toml"))))
+    assert pos.shape[1:] == (faces.nvertices, 3) and t.size == pos.shape[0] > 1
+    assert np.isfinite(pos).all() and np.ptp(pos, axis=0).max() > 0

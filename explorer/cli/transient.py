@@ -80,7 +80,7 @@ def cmd_simulate(args) -> int:
     if args.rrd:
         from ..recording import record_transient
 
-        record_transient(res, basis, path=args.rrd, road=road, damping=args.damping)
+        record_transient(res, basis, path=args.rrd, road=road, damping=args.damping, preset=preset)
     if args.json:
         print_json(out)
         return 0

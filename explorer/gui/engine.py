@@ -31,9 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tyremodal.solver.eigen.modes import ModalBasis
-from tyremodal.solver.fe.mesh import ring_mesh, torus_mesh
 from tyremodal.solver.fe.model import build_model
-from tyremodal.solver.interop.mesh_surface import model_surface
 from tyremodal.solver.memory import check_fits
 from tyremodal.solver.pipeline import modal_basis, spinning_states
 from tyremodal.solver.presets import is_free_ring
@@ -60,7 +58,7 @@ from tyremodal.solver.static.road_contact import patch_points
 
 from .child import run_child
 from .reduced import ReducedSource
-from .scene import ContactGeometry, TyreSurface, surface_for
+from .scene import ContactGeometry, TyreSurface, preset_mesh, surface_for
 from .state import Check, Params, Superseded
 from .userfiles import Catalogue
 
@@ -496,12 +494,7 @@ class Engine:
         else:
             k = ("mesh", preset.kind, preset.source or preset.name, repr(preset))
         if k not in self._models:
-            if preset.kind == "mesh":
-                self._models[k] = model_surface(build_model(preset))
-            elif preset.kind == "ring":
-                self._models[k] = ring_mesh(preset)
-            else:
-                self._models[k] = torus_mesh(preset)
+            self._models[k] = preset_mesh(preset)
         return self._models[k]
 
     def _static(self, preset, basis, surface, pressure, load, check: Check, key):

@@ -28,6 +28,7 @@ __all__ = [
     "band_colours",
     "band_meshes",
     "mesh_surface",
+    "preset_mesh",
     "ring_surface",
     "surface_for",
     "torus_surface",
@@ -323,6 +324,21 @@ def mesh_surface(boundary) -> TyreSurface:
         rim_vertices=rim_v,
         rim_faces=rim_f,
     )
+
+
+def preset_mesh(preset):
+    """The FE node lattice of a ring or torus preset (``StructuredMesh``), or the boundary
+    surface of an imported mesh's FE model (``MeshSurface``; the model is built here), the
+    ``mesh`` argument of :func:`surface_for`."""
+    from tyremodal.solver.fe.mesh import ring_mesh, torus_mesh
+    from tyremodal.solver.fe.model import build_model
+    from tyremodal.solver.interop.mesh_surface import model_surface
+
+    if preset.kind == "mesh":
+        return model_surface(build_model(preset))
+    if preset.kind == "ring":
+        return ring_mesh(preset)
+    return torus_mesh(preset)
 
 
 def surface_for(preset, mesh) -> TyreSurface:

@@ -77,18 +77,19 @@ def frame_indices(
 # the transient's recording
 
 
-def _surface_of(basis):
-    """The display surface of a basis's preset (None when the preset cannot be found)."""
-    from tyremodal.solver.fe.mesh import ring_mesh, torus_mesh
+def _surface_of(basis, preset=None):
+    """The display surface of a basis's preset (``preset``, or the shipped or search-path preset
+    the basis names; None when it cannot be found or its nodes are not the basis's)."""
     from tyremodal.solver.presets import PresetError, load_preset
 
-    from ..gui.scene import surface_for
+    from ..gui.scene import preset_mesh, surface_for
 
-    try:
-        preset = load_preset(basis.model)
-    except (PresetError, OSError):  # a custom preset not on the search path: series only
-        return None
-    mesh = ring_mesh(preset) if preset.kind == "ring" else torus_mesh(preset)
+    if preset is None:
+        try:
+            preset = load_preset(basis.model)
+        except (PresetError, OSError):  # a custom preset not on the search path: series only
+            return None
+    mesh = preset_mesh(preset)
     if mesh.coords.shape != basis.coords.shape or not np.allclose(mesh.coords, basis.coords):
         return None
     return surface_for(preset, mesh)
@@ -156,6 +157,7 @@ def record_transient(
     path=None,
     rec=None,
     surface=None,
+    preset=None,
     exaggeration: float | None = None,
     max_frames: int = 300,
     max_modes: int = 12,
@@ -176,14 +178,16 @@ def record_transient(
     deformed shape instead of the reference one; ``road_y`` is the static road level (m; default
     an estimate from the lowest reference vertex and the basis's deflection); ``road`` the road
     profile (default: re-parsed from ``res.road``); ``damping`` (ζ or a ``Damping``) goes into
-    the properties. Writes ``path`` (.rrd, with :func:`transient_blueprint`) or logs into
+    the properties; ``preset`` is the basis's preset (default: found by the basis's name; an
+    imported mesh's preset must be given) and gives the surface when ``surface`` is None.
+    Writes ``path`` (.rrd, with :func:`transient_blueprint`) or logs into
     ``rec``. Returns the path (or None).
     """
     t = np.asarray(res.time, dtype=float)
     dim = res.hub_force.shape[0]
     comps = "xyz"[:dim]
     profile = _road_profile(res, road)
-    surf = surface if surface is not None else _surface_of(basis)
+    surf = surface if surface is not None else _surface_of(basis, preset)
     modal = np.asarray(res.modal)
     freqs = np.asarray(basis.frequencies_hz, dtype=float)
 
