@@ -685,6 +685,26 @@ def _solve_step(
     )
 
 
+def _with_diagonal(a: sp.csr_matrix, d: sp.csr_matrix) -> sp.csr_matrix:
+    """A + D for a diagonal D (the road springs, N/m) added in place to A's diagonal entries:
+    a sparse sum is a full pass over A's 16 M non-zeros on the seed torus, the road has a few
+    hundred springs. A must be a fresh canonical CSR matrix (an assembled tangent); where a
+    diagonal entry is missing from its pattern the sparse sum is formed instead."""
+    d = sp.csr_matrix(d)
+    rows = np.repeat(np.arange(d.shape[0]), np.diff(d.indptr))
+    if not np.array_equal(rows, d.indices) or not a.has_canonical_format:
+        return a + d
+    pos = np.empty(rows.size, dtype=np.int64)
+    for j, r in enumerate(rows):
+        lo, hi = a.indptr[r], a.indptr[r + 1]
+        k = lo + np.searchsorted(a.indices[lo:hi], r)
+        if k >= hi or a.indices[k] != r:
+            return a + d
+        pos[j] = k
+    np.add.at(a.data, pos, d.data)
+    return a
+
+
 class _Newton:
     """One Newton step of a load step: the tangent factorised (or the last one reused), the
     displacement update and, under load control, the road's move from the bordered system."""
@@ -710,7 +730,9 @@ class _Newton:
         if not reuse:
             model = run.model
             _, K_T, _, _ = pressure_state(model, run.u, run.pressure)
-            K_all = K_T + res.K_c + model.foundation
+            K_all = _with_diagonal(K_T, res.K_c)
+            if model.foundation.nnz:
+                K_all = K_all + model.foundation
             A = model.restrict(K_all if run.w_spin is None else K_all - run.w_spin)
             if run.pressure != 0.0 and model.pressure_surface is not None:
                 # the follower-pressure stiffness is not symmetric; without it the tangent is
