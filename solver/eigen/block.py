@@ -111,7 +111,8 @@ def _orthonormalise(W: np.ndarray, MW: np.ndarray) -> tuple[np.ndarray, np.ndarr
     """M-orthonormal block from W (its M-Gram eigen-decomposition, dependent directions
     dropped): (Q, MQ, R) with W ≈ Q R."""
     G = W.T @ MW
-    s, U = np.linalg.eigh(0.5 * (G + G.T))
+    with one_blas_thread():
+        s, U = np.linalg.eigh(0.5 * (G + G.T))
     keep = s > _DROP * max(s.max(), 1e-300)
     U, s = U[:, keep], s[keep]
     X = U / np.sqrt(s)
@@ -171,22 +172,19 @@ def block_lanczos(
     n = K.shape[0]
     if not 1 <= k < n:
         raise ValueError(f"k = {k} must be in [1, {n - 1}]")
-    # skinny dense products and small eigen-decompositions: BLAS threads only spin (measured
-    # 30× slower eigh of T on the shared 2 cores)
-    with one_blas_thread():
-        return _block_lanczos(
-            K,
-            M,
-            k,
-            sigma=sigma,
-            tol=tol,
-            block=block,
-            solve=solve,
-            backend=backend,
-            max_dim=max_dim,
-            seed=seed,
-            verify=verify,
-        )
+    return _block_lanczos(
+        K,
+        M,
+        k,
+        sigma=sigma,
+        tol=tol,
+        block=block,
+        solve=solve,
+        backend=backend,
+        max_dim=max_dim,
+        seed=seed,
+        verify=verify,
+    )
 
 
 def _block_lanczos(K, M, k, *, sigma, tol, block, solve, backend, max_dim, seed, verify):
@@ -226,7 +224,8 @@ def _block_lanczos(K, M, k, *, sigma, tol, block, solve, backend, max_dim, seed,
         Qn, MQn, B = _orthonormalise(W, M @ W)
         closed = Qn.shape[1] == 0 or m >= cap
         if m >= k + b or closed:  # Ritz pairs and residuals ‖B_j y_j‖
-            theta, Y = np.linalg.eigh(0.5 * (T + T.T))  # (LAPACK's subset drivers: 50× slower)
+            with one_blas_thread():  # 2 threads: 30× slower on the shared cores (measured)
+                theta, Y = np.linalg.eigh(0.5 * (T + T.T))
             theta, Y = theta[::-1], Y[:, ::-1]  # largest θ first: the λ nearest above σ
             kk = min(k, m)
             res = np.linalg.norm(B @ Y[lo:, :kk], axis=0) if B.size else np.zeros(kk)
