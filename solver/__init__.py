@@ -8,6 +8,7 @@ preset -> :func:`build_model` -> :func:`solve_inflation` (static state) -> :func
 from .eigen.modes import ModalBasis, compute_modes, mac
 from .fe.model import FEModel, build_model
 from .interop.mesh_preset import MeshPreset  # registers the preset kind "mesh"
+from .interop.plane_preset import PlaneMeshPreset  # registers the kind "plane-mesh"
 from .presets import PresetError, RingPreset, TorusPreset, list_presets, load_preset
 from .static.equilibrium import ConvergenceError, Equilibrium, solve_inflation
 
@@ -17,6 +18,7 @@ __all__ = [
     "FEModel",
     "MeshPreset",
     "ModalBasis",
+    "PlaneMeshPreset",
     "PresetError",
     "RingPreset",
     "TorusPreset",

@@ -22,7 +22,7 @@ from .mesh import StructuredMesh, ring_mesh, torus_mesh
 from .pressure import PressureSurface
 from .shape1d import lagrange2
 
-__all__ = ["FEModel", "build_model"]
+__all__ = ["FEModel", "build_model", "ring_model"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -131,8 +131,15 @@ class FEModel:
         return float(e @ (self.mass @ e))
 
 
-def _ring(preset: RingPreset) -> FEModel:
-    mesh = ring_mesh(preset)
+def ring_model(preset: RingPreset, *, mesh: StructuredMesh | None = None) -> FEModel:
+    """The ring's FE model (plane stress over the width b) on ``mesh``.
+
+    ``mesh`` defaults to the preset's structured mesh (:func:`tyremodal.solver.fe.mesh.ring_mesh`);
+    an imported ring lattice (:mod:`tyremodal.solver.interop.plane_mesh`) gives its own, with the
+    same ``grid[J, K]`` layout (J around by angle, K outwards), so that the centre line
+    (foundation, pressure) and the tread line are the same slices.
+    """
+    mesh = ring_mesh(preset) if mesh is None else mesh
     quad = quadrature(mesh)
     mat = Material(preset.youngs_modulus, preset.poisson_ratio, preset.density, preset.width)
     pattern = SparsePattern(element_dofs(quad.nodes, 2), mesh.ndof)
@@ -242,7 +249,7 @@ def build_model(preset: RingPreset | TorusPreset) -> FEModel:
     if own is not None:
         return own()
     if isinstance(preset, RingPreset):
-        return _ring(preset)
+        return ring_model(preset)
     if isinstance(preset, TorusPreset):
         return _torus(preset)
     raise TypeError(f"not a preset: {type(preset).__name__}")

@@ -48,6 +48,7 @@ from .matrices import (
 )
 
 __all__ = [
+    "PLANE_TYPES",
     "InpDeck",
     "SolidModel",
     "element_materials",
@@ -59,12 +60,16 @@ __all__ = [
 
 NODES_PER_TYPE = {
     "C3D27": 27, "CAX8": 8, "CAX8R": 8, "CAX4": 4, "CAX4R": 4, "C3D20": 20, "C3D8": 8,
-    "C3D10": 10,
+    "C3D10": 10, "CPS8": 8, "CPE8": 8,
 }  # fmt: skip
 """Element types read (name -> nodes per element): the 3D solids, and axisymmetric sections
 (:mod:`tyremodal.solver.interop.revolve` turns those into C3D27 solids, as
 :mod:`tyremodal.solver.interop.hex_upgrade` does the 8- and 20-node hexahedra; those and the
-10-node tetrahedra are also computed natively, :mod:`tyremodal.solver.interop.native_solid`)."""
+10-node tetrahedra are also computed natively, :mod:`tyremodal.solver.interop.native_solid`), and
+plane quadrilaterals, the mesh of a ring (:mod:`tyremodal.solver.interop.plane_mesh`)."""
+
+PLANE_TYPES = ("CPS8", "CPE8")
+"""Plane (2D) element types: a ring's mesh, never a solid's."""
 
 # Abaqus C3D27 local node -> (ξ, η, ζ)
 C3D27_NODES = np.array(
@@ -477,6 +482,11 @@ def solid_model(
     """
     deck = path_or_deck if isinstance(path_or_deck, InpDeck) else read_inp(path_or_deck)
     src = deck.source
+    if deck.element_type in PLANE_TYPES:
+        raise InteropError(
+            f"{src}: {deck.element_type} elements are a plane (2D) mesh: a ring's, loaded as a "
+            'preset of kind = "plane-mesh" (tyremodal.solver.interop.plane_mesh)'
+        )
     if deck.element_type.startswith("C3D") and deck.element_type != "C3D27":
         hint = "" if deck.element_type == "C3D10" else (
             "complete them to C3D27 first (tyremodal.solver.interop.hex_upgrade."

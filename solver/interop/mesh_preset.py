@@ -80,12 +80,19 @@ from ..presets import (
     register_preset_kind,
 )
 from .hex_upgrade import UPGRADABLE, reduce_c3d27, upgrade_to_c3d27
-from .inp_mesh import InpDeck, boundary_facets_within, facet_patches, read_inp, solid_model
+from .inp_mesh import (
+    PLANE_TYPES,
+    InpDeck,
+    boundary_facets_within,
+    facet_patches,
+    read_inp,
+    solid_model,
+)
 from .matrices import InteropError, axle_frame, tread_line
 from .native_solid import NATIVE, native_solid_model, pressure_sign
 from .revolve import revolve_section
 
-__all__ = ["MeshFile", "MeshPreset"]
+__all__ = ["MeshFile", "MeshPreset", "mesh_file_path"]
 
 
 class MeshTable(Table):
@@ -289,6 +296,11 @@ def _deck(path: str, sha: str, revolve: int, element: str = "upgrade27") -> InpD
     """The (revolved) deck on the elements computed; cached by the file's hash, so an edited
     file is read again."""
     deck = read_inp(path)
+    if deck.element_type in PLANE_TYPES:
+        raise InteropError(
+            f"{path}: {deck.element_type} elements are a plane (2D) mesh: a ring's, loaded as "
+            'model.kind = "plane-mesh", not "mesh"'
+        )
     if deck.element_type.startswith("CAX"):
         if not revolve:
             raise InteropError(
@@ -401,8 +413,12 @@ def _derive(p: MeshPreset, where: str) -> MeshPreset:
     )
 
 
-def _mesh_path(text: str, source: str, where: str) -> tuple[str, str]:
-    """Resolve ``mesh.mesh_file`` against the preset's folder; (absolute path, SHA-256)."""
+def mesh_file_path(text: str, source: str, where: str) -> tuple[str, str]:
+    """Resolve ``mesh.mesh_file`` against the preset's folder; (absolute path, SHA-256).
+
+    It must lie in the folder tree of the preset file ``source`` or in the package's assets.
+    Raises :class:`tyremodal.solver.presets.PresetError` naming ``where`` otherwise.
+    """
     preset_file = Path(source)
     if not preset_file.is_file():
         raise PresetError(
@@ -451,7 +467,7 @@ def _build_mesh(f: MeshFile, where: str) -> MeshPreset:
     """The preset of a validated file: the mesh file resolved against the preset's folder (the
     ``where`` of a loaded file is its path), its sets checked and its sizes counted."""
     m = f.mesh
-    path, sha = _mesh_path(m.mesh_file, where, where)
+    path, sha = mesh_file_path(m.mesh_file, where, where)
     p = MeshPreset(
         name=f.model.name,
         description=f.model.description,
