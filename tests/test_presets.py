@@ -552,7 +552,9 @@ def test_a_new_kind_registers_locally(monkeypatch):
     with pytest.raises(PresetError, match=r"geometry.size_m = -1.0"):
         presets.checked_replace(toy, size=-1.0)
     with pytest.raises(
-        PresetError, match=r'model.kind = \'blob\' must be "mesh" or "ring" or "torus" or "toy"'
+        PresetError,
+        match=r'model.kind = \'blob\' must be "mesh" or "plane-mesh" or "ring" or "torus" or '
+        r'"toy"',
     ):
         preset_from_text('[model]\nname = "t"\nkind = "blob"\n', source="toy.toml")
     with pytest.raises(ValueError, match="registered already"):
