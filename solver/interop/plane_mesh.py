@@ -12,11 +12,14 @@ accepted only if it *is* a ring lattice, which :func:`ring_lattice_mesh` recogni
   either orientation; the cells cover the annulus once (``n_c × n_r``, ``n_c >= 8``).
 
 The element is the seed-ring's 9-node quadrilateral (scikit-fem ``MeshQuad2``): the CPS8's
-missing centre node is placed where its cell's middle circle and middle radial line cross, which
-is where the native ring puts it (so our own seed-ring written by :func:`write_inp_cps8` and
-read back is the same mesh, node for node). A deck with straight-sided elements or nodes off the
-circles is refused, not silently moved. Plane strain (CPE8) is refused: the ring is plane stress
-over its width b.
+missing centre node is placed by the CPS8's own map, x(0, 0) = -1/4 Σ corners + 1/2 Σ midsides.
+On a cell with arc edges at r_1, r_2 and radial sides at β_0, β_1 this is exactly r_m (cos β_m,
+sin β_m) (r_m, β_m the means): where the native ring puts it, so our own seed-ring written by
+:func:`write_inp_cps8` and read back is the same mesh, node for node. The element computed is
+thus the 9-node Lagrange quadrilateral with 3×3 Gauss points, not Abaqus's serendipity CPS8: the
+same geometry, a richer displacement field (a CalculiX CPS8 model agrees only as the mesh is
+refined). A deck with straight-sided elements or nodes off the circles is refused, not silently
+moved. Plane strain (CPE8) is refused: the ring is plane stress over its width b.
 """
 
 from __future__ import annotations
@@ -110,7 +113,7 @@ def ring_lattice_mesh(deck: InpDeck, *, centre=(0.0, 0.0)) -> tuple[StructuredMe
     if r.min() <= 0.0:
         raise InteropError(f"{src}: a node lies on the axle (mesh.centre_m): not a ring")
     b = np.mod(np.arctan2(x[:, 1], x[:, 0]), 2 * np.pi)
-    k_of, radii = _levels(r, LATTICE_TOL * r.max())
+    k_of, radii = _levels(r, LATTICE_TOL * r.max())  # radii: the circles
     j_of, angles = _levels(b, LATTICE_TOL, period=2 * np.pi)
     nJ, nK = angles.size, radii.size
     ring_hint = (
@@ -167,16 +170,16 @@ def ring_lattice_mesh(deck: InpDeck, *, centre=(0.0, 0.0)) -> tuple[StructuredMe
         cells[j0 // 2, k0 // 2] += 1
     if (cells != 1).any():
         raise InteropError(f"{src}: {ring_hint}; its elements do not cover each cell once")
-    mesh, rows = _quad9_mesh(x, grid, angles, radii)
+    mesh, rows = _quad9_mesh(x, grid, angles)
     return mesh, np.where(rows >= 0, deck.nodes.labels[np.maximum(rows, 0)], -1)
 
 
-def _quad9_mesh(x, grid, angles, radii) -> tuple[StructuredMesh, np.ndarray]:
+def _quad9_mesh(x, grid, angles) -> tuple[StructuredMesh, np.ndarray]:
     """scikit-fem MeshQuad2 on the lattice (native layout: vertices, edges, cell centres) and the
     table row of each of its nodes (-1: a cell centre).
 
-    ``grid`` holds the table row of each file node (-1 at the cell centres, which are placed at
-    ``radii[k] (cos angles[j], sin angles[j])``).
+    ``grid`` holds the table row of each file node (-1 at the cell centres); ``angles`` the
+    angle of each line (rad).
     """
     nJ, nK = grid.shape
     n_c, n_r = nJ // 2, (nK - 1) // 2
@@ -199,9 +202,14 @@ def _quad9_mesh(x, grid, angles, radii) -> tuple[StructuredMesh, np.ndarray]:
     coords = np.empty((lat.shape[1], 2))
     coords[rows >= 0] = x[rows[rows >= 0]]
     c = rows < 0
-    coords[c] = radii[lat[1, c], None] * np.column_stack(
-        [np.cos(angles[lat[0, c]]), np.sin(angles[lat[0, c]])]
-    )
+    # the CPS8's own map at its centre: x(0, 0) = -1/4 Σ corners + 1/2 Σ midsides; on the ring
+    # lattice (arc edges, radial sides) this is r_m (cos β_m, sin β_m), the native centre node
+    nv = mesh1.p.shape[1]
+    centres = np.flatnonzero(c)
+    el = centres - nv - mesh1.facets.shape[1]
+    corners = coords[mesh1.t[:, el]].sum(axis=0)
+    midsides = coords[nv + mesh1.t2f[:, el]].sum(axis=0)
+    coords[centres] = -0.25 * corners + 0.5 * midsides
     mesh2 = MeshQuad2(np.ascontiguousarray(coords.T), t, validate=False)
     out = -np.ones((nJ, nK), dtype=np.int64)
     out[lat[0], lat[1]] = np.arange(lat.shape[1])
