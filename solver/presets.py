@@ -385,9 +385,10 @@ def has_foundation(preset: Preset) -> bool:
     """Whether the preset is a ring on an elastic foundation to its rim (spokes).
 
     A torus is clamped at its beads and has no foundation; a ring has one when either of its
-    foundation stiffnesses (N/m²) is positive.
+    foundation stiffnesses (N/m²) is positive (also a ring on an imported plane mesh, a
+    :class:`RingPreset` of another kind).
     """
-    return getattr(preset, "kind", "") == "ring" and (
+    return isinstance(preset, RingPreset) and (
         getattr(preset, "foundation_radial", 0.0) > 0
         or getattr(preset, "foundation_tangential", 0.0) > 0
     )
@@ -399,7 +400,7 @@ def is_free_ring(preset: Preset) -> bool:
     A free ring cannot carry a road load (its rigid-body translation is unrestrained), so the
     explorer drops the load of a free ring instead of failing.
     """
-    return getattr(preset, "kind", "") == "ring" and not has_foundation(preset)
+    return isinstance(preset, RingPreset) and not has_foundation(preset)
 
 
 def is_mounted(preset: Preset) -> bool:

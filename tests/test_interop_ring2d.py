@@ -9,17 +9,19 @@ file, the element or the field named.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from tyremodal.explorer.cli import main
 from tyremodal.solver.fe.model import build_model
 from tyremodal.solver.interop.plane_mesh import write_inp_cps8
 from tyremodal.solver.memory import mesh_counts
 from tyremodal.solver.pipeline import modal_basis
-from tyremodal.solver.presets import PresetError, load_preset
+from tyremodal.solver.presets import PresetError, has_foundation, is_free_ring, load_preset
 from tyremodal.solver.rolling.campbell import campbell
 
 N_MODES = 20
@@ -107,6 +109,10 @@ def test_plane_mesh_preset_is_the_native_ring(pair):
     thickness and element counts are the native ones."""
     native, imported = pair
     assert imported.kind == "plane-mesh"
+    assert (is_free_ring(imported), has_foundation(imported)) == (
+        is_free_ring(native),
+        has_foundation(native),
+    )
     assert_allclose(imported.radius, native.radius, rtol=1e-13)
     assert_allclose(imported.thickness, native.thickness, rtol=1e-12)
     assert imported.circumferential_elements == native.circumferential_elements
@@ -138,6 +144,23 @@ def test_plane_mesh_preset_gives_the_native_campbell(pair):
     assert sorted(ci.n.tolist()) == sorted(cn.n.tolist())
     assert sorted(ci.direction) == sorted(cn.direction)
     assert ci.critical_speed == cn.critical_speed
+
+
+def test_plane_mesh_preset_campbell_from_the_command_line(tmp_path, capsys):
+    """Cross-method (1e-9): ``tyremodal campbell`` on the imported seed-ring gives the native
+    preset's JSON (the free ring's default linear prestress model on both)."""
+    path = _import(load_preset("seed-ring"), tmp_path)
+    args = ["--speeds", "0:100:3", "--modes", str(N_MODES), "--json"]
+    out = {}
+    for model in ("seed-ring", str(path)):
+        assert main(["campbell", model, *args]) == 0
+        out[model] = json.loads(capsys.readouterr().out)
+    nat, imp = out["seed-ring"]["branches"], out[str(path)]["branches"]
+    assert len(imp) == len(nat) == N_MODES - 3  # the free ring's 3 rigid-body modes removed
+    key = lambda b: (b["frequencies_hz"][0], b["frequencies_hz"][-1])  # noqa: E731
+    for a, b in zip(sorted(imp, key=key), sorted(nat, key=key), strict=True):
+        assert (a["n"], a["direction"]) == (b["n"], b["direction"])
+        assert_allclose(a["frequencies_hz"], b["frequencies_hz"], rtol=1e-9)
 
 
 def test_plane_mesh_preset_refuses_mesh_overrides(pair):
