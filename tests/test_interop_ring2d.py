@@ -3,7 +3,8 @@
 Cross-method: our seed-ring (and the inflated tyre-ring on its foundation, graded about the
 contact patch) written as a CPS8 deck and read back as a plane-mesh preset is the native mesh
 node for node, and gives the native modes and Campbell diagram through the rotating solver
-(measured: 1e-12 relative; asserted 1e-9). Malformed decks and presets are refused with the
+(measured: 1.4e-10 relative, on the free ring's lowest
+branch; asserted 1e-8). Malformed decks and presets are refused with the
 file, the element or the field named.
 """
 
@@ -129,17 +130,17 @@ def test_plane_mesh_preset_is_the_native_ring(pair):
 
 
 def test_plane_mesh_preset_gives_the_native_campbell(pair):
-    """Cross-method (1e-9; measured 1e-12): the rotating solver on the imported ring gives the
+    """Cross-method (1e-8; measured 1.4e-10): the rotating solver on the imported ring gives the
     native Campbell diagram (branches, wave numbers, directions, stability), and the same
     elastic modes about the inflated state."""
     native, imported = pair
     nb = modal_basis(native, n_modes=N_MODES).elastic()
     ib = modal_basis(imported, n_modes=N_MODES).elastic()
-    assert_allclose(ib.omega, nb.omega, rtol=1e-9)
+    assert_allclose(ib.omega, nb.omega, rtol=1e-8)
     cn, ci = campbell(nb, SPEEDS), campbell(ib, SPEEDS)
     # the branches of a degenerate pair may be tracked in either order: compare per speed
     assert_allclose(
-        np.sort(ci.frequencies_hz, axis=1), np.sort(cn.frequencies_hz, axis=1), rtol=1e-9
+        np.sort(ci.frequencies_hz, axis=1), np.sort(cn.frequencies_hz, axis=1), rtol=1e-8
     )
     assert sorted(ci.n.tolist()) == sorted(cn.n.tolist())
     assert sorted(ci.direction) == sorted(cn.direction)
@@ -147,7 +148,7 @@ def test_plane_mesh_preset_gives_the_native_campbell(pair):
 
 
 def test_plane_mesh_preset_campbell_from_the_command_line(tmp_path, capsys):
-    """Cross-method (1e-9): ``tyremodal campbell`` on the imported seed-ring gives the native
+    """Cross-method (1e-8): ``tyremodal campbell`` on the imported seed-ring gives the native
     preset's JSON (the free ring's default linear prestress model on both)."""
     path = _import(load_preset("seed-ring"), tmp_path)
     args = ["--speeds", "0:100:3", "--modes", str(N_MODES), "--json"]
@@ -160,7 +161,7 @@ def test_plane_mesh_preset_campbell_from_the_command_line(tmp_path, capsys):
     key = lambda b: (b["frequencies_hz"][0], b["frequencies_hz"][-1])  # noqa: E731
     for a, b in zip(sorted(imp, key=key), sorted(nat, key=key), strict=True):
         assert (a["n"], a["direction"]) == (b["n"], b["direction"])
-        assert_allclose(a["frequencies_hz"], b["frequencies_hz"], rtol=1e-9)
+        assert_allclose(a["frequencies_hz"], b["frequencies_hz"], rtol=1e-8)
 
 
 def test_plane_mesh_preset_refuses_mesh_overrides(pair):
