@@ -175,6 +175,49 @@ def test_plane_mesh_preset_refuses_mesh_overrides(pair):
     assert imported.with_options(pressure=1.0e5).pressure == 1.0e5
 
 
+def _as_users_write_it(text: str) -> str:
+    """The deck rewritten as another program might: coordinates to 9 significant digits, node
+    labels offset by 1000, elements clockwise (corners 1-4-3-2) and in reverse order."""
+    out, elements = [], []
+    mode = None
+    for line in text.splitlines():
+        if line.startswith("*"):
+            if mode == "element":
+                out += elements[::-1]
+                elements = []
+            mode = "node" if line.startswith("*NODE") else "element" if "CPS8" in line else None
+            out.append(line)
+            continue
+        f = [v.strip() for v in line.split(",")]
+        if mode == "node":
+            out.append(f"{int(f[0]) + 1000}, {float(f[1]):.8e}, {float(f[2]):.8e}")
+        elif mode == "element":
+            n = [int(v) + 1000 for v in f[1:]]
+            cw = [n[0], n[3], n[2], n[1], n[7], n[6], n[5], n[4]]
+            elements.append(f"{f[0]}, " + ", ".join(map(str, cw)))
+        else:
+            out.append(line)
+    out += elements[::-1]
+    return "\n".join(out) + "\n"
+
+
+def test_plane_mesh_deck_as_another_program_writes_it(tmp_path):
+    """Cross-method: 9 significant digits, other labels, clockwise elements in another order:
+    the same lattice (coordinates to 3e-9 m, the digits kept) and the same elastic modes
+    (1e-6; the rounded coordinates move them by about 1e-8)."""
+    native = load_preset("seed-ring").with_options(circumferential_elements=24)
+    path = _import(native, tmp_path)
+    deck = tmp_path / "ring.inp"
+    deck.write_text(_as_users_write_it(deck.read_text(encoding="utf-8")), encoding="utf-8")
+    imported = load_preset(path)
+    fn, fi = build_model(native), build_model(imported)
+    assert (fi.mesh.grid == fn.mesh.grid).all()
+    assert_allclose(fi.coords, fn.coords, rtol=0, atol=3e-9)
+    nb = modal_basis(native, n_modes=N_MODES).elastic()
+    ib = modal_basis(imported, n_modes=N_MODES).elastic()
+    assert_allclose(ib.omega, nb.omega, rtol=1e-6)
+
+
 # ------------------------------------------------------------------------------ malformed input
 
 
