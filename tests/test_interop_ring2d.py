@@ -204,7 +204,7 @@ def _as_users_write_it(text: str) -> str:
 def test_plane_mesh_deck_as_another_program_writes_it(tmp_path):
     """Cross-method: 9 significant digits, other labels, clockwise elements in another order:
     the same lattice (coordinates to 3e-9 m, the digits kept) and the same elastic modes
-    (1e-6; the rounded coordinates move them by about 1e-8)."""
+    (1e-6; measured 5e-8 from the rounded coordinates, which moved by 4.9e-10 m)."""
     native = load_preset("seed-ring").with_options(circumferential_elements=24)
     path = _import(native, tmp_path)
     deck = tmp_path / "ring.inp"

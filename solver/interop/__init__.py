@@ -12,6 +12,9 @@
 * :mod:`tyremodal.solver.interop.mesh_preset` — presets of ``kind = "mesh"``: an imported mesh as a
   full FE model (inflation, road contact, rotating operators), registered with
   :func:`tyremodal.solver.presets.register_preset_kind`.
+* :mod:`tyremodal.solver.interop.plane_mesh`, :mod:`tyremodal.solver.interop.plane_preset` — a
+  ring's CPS8 plane mesh recognised as its lattice, and presets of ``kind = "plane-mesh"`` that run
+  the ring's model on it.
 * :mod:`tyremodal.solver.interop.matrices` — Abaqus ``*MATRIX GENERATE`` ``.mtx`` and Matrix Market
   K, M with a node table, to a modal basis.
 * :mod:`tyremodal.solver.interop.measured` — measured modes from UFF dataset 55 (geometry 15/2411).
