@@ -149,15 +149,15 @@ def test_plane_mesh_preset_gives_the_native_campbell(pair):
 
 def test_plane_mesh_preset_campbell_from_the_command_line(tmp_path, capsys):
     """Cross-method (1e-8): ``tyremodal campbell`` on the imported seed-ring gives the native
-    preset's JSON (the free ring's default linear prestress model on both)."""
+    preset's JSON with the defaults of a ring (60 modes; the free ring's linear prestress)."""
     path = _import(load_preset("seed-ring"), tmp_path)
-    args = ["--speeds", "0:100:3", "--modes", str(N_MODES), "--json"]
+    args = ["--speeds", "0:100:3", "--json"]
     out = {}
     for model in ("seed-ring", str(path)):
         assert main(["campbell", model, *args]) == 0
         out[model] = json.loads(capsys.readouterr().out)
     nat, imp = out["seed-ring"]["branches"], out[str(path)]["branches"]
-    assert len(imp) == len(nat) == N_MODES - 3  # the free ring's 3 rigid-body modes removed
+    assert len(imp) == len(nat) == 60 - 3  # the free ring's 3 rigid-body modes removed
     key = lambda b: (b["frequencies_hz"][0], b["frequencies_hz"][-1])  # noqa: E731
     for a, b in zip(sorted(imp, key=key), sorted(nat, key=key), strict=True):
         assert (a["n"], a["direction"]) == (b["n"], b["direction"])

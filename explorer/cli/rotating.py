@@ -48,7 +48,7 @@ MAX_FREQUENCIES = 200_000
 MAX_SPEEDS = 100_000
 """Upper limit on the number of speeds of one Campbell run."""
 
-DEFAULT_MODES = {"ring": 60, "torus": 40}
+DEFAULT_MODES = {"ring": 60, "plane-mesh": 60, "torus": 40}
 """Default number of modes (rigid-body modes included) by preset kind."""
 
 
