@@ -300,3 +300,39 @@ def test_plane_mesh_malformed_presets(deck_lines):
     assert "section.width_m" in str(_bad(folder, no_width, deck))
     three = toml.replace("centre_m = [0.0, 0.0]", "centre_m = [0.0, 0.0, 0.0]")
     assert "mesh.centre_m" in str(_bad(folder, three, deck))
+
+
+def test_explorer_shows_a_plane_mesh_ring_of_the_user_directory(tmp_path):
+    """The explorer on ``dir: ring.toml`` (a plane-mesh preset next to its deck): the ring's
+    surface on the imported lattice, the same mode table as the native ring at the same
+    operating point (cross-method, 1e-8), the download of its mode shapes; an upload of the
+    same text cannot name the deck (an upload is held in memory, it has no folder)."""
+    from tyremodal.explorer.gui.engine import Engine, mode_rows
+    from tyremodal.explorer.gui.panels.downloads import mode_shapes_vtu_zip
+    from tyremodal.explorer.gui.state import Check, Params, RequestSlot
+    from tyremodal.explorer.gui.userfiles import Catalogue, UserDir
+
+    native = load_preset("seed-ring")
+    path = _import(native, tmp_path)
+    catalogue = Catalogue(user_dir=UserDir(tmp_path))
+    assert "dir: ring.toml" in catalogue.model_names()
+    engine = Engine(catalogue=catalogue)
+
+    def fast(model):
+        slot = RequestSlot()
+        params = Params(model=model, n_modes=N_MODES, speed_kmh=30.0)
+        gen = slot.submit(params)
+        slot.take()
+        return engine.fast(params, gen, Check(slot, gen))
+
+    imported, reference = fast("dir: ring.toml"), fast("seed-ring")
+    assert imported.bundle.surface.kind == reference.bundle.surface.kind == "ring"
+    assert_allclose(imported.bundle.surface.reference, reference.bundle.surface.reference,
+                    rtol=0, atol=1e-12)  # fmt: skip
+    rows, ref_rows = mode_rows(imported.modes), mode_rows(reference.modes)
+    assert len(rows) == len(ref_rows) > 0
+    assert_allclose([r["frequency_hz"] for r in rows], [r["frequency_hz"] for r in ref_rows],
+                    rtol=1e-8)  # fmt: skip
+    assert len(mode_shapes_vtu_zip(imported)) > 0
+    with pytest.raises(PresetError, match="held in memory cannot name a mesh file"):
+        catalogue.add_preset_upload("ring.toml", path.read_bytes())

@@ -57,7 +57,7 @@ def _frf_request(args):
 
 
 def cmd_export(args) -> int:
-    from tyremodal.solver.fe.mesh import ring_mesh, torus_mesh
+    from tyremodal.solver.fe.model import fe_mesh
     from tyremodal.solver.interop.uff import write_uff55, write_uff58
     from tyremodal.solver.interop.vtk import complex_mode_frames, write_mode_vtus, write_xdmf_series
     from tyremodal.solver.presets import RingPreset
@@ -108,14 +108,7 @@ def cmd_export(args) -> int:
             f"--xdmf-mode {args.xdmf_mode} is out of range [1, {basis.nmodes}] (the elastic modes "
             "of the basis)"
         )
-    if preset.kind == "mesh":  # an imported mesh: its mesh comes with its model
-        from tyremodal.solver.fe.model import build_model
-
-        mesh = build_model(preset).mesh
-    elif isinstance(preset, RingPreset):
-        mesh = ring_mesh(preset)
-    else:
-        mesh = torus_mesh(preset)
+    mesh = fe_mesh(preset)
     if mesh.coords.shape != basis.coords.shape or not np.allclose(mesh.coords, basis.coords):
         raise ValueError(f"internal: the mesh of {preset.name} does not match its modal basis")
     speed = None if args.speed is None else speed_from_args(args, rolling_radius_of(basis))

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from tyremodal.solver.presets import has_foundation, is_free_ring
+from tyremodal.solver.presets import RingPreset, has_foundation, is_free_ring
 
 from .engine import mode_rows, prestress_text, split_text
 from .scenes import bryan_split_hz
@@ -148,7 +148,7 @@ def view_text(fast: FastResult, *, mode_index: int, owner_title: str | None) -> 
         parts.append("Magenta dots and outline: the contact patch on the road.")
     if has_foundation(b.preset):
         parts.append("Grey spokes: the ring's elastic foundation (sidewall springs).")
-    elif b.preset.kind == "ring":
+    elif isinstance(b.preset, RingPreset):
         parts.append("A free ring: no foundation, no road; inflated only.")
     return " ".join(parts)
 

@@ -34,7 +34,7 @@ from tyremodal.solver.eigen.modes import ModalBasis
 from tyremodal.solver.fe.model import build_model
 from tyremodal.solver.memory import check_fits
 from tyremodal.solver.pipeline import modal_basis, spinning_states
-from tyremodal.solver.presets import is_free_ring
+from tyremodal.solver.presets import RingPreset, is_free_ring
 from tyremodal.solver.rolling.campbell import CampbellResult, TrackingError, campbell, track_pair
 from tyremodal.solver.rolling.damping import Damping
 from tyremodal.solver.rolling.frf import (
@@ -305,7 +305,7 @@ def _child_preset(kind: str, fields: dict):
     """The parent's preset rebuilt from its JSON fields (the same cache key): JSON made the
     tuples of a mesh preset (materials, axis, centre) lists; they are tuples again."""
     from tyremodal.solver.interop.mesh_preset import MeshPreset
-    from tyremodal.solver.presets import RingPreset, TorusPreset
+    from tyremodal.solver.presets import TorusPreset
 
     if kind == "mesh":
         fields = dict(fields)
@@ -524,7 +524,7 @@ class Engine:
             if road_y is None:
                 road_y = self._touch_height(basis, surface, u) + basis.deflection
             return u, True, float(road_y)
-        if preset.kind == "ring":
+        if isinstance(preset, RingPreset):
             mk = ("fe", preset.source or preset.name, repr(preset))
             if mk not in self._models:
                 self._models[mk] = build_model(preset)

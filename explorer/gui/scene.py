@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from tyremodal.solver.presets import RingPreset
 from tyremodal.solver.rolling.speed import tread_radius
 
 __all__ = [
@@ -330,15 +331,12 @@ def preset_mesh(preset):
     """The FE node lattice of a ring or torus preset (``StructuredMesh``), or the boundary
     surface of an imported mesh's FE model (``MeshSurface``; the model is built here), the
     ``mesh`` argument of :func:`surface_for`."""
-    from tyremodal.solver.fe.mesh import ring_mesh, torus_mesh
-    from tyremodal.solver.fe.model import build_model
+    from tyremodal.solver.fe.model import build_model, fe_mesh
     from tyremodal.solver.interop.mesh_surface import model_surface
 
     if preset.kind == "mesh":
         return model_surface(build_model(preset))
-    if preset.kind == "ring":
-        return ring_mesh(preset)
-    return torus_mesh(preset)
+    return fe_mesh(preset)
 
 
 def surface_for(preset, mesh) -> TyreSurface:
@@ -346,7 +344,7 @@ def surface_for(preset, mesh) -> TyreSurface:
     imported mesh its :class:`~tyremodal.solver.interop.mesh_surface.MeshSurface`)."""
     if preset.kind == "mesh":
         return mesh_surface(mesh)
-    if preset.kind == "ring":
+    if isinstance(preset, RingPreset):  # a ring, or a ring on an imported plane mesh
         width = max(float(preset.width), 3.0 * float(preset.thickness))
         return ring_surface(mesh.coords, mesh.grid, width, float(preset.thickness))
     return torus_surface(mesh.coords, mesh.grid, float(preset.tube_centre_radius))

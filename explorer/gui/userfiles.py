@@ -227,14 +227,15 @@ def shipped_mesh_presets() -> list[str]:
 
 
 def _mesh_file_of(text: str) -> str | None:
-    """``mesh.mesh_file`` of a preset text whose ``model.kind`` is "mesh"; None otherwise (also
-    for a text that is not TOML: the preset parser then says what is wrong with it)."""
+    """``mesh.mesh_file`` of a preset text whose ``model.kind`` is "mesh" or "plane-mesh"; None
+    otherwise (also for a text that is not TOML: the preset parser then says what is wrong
+    with it)."""
     try:
         data = tomllib.loads(text.removeprefix("\ufeff"))
     except tomllib.TOMLDecodeError:
         return None
     model, mesh = data.get("model"), data.get("mesh")
-    if not isinstance(model, dict) or model.get("kind") != "mesh":
+    if not isinstance(model, dict) or model.get("kind") not in ("mesh", "plane-mesh"):
         return None
     value = mesh.get("mesh_file") if isinstance(mesh, dict) else None
     return value if isinstance(value, str) else None

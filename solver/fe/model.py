@@ -239,6 +239,20 @@ def _torus(preset: TorusPreset) -> FEModel:
     )
 
 
+def fe_mesh(preset) -> StructuredMesh:
+    """The FE mesh of a preset without assembling its model: the ring or torus lattice, an
+    imported plane ring's lattice (``lattice()``), or an imported solid's mesh (which comes
+    with its FE model, built here)."""
+    own = getattr(preset, "lattice", None)
+    if own is not None:
+        return own()
+    if isinstance(preset, RingPreset):
+        return ring_mesh(preset)
+    if isinstance(preset, TorusPreset):
+        return torus_mesh(preset)
+    return build_model(preset).mesh
+
+
 def build_model(preset: RingPreset | TorusPreset) -> FEModel:
     """Build the FE model of a preset (reference configuration, no prestress).
 

@@ -157,9 +157,13 @@ class PlaneMeshPreset(RingPreset):
             new = _derive(new, self.source or self.name)
         return new
 
+    def lattice(self) -> StructuredMesh:
+        """The deck's ring lattice (read once per file content)."""
+        return _lattice(self.mesh_file, self.mesh_sha256, self.centre)
+
     def build_fe_model(self) -> FEModel:
         """The ring's FE model on the imported lattice."""
-        return ring_model(self, mesh=_lattice(self.mesh_file, self.mesh_sha256, self.centre))
+        return ring_model(self, mesh=self.lattice())
 
 
 @functools.lru_cache(maxsize=8)

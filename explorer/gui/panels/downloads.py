@@ -15,8 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tyremodal.solver.fe.mesh import ring_mesh, torus_mesh
-from tyremodal.solver.fe.model import build_model
+from tyremodal.solver.fe.model import fe_mesh
 from tyremodal.solver.interop.uff import write_uff55, write_uff58
 from tyremodal.solver.interop.vtk import write_mode_vtus
 from tyremodal.solver.rolling.frf import tread_node_at
@@ -51,10 +50,7 @@ def complex_modes_uff55(fast) -> bytes:
 def mode_shapes_vtu_zip(fast) -> bytes:
     """The complex mode shapes of a result, one VTU per mode, in a zip."""
     preset = fast.bundle.preset
-    if preset.kind == "mesh":  # an imported mesh: its mesh comes with its model
-        mesh = build_model(preset).mesh
-    else:
-        mesh = ring_mesh(preset) if preset.kind == "ring" else torus_mesh(preset)
+    mesh = fe_mesh(preset)
     basis = fast.bundle.basis
     if mesh.coords.shape != basis.coords.shape or not np.allclose(mesh.coords, basis.coords):
         raise ValueError(f"the mesh of {preset.name} does not match its modal basis")
