@@ -361,7 +361,7 @@ def test_a_huge_model_is_refused_before_it_is_built(app, monkeypatch):
     def must_not_build(*a, **k):  # pragma: no cover - the assertion is that it is not called
         raise AssertionError("the explorer started building a model that does not fit")
 
-    for name in ("modal_basis", "build_model", "ring_mesh", "torus_mesh"):
+    for name in ("modal_basis", "build_model", "preset_mesh"):
         monkeypatch.setattr(tyremodal.explorer.gui.engine, name, must_not_build)
     settle(app)
     shown = app.result
@@ -446,3 +446,26 @@ def test_explore_refuses_bad_host_and_port_fast(args):
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "error" in lines[0] and "Traceback" not in proc.stderr, lines
+
+
+def test_a_box_being_typed_into_is_not_overwritten_by_the_sync(app):
+    """Typing 2300 into the load box: a push of the server's values between two keys (a result
+    arriving) must not overwrite the digits being typed (the trial ended at 200 N); the push
+    comes once the box rests, with the accepted value."""
+    from tyremodal.explorer.gui.app import TYPING_REST_SECONDS
+
+    quiet(app)
+    before = float(app.load.value)
+    app.load.value = 2300.0  # a client's input: accepted
+    assert app.params.load_n == 2300.0
+    with app.muted():
+        app.load.value = 230.0  # stands in for the client's box, still being typed into
+    app.sync_clients()  # a result arriving schedules this push
+    assert app.load.value == 230.0  # left alone while the box is being edited
+    time.sleep(TYPING_REST_SECONDS + SYNC_QUIET_SECONDS + 0.5)
+    deadline = time.monotonic() + 10
+    while app.load.value != 2300.0 and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert app.load.value == 2300.0  # pushed once the box rested: the accepted value
+    app.load.value = before
+    quiet(app)

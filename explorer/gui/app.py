@@ -89,6 +89,10 @@ SETTLE_SECONDS = 0.12
 """The slower panels are computed once no newer request has come for this long (s)."""
 
 SYNC_QUIET_SECONDS = 0.3
+TYPING_REST_SECONDS = 1.5
+"""A control a client changed less than this ago (s) is left alone by the sync: a push of the
+value accepted a moment before would overwrite digits still being typed into its box (typing
+2300 in the load box ended at 200 N when a result arrived between the keys)."""
 """Once no input has come for this long (s), the server's values are pushed to every client."""
 
 
@@ -168,6 +172,7 @@ class ExplorerApp:
         self._mode_labels: dict[str, int] = {}
         self.refused = 0  # GUI values refused (out of range, not finite, unknown)
         self.syncs = 0  # pushes of the server's values to every client
+        self._typed_at: dict[int, float] = {}  # id(control) -> when a client last changed it
         self.syncer = WhenQuiet(
             self.sync_clients, SYNC_QUIET_SECONDS, name="tyremodal-explorer-sync"
         )
@@ -457,11 +462,13 @@ class ExplorerApp:
         try:
             apply(value)
         except (InputError, UserFileError) as exc:
+            self._typed_at.pop(id(handle), None)  # a refused value is reset at once
             self.refused += 1
             self.show_error(str(exc))
             self.sync_clients()
             self.schedule_sync()  # and once more when the input rests (crossing echoes)
             return False
+        self._typed_at[id(handle)] = time.monotonic()
         return True
 
     # ------------------------------------------------------------------ every client converges
@@ -518,12 +525,18 @@ class ExplorerApp:
         again even when the server's copy holds it already.
         """
         values = self.control_values()
+        now, typing = time.monotonic(), False
         with self.muted():
             for handle, value in values:
+                if now - self._typed_at.get(id(handle), -np.inf) < TYPING_REST_SECONDS:
+                    typing = True  # still being edited: pushed once it rests
+                    continue
                 with contextlib.suppress(ValueError, TypeError):
                     handle.value = value
                 resend(handle)
         self.syncs += 1
+        if typing:
+            self.schedule_sync()
 
     @contextlib.contextmanager
     def muted(self) -> Iterator[None]:
@@ -717,6 +730,7 @@ class ExplorerApp:
         with self._params_lock:
             if failed is None or self.params == failed:
                 self.params = shown.params
+        self._typed_at.clear()  # a reverted request is shown at once, even in a box just typed in
         self.sync_clients()
         if note:
             self.model_note.content = note

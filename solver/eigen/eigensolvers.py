@@ -91,44 +91,25 @@ def shift_invert_operator(A: sp.csc_matrix, method: str):
     so for a stable state); when it is not, or when the indices do not fit in int32, this falls
     back to ``"splu"`` with a warning, so the method is safe to request for any state.
     """
-    n = A.shape[0]
     if method == "splu":
         lu = factor_spd(A)
         return spla.LinearOperator(A.shape, matvec=lu.solve, matmat=lu.solve, dtype=float), lu
     if method == "cholespy":
         try:
-            from cholespy import CholeskySolverD, MatrixType
-        except ImportError:  # an optional extra: pip install "tyre-modal[bench]"
+            import cholespy  # noqa: F401
+        except ImportError:  # a dependency; a trimmed environment may lack it
             log.warning(
-                "eigen method 'cholespy' needs the optional cholespy package "
-                '(pip install "tyre-modal[bench]"); using splu'
+                "eigen method 'cholespy' needs the cholespy package (a dependency of tyre-modal, "
+                'also its "bench" extra); using splu'
             )
             return shift_invert_operator(A, "splu")
-        low = sp.tril(A, format="csc")  # CHOLMOD reads the lower triangle of a CSC matrix
-        low.sort_indices()
-        if low.nnz >= 2**31 - 1:
-            log.warning("cholespy: %d non-zeros do not fit int32 indices; using splu", low.nnz)
-            return shift_invert_operator(A, "splu")
-        try:
-            chol = CholeskySolverD(
-                n,
-                np.ascontiguousarray(low.indptr, dtype=np.int32),
-                np.ascontiguousarray(low.indices, dtype=np.int32),
-                np.ascontiguousarray(low.data, dtype=np.float64),
-                MatrixType.CSC,
-            )
-        except ValueError as exc:  # "Matrix is not positive definite!"
-            log.warning("cholespy: %s (K - σM is not positive definite); using splu", exc)
-            return shift_invert_operator(A, "splu")
-
-        def solve(b: np.ndarray) -> np.ndarray:
-            b = np.asarray(b, dtype=np.float64)
-            rhs = np.ascontiguousarray(b.reshape(n, -1))  # cholespy wants (n, nrhs), C order
-            x = np.empty_like(rhs)
-            chol.solve(rhs, x)
-            return x.reshape(b.shape)
-
-        return spla.LinearOperator(A.shape, matvec=solve, matmat=solve, dtype=float), chol
+        # CHOLMOD's factor, SuperLU's when the indices do not fit int32 or A is not positive
+        # definite (factor_spd_blocks logs which)
+        factor = factor_spd_blocks(A, backend="cholmod")
+        if factor.backend != "cholmod":
+            log.warning("cholespy: K - σM is not positive definite (or too large); using splu")
+        op = spla.LinearOperator(A.shape, matvec=factor.solve, matmat=factor.solve, dtype=float)
+        return op, factor
     raise ValueError(f"unknown eigen method {method!r}: use 'splu', 'cholespy' or 'scipy-default'")
 
 

@@ -45,6 +45,7 @@ __all__ = [
     "c3d20_elements",
     "c3d20_of_c3d27",
     "ccx_available",
+    "check_deck_options",
     "parse_dat",
     "run_ccx",
     "solid_deck",
@@ -205,6 +206,24 @@ def torus_deck(
     )
 
 
+def check_deck_options(
+    *, pressure: float, n_modes: int, frequency_pressure: float | None = None
+) -> None:
+    """Refuse a deck's pressure (Pa, [0, 5e6]), mode count ([1, 500]) or frequency-step pressure
+    (needs ``pressure`` > 0; [0, 5e6]) out of range, naming the option (ValueError)."""
+    if not (np.isfinite(pressure) and 0.0 <= pressure <= 5e6):
+        raise ValueError(f"pressure = {pressure!r} Pa is out of range [0, 5e6]")
+    if not 1 <= n_modes <= 500:
+        raise ValueError(f"n_modes = {n_modes} is out of range [1, 500]")
+    if frequency_pressure is not None and not (
+        pressure > 0.0 and np.isfinite(frequency_pressure) and 0.0 <= frequency_pressure <= 5e6
+    ):
+        raise ValueError(
+            f"frequency_pressure = {frequency_pressure!r} Pa needs pressure > 0 and is out of "
+            "range [0, 5e6]"
+        )
+
+
 def solid_deck(
     coords: np.ndarray,
     conn: np.ndarray,
@@ -269,17 +288,7 @@ def solid_deck(
     print_nodes : ndarray of int
         The printed nodes, in CalculiX's printing order (ascending).
     """
-    if not (np.isfinite(pressure) and 0.0 <= pressure <= 5e6):
-        raise ValueError(f"pressure = {pressure!r} Pa is out of range [0, 5e6]")
-    if not 1 <= n_modes <= 500:
-        raise ValueError(f"n_modes = {n_modes} is out of range [1, 500]")
-    if frequency_pressure is not None and not (
-        pressure > 0.0 and np.isfinite(frequency_pressure) and 0.0 <= frequency_pressure <= 5e6
-    ):
-        raise ValueError(
-            f"frequency_pressure = {frequency_pressure!r} Pa needs pressure > 0 and is out of "
-            "range [0, 5e6]"
-        )
+    check_deck_options(pressure=pressure, n_modes=n_modes, frequency_pressure=frequency_pressure)
     if not 1 <= increments <= 100:
         raise ValueError(f"increments = {increments} is out of range [1, 100]")
     if face not in {f"P{k}" for k in range(1, 7)}:

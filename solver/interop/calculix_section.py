@@ -23,7 +23,7 @@ import numpy as np
 
 from ..fe.model import FEModel
 from ..fe.solid_elements import ELEMENTS
-from .calculix import c3d20_of_c3d27
+from .calculix import c3d20_of_c3d27, check_deck_options
 from .native_solid import boundary_faces
 
 __all__ = ["pressure_faces", "section_deck"]
@@ -127,19 +127,9 @@ def section_deck(
     print_nodes : ndarray of int
         Ascending, the ``.dat`` order (for :func:`tyremodal.solver.interop.calculix.run_ccx`).
     """
-    if not (np.isfinite(pressure) and 0.0 <= pressure <= 5e6):
-        raise ValueError(f"pressure = {pressure!r} Pa is out of range [0, 5e6]")
-    if not 1 <= n_modes <= 500:
-        raise ValueError(f"n_modes = {n_modes} is out of range [1, 500]")
+    check_deck_options(pressure=pressure, n_modes=n_modes, frequency_pressure=frequency_pressure)
     if not 1 <= increments <= 100:
         raise ValueError(f"increments = {increments} is out of range [1, 100]")
-    if frequency_pressure is not None and not (
-        pressure > 0.0 and np.isfinite(frequency_pressure) and 0.0 <= frequency_pressure <= 5e6
-    ):
-        raise ValueError(
-            f"frequency_pressure = {frequency_pressure!r} Pa needs pressure > 0 and is out of "
-            "range [0, 5e6]"
-        )
     etype, conn, _ = _cells(model)
     x = model.coords
     printed = np.unique(model.tread_nodes if print_nodes is None else print_nodes)
