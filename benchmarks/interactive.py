@@ -1,7 +1,13 @@
 """Interactive load changes: the reduced model's online answer against the full loaded solve.
 
 Usage: ``python benchmarks/interactive.py [--quick] [--modes K] [--samples S] [--repeat R]
-[--save-offline DIR] [--offline DIR] [--no-full]``
+[--save-offline DIR] [--offline DIR] [--no-full] [--compare-offline]``
+
+``--compare-offline`` builds the offline stage twice in the same run, first by the previous
+path (every sample's Newton from the inflated state, ``build_reduced(warm_start=False)``), then
+by the default one (each loaded sample started from the previous sample's equilibrium), and
+prints both with their per-sample times, Newton iterations and the largest difference of the
+stored sample deflections and frequencies.
 
 ``--save-offline DIR`` stores each preset's offline arrays (``DIR/NAME.npz``); ``--offline DIR``
 reads them back (where the file exists) instead of building the offline stage: the online code
@@ -71,6 +77,33 @@ def _offline(pr, *, n_modes: int, samples: int, max_load: float, saved: Path | N
     return rm
 
 
+def _compare_offline(pr, *, n_modes: int, samples: int, max_load: float) -> None:
+    """The offline stage by the previous (cold) and the default (warm-started) path."""
+    built = {}
+    for warm in (False, True):
+        rm, w, c = _timed(
+            lambda warm=warm: build_reduced(
+                pr,
+                max_load=max_load,
+                samples=samples,
+                n_modes=n_modes + 20,
+                use_cache=warm,  # the warm build is then read back by the rest of the run
+                warm_start=warm,
+            )
+        )
+        built[warm] = rm
+        a = rm.arrays
+        print(
+            f"offline {'warm start' if warm else 'previous '}: {w:7.1f} s wall {c:7.1f} s CPU  "
+            f"per sample {np.round(a['sample_seconds'], 1).tolist()} s wall, Newton iterations "
+            f"{a['sample_newton_iterations'].tolist()}  load avg {os.getloadavg()[0]:.1f}"
+        )
+    a0, a1 = built[False].arrays, built[True].arrays
+    dd = np.abs(a1["deflection"] - a0["deflection"]).max() / np.abs(a0["deflection"]).max()
+    df = np.abs(a1["omega"] / a0["omega"] - 1)[:, 6:].max()  # elastic modes
+    print(f"warm vs previous: sample δ within {dd:.1e} (relative), ω within {df:.1e}")
+
+
 def run(
     name: str,
     *,
@@ -81,8 +114,11 @@ def run(
     offline: Path | None = None,
     save: Path | None = None,
     full: bool = True,
+    compare_offline: bool = False,
 ) -> None:
     pr = load_preset(name)
+    if compare_offline:
+        _compare_offline(pr, n_modes=n_modes, samples=samples, max_load=max_load)
     print(
         f"\n== {name}: offline stage ({samples} samples over 0-{max_load:g} N, "
         f"{n_modes + 20} modes each)  load avg {os.getloadavg()[0]:.1f}"
@@ -173,6 +209,9 @@ def main() -> None:
     ap.add_argument("--save-offline", type=Path, help="store the offline arrays in this folder")
     ap.add_argument("--offline", type=Path, help="read the offline arrays from this folder")
     ap.add_argument("--no-full", action="store_true", help="online timings only")
+    ap.add_argument(
+        "--compare-offline", action="store_true", help="offline stage: previous vs warm start"
+    )
     args = ap.parse_args()
     if not args.keep_cache:
         os.environ["TYREMODAL_CACHE"] = tempfile.mkdtemp(prefix="tyremodal-bench-")
@@ -187,6 +226,7 @@ def main() -> None:
             offline=args.offline,
             save=args.save_offline,
             full=not args.no_full,
+            compare_offline=args.compare_offline,
         )
 
 

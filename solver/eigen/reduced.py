@@ -329,6 +329,7 @@ def _offline(
     n_modes: int,
     progress,
     corrections: bool = True,
+    warm_start: bool = True,
 ) -> dict:
     """All arrays of the reduced model (see :func:`build_reduced`)."""
     free = model.free_dofs
@@ -340,7 +341,9 @@ def _offline(
     f_cent = _centrifugal_load(model)[free]
     split = split_for_solves(model)
     timings = []
+    newton_iterations = []
     for p in pressures:
+        prev = None  # the previous sample at this pressure: Newton's start (warm_start)
         for F in loads:
             t0 = time.perf_counter()
             if progress is not None:
@@ -348,7 +351,10 @@ def _offline(
             if F == 0.0:
                 st = solve_loaded(model, deflection=0.0, pressure=float(p))
             else:
-                st = solve_loaded(model, load=float(F), pressure=float(p))
+                st = solve_loaded(model, load=float(F), pressure=float(p), initial=prev)
+            if warm_start:
+                prev = st
+            newton_iterations.append(st.iterations)
             b = compute_modes(model, st, n_modes=n_modes)
             uc = np.zeros(model.ndof)
             # the patch's correction vectors are ~100 right-hand sides: a block factor
@@ -386,6 +392,7 @@ def _offline(
         "static_basis": V,
         "static_tangent": s_tangent,
         "sample_seconds": np.array(timings),
+        "sample_newton_iterations": np.array(newton_iterations),
     }
     if model.fixed_dofs.size:
         S = component_sum(model.dim, model.ndof, model.fixed_dofs)
@@ -428,6 +435,7 @@ def build_reduced(
     n_modes: int = 60,
     use_cache: bool = True,
     progress=None,
+    warm_start: bool = True,
 ) -> ReducedModel:
     """The offline stage: full solutions at the sample (load, pressure) grid, cached on disk.
 
@@ -451,6 +459,11 @@ def build_reduced(
         Read and write the disk cache (:mod:`tyremodal.solver.cache`).
     progress : callable, optional
         ``progress(message)`` before each sample solve.
+    warm_start : bool
+        Start each loaded sample's Newton from the previous sample's equilibrium at the same
+        pressure (``solve_loaded(initial=...)``: no trial step, δ predicted from the previous
+        sample); False: every sample from the inflated state (the previous path). Same
+        equilibria to Newton's tolerance (1e-9).
 
     Raises
     ------
@@ -475,11 +488,14 @@ def build_reduced(
         loads=F.tolist(),
         pressures=P.tolist(),
         n_modes=n_modes,
+        warm_start=bool(warm_start),
         reduced_source=_source_hash(),
     )
     t0 = time.perf_counter()
     arrays, hit = cached_arrays(
-        key, lambda: _offline(fe, F, P, n_modes, progress), use_cache=use_cache
+        key,
+        lambda: _offline(fe, F, P, n_modes, progress, warm_start=warm_start),
+        use_cache=use_cache,
     )
     return ReducedModel(
         model=fe,

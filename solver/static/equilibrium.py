@@ -377,6 +377,7 @@ def solve_loaded(
     progress=None,
     contact: bool = True,
     limits: ValidityLimits = DEFAULT_LIMITS,
+    initial: Equilibrium | None = None,
 ) -> Equilibrium:
     """Loaded equilibrium: inflation, then the road pressed against the tyre, with its tangent.
 
@@ -416,12 +417,19 @@ def solve_loaded(
         Range of validity of the result (:mod:`tyremodal.solver.static.validity`): deflection ≤ 0.4
         × section height, contact length ≤ 0.2 × circumference, Green–Lagrange strain ≤ 5 % by
         default.
+    initial : Equilibrium, optional
+        A converged loaded state of the same model (e.g. at a neighbouring load) to start
+        Newton from instead of the inflated state: u starts at its displacement and, under load
+        control with a touching ``initial``, the trial step is skipped and δ is predicted from
+        its (δ₀, F₀) by F ∝ δ^1.3 (the load steps then go from F₀ to ``load``). The equilibrium
+        solved is the same (to Newton's tolerance ``tol``); only the start changes. Default
+        None: from the inflated state.
 
     Raises
     ------
     ValueError
         Unphysical requests: both or neither of deflection/load, δ out of range, F ≤ 0, an
-        unsupported free ring.
+        unsupported free ring, an ``initial`` state of another model size.
     ConvergenceError
         Newton did not converge (last residual and a hint in the message).
     ValidityError
@@ -444,6 +452,7 @@ def solve_loaded(
                     progress=progress,
                     contact=contact,
                     limits=limits,
+                    initial=initial,
                 )
             except ConvergenceError as exc:
                 if n == 8:
@@ -461,8 +470,17 @@ def solve_loaded(
         contact=contact,
         limits=limits,
     )
-    plan = _control_plan(deflection=deflection, load=load, steps=steps, height=run.height_max)
     done: list[tuple[float, float]] = [(0.0, 0.0)]  # converged (δ, F) pairs for the predictor
+    start = _warm_start(run, initial) if initial is not None else None
+    plan = _control_plan(
+        deflection=deflection,
+        load=load,
+        steps=steps,
+        height=run.height_max,
+        start=None if start is None else start[1],
+    )
+    if start is not None and load is not None:
+        done.append(start)
     last = None
     for step, (mode, target) in enumerate(plan, start=1):
         if mode in ("deflection", "trial"):
@@ -583,13 +601,44 @@ def _loaded_setup(
     )
 
 
+def _warm_start(run: _LoadedRun, initial: Equilibrium) -> tuple[float, float] | None:
+    """Start ``run`` from the displacement of ``initial``; its (δ₀, F₀) when it touches the
+    road (the load predictor's point), else None.
+
+    Raises
+    ------
+    ValueError
+        ``initial`` has another number of DOFs than the model.
+    """
+    u0 = np.asarray(initial.displacement, dtype=float).ravel()
+    if u0.size != run.u.size or not np.all(np.isfinite(u0)):
+        raise ValueError(
+            f"initial state has {u0.size} DOFs (finite: {bool(np.all(np.isfinite(u0)))}); "
+            f"the model has {run.u.size}"
+        )
+    run.u = u0.copy()
+    c = initial.contact
+    if c is None or not c.total_force > 0 or not c.deflection > 0:
+        return None
+    run.delta = float(c.deflection)
+    return float(c.deflection), float(c.total_force)
+
+
 def _control_plan(
-    *, deflection: float | None, load: float | None, steps: int, height: float
+    *,
+    deflection: float | None,
+    load: float | None,
+    steps: int,
+    height: float,
+    start: float | None = None,
 ) -> list[tuple[str, float]]:
     """The load steps: (mode, target) with mode "deflection" (δ, m), "trial" (a first δ that
-    gives the load predictor a point) or "load" (F, N)."""
+    gives the load predictor a point) or "load" (F, N). ``start``: the load F₀ (N) of a touching
+    warm start, the steps then go from F₀ to ``load`` with no trial step."""
     if load is None:
         return [("deflection", deflection * k / steps) for k in range(1, steps + 1)]
+    if start is not None:
+        return [("load", start + (load - start) * k / steps) for k in range(1, steps + 1)]
     return [("trial", 0.02 * height)] + [("load", load * k / steps) for k in range(1, steps + 1)]
 
 
