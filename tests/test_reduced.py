@@ -7,6 +7,7 @@ stage stays in seconds.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -171,6 +172,40 @@ def _cli(*args):
         text=True,
         timeout=600,
     )
+
+
+@pytest.mark.parametrize(("name", "options"), [("tyre-ring", RING), ("seed-torus", TORUS)])
+def test_warm_start_reaches_the_same_equilibrium(name, options):
+    model = build_model(load_preset(name).with_options(**options))
+    near = solve_loaded(model, load=1000.0)
+    cold = solve_loaded(model, load=2500.0)
+    warm = solve_loaded(model, load=2500.0, initial=near)
+    # cross-method: the same equilibrium from the inflated state, to Newton's tolerance (1e-9)
+    assert_allclose(warm.contact.deflection, cold.contact.deflection, rtol=1e-8)
+    assert_allclose(warm.contact.total_force, 2500.0, rtol=1e-8)
+    scale = np.abs(cold.displacement).max()
+    assert_allclose(warm.displacement, cold.displacement, rtol=0, atol=1e-8 * scale)
+    # the point of it: fewer Newton iterations (ring 12 -> 8, coarse torus 11 -> 8 measured)
+    assert warm.iterations < cold.iterations
+    with pytest.raises(ValueError, match="DOFs"):
+        short = dataclasses.replace(near, displacement=near.displacement[:-1])
+        solve_loaded(model, load=2500.0, initial=short)
+
+
+def test_offline_warm_start_matches_the_previous_path(ring):
+    cold = build_reduced(
+        load_preset("tyre-ring").with_options(**RING),
+        samples=4,
+        n_modes=60,
+        use_cache=False,
+        warm_start=False,
+    )
+    # cross-method: the same sample solutions whichever start each sample's Newton had
+    assert_allclose(ring.arrays["deflection"], cold.arrays["deflection"], rtol=1e-8)
+    assert_allclose(ring.arrays["omega"], cold.arrays["omega"], rtol=1e-8)
+    warm_its = ring.arrays["sample_newton_iterations"]
+    cold_its = cold.arrays["sample_newton_iterations"]
+    assert warm_its.sum() < cold_its.sum()  # measured 31 against 38
 
 
 def test_cli_modes_reduced_json(ring):
