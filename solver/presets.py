@@ -721,20 +721,23 @@ register_preset_kind(
 
 
 def resolve_preset_path(name_or_path: str | os.PathLike) -> Path:
-    """The file of a preset given by name (``tyre-ring``) or by path."""
+    """The file of a preset given by name (``tyre-ring``, or a shipped mesh preset such as
+    ``passenger-205-55r16`` from ``assets/presets``) or by path."""
     s = str(name_or_path)
     path = Path(s)
     if path.suffix == ".toml" or os.sep in s or "/" in s:
         if not path.is_file():
             raise PresetError(f"{s}: no such preset file")
         return path
-    path = assets_dir() / "models" / f"{s}.toml"
-    if not path.is_file():
-        raise PresetError(
-            f"unknown model {s!r}: known presets are {', '.join(list_presets())}, "
-            "or give a path to a .toml file"
-        )
-    return path
+    for folder in ("models", "presets"):  # the native presets, then the shipped mesh presets
+        path = assets_dir() / folder / f"{s}.toml"
+        if path.is_file():
+            return path
+    meshes = sorted(p.stem for p in (assets_dir() / "presets").glob("*.toml"))
+    raise PresetError(
+        f"unknown model {s!r}: known presets are {', '.join(list_presets() + meshes)}, "
+        "or give a path to a .toml file"
+    )
 
 
 def load_preset(name_or_path: str | os.PathLike) -> Preset:

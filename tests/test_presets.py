@@ -559,3 +559,12 @@ def test_a_new_kind_registers_locally(monkeypatch):
         preset_from_text('[model]\nname = "t"\nkind = "blob"\n', source="toy.toml")
     with pytest.raises(ValueError, match="registered already"):
         presets.register_preset_kind("ring", entry)
+
+
+def test_shipped_mesh_preset_by_name():
+    """The commands take the shipped mesh preset by name, as the explorer does (a user cannot
+    be expected to find its path inside site-packages); an unknown name lists it."""
+    preset = load_preset("passenger-205-55r16")
+    assert preset.kind == "mesh" and preset.name == "passenger-205-55r16"
+    with pytest.raises(PresetError, match=r"known presets are .*passenger-205-55r16"):
+        load_preset("no-such-tyre")
