@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import annotated_types
-from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, Strict, TypeAdapter, ValidationError
 from pydantic.fields import FieldInfo
 
 __all__ = [
@@ -53,6 +53,7 @@ __all__ = [
     "is_mounted",
     "list_presets",
     "load_preset",
+    "number_list",
     "preset_from_text",
     "preset_kinds",
     "quantity",
@@ -103,6 +104,15 @@ def quantity(unit: str, doc: str, **bounds: float) -> Any:
     return Field(
         description=f"{doc} ({unit})" if unit else doc, json_schema_extra={"unit": unit}, **bounds
     )
+
+
+def number_list(n: int, doc: str) -> Any:
+    """The annotation of a field that is a TOML list of exactly ``n`` finite numbers (a point,
+    a direction), read as a tuple of floats; ``doc`` names its meaning and unit."""
+    return Annotated[
+        tuple[Annotated[float, Strict()], ...],
+        Field(min_length=n, max_length=n, strict=False, description=doc),
+    ]
 
 
 _POSITIVE_MODULUS = quantity("Pa", "Young's modulus E", gt=0)

@@ -62,7 +62,7 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 import scipy.sparse as sp
-from pydantic import Field, Strict, ValidationError
+from pydantic import Field, ValidationError
 
 from ..fe.elasticity import Material
 from ..fe.model import FEModel
@@ -76,6 +76,7 @@ from ..presets import (
     Table,
     assets_dir,
     checked_replace,
+    number_list,
     quantity,
     register_preset_kind,
 )
@@ -124,24 +125,8 @@ class MeshTable(Table):
     tread_set: Annotated[
         str, Field(description='node set of the tread faces ("" = found from the mesh)')
     ] = ""
-    axis: Annotated[
-        tuple[Annotated[float, Strict()], ...],  # a TOML list of 3 numbers
-        Field(
-            min_length=3,
-            max_length=3,
-            strict=False,
-            description="axle direction in the file's coordinates (-)",
-        ),
-    ] = (0.0, 0.0, 1.0)
-    centre_m: Annotated[
-        tuple[Annotated[float, Strict()], ...],  # a TOML list of 3 numbers
-        Field(
-            min_length=3,
-            max_length=3,
-            strict=False,
-            description="a point on the axle, in the file's coordinates (m)",
-        ),
-    ] = (0.0, 0.0, 0.0)
+    axis: number_list(3, "axle direction in the file's coordinates (-)") = (0.0, 0.0, 1.0)
+    centre_m: number_list(3, "a point on the axle, in the file's coordinates (m)") = (0.0, 0.0, 0.0)
 
 
 class MeshMaterial(Table):

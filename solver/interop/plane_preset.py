@@ -39,7 +39,7 @@ from dataclasses import dataclass
 from typing import Annotated, Any
 
 import numpy as np
-from pydantic import Field, Strict
+from pydantic import Field
 
 from ..fe.mesh import StructuredMesh
 from ..fe.model import FEModel, ring_model
@@ -53,6 +53,7 @@ from ..presets import (
     RingRoad,
     Table,
     checked_replace,
+    number_list,
     quantity,
     register_preset_kind,
 )
@@ -73,15 +74,7 @@ class PlaneMeshTable(Table):
     mesh_file: Annotated[
         str, Field(min_length=1, description="the CPS8 .inp deck, relative to the preset's folder")
     ]
-    centre_m: Annotated[
-        tuple[Annotated[float, Strict()], ...],  # a TOML list of 2 numbers
-        Field(
-            min_length=2,
-            max_length=2,
-            strict=False,
-            description="the axle's point in the deck's x-y plane (m)",
-        ),
-    ] = (0.0, 0.0)
+    centre_m: number_list(2, "the axle's point in the deck's x-y plane (m)") = (0.0, 0.0)
 
 
 class PlaneSection(Table):
